@@ -1,0 +1,170 @@
+//! `rovpilot run`: puts the daemon together in start-up order. Loads the
+//! parameters, builds the vehicle and the hub, opens the `.tlog`, binds every
+//! endpoint, starts the built-in board when asked, then runs the hub.
+
+use std::path::PathBuf;
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+use tokio::sync::mpsc;
+
+use crate::endpoint::{self, EndpointSpec};
+use crate::hub::{Hub, HubConfig, HUB_QUEUE};
+use crate::link::Role;
+use crate::params::file::{self as param_file, ParamFileError};
+use crate::sitl::board::{BoardConfig, SitlBoard};
+use crate::sitl::plant::PlantError;
+use crate::tlog::{TlogError, TlogWriter};
+use crate::vehicle::Vehicle;
+
+/// Why the daemon could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum DaemonError {
+    #[error(transparent)]
+    Params(#[from] ParamFileError),
+    #[error(transparent)]
+    Tlog(#[from] TlogError),
+    #[error("{dir}: {source}")]
+    LogDir {
+        dir: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("endpoint {spec}: {source}")]
+    Endpoint {
+        spec: String,
+        source: std::io::Error,
+    },
+    #[error("sitl: {0}")]
+    Plant(#[from] PlantError),
+}
+
+/// Where the vehicle's board is.
+#[derive(Debug, Clone)]
+pub enum BoardSpec {
+    /// The built-in simulated board, in-process.
+    Sitl(BoardConfig),
+    /// A real (or separately simulated) board behind an endpoint.
+    Endpoint(EndpointSpec),
+    /// No board (a router only).
+    None,
+}
+
+/// Everything `rovpilot run` needs.
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    /// Ground-station endpoints.
+    pub gcs: Vec<EndpointSpec>,
+    pub board: BoardSpec,
+    /// The `.parm` file parameters live in.
+    pub params_path: PathBuf,
+    /// Folder for `.tlog` recordings.
+    pub log_dir: Option<PathBuf>,
+    /// JSON status file rewritten every second.
+    pub status_path: Option<PathBuf>,
+    /// How often link counters are logged.
+    pub stats_interval: Duration,
+}
+
+/// Endpoints used when no `--gcs` is given: QGroundControl's UDP port and a
+/// local TCP server.
+pub fn default_gcs() -> Vec<EndpointSpec> {
+    ["udpout:127.0.0.1:14550", "tcpin:127.0.0.1:5760"]
+        .iter()
+        .filter_map(|s| s.parse().ok())
+        .collect()
+}
+
+/// UTC `YYYYmmdd-HHMMSS` for file names.
+pub fn utc_stamp(t: SystemTime) -> String {
+    let secs = t
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0) as i64;
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + if m <= 2 { 1 } else { 0 };
+    format!(
+        "{y:04}{m:02}{d:02}-{:02}{:02}{:02}",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
+}
+
+/// Starts everything and runs until the process is stopped.
+pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
+    let params = param_file::load(&cfg.params_path)?;
+    tracing::info!("parameters from {}", cfg.params_path.display());
+    let vehicle = Vehicle::new(params);
+    let tlog = match &cfg.log_dir {
+        Some(dir) => {
+            std::fs::create_dir_all(dir).map_err(|e| DaemonError::LogDir {
+                dir: dir.clone(),
+                source: e,
+            })?;
+            let path = dir.join(format!("rovpilot-{}.tlog", utc_stamp(SystemTime::now())));
+            tracing::info!("recording to {}", path.display());
+            Some(TlogWriter::create(&path)?)
+        }
+        None => None,
+    };
+    let (tx, rx) = mpsc::channel(HUB_QUEUE);
+    let hub = Hub::new(
+        vehicle,
+        HubConfig {
+            params_path: cfg.params_path.clone(),
+            tlog,
+            status_path: cfg.status_path.clone(),
+            stats_interval: cfg.stats_interval,
+        },
+        tx.clone(),
+    );
+    for spec in &cfg.gcs {
+        endpoint::spawn(spec.clone(), Role::Gcs, tx.clone())
+            .await
+            .map_err(|e| DaemonError::Endpoint {
+                spec: spec.to_string(),
+                source: e,
+            })?;
+        tracing::info!("ground stations on {spec}");
+    }
+    match &cfg.board {
+        BoardSpec::Sitl(bc) => {
+            let board = SitlBoard::new(bc.clone())?;
+            tokio::spawn(crate::sitl::run_in_process(board, tx.clone()));
+            tracing::info!("built-in SITL board running");
+        }
+        BoardSpec::Endpoint(spec) => {
+            endpoint::spawn(spec.clone(), Role::Board, tx.clone())
+                .await
+                .map_err(|e| DaemonError::Endpoint {
+                    spec: spec.to_string(),
+                    source: e,
+                })?;
+            tracing::info!("board on {spec}");
+        }
+        BoardSpec::None => tracing::warn!("no board: routing only, no attitude"),
+    }
+    drop(tx);
+    hub.run(rx).await;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn utc_stamp_known_dates() {
+        let t = UNIX_EPOCH + Duration::from_secs(1_700_000_000);
+        assert_eq!(utc_stamp(t), "20231114-221320");
+        assert_eq!(utc_stamp(UNIX_EPOCH), "19700101-000000");
+    }
+}

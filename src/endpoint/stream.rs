@@ -1,0 +1,66 @@
+//! One link over a byte stream (a TCP connection or a serial port): read,
+//! split into frames, hand to the hub; write what the hub queues.
+
+use std::sync::Arc;
+
+use tokio::io::{AsyncRead, AsyncReadExt, AsyncWrite, AsyncWriteExt};
+use tokio::sync::mpsc;
+
+use crate::link::{new_link_id, HubEvent, HubTx, LinkCounters, Role, LINK_QUEUE};
+use crate::mav::Splitter;
+
+/// Runs a link until the stream ends or fails; the hub is told it went down.
+pub async fn run_stream<S>(stream: S, name: String, role: Role, hub: &HubTx) -> std::io::Result<()>
+where
+    S: AsyncRead + AsyncWrite + Send,
+{
+    let id = new_link_id();
+    let counters = Arc::new(LinkCounters::default());
+    let (tx, mut rx) = mpsc::channel(LINK_QUEUE);
+    if hub
+        .send(HubEvent::LinkUp {
+            id,
+            name,
+            role,
+            tx,
+            counters: counters.clone(),
+        })
+        .await
+        .is_err()
+    {
+        return Ok(());
+    }
+    let (mut r, mut w) = tokio::io::split(stream);
+    let mut splitter = Splitter::new();
+    let mut buf = vec![0u8; 8192];
+    let mut frames = Vec::new();
+    let result = loop {
+        tokio::select! {
+            n = r.read(&mut buf) => match n {
+                Ok(0) => break Ok(()),
+                Ok(n) => {
+                    let before = splitter.stats;
+                    splitter.push(&buf[..n], |f| frames.push(f));
+                    counters.add_split(before, splitter.stats, n);
+                    for frame in frames.drain(..) {
+                        if hub.send(HubEvent::Frame { id, frame }).await.is_err() {
+                            return Ok(());
+                        }
+                    }
+                }
+                Err(e) => break Err(e),
+            },
+            f = rx.recv() => match f {
+                Some(f) => {
+                    if let Err(e) = w.write_all(f.bytes()).await {
+                        break Err(e);
+                    }
+                    counters.sent(f.bytes().len());
+                }
+                None => break Ok(()),
+            },
+        }
+    };
+    let _ = hub.send(HubEvent::LinkDown { id }).await;
+    result
+}

@@ -1,0 +1,311 @@
+//! The hub: the one task every frame passes through.
+//!
+//! In: [`HubEvent`]s from endpoints (links up and down, frames) and from the
+//! parameter writer. It records every frame to the `.tlog`, lets the
+//! [`Router`] pick destinations, queues frames on those links (dropping and
+//! counting when a queue is full, so a slow peer never stalls the others),
+//! hands the vehicle what is addressed to it, and routes what the vehicle sends
+//! back. Parameter writes go to a thread of their own so an fsync never delays
+//! a control cycle.
+
+use std::path::PathBuf;
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use tokio::sync::mpsc;
+
+use crate::link::{HubEvent, LinkCounters, LinkId, Role, COUNTER_NAMES};
+use crate::mav::Frame;
+use crate::params::file as param_file;
+use crate::router::{Router, VEHICLE_LINK};
+use crate::tlog::TlogWriter;
+use crate::vehicle::{PersistRequest, Vehicle, AUTOPILOT_COMP_ID};
+
+/// Capacity of the hub's event queue.
+pub const HUB_QUEUE: usize = 4096;
+
+/// One link as the hub knows it.
+struct LinkEntry {
+    id: LinkId,
+    /// Human-readable name (endpoint URL and peer).
+    name: String,
+    role: Role,
+    /// Outbound queue.
+    tx: mpsc::Sender<Frame>,
+    counters: Arc<LinkCounters>,
+}
+
+/// Hub settings.
+pub struct HubConfig {
+    /// Where parameters are persisted.
+    pub params_path: PathBuf,
+    /// `.tlog` to record every frame to, if any.
+    pub tlog: Option<TlogWriter>,
+    /// JSON file rewritten every second with per-link counters, if any.
+    pub status_path: Option<PathBuf>,
+    /// How often counters are logged.
+    pub stats_interval: Duration,
+}
+
+pub struct Hub {
+    router: Router,
+    vehicle: Vehicle,
+    links: Vec<LinkEntry>,
+    /// Ids of every link plus the vehicle, for the router.
+    link_ids: Vec<LinkId>,
+    config: HubConfig,
+    /// Queue to the parameter writer thread.
+    persist_tx: std::sync::mpsc::Sender<PersistRequest>,
+    /// Daemon start, the zero of the vehicle's clock.
+    start: Instant,
+    /// Scratch list of destinations.
+    dests: Vec<LinkId>,
+    /// Frames routed since start.
+    pub routed: u64,
+}
+
+impl Hub {
+    /// Builds the hub and starts the parameter writer, which reports back on `events`.
+    pub fn new(vehicle: Vehicle, config: HubConfig, events: mpsc::Sender<HubEvent>) -> Hub {
+        let (persist_tx, persist_rx) = std::sync::mpsc::channel::<PersistRequest>();
+        let path = config.params_path.clone();
+        std::thread::Builder::new()
+            .name("param-writer".into())
+            .spawn(move || param_writer(path, persist_rx, events))
+            .expect("spawning the parameter writer thread");
+        let mut router = Router::new();
+        router.add_local((vehicle.sys_id(), AUTOPILOT_COMP_ID), VEHICLE_LINK);
+        Hub {
+            router,
+            vehicle,
+            links: Vec::new(),
+            link_ids: vec![VEHICLE_LINK],
+            config,
+            persist_tx,
+            start: Instant::now(),
+            dests: Vec::new(),
+            routed: 0,
+        }
+    }
+
+    fn now_us(&self) -> u64 {
+        self.start.elapsed().as_micros() as u64
+    }
+
+    /// Runs until every event sender is gone (or forever, in the daemon).
+    pub async fn run(mut self, mut rx: mpsc::Receiver<HubEvent>) {
+        let mut tick = tokio::time::interval(Duration::from_millis(10));
+        tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+        let mut stats = tokio::time::interval(self.config.stats_interval);
+        let mut status = tokio::time::interval(Duration::from_secs(1));
+        let mut batch = Vec::with_capacity(256);
+        loop {
+            tokio::select! {
+                n = rx.recv_many(&mut batch, 256) => {
+                    if n == 0 {
+                        break;
+                    }
+                    for ev in batch.drain(..) {
+                        self.on_event(ev);
+                    }
+                    self.flush_vehicle();
+                }
+                _ = tick.tick() => {
+                    let now = self.now_us();
+                    self.vehicle.tick(now);
+                    self.flush_vehicle();
+                }
+                _ = stats.tick() => self.log_stats(),
+                _ = status.tick() => {
+                    self.write_status();
+                    if let Some(t) = self.config.tlog.as_mut() {
+                        if let Err(e) = t.flush() {
+                            tracing::error!("{e}");
+                        }
+                    }
+                }
+            }
+        }
+        self.log_stats();
+    }
+
+    fn on_event(&mut self, ev: HubEvent) {
+        match ev {
+            HubEvent::LinkUp {
+                id,
+                name,
+                role,
+                tx,
+                counters,
+            } => {
+                tracing::debug!("link {id} up: {name}");
+                self.links.push(LinkEntry {
+                    id,
+                    name,
+                    role,
+                    tx,
+                    counters,
+                });
+                self.link_ids.push(id);
+            }
+            HubEvent::LinkDown { id } => {
+                self.links.retain(|l| l.id != id);
+                self.link_ids.retain(|l| *l != id);
+                self.router.forget_link(id);
+            }
+            HubEvent::Frame { id, frame } => self.on_frame(id, frame),
+            HubEvent::Persisted { seq, result } => {
+                if let Err(e) = &result {
+                    tracing::error!("parameter write failed: {e}");
+                }
+                self.vehicle.persisted(seq, result);
+            }
+        }
+    }
+
+    fn record(&mut self, frame: &Frame) {
+        if let Some(t) = self.config.tlog.as_mut() {
+            let us = SystemTime::now()
+                .duration_since(UNIX_EPOCH)
+                .map(|d| d.as_micros() as u64)
+                .unwrap_or(0);
+            if let Err(e) = t.write(us, frame) {
+                tracing::error!("{e}; recording stopped");
+                self.config.tlog = None;
+            }
+        }
+    }
+
+    fn on_frame(&mut self, from: LinkId, frame: Frame) {
+        self.record(&frame);
+        self.router.learn(from, &frame);
+        let from_board = self
+            .links
+            .iter()
+            .any(|l| l.id == from && l.role == Role::Board);
+        let to_vehicle = self.route(from, &frame);
+        if to_vehicle || from_board {
+            let now = self.now_us();
+            self.vehicle.handle_frame(&frame, from_board, now);
+        }
+    }
+
+    /// Queues `frame` on every destination link; returns whether the vehicle
+    /// is one of them.
+    fn route(&mut self, from: LinkId, frame: &Frame) -> bool {
+        let mut dests = std::mem::take(&mut self.dests);
+        dests.clear();
+        self.router
+            .for_each_destination(from, frame, &self.link_ids, |l| dests.push(l));
+        let mut to_vehicle = false;
+        for &d in &dests {
+            if d == VEHICLE_LINK {
+                to_vehicle = true;
+                continue;
+            }
+            if let Some(l) = self.links.iter().find(|l| l.id == d) {
+                if l.tx.try_send(frame.clone()).is_err() {
+                    l.counters.drops.fetch_add(1, Ordering::Relaxed);
+                }
+            }
+        }
+        self.routed += 1;
+        self.dests = dests;
+        to_vehicle
+    }
+
+    /// Sends what the vehicle produced, and hands its writes to the writer.
+    fn flush_vehicle(&mut self) {
+        let frames: Vec<Frame> = self.vehicle.take_frames().collect();
+        for f in frames {
+            self.record(&f);
+            self.route(VEHICLE_LINK, &f);
+        }
+        for p in self.vehicle.take_persist() {
+            if self.persist_tx.send(p).is_err() {
+                tracing::error!("parameter writer has stopped");
+            }
+        }
+    }
+
+    fn log_stats(&self) {
+        for l in &self.links {
+            let s = l.counters.snapshot();
+            let fields: Vec<String> = COUNTER_NAMES
+                .iter()
+                .zip(s.iter())
+                .map(|(n, v)| format!("{n}={v}"))
+                .collect();
+            tracing::info!("link {} {}: {}", l.id, l.name, fields.join(" "));
+        }
+    }
+
+    /// The per-link counters as JSON.
+    fn status_json(&self) -> String {
+        let mut s = String::from("{\"links\":[");
+        for (i, l) in self.links.iter().enumerate() {
+            if i > 0 {
+                s.push(',');
+            }
+            s.push_str(&format!(
+                "{{\"id\":{},\"name\":{:?},\"role\":\"{}\"",
+                l.id,
+                l.name,
+                if l.role == Role::Board {
+                    "board"
+                } else {
+                    "gcs"
+                }
+            ));
+            for (n, v) in COUNTER_NAMES.iter().zip(l.counters.snapshot()) {
+                s.push_str(&format!(",\"{n}\":{v}"));
+            }
+            s.push('}');
+        }
+        s.push_str(&format!(
+            "],\"routed\":{},\"unroutable\":{},\"spoofed\":{},\"mode\":\"{}\",\"armed\":{}}}\n",
+            self.routed,
+            self.router.unroutable,
+            self.router.spoofed,
+            self.vehicle.mode().name(),
+            self.vehicle.armed()
+        ));
+        s
+    }
+
+    fn write_status(&self) {
+        let Some(path) = &self.config.status_path else {
+            return;
+        };
+        let tmp = path.with_extension("json.tmp");
+        let r = std::fs::write(&tmp, self.status_json()).and_then(|_| std::fs::rename(&tmp, path));
+        if let Err(e) = r {
+            tracing::warn!("{}: {e}", path.display());
+        }
+    }
+}
+
+/// The parameter writer thread: writes the newest snapshot of each burst
+/// (coalescing a storm of sets into few writes) and reports completion.
+fn param_writer(
+    path: PathBuf,
+    rx: std::sync::mpsc::Receiver<PersistRequest>,
+    events: mpsc::Sender<HubEvent>,
+) {
+    while let Ok(mut req) = rx.recv() {
+        while let Ok(newer) = rx.try_recv() {
+            req = newer;
+        }
+        let result = param_file::save(&req.store, &path).map_err(|e| e.to_string());
+        if events
+            .blocking_send(HubEvent::Persisted {
+                seq: req.seq,
+                result,
+            })
+            .is_err()
+        {
+            return;
+        }
+    }
+}

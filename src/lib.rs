@@ -1,0 +1,37 @@
+//! rovpilot: a topside MAVLink autopilot for small tethered underwater vehicles.
+//!
+//! # Layout
+//!
+//! Pure, synchronous code (no I/O; tested and benchmarked without sockets):
+//! - [`mav`]: MAVLink frames as wire bytes: the splitter that finds them in a
+//!   stream, target lookup for routing, the encoder for our own messages.
+//! - [`router`]: MAVLink's routing rules: which links a frame goes to.
+//! - [`params`]: the typed parameter table, the live store and its `.parm` file.
+//! - [`estimator`]: attitude from the board's IMU (the paper's complementary filter).
+//! - [`mixer`]: surge/yaw/heave demands to thruster pulses.
+//! - [`vehicle`]: the ArduSub-compatible autopilot component: modes, arming,
+//!   commands, parameters, telemetry, as a state machine fed frames and time.
+//! - [`sitl::plant`], [`sitl::board`]: the paper's yaw model, discretised
+//!   exactly, inside a simulated board with an MPU-9250 model.
+//! - [`tlog`]: `.tlog` recording and reading.
+//!
+//! Asynchronous I/O (tokio):
+//! - [`link`]: the messages between endpoints and the hub, and link counters.
+//! - [`endpoint`]: serial, UDP and TCP transports from URLs; reconnection.
+//! - [`hub`]: the task every frame passes through: record, route, vehicle.
+//! - [`sitl`]: runs a simulated board in-process, on a pseudo-terminal or
+//!   behind any endpoint.
+//! - [`daemon`]: `rovpilot run`, everything started in order.
+
+pub mod daemon;
+pub mod endpoint;
+pub mod estimator;
+pub mod hub;
+pub mod link;
+pub mod mav;
+pub mod mixer;
+pub mod params;
+pub mod router;
+pub mod sitl;
+pub mod tlog;
+pub mod vehicle;

@@ -1,0 +1,119 @@
+//! What endpoints and the hub say to each other: a link comes up with its
+//! outbound queue and counters, frames arrive on it, it goes down.
+//!
+//! One link is one peer: a serial port, a TCP client, one UDP address. Counters
+//! are shared atomics, written by the link's tasks and read by the hub for the
+//! status report.
+
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
+use std::sync::Arc;
+
+use tokio::sync::mpsc;
+
+use crate::mav::{Frame, SplitStats};
+pub use crate::router::LinkId;
+
+/// Frames a link may have queued for sending before new ones are dropped.
+pub const LINK_QUEUE: usize = 1024;
+
+/// Next link id to hand out (0 is the vehicle).
+static NEXT_LINK: AtomicU32 = AtomicU32::new(1);
+
+/// A fresh link id.
+pub fn new_link_id() -> LinkId {
+    NEXT_LINK.fetch_add(1, Ordering::Relaxed)
+}
+
+/// Traffic counters of one link.
+#[derive(Debug, Default)]
+pub struct LinkCounters {
+    pub frames_in: AtomicU64,
+    pub bytes_in: AtomicU64,
+    pub frames_out: AtomicU64,
+    pub bytes_out: AtomicU64,
+    /// Frames of known messages with a bad CRC.
+    pub crc_errors: AtomicU64,
+    /// Bytes that were not part of any frame.
+    pub garbage_bytes: AtomicU64,
+    /// Frames dropped because the link's queue was full or it was down.
+    pub drops: AtomicU64,
+}
+
+impl LinkCounters {
+    /// Adds what a splitter saw since `before`.
+    pub fn add_split(&self, before: SplitStats, after: SplitStats, bytes: usize) {
+        self.bytes_in.fetch_add(bytes as u64, Ordering::Relaxed);
+        self.frames_in
+            .fetch_add(after.frames - before.frames, Ordering::Relaxed);
+        self.crc_errors
+            .fetch_add(after.crc_errors - before.crc_errors, Ordering::Relaxed);
+        self.garbage_bytes.fetch_add(
+            after.garbage_bytes - before.garbage_bytes,
+            Ordering::Relaxed,
+        );
+    }
+
+    pub fn sent(&self, bytes: usize) {
+        self.frames_out.fetch_add(1, Ordering::Relaxed);
+        self.bytes_out.fetch_add(bytes as u64, Ordering::Relaxed);
+    }
+
+    pub fn snapshot(&self) -> [u64; 7] {
+        [
+            &self.frames_in,
+            &self.bytes_in,
+            &self.frames_out,
+            &self.bytes_out,
+            &self.crc_errors,
+            &self.garbage_bytes,
+            &self.drops,
+        ]
+        .map(|c| c.load(Ordering::Relaxed))
+    }
+}
+
+/// Names of the fields of [`LinkCounters::snapshot`], in order.
+pub const COUNTER_NAMES: [&str; 7] = [
+    "frames_in",
+    "bytes_in",
+    "frames_out",
+    "bytes_out",
+    "crc_errors",
+    "garbage_bytes",
+    "drops",
+];
+
+/// Whether a link talks to ground stations or to the vehicle's board.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    Gcs,
+    Board,
+}
+
+/// Events into the hub.
+// Frames travel inline: they are the hot path, and boxing would cost an
+// allocation per frame; the other variants are rare.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug)]
+pub enum HubEvent {
+    /// A link is ready; frames for it go into `tx`.
+    LinkUp {
+        id: LinkId,
+        name: String,
+        role: Role,
+        tx: mpsc::Sender<Frame>,
+        counters: Arc<LinkCounters>,
+    },
+    /// A link is gone; its routes are forgotten.
+    LinkDown { id: LinkId },
+    /// A frame arrived on a link.
+    Frame { id: LinkId, frame: Frame },
+    /// The parameter write `seq` (and all before it) finished.
+    Persisted {
+        seq: u64,
+        result: Result<(), String>,
+    },
+}
+
+/// Sender half of the hub's event queue.
+pub type HubTx = mpsc::Sender<HubEvent>;

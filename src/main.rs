@@ -1,0 +1,230 @@
+//! The `rovpilot` binary: parses the command line, sets up logging, and calls
+//! into the library. Errors end here, as one line naming what went wrong.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{bail, Context};
+use clap::{Args, Parser, Subcommand};
+
+use rovpilot::daemon::{self, BoardSpec, RunConfig};
+use rovpilot::endpoint::EndpointSpec;
+use rovpilot::params::file as param_file;
+use rovpilot::sitl::board::{BoardConfig, SitlBoard};
+
+/// Default home of the parameter file, relative to the working directory.
+const DEFAULT_PARAMS: &str = "params/rovpilot.parm";
+
+#[derive(Parser)]
+#[command(
+    name = "rovpilot",
+    version,
+    about = "Topside MAVLink autopilot for small tethered ROVs (ArduSub-compatible)"
+)]
+struct Cli {
+    /// Log filter (tracing's RUST_LOG syntax), e.g. `info` or `rovpilot=debug`.
+    #[arg(long, global = true, default_value = "info")]
+    log_level: String,
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run the daemon: route MAVLink between the board and ground stations and
+    /// present the vehicle as an ArduSub submarine.
+    Run(RunArgs),
+    /// Run the simulated board as its own process, on a pseudo-terminal or an endpoint.
+    Sitl(SitlArgs),
+    /// Read or write the parameter file offline.
+    Params {
+        #[command(subcommand)]
+        cmd: ParamsCmd,
+    },
+}
+
+#[derive(Args)]
+struct RunArgs {
+    /// Ground-station endpoint (repeatable). Default: udpout:127.0.0.1:14550 and tcpin:127.0.0.1:5760.
+    #[arg(long = "gcs", value_name = "URL")]
+    gcs: Vec<EndpointSpec>,
+    /// Board endpoint (serial:/dev/ttyUSB0:115200, udpin:..., ...), or `sitl` for the built-in one.
+    #[arg(long, value_name = "URL", conflicts_with = "sitl")]
+    board: Option<String>,
+    /// Use the built-in simulated board (same as --board sitl).
+    #[arg(long)]
+    sitl: bool,
+    /// Parameter file.
+    #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
+    params: PathBuf,
+    /// Record every frame to DIR/rovpilot-YYYYmmdd-HHMMSS.tlog.
+    #[arg(long, value_name = "DIR")]
+    log: Option<PathBuf>,
+    /// Rewrite FILE every second with per-link counters (JSON).
+    #[arg(long, value_name = "FILE")]
+    status: Option<PathBuf>,
+    /// Seconds between link-counter log lines.
+    #[arg(long, value_name = "S", default_value_t = 60)]
+    stats_interval: u64,
+    #[command(flatten)]
+    sim: SimArgs,
+}
+
+#[derive(Args, Clone)]
+struct SimArgs {
+    /// Seed of the simulated sensors' noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Simulated IMU sample rate, Hz.
+    #[arg(long, value_name = "HZ", default_value_t = 50.0)]
+    imu_rate: f64,
+    /// Heading at start, degrees.
+    #[arg(long, value_name = "DEG", default_value_t = 0.0)]
+    initial_heading: f64,
+}
+
+impl SimArgs {
+    fn board_config(&self) -> anyhow::Result<BoardConfig> {
+        if !(self.imu_rate.is_finite() && (1.0..=1000.0).contains(&self.imu_rate)) {
+            bail!(
+                "--imu-rate must be between 1 and 1000 Hz, got {}",
+                self.imu_rate
+            );
+        }
+        if !self.initial_heading.is_finite() {
+            bail!("--initial-heading must be a finite number of degrees");
+        }
+        Ok(BoardConfig {
+            seed: self.seed,
+            imu_rate_hz: self.imu_rate,
+            initial_yaw_rad: self.initial_heading.to_radians(),
+            ..BoardConfig::default()
+        })
+    }
+}
+
+#[derive(Args)]
+struct SitlArgs {
+    /// `pty` (prints the device), `pty:PATH` (also symlinks PATH to it), or an endpoint URL.
+    #[arg(long, value_name = "LINK", default_value = "pty")]
+    link: String,
+    #[command(flatten)]
+    sim: SimArgs,
+}
+
+#[derive(Subcommand)]
+enum ParamsCmd {
+    /// Write the current parameters (defaults where the file has none) to FILE.
+    Export {
+        file: PathBuf,
+        #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
+        params: PathBuf,
+    },
+    /// Check FILE and merge its values into the parameter file.
+    Import {
+        file: PathBuf,
+        #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
+        params: PathBuf,
+    },
+}
+
+fn main() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_new(&cli.log_level)
+                .with_context(|| format!("--log-level {}", cli.log_level))?,
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    match cli.cmd {
+        Cmd::Run(a) => run(a),
+        Cmd::Sitl(a) => sitl(a),
+        Cmd::Params { cmd } => params(cmd),
+    }
+}
+
+fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("starting the async runtime")
+}
+
+fn run(a: RunArgs) -> anyhow::Result<()> {
+    let board = match (a.sitl, a.board.as_deref()) {
+        (true, _) | (false, Some("sitl")) => BoardSpec::Sitl(a.sim.board_config()?),
+        (false, Some(url)) => {
+            BoardSpec::Endpoint(url.parse().with_context(|| "--board".to_string())?)
+        }
+        (false, None) => BoardSpec::None,
+    };
+    let cfg = RunConfig {
+        gcs: if a.gcs.is_empty() {
+            daemon::default_gcs()
+        } else {
+            a.gcs
+        },
+        board,
+        params_path: a.params,
+        log_dir: a.log,
+        status_path: a.status,
+        stats_interval: Duration::from_secs(a.stats_interval.max(1)),
+    };
+    runtime()?.block_on(async {
+        tokio::select! {
+            r = daemon::run(cfg) => r.map_err(anyhow::Error::from),
+            _ = tokio::signal::ctrl_c() => Ok(()),
+        }
+    })
+}
+
+fn sitl(a: SitlArgs) -> anyhow::Result<()> {
+    let board = SitlBoard::new(a.sim.board_config()?)?;
+    runtime()?.block_on(async {
+        if a.link == "pty" || a.link.starts_with("pty:") {
+            let path = a.link.strip_prefix("pty:").map(PathBuf::from);
+            tokio::select! {
+                r = rovpilot::sitl::run_pty(board, path) => r.map_err(anyhow::Error::from),
+                _ = tokio::signal::ctrl_c() => Ok(()),
+            }
+        } else {
+            let spec: EndpointSpec = a.link.parse().context("--link")?;
+            tokio::select! {
+                r = rovpilot::sitl::run_over_endpoint(board, spec) => r.map_err(anyhow::Error::from),
+                _ = tokio::signal::ctrl_c() => Ok(()),
+            }
+        }
+    })
+}
+
+fn params(cmd: ParamsCmd) -> anyhow::Result<()> {
+    match cmd {
+        ParamsCmd::Export { file, params } => {
+            let store = param_file::load(&params)?;
+            param_file::save(&store, &file)?;
+            println!("wrote {} parameters to {}", store.len(), file.display());
+        }
+        ParamsCmd::Import { file, params } => {
+            let mut store = param_file::load(&params)?;
+            let text =
+                std::fs::read_to_string(&file).with_context(|| file.display().to_string())?;
+            let mut incoming = store.clone();
+            let n = param_file::parse_into(&mut incoming, &text, &file)?;
+            let changed = store
+                .iter()
+                .zip(incoming.iter())
+                .filter(|(a, b)| a.1.to_bits() != b.1.to_bits())
+                .count();
+            store = incoming;
+            param_file::save(&store, &params)?;
+            println!(
+                "imported {n} values from {} ({changed} changed) into {}",
+                file.display(),
+                params.display()
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,114 @@
+//! The parameter table: every parameter the vehicle has, declared once with its
+//! type, default, range, units and a one-line description (ArduPilot style).
+//! Names follow ArduSub where ArduSub has the same parameter. Retired names are
+//! never reused for another meaning.
+
+use super::ParamError;
+use mavlink::dialects::ardupilotmega::MavParamType;
+
+/// How a parameter's value is typed on the wire (PARAM_VALUE.param_type).
+/// Integers travel as a float holding the integer value, as ArduPilot sends them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ParamKind {
+    Int8,
+    Int16,
+    Int32,
+    Float,
+}
+
+impl ParamKind {
+    pub fn mav_type(self) -> MavParamType {
+        match self {
+            ParamKind::Int8 => MavParamType::MAV_PARAM_TYPE_INT8,
+            ParamKind::Int16 => MavParamType::MAV_PARAM_TYPE_INT16,
+            ParamKind::Int32 => MavParamType::MAV_PARAM_TYPE_INT32,
+            ParamKind::Float => MavParamType::MAV_PARAM_TYPE_REAL32,
+        }
+    }
+}
+
+/// One parameter's declaration.
+#[derive(Debug)]
+pub struct ParamDef {
+    /// Name as it appears on the wire and in `.parm` files (at most 16 chars).
+    pub name: &'static str,
+    /// Wire type.
+    pub kind: ParamKind,
+    /// Value when no file sets it.
+    pub default: f32,
+    /// Smallest accepted value.
+    pub min: f32,
+    /// Largest accepted value.
+    pub max: f32,
+    /// Units of the value ("" when it has none).
+    pub units: &'static str,
+    /// One line saying what it does.
+    pub description: &'static str,
+}
+
+impl ParamDef {
+    /// The value as it would be stored, or why it is refused.
+    pub fn check(&self, value: f32) -> Result<f32, ParamError> {
+        if !value.is_finite() {
+            return Err(ParamError::NotFinite {
+                name: self.name,
+                value,
+            });
+        }
+        if self.kind != ParamKind::Float && value.fract() != 0.0 {
+            return Err(ParamError::NotInteger {
+                name: self.name,
+                value,
+            });
+        }
+        if value < self.min || value > self.max {
+            return Err(ParamError::OutOfRange {
+                name: self.name,
+                value,
+                min: self.min,
+                max: self.max,
+            });
+        }
+        Ok(value)
+    }
+}
+
+macro_rules! params {
+    ($( $name:literal, $kind:ident, $default:expr, $min:expr, $max:expr, $units:literal, $desc:literal; )*) => {
+        /// Every parameter, in the order PARAM_VALUE indexes them.
+        pub static PARAMS: &[ParamDef] = &[
+            $( ParamDef {
+                name: $name,
+                kind: ParamKind::$kind,
+                default: $default,
+                min: $min,
+                max: $max,
+                units: $units,
+                description: $desc,
+            }, )*
+        ];
+    };
+}
+
+params! {
+    "SYSID_THISMAV", Int16, 1.0, 1.0, 255.0, "",
+        "MAVLink system id of this vehicle (applies at the next start)";
+    "MOT_PWM_MIN", Int16, 1100.0, 1000.0, 1500.0, "PWM",
+        "Lowest pulse sent to any thruster (full reverse)";
+    "MOT_PWM_MAX", Int16, 1900.0, 1500.0, 2000.0, "PWM",
+        "Highest pulse sent to any thruster (full forward)";
+    "MOT_1_DIRECTION", Int8, 1.0, -1.0, 1.0, "",
+        "Port rear thruster direction: 1 normal, -1 reversed (0 is treated as 1)";
+    "MOT_2_DIRECTION", Int8, 1.0, -1.0, 1.0, "",
+        "Starboard rear thruster direction: 1 normal, -1 reversed (0 is treated as 1)";
+    "MOT_3_DIRECTION", Int8, 1.0, -1.0, 1.0, "",
+        "Vertical thruster direction: 1 normal, -1 reversed (0 is treated as 1)";
+    "JS_GAIN_DEFAULT", Float, 0.5, 0.1, 1.0, "",
+        "Pilot gain: fraction of full thrust that full stick deflection commands";
+    "ARMING_CHECK", Int8, 1.0, 0.0, 1.0, "",
+        "1: refuse to arm without a fresh attitude from the board; 0: arm regardless";
+    "FS_PILOT_TIMEOUT", Float, 3.0, 0.1, 3.0, "s",
+        "Pilot input (MANUAL_CONTROL) older than this is replaced by neutral controls";
+    "BRD_TIMEOUT_MS", Int16, 500.0, 100.0, 5000.0, "ms",
+        "Board silence after which its sensors are reported unhealthy";
+}

@@ -1,0 +1,171 @@
+//! MAVLink routing (pure logic, no I/O): which links a frame goes to.
+//!
+//! In: frames tagged with the link they came from. Out: the links to forward
+//! them to. The router learns which (system, component) lives behind which
+//! link from the frames' source fields, then follows MAVLink's rules: a frame
+//! with a target goes only towards that target (to the links where its system
+//! was seen when the component is 0 or not yet known); a broadcast goes to every
+//! link; nothing goes back to the link it came from; a targeted frame whose
+//! system was never seen goes nowhere (and is counted).
+
+use std::collections::HashMap;
+
+use crate::mav::Frame;
+
+/// Identifies one link: a serial port, a UDP peer, a TCP client, or the vehicle.
+pub type LinkId = u32;
+
+/// The vehicle's own component, handled in-process.
+pub const VEHICLE_LINK: LinkId = 0;
+
+/// The routing table.
+#[derive(Debug, Default)]
+pub struct Router {
+    /// Link on which each (system, component) was last heard.
+    routes: HashMap<(u8, u8), LinkId>,
+    /// Identities that belong to this process and must never be learned from outside.
+    local: Vec<(u8, u8)>,
+    /// Frames from outside claiming a local identity.
+    pub spoofed: u64,
+    /// Targeted frames with no known route.
+    pub unroutable: u64,
+}
+
+impl Router {
+    pub fn new() -> Router {
+        Router::default()
+    }
+
+    /// Declares an identity living in this process on `link`.
+    pub fn add_local(&mut self, id: (u8, u8), link: LinkId) {
+        self.local.push(id);
+        self.routes.insert(id, link);
+    }
+
+    /// Learns the source of a frame that arrived on `link`.
+    pub fn learn(&mut self, link: LinkId, frame: &Frame) {
+        let id = (frame.sys_id(), frame.comp_id());
+        if self.local.contains(&id) {
+            if self.routes.get(&id) != Some(&link) {
+                self.spoofed += 1;
+            }
+            return;
+        }
+        self.routes.insert(id, link);
+    }
+
+    /// Forgets every route through a link that went away.
+    pub fn forget_link(&mut self, link: LinkId) {
+        let local = &self.local;
+        self.routes.retain(|id, l| *l != link || local.contains(id));
+    }
+
+    /// The link a (system, component) was heard on.
+    pub fn route(&self, id: (u8, u8)) -> Option<LinkId> {
+        self.routes.get(&id).copied()
+    }
+
+    /// Calls `send` once for every link `frame` must go to. `links` lists every
+    /// link that exists (the vehicle included).
+    pub fn for_each_destination(
+        &mut self,
+        from: LinkId,
+        frame: &Frame,
+        links: &[LinkId],
+        mut send: impl FnMut(LinkId),
+    ) {
+        let (ts, tc) = frame.target();
+        if ts == 0 {
+            for &l in links {
+                if l != from {
+                    send(l);
+                }
+            }
+            return;
+        }
+        if tc != 0 {
+            if let Some(&l) = self.routes.get(&(ts, tc)) {
+                if l != from {
+                    send(l);
+                }
+                return;
+            }
+        }
+        // Component 0 or not yet heard: every link where the system lives.
+        let mut any = false;
+        for &l in links {
+            if l != from && self.routes.iter().any(|(&(s, _), &rl)| s == ts && rl == l) {
+                send(l);
+                any = true;
+            }
+        }
+        if !any {
+            self.unroutable += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mav::Encoder;
+    use mavlink::dialects::ardupilotmega::*;
+
+    fn hb(sys: u8, comp: u8) -> Frame {
+        Encoder::new(sys, comp).encode(&MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()))
+    }
+
+    fn cmd(sys: u8, comp: u8, ts: u8, tc: u8) -> Frame {
+        Encoder::new(sys, comp).encode(&MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            target_system: ts,
+            target_component: tc,
+            ..Default::default()
+        }))
+    }
+
+    fn dests(r: &mut Router, from: LinkId, f: &Frame, links: &[LinkId]) -> Vec<LinkId> {
+        let mut v = Vec::new();
+        r.for_each_destination(from, f, links, |l| v.push(l));
+        v
+    }
+
+    #[test]
+    fn broadcast_goes_everywhere_but_back() {
+        let mut r = Router::new();
+        assert_eq!(
+            dests(&mut r, 2, &hb(255, 190), &[0, 1, 2, 3]),
+            vec![0, 1, 3]
+        );
+    }
+
+    #[test]
+    fn targeted_goes_only_to_target() {
+        let mut r = Router::new();
+        r.add_local((1, 1), VEHICLE_LINK);
+        r.learn(2, &hb(255, 190));
+        r.learn(3, &hb(254, 190));
+        let links = [0, 1, 2, 3];
+        assert_eq!(dests(&mut r, 2, &cmd(255, 190, 1, 1), &links), vec![0]);
+        assert_eq!(dests(&mut r, 0, &cmd(1, 1, 254, 190), &links), vec![3]);
+        // Component 0: every link where system 254 lives.
+        assert_eq!(dests(&mut r, 0, &cmd(1, 1, 254, 0), &links), vec![3]);
+        // Unknown system: nowhere, counted.
+        assert!(dests(&mut r, 0, &cmd(1, 1, 77, 1), &links).is_empty());
+        assert_eq!(r.unroutable, 1);
+        // Never back to the sender, even when it targets itself.
+        assert!(dests(&mut r, 3, &cmd(254, 190, 254, 190), &links).is_empty());
+    }
+
+    #[test]
+    fn local_identity_is_not_stolen_and_links_are_forgotten() {
+        let mut r = Router::new();
+        r.add_local((1, 1), VEHICLE_LINK);
+        r.learn(5, &hb(1, 1));
+        assert_eq!(r.route((1, 1)), Some(VEHICLE_LINK));
+        assert_eq!(r.spoofed, 1);
+        r.learn(5, &hb(1, 158));
+        r.forget_link(5);
+        assert_eq!(r.route((1, 158)), None);
+        assert_eq!(r.route((1, 1)), Some(VEHICLE_LINK));
+    }
+}

@@ -1,0 +1,262 @@
+//! The simulated board (pure, synchronous): what the vehicle's Arduino does,
+//! in software, around a plant model.
+//!
+//! In: RC_CHANNELS_OVERRIDE frames (thruster pulses, channel 1 port rear,
+//! 2 starboard rear, 3 vertical). Out, every sample period: SCALED_IMU from a
+//! model of the MPU-9250 (gyro with white noise, accelerometer, magnetometer
+//! rotated by the true heading), and a HEARTBEAT once a second. Thrusters fall
+//! back to neutral when commands stop for [`BoardConfig::override_timeout_s`].
+
+use mavlink::dialects::ardupilotmega::*;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+use super::plant::{DiscretePlant, PlantError, StateSpace, TransferFunction};
+use crate::mav::{Encoder, Frame};
+use crate::mixer::{Outputs, NEUTRAL, NEUTRAL_PWM};
+
+/// MAVLink component id the board uses (MAV_COMP_ID_PERIPHERAL).
+pub const BOARD_COMP_ID: u8 = 158;
+
+/// Settings of the simulated board.
+#[derive(Debug, Clone)]
+pub struct BoardConfig {
+    /// Plant from differential PWM to yaw (rad).
+    pub plant: TransferFunction,
+    /// IMU sample rate.
+    pub imu_rate_hz: f64,
+    /// Standard deviation of the gyro's white noise, rad/s.
+    pub gyro_noise_rad_s: f64,
+    /// Standard deviation of the accelerometer's noise, mG.
+    pub accel_noise_mg: f64,
+    /// Standard deviation of the magnetometer's noise, mGauss.
+    pub mag_noise_mgauss: f64,
+    /// Earth field (north, east, down), mGauss; all zero: no magnetometer.
+    pub earth_field_mgauss: [f64; 3],
+    /// Seed of the noise generator.
+    pub seed: u64,
+    /// Commands older than this are replaced by neutral.
+    pub override_timeout_s: f64,
+    /// Heading at start, rad.
+    pub initial_yaw_rad: f64,
+    /// MAVLink system id of the vehicle the board belongs to.
+    pub sys_id: u8,
+}
+
+impl Default for BoardConfig {
+    fn default() -> Self {
+        BoardConfig {
+            plant: TransferFunction::paper_tf(),
+            imu_rate_hz: 50.0,
+            gyro_noise_rad_s: 0.002,
+            accel_noise_mg: 5.0,
+            mag_noise_mgauss: 2.0,
+            earth_field_mgauss: [200.0, 0.0, 400.0],
+            seed: 1,
+            override_timeout_s: 0.5,
+            initial_yaw_rad: 0.0,
+            sys_id: 1,
+        }
+    }
+}
+
+/// The simulated board's state.
+pub struct SitlBoard {
+    pub config: BoardConfig,
+    plant: DiscretePlant,
+    rng: ChaCha8Rng,
+    enc: Encoder,
+    /// Simulated time since start, microseconds.
+    t_us: u64,
+    /// Time of the last thruster command.
+    last_cmd_us: Option<u64>,
+    /// Pulses being applied.
+    pulses: Outputs,
+    /// Time the next HEARTBEAT is due.
+    next_hb_us: u64,
+}
+
+impl SitlBoard {
+    pub fn new(config: BoardConfig) -> Result<SitlBoard, PlantError> {
+        let dt = 1.0 / config.imu_rate_hz;
+        let plant = DiscretePlant::new(StateSpace::from_tf(&config.plant)?, dt)?;
+        Ok(SitlBoard {
+            rng: ChaCha8Rng::seed_from_u64(config.seed),
+            enc: Encoder::new(config.sys_id, BOARD_COMP_ID),
+            plant,
+            config,
+            t_us: 0,
+            last_cmd_us: None,
+            pulses: NEUTRAL,
+            next_hb_us: 0,
+        })
+    }
+
+    /// Simulated time, seconds.
+    pub fn time_s(&self) -> f64 {
+        self.t_us as f64 * 1e-6
+    }
+
+    /// True heading (accumulated, not wrapped), rad.
+    pub fn yaw_rad(&self) -> f64 {
+        self.config.initial_yaw_rad + self.plant.output()
+    }
+
+    /// Pulses the thrusters are getting.
+    pub fn pulses(&self) -> Outputs {
+        self.pulses
+    }
+
+    /// The plant's input: half the difference of the rear thrusters' offsets.
+    pub fn differential_pwm(&self) -> f64 {
+        ((self.pulses[0] as f64 - NEUTRAL_PWM as f64)
+            - (self.pulses[1] as f64 - NEUTRAL_PWM as f64))
+            / 2.0
+    }
+
+    /// Sample period, microseconds.
+    pub fn period_us(&self) -> u64 {
+        (1e6 / self.config.imu_rate_hz).round() as u64
+    }
+
+    /// Takes a frame from the topside.
+    pub fn handle(&mut self, frame: &Frame) {
+        if let Ok(MavMessage::RC_CHANNELS_OVERRIDE(o)) = frame.decode() {
+            if o.target_system != self.config.sys_id
+                || (o.target_component != 0 && o.target_component != BOARD_COMP_ID)
+            {
+                return;
+            }
+            let ch = [o.chan1_raw, o.chan2_raw, o.chan3_raw];
+            for (i, v) in ch.iter().enumerate() {
+                // 0 and 65535 mean "no change" in RC_CHANNELS_OVERRIDE.
+                if *v != 0 && *v != u16::MAX {
+                    self.pulses[i] = (*v).clamp(1100, 1900);
+                }
+            }
+            self.last_cmd_us = Some(self.t_us);
+        }
+    }
+
+    /// Advances one sample period; returns the frames the board sends.
+    pub fn step(&mut self) -> Vec<Frame> {
+        let stale = self
+            .last_cmd_us
+            .is_none_or(|t| (self.t_us - t) as f64 * 1e-6 > self.config.override_timeout_s);
+        if stale {
+            self.pulses = NEUTRAL;
+        }
+        let u = self.differential_pwm();
+        self.plant.step(u);
+        self.t_us += self.period_us();
+        let mut out = Vec::with_capacity(2);
+        if self.t_us >= self.next_hb_us {
+            self.next_hb_us = self.t_us + 1_000_000;
+            out.push(self.enc.encode(&MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+                mavtype: MavType::MAV_TYPE_ONBOARD_CONTROLLER,
+                autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+                system_status: MavState::MAV_STATE_ACTIVE,
+                mavlink_version: 3,
+                ..Default::default()
+            })));
+        }
+        let imu = self.imu(u);
+        out.push(self.enc.encode(&MavMessage::SCALED_IMU(imu)));
+        out
+    }
+
+    fn noise(&mut self, sd: f64) -> f64 {
+        if sd > 0.0 {
+            Normal::new(0.0, sd)
+                .map(|n| n.sample(&mut self.rng))
+                .unwrap_or(0.0)
+        } else {
+            0.0
+        }
+    }
+
+    fn imu(&mut self, u: f64) -> SCALED_IMU_DATA {
+        let r = self.plant.output_rate(u);
+        let psi = self.yaw_rad();
+        let [bn, be, bd] = self.config.earth_field_mgauss;
+        let (s, c) = psi.sin_cos();
+        let gz = r + self.noise(self.config.gyro_noise_rad_s);
+        let gx = self.noise(self.config.gyro_noise_rad_s);
+        let gy = self.noise(self.config.gyro_noise_rad_s);
+        let an = self.config.accel_noise_mg;
+        let mn = self.config.mag_noise_mgauss;
+        let has_mag = bn != 0.0 || be != 0.0 || bd != 0.0;
+        let mag = |v: f64, n: f64| if has_mag { (v + n).round() as i16 } else { 0 };
+        let (nx, ny, nz) = (self.noise(mn), self.noise(mn), self.noise(mn));
+        SCALED_IMU_DATA {
+            time_boot_ms: (self.t_us / 1000) as u32,
+            xacc: self.noise(an).round() as i16,
+            yacc: self.noise(an).round() as i16,
+            zacc: (-1000.0 + self.noise(an)).round() as i16,
+            xgyro: (gx * 1000.0).round() as i16,
+            ygyro: (gy * 1000.0).round() as i16,
+            zgyro: (gz * 1000.0).round() as i16,
+            xmag: mag(bn * c + be * s, nx),
+            ymag: mag(-bn * s + be * c, ny),
+            zmag: mag(bd, nz),
+            temperature: 2500,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn override_frame(p: u16, s: u16) -> Frame {
+        Encoder::new(1, 1).encode(&MavMessage::RC_CHANNELS_OVERRIDE(
+            RC_CHANNELS_OVERRIDE_DATA {
+                chan1_raw: p,
+                chan2_raw: s,
+                chan3_raw: 1500,
+                target_system: 1,
+                target_component: BOARD_COMP_ID,
+                ..Default::default()
+            },
+        ))
+    }
+
+    #[test]
+    fn turns_when_commanded_and_goes_neutral_when_commands_stop() {
+        let mut b = SitlBoard::new(BoardConfig::default()).unwrap();
+        for _ in 0..100 {
+            b.handle(&override_frame(1600, 1400));
+            b.step();
+        }
+        assert_eq!(b.differential_pwm(), 100.0);
+        let yaw = b.yaw_rad();
+        assert!(yaw > 0.1, "{yaw}");
+        for _ in 0..30 {
+            b.step();
+        }
+        assert_eq!(b.pulses(), NEUTRAL);
+    }
+
+    #[test]
+    fn same_seed_same_samples() {
+        let run = || {
+            let mut b = SitlBoard::new(BoardConfig::default()).unwrap();
+            (0..20)
+                .flat_map(|_| b.step())
+                .map(|f| f.bytes().to_vec())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(run(), run());
+    }
+
+    #[test]
+    fn sends_heartbeat_and_imu() {
+        let mut b = SitlBoard::new(BoardConfig::default()).unwrap();
+        let frames: Vec<Frame> = (0..50).flat_map(|_| b.step()).collect();
+        let hb = frames.iter().filter(|f| f.msg_id() == 0).count();
+        let imu = frames.iter().filter(|f| f.msg_id() == 26).count();
+        assert_eq!((hb, imu), (1, 50));
+        assert!(frames.iter().all(|f| f.comp_id() == BOARD_COMP_ID));
+    }
+}

@@ -1,0 +1,135 @@
+//! The built-in simulated vehicle (SITL): a board and its plant in software,
+//! speaking the board link exactly as hardware would.
+//!
+//! [`plant`] and [`board`] are pure maths; this module runs a board in real
+//! time over one of three transports: in-process as a link of the daemon's hub
+//! (`rovpilot run --sitl`), over a pseudo-terminal the daemon opens as a serial
+//! port, or over any endpoint URL (`rovpilot sitl --link ...`).
+
+pub mod board;
+pub mod plant;
+mod pty;
+
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use tokio::sync::mpsc;
+
+use crate::link::{new_link_id, HubEvent, HubTx, LinkCounters, Role, LINK_QUEUE};
+use crate::mav::Frame;
+use board::SitlBoard;
+
+pub use pty::run_pty;
+
+/// Runs `board` in real time: every sample period it steps the plant and
+/// sends what the board sends through `send`; frames from `inbox` are applied
+/// as they arrive. Ends when the inbox closes.
+pub async fn run_realtime(
+    mut board: SitlBoard,
+    mut inbox: mpsc::Receiver<Frame>,
+    mut send: impl FnMut(Frame),
+) {
+    let mut tick = tokio::time::interval(Duration::from_micros(board.period_us()));
+    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Burst);
+    loop {
+        tokio::select! {
+            f = inbox.recv() => match f {
+                Some(f) => board.handle(&f),
+                None => return,
+            },
+            _ = tick.tick() => {
+                for f in board.step() {
+                    send(f);
+                }
+            }
+        }
+    }
+}
+
+/// Runs `board` as a link of the daemon's own hub (`rovpilot run --sitl`).
+/// Frames are encoded and decoded as MAVLink on the way, as on a wire.
+pub async fn run_in_process(board: SitlBoard, hub: HubTx) {
+    let id = new_link_id();
+    let counters = Arc::new(LinkCounters::default());
+    let (tx, rx) = mpsc::channel(LINK_QUEUE);
+    let up = HubEvent::LinkUp {
+        id,
+        name: "sitl (in-process)".into(),
+        role: Role::Board,
+        tx,
+        counters: counters.clone(),
+    };
+    if hub.send(up).await.is_err() {
+        return;
+    }
+    let c = counters.clone();
+    let (in_tx, in_rx) = mpsc::channel(LINK_QUEUE);
+    // Count what the hub sends to the board on its way in.
+    tokio::spawn(async move {
+        let mut rx = rx;
+        while let Some(f) = rx.recv().await {
+            c.sent(f.bytes().len());
+            if in_tx.send(f).await.is_err() {
+                return;
+            }
+        }
+    });
+    run_realtime(board, in_rx, move |frame| {
+        counters
+            .frames_in
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        if hub.try_send(HubEvent::Frame { id, frame }).is_err() {
+            counters
+                .drops
+                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        }
+    })
+    .await;
+}
+
+/// The links of an endpoint and their outbound queues.
+type Peers = Vec<(crate::link::LinkId, mpsc::Sender<Frame>)>;
+
+/// Runs `board` behind an endpoint (`rovpilot sitl --link udpout:...` and
+/// friends): every peer of the endpoint gets the board's frames.
+pub async fn run_over_endpoint(
+    board: SitlBoard,
+    spec: crate::endpoint::EndpointSpec,
+) -> std::io::Result<()> {
+    let (ev_tx, mut ev_rx) = mpsc::channel(crate::hub::HUB_QUEUE);
+    crate::endpoint::spawn(spec, Role::Gcs, ev_tx).await?;
+    let peers: Arc<Mutex<Peers>> = Arc::default();
+    let (in_tx, in_rx) = mpsc::channel(LINK_QUEUE);
+    let relay_peers = peers.clone();
+    tokio::spawn(async move {
+        while let Some(ev) = ev_rx.recv().await {
+            match ev {
+                HubEvent::LinkUp { id, tx, .. } => {
+                    if let Ok(mut p) = relay_peers.lock() {
+                        p.push((id, tx));
+                    }
+                }
+                HubEvent::LinkDown { id } => {
+                    if let Ok(mut p) = relay_peers.lock() {
+                        p.retain(|(i, _)| *i != id);
+                    }
+                }
+                HubEvent::Frame { frame, .. } => {
+                    if in_tx.send(frame).await.is_err() {
+                        return;
+                    }
+                }
+                HubEvent::Persisted { .. } => {}
+            }
+        }
+    });
+    run_realtime(board, in_rx, move |frame| {
+        if let Ok(p) = peers.lock() {
+            for (_, tx) in p.iter() {
+                let _ = tx.try_send(frame.clone());
+            }
+        }
+    })
+    .await;
+    Ok(())
+}

@@ -1,0 +1,148 @@
+//! `.tlog` files: each frame preceded by an 8-byte big-endian timestamp in
+//! microseconds since the Unix epoch, the format MAVProxy, pymavlink and
+//! MAVExplorer read and write.
+//!
+//! The writer takes frames from the hub and appends them; the reader turns a
+//! file (ours or another tool's) back into timestamped frames, skipping bytes
+//! it cannot make sense of.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use crate::mav::{Frame, Splitter};
+
+/// Errors of the tlog reader and writer.
+#[derive(Debug, thiserror::Error)]
+pub enum TlogError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+/// Appends frames to a `.tlog` file, buffered; flushed by [`TlogWriter::flush`]
+/// and on drop.
+pub struct TlogWriter {
+    /// Where the file lives, for error messages.
+    path: PathBuf,
+    /// Buffered file handle.
+    out: BufWriter<File>,
+}
+
+impl TlogWriter {
+    /// Creates `DIR/rovpilot-YYYYmmdd-HHMMSS.tlog` style names are the caller's
+    /// choice; this opens exactly `path`.
+    pub fn create(path: &Path) -> Result<TlogWriter, TlogError> {
+        let file = File::create(path).map_err(|e| TlogError::Io {
+            path: path.to_path_buf(),
+            source: e,
+        })?;
+        Ok(TlogWriter {
+            path: path.to_path_buf(),
+            out: BufWriter::with_capacity(64 * 1024, file),
+        })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Records one frame at `unix_us`.
+    pub fn write(&mut self, unix_us: u64, frame: &Frame) -> Result<(), TlogError> {
+        self.out
+            .write_all(&unix_us.to_be_bytes())
+            .and_then(|_| self.out.write_all(frame.bytes()))
+            .map_err(|e| TlogError::Io {
+                path: self.path.clone(),
+                source: e,
+            })
+    }
+
+    pub fn flush(&mut self) -> Result<(), TlogError> {
+        self.out.flush().map_err(|e| TlogError::Io {
+            path: self.path.clone(),
+            source: e,
+        })
+    }
+}
+
+/// Reads every frame of a `.tlog` with its timestamp.
+///
+/// Each record is a timestamp followed by one frame; where a record is damaged
+/// the reader resynchronises on the next frame that passes its CRC and takes the
+/// 8 bytes before it as its timestamp.
+pub fn read(path: &Path) -> Result<Vec<(u64, Frame)>, TlogError> {
+    let bytes = std::fs::read(path).map_err(|e| TlogError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    Ok(parse(&bytes))
+}
+
+/// Parses tlog bytes; see [`read`].
+pub fn parse(bytes: &[u8]) -> Vec<(u64, Frame)> {
+    let mut out = Vec::new();
+    let mut pos = 0usize;
+    while pos + 8 < bytes.len() {
+        let ts = u64::from_be_bytes(bytes[pos..pos + 8].try_into().unwrap_or([0; 8]));
+        match Splitter::frame_at(&bytes[pos + 8..]) {
+            Some(f) => {
+                pos += 8 + f.bytes().len();
+                out.push((ts, f));
+            }
+            None => pos += 1,
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mav::Encoder;
+    use mavlink::dialects::ardupilotmega::*;
+
+    #[test]
+    fn writes_and_reads_back_the_same_frames() {
+        let path = std::env::temp_dir().join(format!("rovpilot-tlog-{}.tlog", std::process::id()));
+        let mut enc = Encoder::new(1, 1);
+        let frames: Vec<Frame> = (0..5)
+            .map(|i| {
+                enc.encode(&MavMessage::ATTITUDE(ATTITUDE_DATA {
+                    time_boot_ms: i,
+                    yaw: i as f32 * 0.1,
+                    ..Default::default()
+                }))
+            })
+            .collect();
+        {
+            let mut w = TlogWriter::create(&path).unwrap();
+            for (i, f) in frames.iter().enumerate() {
+                w.write(1_700_000_000_000_000 + i as u64, f).unwrap();
+            }
+        }
+        let back = read(&path).unwrap();
+        assert_eq!(back.len(), 5);
+        for (i, (ts, f)) in back.iter().enumerate() {
+            assert_eq!(*ts, 1_700_000_000_000_000 + i as u64);
+            assert_eq!(f.bytes(), frames[i].bytes());
+        }
+        std::fs::remove_file(path).ok();
+    }
+
+    #[test]
+    fn damaged_record_skips_to_the_next_good_one() {
+        let mut enc = Encoder::new(1, 1);
+        let f = enc.encode(&MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()));
+        let mut bytes = Vec::new();
+        bytes.extend_from_slice(&1u64.to_be_bytes());
+        bytes.extend_from_slice(&f.bytes()[..6]);
+        bytes.extend_from_slice(&2u64.to_be_bytes());
+        bytes.extend_from_slice(f.bytes());
+        let back = parse(&bytes);
+        assert_eq!(back.len(), 1);
+        assert_eq!(back[0].0, 2);
+    }
+}

@@ -1,0 +1,497 @@
+//! The vehicle: the ArduSub-compatible autopilot component (system
+//! SYSID_THISMAV, component 1) as a pure, synchronous state machine.
+//!
+//! In: frames from ground stations and from the board (with the daemon's
+//! monotonic time), periodic ticks, and completions of parameter writes.
+//! Out: frames to send ([`Vehicle::take_frames`]), which the hub routes like any
+//! other, and parameter snapshots to persist ([`Vehicle::take_persist`]).
+//! No I/O happens here, so every behaviour is testable without sockets.
+//!
+//! Submodules: [`commands`] (COMMAND_LONG/INT and their acks), [`param_proto`]
+//! (the PARAM protocol), [`services`] (mission and FTP answers), [`telemetry`]
+//! (streams and their rates), [`modes`] (ArduSub's mode numbers).
+
+pub mod commands;
+pub mod modes;
+pub mod param_proto;
+pub mod services;
+pub mod telemetry;
+
+use mavlink::dialects::ardupilotmega::*;
+
+use crate::estimator::{Attitude, Estimator, EstimatorConfig, ImuSample};
+use crate::mav::{Encoder, Frame};
+use crate::mixer::{self, Demand, MixerLimits, Outputs, NEUTRAL};
+use crate::params::ParamStore;
+use modes::Mode;
+use param_proto::PendingSet;
+use telemetry::Streams;
+
+/// Component id of the autopilot (MAV_COMP_ID_AUTOPILOT1).
+pub const AUTOPILOT_COMP_ID: u8 = 1;
+
+/// rovpilot's version as AUTOPILOT_VERSION reports it (major, minor, patch).
+pub const VERSION: (u32, u32, u32) = (0, 1, 0);
+
+/// A parameter snapshot the hub must write durably, then report with
+/// [`Vehicle::persisted`].
+#[derive(Debug, Clone)]
+pub struct PersistRequest {
+    /// Increasing number identifying this write.
+    pub seq: u64,
+    /// The values to write.
+    pub store: ParamStore,
+}
+
+/// The autopilot component.
+pub struct Vehicle {
+    /// Live parameters.
+    params: ParamStore,
+    /// Encoder stamping our system and component ids and sequence.
+    enc: Encoder,
+    /// Current mode.
+    mode: Mode,
+    /// Whether the thrusters may move.
+    armed: bool,
+    /// Attitude from the board's IMU.
+    estimator: Estimator,
+    /// Daemon time of the last IMU or ATTITUDE sample from the board.
+    last_sample_us: Option<u64>,
+    /// Daemon time of the last frame of any kind from the board.
+    last_board_us: Option<u64>,
+    /// The board's (system, component), learned from its frames.
+    board_id: Option<(u8, u8)>,
+    /// Whether the board's IMU has a magnetometer (non-zero field seen).
+    board_has_mag: bool,
+    /// Pilot demand from the last MANUAL_CONTROL.
+    pilot: Demand,
+    /// Daemon time of the last MANUAL_CONTROL.
+    last_pilot_us: Option<u64>,
+    /// Pulses last sent to the board.
+    outputs: Outputs,
+    /// Daemon time the last thruster command was sent.
+    last_output_us: Option<u64>,
+    /// Telemetry streams and their rates.
+    streams: Streams,
+    /// When the next HEARTBEAT is due.
+    next_heartbeat_us: u64,
+    /// Daemon time of the last HEARTBEAT from a ground station.
+    last_gcs_heartbeat_us: Option<u64>,
+    /// Frames waiting to be sent.
+    out: Vec<Frame>,
+    /// Snapshots waiting to be written.
+    persist: Vec<PersistRequest>,
+    /// Number of the last persist request made.
+    persist_seq: u64,
+    /// PARAM_SETs waiting for their write before they are echoed.
+    pending_sets: Vec<PendingSet>,
+    /// Frames from ground stations that could not be decoded.
+    pub rejected_frames: u64,
+}
+
+impl Vehicle {
+    pub fn new(params: ParamStore) -> Vehicle {
+        let sys_id = params.value("SYSID_THISMAV") as u8;
+        Vehicle {
+            enc: Encoder::new(sys_id, AUTOPILOT_COMP_ID),
+            params,
+            mode: Mode::Manual,
+            armed: false,
+            estimator: Estimator::new(EstimatorConfig::default()),
+            last_sample_us: None,
+            last_board_us: None,
+            board_id: None,
+            board_has_mag: false,
+            pilot: Demand::default(),
+            last_pilot_us: None,
+            outputs: NEUTRAL,
+            last_output_us: None,
+            streams: Streams::default(),
+            next_heartbeat_us: 0,
+            last_gcs_heartbeat_us: None,
+            out: Vec::new(),
+            persist: Vec::new(),
+            persist_seq: 0,
+            pending_sets: Vec::new(),
+            rejected_frames: 0,
+        }
+    }
+
+    pub fn sys_id(&self) -> u8 {
+        self.enc.sys_id
+    }
+
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    pub fn armed(&self) -> bool {
+        self.armed
+    }
+
+    pub fn params(&self) -> &ParamStore {
+        &self.params
+    }
+
+    pub fn attitude(&self) -> Option<Attitude> {
+        self.estimator.attitude()
+    }
+
+    /// Pulses most recently commanded (port rear, starboard rear, vertical).
+    pub fn outputs(&self) -> Outputs {
+        self.outputs
+    }
+
+    /// Frames produced since the last call, in order.
+    pub fn take_frames(&mut self) -> std::vec::Drain<'_, Frame> {
+        self.out.drain(..)
+    }
+
+    /// Parameter snapshots to write, oldest first.
+    pub fn take_persist(&mut self) -> std::vec::Drain<'_, PersistRequest> {
+        self.persist.drain(..)
+    }
+
+    /// Queues a message from this component.
+    fn send(&mut self, msg: &MavMessage) {
+        let f = self.enc.encode(msg);
+        self.out.push(f);
+    }
+
+    /// Queues a STATUSTEXT (truncated to MAVLink's 50 bytes).
+    pub fn status_text(&mut self, severity: MavSeverity, text: &str) {
+        let mut bytes = [0u8; 50];
+        let mut n = 0;
+        for (i, c) in text.char_indices() {
+            if i + c.len_utf8() > 50 {
+                break;
+            }
+            n = i + c.len_utf8();
+        }
+        bytes[..n].copy_from_slice(&text.as_bytes()[..n]);
+        self.send(&MavMessage::STATUSTEXT(STATUSTEXT_DATA {
+            severity,
+            text: bytes.into(),
+            ..Default::default()
+        }));
+    }
+
+    fn board_timeout_us(&self) -> u64 {
+        self.params.value("BRD_TIMEOUT_MS") as u64 * 1000
+    }
+
+    /// True when the board's attitude samples are recent enough to act on.
+    pub fn attitude_fresh(&self, now_us: u64) -> bool {
+        self.last_sample_us
+            .is_some_and(|t| now_us.saturating_sub(t) <= self.board_timeout_us())
+            && self.estimator.attitude().is_some()
+    }
+
+    fn board_alive(&self, now_us: u64) -> bool {
+        self.last_board_us
+            .is_some_and(|t| now_us.saturating_sub(t) <= self.board_timeout_us())
+    }
+
+    fn mixer_limits(&self) -> MixerLimits {
+        let p = &self.params;
+        MixerLimits {
+            pwm_min: p.value("MOT_PWM_MIN") as u16,
+            pwm_max: p.value("MOT_PWM_MAX") as u16,
+            direction: [
+                p.value("MOT_1_DIRECTION"),
+                p.value("MOT_2_DIRECTION"),
+                p.value("MOT_3_DIRECTION"),
+            ],
+        }
+    }
+
+    /// Handles one frame. `from_board` says it arrived on the board link.
+    // SET_MODE and REQUEST_DATA_STREAM are deprecated, but older scripts and
+    // QGroundControl's ArduSub plugin still send them, so they are answered.
+    #[allow(deprecated)]
+    pub fn handle_frame(&mut self, frame: &Frame, from_board: bool, now_us: u64) {
+        if from_board {
+            self.handle_board_frame(frame, now_us);
+            return;
+        }
+        let sender = (frame.sys_id(), frame.comp_id());
+        // Commands are parsed by hand so that unknown command numbers still get an ack.
+        if let Some(cmd) = commands::Command::parse(frame) {
+            self.handle_command(cmd, sender, now_us);
+            return;
+        }
+        let msg = match frame.decode() {
+            Ok(m) => m,
+            Err(_) => {
+                self.rejected_frames += 1;
+                return;
+            }
+        };
+        match msg {
+            MavMessage::HEARTBEAT(hb) => {
+                if hb.mavtype == MavType::MAV_TYPE_GCS {
+                    self.last_gcs_heartbeat_us = Some(now_us);
+                }
+            }
+            MavMessage::MANUAL_CONTROL(mc) => {
+                if self.for_us(mc.target) {
+                    self.handle_manual_control(&mc, now_us);
+                }
+            }
+            MavMessage::SET_MODE(sm) => {
+                if self.for_us(sm.target_system) {
+                    if sm
+                        .base_mode
+                        .contains(MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED)
+                    {
+                        let _ = self.try_set_mode(sm.custom_mode);
+                    } else {
+                        self.status_text(
+                            MavSeverity::MAV_SEVERITY_WARNING,
+                            "SET_MODE without CUSTOM_MODE_ENABLED ignored",
+                        );
+                    }
+                }
+            }
+            MavMessage::REQUEST_DATA_STREAM(r) => {
+                if self.for_us_comp(r.target_system, r.target_component) {
+                    self.streams.request_data_stream(
+                        r.req_stream_id,
+                        r.req_message_rate,
+                        r.start_stop != 0,
+                        now_us,
+                    );
+                }
+            }
+            MavMessage::PARAM_REQUEST_LIST(r) => {
+                if self.for_us_comp(r.target_system, r.target_component) {
+                    self.send_all_params();
+                }
+            }
+            MavMessage::PARAM_REQUEST_READ(r) => {
+                if self.for_us_comp(r.target_system, r.target_component) {
+                    self.handle_param_read(&r);
+                }
+            }
+            MavMessage::PARAM_SET(s) => {
+                if self.for_us_comp(s.target_system, s.target_component) {
+                    self.handle_param_set(&s);
+                }
+            }
+            other => self.handle_service(other, sender),
+        }
+    }
+
+    /// A target system field that addresses this vehicle (or everyone).
+    fn for_us(&self, target_system: u8) -> bool {
+        target_system == 0 || target_system == self.sys_id()
+    }
+
+    /// Target system and component fields that address this component.
+    fn for_us_comp(&self, target_system: u8, target_component: u8) -> bool {
+        self.for_us(target_system)
+            && (target_component == 0 || target_component == AUTOPILOT_COMP_ID)
+    }
+
+    fn handle_board_frame(&mut self, frame: &Frame, now_us: u64) {
+        self.last_board_us = Some(now_us);
+        if self.board_id.is_none() {
+            self.board_id = Some((frame.sys_id(), frame.comp_id()));
+        }
+        let sample = match frame.decode() {
+            Ok(MavMessage::SCALED_IMU(m)) => ImuSample {
+                time_us: m.time_boot_ms as u64 * 1000,
+                gyro_rad_s: [
+                    m.xgyro as f32 * 1e-3,
+                    m.ygyro as f32 * 1e-3,
+                    m.zgyro as f32 * 1e-3,
+                ],
+                accel: [m.xacc as f32, m.yacc as f32, m.zacc as f32],
+                mag: [m.xmag as f32, m.ymag as f32, m.zmag as f32],
+            },
+            Ok(MavMessage::ATTITUDE(a)) => {
+                let att = Attitude {
+                    time_us: a.time_boot_ms as u64 * 1000,
+                    roll_rad: a.roll,
+                    pitch_rad: a.pitch,
+                    yaw_rad: a.yaw,
+                    roll_rate_rad_s: a.rollspeed,
+                    pitch_rate_rad_s: a.pitchspeed,
+                    yaw_rate_rad_s: a.yawspeed,
+                };
+                if [a.roll, a.pitch, a.yaw].iter().all(|v| v.is_finite()) {
+                    self.estimator.set(att);
+                    self.on_sample(now_us);
+                }
+                return;
+            }
+            _ => return,
+        };
+        self.board_has_mag |= sample.mag.iter().any(|v| *v != 0.0);
+        if self.estimator.update(&sample).is_some() {
+            self.on_sample(now_us);
+        }
+    }
+
+    /// The control cycle: runs on every new attitude sample and sends the
+    /// thruster command in the same call.
+    fn on_sample(&mut self, now_us: u64) {
+        self.last_sample_us = Some(now_us);
+        self.run_control(now_us);
+    }
+
+    fn pilot_demand(&self, now_us: u64) -> Demand {
+        let timeout_us = (self.params.value("FS_PILOT_TIMEOUT") * 1e6) as u64;
+        match self.last_pilot_us {
+            Some(t) if now_us.saturating_sub(t) <= timeout_us => self.pilot,
+            _ => Demand::default(),
+        }
+    }
+
+    fn run_control(&mut self, now_us: u64) {
+        let demand = if !self.armed {
+            None
+        } else {
+            match self.mode {
+                Mode::Manual => Some(self.pilot_demand(now_us)),
+            }
+        };
+        self.outputs = match demand {
+            Some(d) => mixer::mix(d, &self.mixer_limits()),
+            None => NEUTRAL,
+        };
+        self.send_outputs(now_us);
+    }
+
+    /// Sends the current pulses to the board as RC_CHANNELS_OVERRIDE.
+    fn send_outputs(&mut self, now_us: u64) {
+        let Some((bs, bc)) = self.board_id else {
+            return;
+        };
+        let [p, s, v] = self.outputs;
+        self.send(&MavMessage::RC_CHANNELS_OVERRIDE(
+            RC_CHANNELS_OVERRIDE_DATA {
+                chan1_raw: p,
+                chan2_raw: s,
+                chan3_raw: v,
+                target_system: bs,
+                target_component: bc,
+                ..Default::default()
+            },
+        ));
+        self.last_output_us = Some(now_us);
+    }
+
+    fn handle_manual_control(&mut self, mc: &MANUAL_CONTROL_DATA, now_us: u64) {
+        let gain = self.params.value("JS_GAIN_DEFAULT");
+        let lim = self.mixer_limits();
+        let span = (lim.pwm_max.saturating_sub(mixer::NEUTRAL_PWM))
+            .min(mixer::NEUTRAL_PWM.saturating_sub(lim.pwm_min)) as f32;
+        let axis = |v: i16| (v as f32 / 1000.0).clamp(-1.0, 1.0) * gain * span;
+        self.pilot = Demand {
+            surge_pwm: axis(mc.x),
+            yaw_pwm: axis(mc.r),
+            heave_pwm: axis(mc.z.saturating_sub(500).saturating_mul(2)),
+        };
+        self.last_pilot_us = Some(now_us);
+    }
+
+    /// Arms or disarms; returns the ack result.
+    pub fn set_armed(&mut self, arm: bool, force: bool, now_us: u64) -> MavResult {
+        if arm == self.armed {
+            return MavResult::MAV_RESULT_ACCEPTED;
+        }
+        if arm && !force && self.params.value("ARMING_CHECK") != 0.0 && !self.attitude_fresh(now_us)
+        {
+            self.status_text(
+                MavSeverity::MAV_SEVERITY_CRITICAL,
+                "PreArm: no fresh attitude from the board",
+            );
+            return MavResult::MAV_RESULT_FAILED;
+        }
+        self.armed = arm;
+        self.status_text(
+            MavSeverity::MAV_SEVERITY_INFO,
+            if arm { "Armed" } else { "Disarmed" },
+        );
+        self.run_control(now_us);
+        self.send_heartbeat();
+        MavResult::MAV_RESULT_ACCEPTED
+    }
+
+    /// Enters the mode with ArduSub number `n`, or says why not.
+    pub fn try_set_mode(&mut self, n: u32) -> MavResult {
+        match Mode::from_number(n) {
+            Some(m) => {
+                if m != self.mode {
+                    self.mode = m;
+                    self.status_text(
+                        MavSeverity::MAV_SEVERITY_INFO,
+                        &format!("Mode {}", m.name()),
+                    );
+                }
+                self.send_heartbeat();
+                MavResult::MAV_RESULT_ACCEPTED
+            }
+            None => {
+                let name = modes::name_of(n).unwrap_or("unknown");
+                let text = format!(
+                    "Mode {n} ({name}) not available; staying in {}",
+                    self.mode.name()
+                );
+                self.status_text(MavSeverity::MAV_SEVERITY_WARNING, &text);
+                MavResult::MAV_RESULT_DENIED
+            }
+        }
+    }
+
+    /// Periodic work: heartbeat, telemetry streams, keep-alive of the thruster
+    /// command when the board's samples stop. Call often (every few ms).
+    pub fn tick(&mut self, now_us: u64) {
+        if now_us >= self.next_heartbeat_us {
+            self.next_heartbeat_us = now_us + 1_000_000;
+            self.send_heartbeat();
+        }
+        // Without samples the control cycle does not run: keep the board fed
+        // with neutral (disarmed or stale) commands at 10 Hz.
+        if !self.attitude_fresh(now_us)
+            && self
+                .last_output_us
+                .is_none_or(|t| now_us.saturating_sub(t) >= 100_000)
+        {
+            self.outputs = NEUTRAL;
+            self.send_outputs(now_us);
+        }
+        for s in self.streams.due(now_us) {
+            let m = self.build_stream(s, now_us);
+            self.send(&m);
+        }
+    }
+
+    pub fn send_heartbeat(&mut self) {
+        let m = self.heartbeat();
+        self.send(&m);
+    }
+
+    /// This component's HEARTBEAT as of now.
+    pub fn heartbeat(&self) -> MavMessage {
+        let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+            | MavModeFlag::MAV_MODE_FLAG_MANUAL_INPUT_ENABLED;
+        if self.armed {
+            base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
+        }
+        let status = if self.armed {
+            MavState::MAV_STATE_ACTIVE
+        } else {
+            MavState::MAV_STATE_STANDBY
+        };
+        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            custom_mode: self.mode.number(),
+            mavtype: MavType::MAV_TYPE_SUBMARINE,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+            base_mode: base,
+            system_status: status,
+            mavlink_version: 3,
+        })
+    }
+}

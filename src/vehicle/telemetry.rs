@@ -1,0 +1,256 @@
+//! Telemetry streams: which messages the vehicle sends on its own, how often,
+//! and how they are built from the vehicle's state.
+//!
+//! Rates come from defaults, MAV_CMD_SET_MESSAGE_INTERVAL and
+//! REQUEST_DATA_STREAM (ArduPilot's grouping of messages into streams).
+
+use mavlink::dialects::ardupilotmega::*;
+
+use super::Vehicle;
+use crate::estimator::wrap_pi;
+
+/// A message the vehicle can stream.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stream {
+    SysStatus,
+    Attitude,
+    GlobalPositionInt,
+    VfrHud,
+    ServoOutputRaw,
+    SystemTime,
+}
+
+impl Stream {
+    pub const ALL: [Stream; 6] = [
+        Stream::SysStatus,
+        Stream::Attitude,
+        Stream::GlobalPositionInt,
+        Stream::VfrHud,
+        Stream::ServoOutputRaw,
+        Stream::SystemTime,
+    ];
+
+    pub fn msg_id(self) -> u32 {
+        match self {
+            Stream::SysStatus => 1,
+            Stream::Attitude => 30,
+            Stream::GlobalPositionInt => 33,
+            Stream::VfrHud => 74,
+            Stream::ServoOutputRaw => 36,
+            Stream::SystemTime => 2,
+        }
+    }
+
+    pub fn from_msg_id(id: u32) -> Option<Stream> {
+        Stream::ALL.into_iter().find(|s| s.msg_id() == id)
+    }
+
+    /// Interval with no request, microseconds (`None`: off).
+    pub fn default_interval_us(self) -> Option<u64> {
+        match self {
+            Stream::SysStatus => Some(1_000_000),
+            Stream::Attitude => Some(100_000),
+            Stream::GlobalPositionInt => Some(250_000),
+            Stream::VfrHud => Some(250_000),
+            Stream::ServoOutputRaw => Some(250_000),
+            Stream::SystemTime => None,
+        }
+    }
+
+    fn index(self) -> usize {
+        Stream::ALL.iter().position(|s| *s == self).unwrap_or(0)
+    }
+
+    /// The messages of one of ArduPilot's REQUEST_DATA_STREAM groups.
+    // REQUEST_DATA_STREAM is deprecated but still what QGroundControl's
+    // ArduSub plugin and MAVProxy send.
+    #[allow(deprecated)]
+    fn group(id: MavDataStream) -> &'static [Stream] {
+        match id {
+            MavDataStream::MAV_DATA_STREAM_ALL => &Stream::ALL,
+            MavDataStream::MAV_DATA_STREAM_EXTENDED_STATUS => &[Stream::SysStatus],
+            MavDataStream::MAV_DATA_STREAM_RC_CHANNELS => &[Stream::ServoOutputRaw],
+            MavDataStream::MAV_DATA_STREAM_POSITION => &[Stream::GlobalPositionInt],
+            MavDataStream::MAV_DATA_STREAM_EXTRA1 => &[Stream::Attitude],
+            MavDataStream::MAV_DATA_STREAM_EXTRA2 => &[Stream::VfrHud],
+            MavDataStream::MAV_DATA_STREAM_EXTRA3 => &[Stream::SystemTime],
+            _ => &[],
+        }
+    }
+}
+
+/// Fastest rate any stream is sent at (the control rate).
+pub const MIN_INTERVAL_US: u64 = 20_000;
+
+/// The stream scheduler.
+#[derive(Debug, Clone)]
+pub struct Streams {
+    /// Interval per stream (`None`: off), indexed like [`Stream::ALL`].
+    interval_us: [Option<u64>; 6],
+    /// When each stream is next due.
+    next_us: [u64; 6],
+}
+
+impl Default for Streams {
+    fn default() -> Self {
+        Streams {
+            interval_us: Stream::ALL.map(|s| s.default_interval_us()),
+            next_us: [0; 6],
+        }
+    }
+}
+
+impl Streams {
+    /// Sets a stream's interval (`None` stops it); returns the interval applied.
+    pub fn set_interval(
+        &mut self,
+        s: Stream,
+        interval_us: Option<u64>,
+        now_us: u64,
+    ) -> Option<u64> {
+        let v = interval_us.map(|i| i.max(MIN_INTERVAL_US));
+        self.interval_us[s.index()] = v;
+        self.next_us[s.index()] = now_us;
+        v
+    }
+
+    pub fn interval(&self, s: Stream) -> Option<u64> {
+        self.interval_us[s.index()]
+    }
+
+    /// REQUEST_DATA_STREAM: a group at `rate_hz`, or stopped.
+    #[allow(deprecated)]
+    pub fn request_data_stream(
+        &mut self,
+        id: MavDataStream,
+        rate_hz: u16,
+        start: bool,
+        now_us: u64,
+    ) {
+        for &s in Stream::group(id) {
+            let iv = (start && rate_hz > 0).then(|| 1_000_000 / rate_hz as u64);
+            self.set_interval(s, iv, now_us);
+        }
+    }
+
+    /// Streams due at `now_us`; each is rescheduled.
+    pub fn due(&mut self, now_us: u64) -> Vec<Stream> {
+        let mut v = Vec::new();
+        for s in Stream::ALL {
+            let i = s.index();
+            if let Some(iv) = self.interval_us[i] {
+                if now_us >= self.next_us[i] {
+                    // Keep the cadence; skip missed slots rather than bursting.
+                    self.next_us[i] = (self.next_us[i] + iv).max(now_us + iv / 2);
+                    v.push(s);
+                }
+            }
+        }
+        v
+    }
+}
+
+impl Vehicle {
+    /// Builds one stream's message from the current state.
+    pub(super) fn build_stream(&self, s: Stream, now_us: u64) -> MavMessage {
+        let time_boot_ms = (now_us / 1000) as u32;
+        let att = self.estimator.attitude().unwrap_or_default();
+        let heading_deg = wrap_pi(att.yaw_rad).to_degrees().rem_euclid(360.0);
+        match s {
+            Stream::SysStatus => MavMessage::SYS_STATUS(self.sys_status(now_us)),
+            Stream::Attitude => MavMessage::ATTITUDE(ATTITUDE_DATA {
+                time_boot_ms,
+                roll: att.roll_rad,
+                pitch: att.pitch_rad,
+                yaw: att.yaw_rad,
+                rollspeed: att.roll_rate_rad_s,
+                pitchspeed: att.pitch_rate_rad_s,
+                yawspeed: att.yaw_rate_rad_s,
+            }),
+            Stream::GlobalPositionInt => {
+                MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
+                    time_boot_ms,
+                    hdg: ((heading_deg * 100.0).round() as u16) % 36000,
+                    ..Default::default()
+                })
+            }
+            Stream::VfrHud => MavMessage::VFR_HUD(VFR_HUD_DATA {
+                heading: (heading_deg.round() as i16) % 360,
+                throttle: (((self.outputs[0] as f32 + self.outputs[1] as f32) / 2.0 - 1500.0).abs()
+                    / 4.0) as u16,
+                ..Default::default()
+            }),
+            Stream::ServoOutputRaw => MavMessage::SERVO_OUTPUT_RAW(SERVO_OUTPUT_RAW_DATA {
+                time_usec: now_us as u32,
+                servo1_raw: self.outputs[0],
+                servo2_raw: self.outputs[1],
+                servo3_raw: self.outputs[2],
+                ..Default::default()
+            }),
+            Stream::SystemTime => MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA {
+                time_unix_usec: std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map(|d| d.as_micros() as u64)
+                    .unwrap_or(0),
+                time_boot_ms,
+            }),
+        }
+    }
+
+    fn sys_status(&self, now_us: u64) -> SYS_STATUS_DATA {
+        use MavSysStatusSensor as S;
+        let imu = S::MAV_SYS_STATUS_SENSOR_3D_GYRO | S::MAV_SYS_STATUS_SENSOR_3D_ACCEL;
+        let mut present = imu | S::MAV_SYS_STATUS_AHRS | S::MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
+        if self.board_has_mag {
+            present |= S::MAV_SYS_STATUS_SENSOR_3D_MAG;
+        }
+        let mut health = S::empty();
+        if self.attitude_fresh(now_us) {
+            health |= present & (imu | S::MAV_SYS_STATUS_SENSOR_3D_MAG | S::MAV_SYS_STATUS_AHRS);
+        }
+        if self.board_alive(now_us) {
+            health |= S::MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
+        }
+        SYS_STATUS_DATA {
+            onboard_control_sensors_present: present,
+            onboard_control_sensors_enabled: present,
+            onboard_control_sensors_health: health,
+            voltage_battery: u16::MAX,
+            current_battery: -1,
+            battery_remaining: -1,
+            ..Default::default()
+        }
+    }
+}
+
+#[cfg(test)]
+#[allow(deprecated)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_rates_and_requests() {
+        let mut s = Streams::default();
+        assert_eq!(s.interval(Stream::Attitude), Some(100_000));
+        s.request_data_stream(MavDataStream::MAV_DATA_STREAM_EXTRA1, 20, true, 0);
+        assert_eq!(s.interval(Stream::Attitude), Some(50_000));
+        s.request_data_stream(MavDataStream::MAV_DATA_STREAM_ALL, 0, false, 0);
+        assert!(Stream::ALL.iter().all(|x| s.interval(*x).is_none()));
+        assert_eq!(
+            s.set_interval(Stream::Attitude, Some(1), 0),
+            Some(MIN_INTERVAL_US)
+        );
+    }
+
+    #[test]
+    fn due_keeps_cadence() {
+        let mut s = Streams::default();
+        s.request_data_stream(MavDataStream::MAV_DATA_STREAM_ALL, 0, false, 0);
+        s.set_interval(Stream::Attitude, Some(100_000), 0);
+        let mut n = 0;
+        for t in (0..1_000_000).step_by(1_000) {
+            n += s.due(t).len();
+        }
+        assert_eq!(n, 10);
+    }
+}
