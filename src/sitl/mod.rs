@@ -8,7 +8,7 @@
 
 pub mod board;
 pub mod plant;
-mod pty;
+pub mod pty;
 
 use std::sync::{Arc, Mutex};
 use std::time::Duration;

@@ -5,10 +5,10 @@
 
 use std::fs::File;
 use std::io::{Read, Write};
-use std::os::fd::{FromRawFd, IntoRawFd};
+use std::os::fd::{AsRawFd, FromRawFd, IntoRawFd};
 use std::path::{Path, PathBuf};
 
-use nix::fcntl::OFlag;
+use nix::fcntl::{fcntl, FcntlArg, FdFlag, OFlag};
 use nix::pty::{grantpt, posix_openpt, ptsname_r, unlockpt};
 use nix::sys::termios;
 use tokio::sync::mpsc;
@@ -42,6 +42,9 @@ pub struct Pty {
 /// Opens a pty pair in raw mode.
 pub fn open_pty() -> Result<Pty, PtyError> {
     let master = posix_openpt(OFlag::O_RDWR | OFlag::O_NOCTTY)?;
+    // Not inherited by child processes: a copy of the master in a child would
+    // keep the terminal alive after we close it.
+    fcntl(master.as_raw_fd(), FcntlArg::F_SETFD(FdFlag::FD_CLOEXEC))?;
     grantpt(&master)?;
     unlockpt(&master)?;
     let slave_path = PathBuf::from(ptsname_r(&master)?);

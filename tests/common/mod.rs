@@ -1,0 +1,148 @@
+//! Helpers for the integration tests: start the real `rovpilot` binary, find
+//! free loopback ports, and talk MAVLink over real sockets.
+#![allow(dead_code)]
+
+use std::net::{TcpStream, UdpSocket};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use rovpilot::mav::{Frame, Splitter};
+
+/// A running daemon, killed when dropped.
+pub struct Daemon {
+    pub child: Child,
+    pub dir: PathBuf,
+}
+
+impl Daemon {
+    pub fn start(args: &[&str], dir: &Path) -> Daemon {
+        std::fs::create_dir_all(dir).unwrap();
+        let child = Command::new(env!("CARGO_BIN_EXE_rovpilot"))
+            .args(args)
+            .current_dir(dir)
+            .stdout(Stdio::null())
+            .stderr(Stdio::from(std::fs::File::create(dir.join("daemon.log")).unwrap()))
+            .spawn()
+            .expect("start rovpilot");
+        Daemon {
+            child,
+            dir: dir.to_path_buf(),
+        }
+    }
+
+    pub fn alive(&mut self) -> bool {
+        self.child.try_wait().unwrap().is_none()
+    }
+}
+
+impl Drop for Daemon {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// A fresh temporary folder for one test.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rovpilot-it-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A loopback UDP port nobody is using right now.
+pub fn free_udp_port() -> u16 {
+    UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+/// A loopback TCP port nobody is using right now.
+pub fn free_tcp_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// Something frames can be read from.
+pub trait FrameSource {
+    fn read_some(&mut self, buf: &mut [u8]) -> Option<usize>;
+}
+
+impl FrameSource for UdpSocket {
+    fn read_some(&mut self, buf: &mut [u8]) -> Option<usize> {
+        self.set_read_timeout(Some(Duration::from_millis(50))).ok()?;
+        self.recv(buf).ok()
+    }
+}
+
+impl FrameSource for TcpStream {
+    fn read_some(&mut self, buf: &mut [u8]) -> Option<usize> {
+        use std::io::Read;
+        self.set_read_timeout(Some(Duration::from_millis(50))).ok()?;
+        match self.read(buf) {
+            Ok(0) => None,
+            Ok(n) => Some(n),
+            Err(_) => None,
+        }
+    }
+}
+
+impl FrameSource for std::fs::File {
+    fn read_some(&mut self, buf: &mut [u8]) -> Option<usize> {
+        use std::io::Read;
+        match self.read(buf) {
+            Ok(0) => None,
+            Ok(n) => Some(n),
+            Err(_) => None,
+        }
+    }
+}
+
+/// Reads frames for `dur`, returning every one.
+pub fn collect<S: FrameSource>(src: &mut S, splitter: &mut Splitter, dur: Duration) -> Vec<Frame> {
+    let mut out = Vec::new();
+    let mut buf = [0u8; 65536];
+    let end = Instant::now() + dur;
+    while Instant::now() < end {
+        if let Some(n) = src.read_some(&mut buf) {
+            splitter.push(&buf[..n], |f| out.push(f));
+        }
+    }
+    out
+}
+
+/// Reads until a frame matches `pred` or `timeout` passes.
+pub fn wait_for<S: FrameSource>(
+    src: &mut S,
+    splitter: &mut Splitter,
+    timeout: Duration,
+    mut pred: impl FnMut(&Frame) -> bool,
+) -> Option<Frame> {
+    let mut buf = [0u8; 65536];
+    let end = Instant::now() + timeout;
+    let mut found = None;
+    while Instant::now() < end && found.is_none() {
+        if let Some(n) = src.read_some(&mut buf) {
+            splitter.push(&buf[..n], |f| {
+                if found.is_none() && pred(&f) {
+                    found = Some(f);
+                }
+            });
+        }
+    }
+    found
+}
+
+/// Polls `f` until it is true or `timeout` passes.
+pub fn eventually(timeout: Duration, mut f: impl FnMut() -> bool) -> bool {
+    let end = Instant::now() + timeout;
+    while Instant::now() < end {
+        if f() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    false
+}
