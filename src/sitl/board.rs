@@ -123,9 +123,10 @@ impl SitlBoard {
     /// Takes a frame from the topside.
     pub fn handle(&mut self, frame: &Frame) {
         if let Ok(MavMessage::RC_CHANNELS_OVERRIDE(o)) = frame.decode() {
-            if o.target_system != self.config.sys_id
-                || (o.target_component != 0 && o.target_component != BOARD_COMP_ID)
-            {
+            // Only commands addressed to the board itself: a ground station's
+            // override for the autopilot (component 1, or 0) must not reach
+            // the thrusters around it.
+            if o.target_system != self.config.sys_id || o.target_component != BOARD_COMP_ID {
                 return;
             }
             let ch = [o.chan1_raw, o.chan2_raw, o.chan3_raw];

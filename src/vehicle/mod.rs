@@ -8,12 +8,13 @@
 //! No I/O happens here, so every behaviour is testable without sockets.
 //!
 //! Submodules: [`commands`] (COMMAND_LONG/INT and their acks), [`param_proto`]
-//! (the PARAM protocol), [`services`] (mission and FTP answers), [`telemetry`]
+//! (the PARAM protocol), [`pilot`] (stick input), [`services`] (mission and FTP answers), [`telemetry`]
 //! (streams and their rates), [`modes`] (ArduSub's mode numbers).
 
 pub mod commands;
 pub mod modes;
 pub mod param_proto;
+pub mod pilot;
 pub mod services;
 pub mod telemetry;
 
@@ -21,7 +22,7 @@ use mavlink::dialects::ardupilotmega::*;
 
 use crate::estimator::{Attitude, Estimator, EstimatorConfig, ImuSample};
 use crate::mav::{Encoder, Frame};
-use crate::mixer::{self, Demand, MixerLimits, Outputs, NEUTRAL};
+use crate::mixer::{self, MixerLimits, Outputs, NEUTRAL};
 use crate::params::ParamStore;
 use modes::Mode;
 use param_proto::PendingSet;
@@ -63,9 +64,9 @@ pub struct Vehicle {
     board_id: Option<(u8, u8)>,
     /// Whether the board's IMU has a magnetometer (non-zero field seen).
     board_has_mag: bool,
-    /// Pilot demand from the last MANUAL_CONTROL.
-    pilot: Demand,
-    /// Daemon time of the last MANUAL_CONTROL.
+    /// Pilot's sticks from the last MANUAL_CONTROL or RC override.
+    sticks: pilot::Sticks,
+    /// Daemon time of the last pilot input.
     last_pilot_us: Option<u64>,
     /// Pulses last sent to the board.
     outputs: Outputs,
@@ -102,7 +103,7 @@ impl Vehicle {
             last_board_us: None,
             board_id: None,
             board_has_mag: false,
-            pilot: Demand::default(),
+            sticks: pilot::Sticks::default(),
             last_pilot_us: None,
             outputs: NEUTRAL,
             last_output_us: None,
@@ -238,6 +239,11 @@ impl Vehicle {
                     self.handle_manual_control(&mc, now_us);
                 }
             }
+            MavMessage::RC_CHANNELS_OVERRIDE(o) => {
+                if self.for_us_comp(o.target_system, o.target_component) {
+                    self.handle_rc_override(&o, now_us);
+                }
+            }
             MavMessage::SET_MODE(sm) => {
                 if self.for_us(sm.target_system) {
                     if sm
@@ -340,14 +346,6 @@ impl Vehicle {
         self.run_control(now_us);
     }
 
-    fn pilot_demand(&self, now_us: u64) -> Demand {
-        let timeout_us = (self.params.value("FS_PILOT_TIMEOUT") * 1e6) as u64;
-        match self.last_pilot_us {
-            Some(t) if now_us.saturating_sub(t) <= timeout_us => self.pilot,
-            _ => Demand::default(),
-        }
-    }
-
     fn run_control(&mut self, now_us: u64) {
         let demand = if !self.armed {
             None
@@ -380,20 +378,6 @@ impl Vehicle {
             },
         ));
         self.last_output_us = Some(now_us);
-    }
-
-    fn handle_manual_control(&mut self, mc: &MANUAL_CONTROL_DATA, now_us: u64) {
-        let gain = self.params.value("JS_GAIN_DEFAULT");
-        let lim = self.mixer_limits();
-        let span = (lim.pwm_max.saturating_sub(mixer::NEUTRAL_PWM))
-            .min(mixer::NEUTRAL_PWM.saturating_sub(lim.pwm_min)) as f32;
-        let axis = |v: i16| (v as f32 / 1000.0).clamp(-1.0, 1.0) * gain * span;
-        self.pilot = Demand {
-            surge_pwm: axis(mc.x),
-            yaw_pwm: axis(mc.r),
-            heave_pwm: axis(mc.z.saturating_sub(500).saturating_mul(2)),
-        };
-        self.last_pilot_us = Some(now_us);
     }
 
     /// Arms or disarms; returns the ack result.
@@ -435,10 +419,7 @@ impl Vehicle {
             }
             None => {
                 let name = modes::name_of(n).unwrap_or("unknown");
-                let text = format!(
-                    "Mode {n} ({name}) not available; staying in {}",
-                    self.mode.name()
-                );
+                let text = format!("{name} ({n}) not available, still {}", self.mode.name());
                 self.status_text(MavSeverity::MAV_SEVERITY_WARNING, &text);
                 MavResult::MAV_RESULT_DENIED
             }

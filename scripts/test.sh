@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# The whole test suite: formatting, lints, Rust unit and integration tests
+# (real sockets and pseudo-terminals), then the interop tests against real
+# clients (pymavlink, MAVProxy, MAVSDK) in a local venv.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/setup-venv.sh
+cargo fmt --all -- --check
+cargo clippy --all-targets -- -D warnings
+cargo test
+cargo build --bin rovpilot
+ROVPILOT_BIN="$PWD/target/debug/rovpilot" .venv/bin/python -m pytest tests/interop -v

@@ -1,0 +1,83 @@
+//! Pilot input: MANUAL_CONTROL (QGroundControl, MAVSDK, joysticks) and, as
+//! ArduSub also accepts, RC_CHANNELS_OVERRIDE from a ground station (MAVProxy's
+//! `rc` command): channel 3 throttle (heave), 4 yaw, 5 forward (surge).
+//! Both become one normalised stick state; the pilot gain and thruster
+//! authority are applied when the demand is taken.
+
+use mavlink::dialects::ardupilotmega::*;
+
+use super::Vehicle;
+use crate::mixer::{self, Demand};
+
+/// Stick positions, each in -1..1 (heave: positive up).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Sticks {
+    pub surge: f32,
+    pub yaw: f32,
+    pub heave: f32,
+}
+
+/// An RC channel's pulse as a stick position; 0 and 65535 mean "no change".
+fn rc_axis(pwm: u16, old: f32) -> f32 {
+    if pwm == 0 || pwm == u16::MAX {
+        old
+    } else {
+        ((pwm as f32 - 1500.0) / 400.0).clamp(-1.0, 1.0)
+    }
+}
+
+impl Vehicle {
+    pub(super) fn handle_manual_control(&mut self, mc: &MANUAL_CONTROL_DATA, now_us: u64) {
+        let axis = |v: i16| (v as f32 / 1000.0).clamp(-1.0, 1.0);
+        self.sticks = Sticks {
+            surge: axis(mc.x),
+            yaw: axis(mc.r),
+            heave: ((mc.z as f32 - 500.0) / 500.0).clamp(-1.0, 1.0),
+        };
+        self.last_pilot_us = Some(now_us);
+    }
+
+    pub(super) fn handle_rc_override(&mut self, o: &RC_CHANNELS_OVERRIDE_DATA, now_us: u64) {
+        let s = self.sticks;
+        self.sticks = Sticks {
+            heave: rc_axis(o.chan3_raw, s.heave),
+            yaw: rc_axis(o.chan4_raw, s.yaw),
+            surge: rc_axis(o.chan5_raw, s.surge),
+        };
+        self.last_pilot_us = Some(now_us);
+    }
+
+    /// The pilot's demand now: neutral when the input is older than FS_PILOT_TIMEOUT.
+    pub(super) fn pilot_demand(&self, now_us: u64) -> Demand {
+        let timeout_us = (self.params.value("FS_PILOT_TIMEOUT") * 1e6) as u64;
+        let fresh = self
+            .last_pilot_us
+            .is_some_and(|t| now_us.saturating_sub(t) <= timeout_us);
+        if !fresh {
+            return Demand::default();
+        }
+        let lim = self.mixer_limits();
+        let span = (lim.pwm_max.saturating_sub(mixer::NEUTRAL_PWM))
+            .min(mixer::NEUTRAL_PWM.saturating_sub(lim.pwm_min)) as f32;
+        let k = self.params.value("JS_GAIN_DEFAULT") * span;
+        Demand {
+            surge_pwm: self.sticks.surge * k,
+            yaw_pwm: self.sticks.yaw * k,
+            heave_pwm: self.sticks.heave * k,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rc_channels_map_to_sticks() {
+        assert_eq!(rc_axis(1900, 0.3), 1.0);
+        assert_eq!(rc_axis(1300, 0.3), -0.5);
+        assert_eq!(rc_axis(0, 0.3), 0.3);
+        assert_eq!(rc_axis(u16::MAX, -0.2), -0.2);
+        assert_eq!(rc_axis(2500, 0.0), 1.0);
+    }
+}

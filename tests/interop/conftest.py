@@ -1,0 +1,62 @@
+"""Fixtures for the interop tests: a real `rovpilot run --sitl` on loopback,
+restartable, with its own parameter file and ports."""
+import os
+import socket
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+BIN = os.environ.get("ROVPILOT_BIN", str(ROOT / "target" / "debug" / "rovpilot"))
+
+
+def free_port(kind=socket.SOCK_DGRAM):
+    with socket.socket(socket.AF_INET, kind) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Daemon:
+    """`rovpilot run --sitl` sending to a client's UDP port, with a TCP server too."""
+
+    def __init__(self, workdir: Path, extra=()):
+        self.dir = workdir
+        self.gcs_port = free_port()
+        self.tcp_port = free_port(socket.SOCK_STREAM)
+        self.params = workdir / "params" / "rovpilot.parm"
+        self.extra = list(extra)
+        self.proc = None
+        self.start()
+
+    def start(self):
+        args = [BIN, "run", "--sitl",
+                "--gcs", f"udpout:127.0.0.1:{self.gcs_port}",
+                "--gcs", f"tcpin:127.0.0.1:{self.tcp_port}",
+                "--params", str(self.params), *self.extra]
+        self.log = open(self.dir / "daemon.log", "a")
+        self.proc = subprocess.Popen(args, cwd=self.dir, stdout=self.log, stderr=self.log)
+        time.sleep(0.3)
+        assert self.proc.poll() is None, (self.dir / "daemon.log").read_text()
+
+    def stop(self):
+        if self.proc and self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(5)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self.log.close()
+
+    def restart(self):
+        self.stop()
+        self.start()
+
+
+@pytest.fixture
+def daemon(tmp_path):
+    d = Daemon(tmp_path)
+    yield d
+    d.stop()

@@ -1,0 +1,99 @@
+"""MAVProxy (the console ground station) against `rovpilot run --sitl`,
+driven through its command line as a user types."""
+import queue
+import re
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+
+class MavProxy:
+    def __init__(self, port, workdir):
+        exe = Path(sys.executable).parent / "mavproxy.py"
+        self.proc = subprocess.Popen(
+            [sys.executable, str(exe), f"--master=udpin:127.0.0.1:{port}",
+             f"--state-basedir={workdir}", "--default-modules=param,arm,mode,ftp,rc,cmdlong"],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+            text=True, bufsize=1, cwd=workdir)
+        self.lines = queue.Queue()
+        self.seen = []
+        threading.Thread(target=self._pump, daemon=True).start()
+
+    def _pump(self):
+        for line in self.proc.stdout:
+            self.lines.put(line.rstrip("\n"))
+
+    def cmd(self, text):
+        self.proc.stdin.write(text + "\n")
+        self.proc.stdin.flush()
+
+    def expect(self, pattern, timeout=20):
+        rx = re.compile(pattern)
+        end = time.time() + timeout
+        while time.time() < end:
+            try:
+                line = self.lines.get(timeout=0.2)
+            except queue.Empty:
+                continue
+            self.seen.append(line)
+            m = rx.search(line)
+            if m:
+                return m
+        raise AssertionError(f"no /{pattern}/ in MAVProxy output:\n" + "\n".join(self.seen[-40:]))
+
+    def close(self):
+        try:
+            self.cmd("exit")
+            self.proc.wait(5)
+        except Exception:
+            self.proc.kill()
+            self.proc.wait()
+
+
+def param_value(mp, name):
+    mp.cmd(f"param show {name}")
+    return float(mp.expect(name + r"\s+(-?[0-9.eE+-]+)").group(1))
+
+
+def test_mavproxy_session(daemon, tmp_path):
+    mp = MavProxy(daemon.gcs_port, tmp_path)
+    try:
+        mp.expect(r"Detected vehicle 1:1")
+        mp.expect(r"Mode MANUAL")
+        # The FTP NAK sends MAVProxy straight to PARAM_REQUEST_LIST.
+        t0 = time.time()
+        n = int(mp.expect(r"Received (\d+) parameters").group(1))
+        assert n >= 10
+        assert time.time() - t0 < 8, "parameter download waited for an FTP timeout"
+        assert abs(param_value(mp, "JS_GAIN_DEFAULT") - 0.5) < 1e-6
+        mp.cmd("param set JS_GAIN_DEFAULT 0.7")
+        time.sleep(1.0)
+        assert abs(param_value(mp, "JS_GAIN_DEFAULT") - 0.7) < 1e-6
+        mp.cmd("mode STABILIZE")
+        mp.expect(r"DO_SET_MODE: DENIED")
+    finally:
+        mp.close()
+
+    daemon.restart()
+    mp = MavProxy(daemon.gcs_port, tmp_path)
+    try:
+        mp.expect(r"Received (\d+) parameters")
+        assert abs(param_value(mp, "JS_GAIN_DEFAULT") - 0.7) < 1e-6
+        mp.cmd("arm throttle")
+        mp.expect(r"COMPONENT_ARM_DISARM: ACCEPTED")
+        mp.cmd("status VFR_HUD")
+        start = int(mp.expect(r"VFR_HUD \{.*heading : (\d+)").group(1))
+        # MAVProxy's `rc` sends RC_CHANNELS_OVERRIDE; channel 4 is yaw, as in ArduSub.
+        mp.cmd("rc 4 1800")
+        time.sleep(3.0)
+        mp.cmd("status VFR_HUD")
+        now = int(mp.expect(r"VFR_HUD \{.*heading : (\d+)").group(1))
+        turned = (now - start) % 360
+        assert 10 <= turned <= 180, f"heading went from {start} to {now}"
+        mp.cmd("rc 4 1500")
+        mp.cmd("disarm")
+        mp.expect(r"COMPONENT_ARM_DISARM: ACCEPTED")
+    finally:
+        mp.close()
