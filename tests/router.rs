@@ -62,12 +62,10 @@ fn routes_by_target_broadcasts_to_all_but_sender_and_forwards_unknown_ids() {
     let mut c = mk_udp(203);
     let stream = (0..100)
         .find_map(|_| {
-            TcpStream::connect(("127.0.0.1", tcp))
-                .ok()
-                .or_else(|| {
-                    std::thread::sleep(Duration::from_millis(50));
-                    None
-                })
+            TcpStream::connect(("127.0.0.1", tcp)).ok().or_else(|| {
+                std::thread::sleep(Duration::from_millis(50));
+                None
+            })
         })
         .expect("daemon's TCP server");
     let mut d = Gcs {
@@ -99,11 +97,13 @@ fn routes_by_target_broadcasts_to_all_but_sender_and_forwards_unknown_ids() {
     }));
     a.sock.send(to_b.bytes()).unwrap();
     // A broadcast from A reaches B, C and D, not A.
-    let bcast = a.enc.encode(&MavMessage::NAMED_VALUE_FLOAT(NAMED_VALUE_FLOAT_DATA {
-        time_boot_ms: 7,
-        name: "probe".into(),
-        value: 1.5,
-    }));
+    let bcast = a
+        .enc
+        .encode(&MavMessage::NAMED_VALUE_FLOAT(NAMED_VALUE_FLOAT_DATA {
+            time_boot_ms: 7,
+            name: "probe".into(),
+            value: 1.5,
+        }));
     a.sock.send(bcast.bytes()).unwrap();
     // A frame whose id no dialect knows, from C: forwarded byte for byte.
     let mut raw = vec![0xFD, 3, 0, 0, 9, 203, 190, 0xEF, 0xCD, 0xAB, 1, 2, 3];
@@ -140,10 +140,14 @@ fn routes_by_target_broadcasts_to_all_but_sender_and_forwards_unknown_ids() {
 
     assert!(has(&got_a, &v1f) && has(&got_b, &v1f) && has(&got_c, &v1f));
     assert!(!has(&got_d, &v1f));
-    assert!(got_a.iter().any(|f| f.bytes() == v1f.bytes() && f.version() == rovpilot::mav::Version::V1));
+    assert!(got_a
+        .iter()
+        .any(|f| f.bytes() == v1f.bytes() && f.version() == rovpilot::mav::Version::V1));
 
     // And every station sees the vehicle.
     for got in [&got_a, &got_b, &got_c, &got_d] {
-        assert!(got.iter().any(|f| f.msg_id() == 0 && f.sys_id() == 1 && f.comp_id() == 1));
+        assert!(got
+            .iter()
+            .any(|f| f.msg_id() == 0 && f.sys_id() == 1 && f.comp_id() == 1));
     }
 }

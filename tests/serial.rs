@@ -87,7 +87,10 @@ fn serial_board_link_survives_the_port_closing_and_returning() {
         pty = open_pty().unwrap();
         symlink_replace(&pty.slave_path, &link).unwrap();
         let n = play_board(&mut pty, &mut enc, t0, Duration::from_secs(3));
-        assert!(n > 10, "round {round}: only {n} thruster commands after reopening");
+        assert!(
+            n > 10,
+            "round {round}: only {n} thruster commands after reopening"
+        );
         assert!(d.alive());
     }
 }

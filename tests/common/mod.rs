@@ -22,7 +22,9 @@ impl Daemon {
             .args(args)
             .current_dir(dir)
             .stdout(Stdio::null())
-            .stderr(Stdio::from(std::fs::File::create(dir.join("daemon.log")).unwrap()))
+            .stderr(Stdio::from(
+                std::fs::File::create(dir.join("daemon.log")).unwrap(),
+            ))
             .spawn()
             .expect("start rovpilot");
         Daemon {
@@ -53,7 +55,11 @@ pub fn temp_dir(name: &str) -> PathBuf {
 
 /// A loopback UDP port nobody is using right now.
 pub fn free_udp_port() -> u16 {
-    UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+    UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
 }
 
 /// A loopback TCP port nobody is using right now.
@@ -72,7 +78,8 @@ pub trait FrameSource {
 
 impl FrameSource for UdpSocket {
     fn read_some(&mut self, buf: &mut [u8]) -> Option<usize> {
-        self.set_read_timeout(Some(Duration::from_millis(50))).ok()?;
+        self.set_read_timeout(Some(Duration::from_millis(50)))
+            .ok()?;
         self.recv(buf).ok()
     }
 }
@@ -80,7 +87,8 @@ impl FrameSource for UdpSocket {
 impl FrameSource for TcpStream {
     fn read_some(&mut self, buf: &mut [u8]) -> Option<usize> {
         use std::io::Read;
-        self.set_read_timeout(Some(Duration::from_millis(50))).ok()?;
+        self.set_read_timeout(Some(Duration::from_millis(50)))
+            .ok()?;
         match self.read(buf) {
             Ok(0) => None,
             Ok(n) => Some(n),
