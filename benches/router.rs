@@ -220,8 +220,10 @@ fn latency(
         let period = Duration::from_secs_f64(1.0 / rate_hz);
         let mut next = Instant::now();
         for (i, f) in frames.iter().enumerate() {
-            while Instant::now() < next {
-                std::hint::spin_loop();
+            // Sleep, not spin: on two cores a spinning sender would take
+            // the CPU the router and the receiver need.
+            if let Some(wait) = next.checked_duration_since(Instant::now()) {
+                std::thread::sleep(wait);
             }
             sent_at[i].store(origin.elapsed().as_nanos() as u64, Ordering::Relaxed);
             let _ = send.send_to(f, ("127.0.0.1", r.in_port));
@@ -256,6 +258,8 @@ fn main() {
             continue;
         }
         let (fps, offered) = throughput(&r, &send, &mut enc, Duration::from_secs(3));
+        // Let the flood drain before timing single frames.
+        std::thread::sleep(Duration::from_secs(1));
         let lat = latency(&r, &send, &mut enc, 2000, 500.0);
         rows.push((r.name, fps, offered, lat));
     }

@@ -9,13 +9,12 @@
 //! a control cycle.
 
 use std::path::PathBuf;
-use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use tokio::sync::mpsc;
 
-use crate::link::{HubEvent, LinkCounters, LinkId, Role, COUNTER_NAMES};
+use crate::link::{HubEvent, LinkCounters, LinkId, LinkTx, Role, COUNTER_NAMES};
 use crate::mav::Frame;
 use crate::params::file as param_file;
 use crate::router::{Router, VEHICLE_LINK};
@@ -31,8 +30,8 @@ struct LinkEntry {
     /// Human-readable name (endpoint URL and peer).
     name: String,
     role: Role,
-    /// Outbound queue.
-    tx: mpsc::Sender<Frame>,
+    /// Where its frames go.
+    tx: LinkTx,
     counters: Arc<LinkCounters>,
 }
 
@@ -205,9 +204,7 @@ impl Hub {
                 continue;
             }
             if let Some(l) = self.links.iter().find(|l| l.id == d) {
-                if l.tx.try_send(frame.clone()).is_err() {
-                    l.counters.drops.fetch_add(1, Ordering::Relaxed);
-                }
+                l.tx.send(frame, &l.counters);
             }
         }
         self.routed += 1;

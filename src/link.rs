@@ -5,9 +5,11 @@
 //! are shared atomics, written by the link's tasks and read by the hub for the
 //! status report.
 
+use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 use std::sync::Arc;
 
+use tokio::net::UdpSocket;
 use tokio::sync::mpsc;
 
 use crate::mav::{Frame, SplitStats};
@@ -90,18 +92,51 @@ pub enum Role {
     Board,
 }
 
+/// How frames reach a link.
+#[derive(Debug, Clone)]
+pub enum LinkTx {
+    /// A queue drained by the link's own writer task (TCP, serial, in-process).
+    Queue(mpsc::Sender<Frame>),
+    /// A UDP peer: each frame is sent at once as a datagram, without a queue
+    /// or a task hop; when the socket's buffer is full the frame is dropped.
+    Udp {
+        sock: Arc<UdpSocket>,
+        to: SocketAddr,
+    },
+}
+
+impl LinkTx {
+    /// Sends or queues a frame without waiting; a frame that cannot go now is
+    /// dropped and counted, so a slow peer never holds up the others.
+    pub fn send(&self, frame: &Frame, counters: &LinkCounters) {
+        let ok = match self {
+            LinkTx::Queue(tx) => tx.try_send(frame.clone()).is_ok(),
+            LinkTx::Udp { sock, to } => match sock.try_send_to(frame.bytes(), *to) {
+                Ok(n) => {
+                    counters.sent(n);
+                    true
+                }
+                Err(_) => false,
+            },
+        };
+        if !ok {
+            counters.drops.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+}
+
 /// Events into the hub.
 // Frames travel inline: they are the hot path, and boxing would cost an
 // allocation per frame; the other variants are rare.
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
 pub enum HubEvent {
-    /// A link is ready; frames for it go into `tx`.
+    /// A link is ready; frames for it go to `tx`.
     LinkUp {
         id: LinkId,
         name: String,
         role: Role,
-        tx: mpsc::Sender<Frame>,
+        tx: LinkTx,
         counters: Arc<LinkCounters>,
     },
     /// A link is gone; its routes are forgotten.

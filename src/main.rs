@@ -144,9 +144,12 @@ fn main() -> anyhow::Result<()> {
     }
 }
 
+/// One thread runs every task: the daemon's work per frame is small, and
+/// keeping the hub, the endpoints and the control loop on one thread avoids
+/// cross-thread wake-ups on the IMU-to-thruster path. Parameter writes have a
+/// thread of their own.
 fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
-    tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
+    tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .context("starting the async runtime")

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use tokio::io::{AsyncRead, AsyncReadExt, AsyncWrite, AsyncWriteExt};
 use tokio::sync::mpsc;
 
-use crate::link::{new_link_id, HubEvent, HubTx, LinkCounters, Role, LINK_QUEUE};
+use crate::link::{new_link_id, HubEvent, HubTx, LinkCounters, LinkTx, Role, LINK_QUEUE};
 use crate::mav::Splitter;
 
 /// Runs a link until the stream ends or fails; the hub is told it went down.
@@ -22,7 +22,7 @@ where
             id,
             name,
             role,
-            tx,
+            tx: LinkTx::Queue(tx),
             counters: counters.clone(),
         })
         .await

@@ -1,6 +1,7 @@
 //! UDP endpoints. The server (`udpin`) makes a link of every address that
 //! sends to it and forgets it after a silence; the client (`udpout`) is one
-//! link to a fixed address and accepts replies from it.
+//! link to a fixed address and accepts replies from it. Frames go out from
+//! the hub straight onto the socket ([`LinkTx::Udp`]).
 
 use std::collections::hash_map::{Entry, HashMap};
 use std::net::SocketAddr;
@@ -8,9 +9,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use tokio::net::UdpSocket;
-use tokio::sync::mpsc;
 
-use crate::link::{new_link_id, HubEvent, HubTx, LinkCounters, LinkId, Role, LINK_QUEUE};
+use crate::link::{new_link_id, HubEvent, HubTx, LinkCounters, LinkId, LinkTx, Role};
 use crate::mav::{Frame, Splitter};
 
 /// One remote address of a UDP server.
@@ -19,27 +19,6 @@ struct Peer {
     splitter: Splitter,
     counters: Arc<LinkCounters>,
     last_seen: Instant,
-}
-
-/// Sends what the hub queues for one peer.
-fn spawn_writer(
-    sock: Arc<UdpSocket>,
-    to: SocketAddr,
-    mut rx: mpsc::Receiver<Frame>,
-    counters: Arc<LinkCounters>,
-) {
-    tokio::spawn(async move {
-        while let Some(f) = rx.recv().await {
-            match sock.send_to(f.bytes(), to).await {
-                Ok(n) => counters.sent(n),
-                Err(_) => {
-                    counters
-                        .drops
-                        .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                }
-            }
-        }
-    });
 }
 
 async fn forward(hub: &HubTx, id: LinkId, frames: &mut Vec<Frame>) -> bool {
@@ -71,13 +50,11 @@ pub async fn run_server(sock: UdpSocket, peer_timeout: Duration, role: Role, hub
                     Entry::Vacant(v) => {
                         let id = new_link_id();
                         let counters = Arc::new(LinkCounters::default());
-                        let (tx, rx) = mpsc::channel(LINK_QUEUE);
-                        spawn_writer(sock.clone(), from, rx, counters.clone());
                         let up = HubEvent::LinkUp {
                             id,
                             name: format!("udpin:{local}<-{from}"),
                             role,
-                            tx,
+                            tx: LinkTx::Udp { sock: sock.clone(), to: from },
                             counters: counters.clone(),
                         };
                         if hub.send(up).await.is_err() {
@@ -121,13 +98,14 @@ pub async fn run_client(sock: UdpSocket, to: SocketAddr, role: Role, hub: HubTx)
     let sock = Arc::new(sock);
     let id = new_link_id();
     let counters = Arc::new(LinkCounters::default());
-    let (tx, rx) = mpsc::channel(LINK_QUEUE);
-    spawn_writer(sock.clone(), to, rx, counters.clone());
     let up = HubEvent::LinkUp {
         id,
         name: format!("udpout:{to}"),
         role,
-        tx,
+        tx: LinkTx::Udp {
+            sock: sock.clone(),
+            to,
+        },
         counters: counters.clone(),
     };
     if hub.send(up).await.is_err() {

@@ -15,7 +15,7 @@ use std::time::Duration;
 
 use tokio::sync::mpsc;
 
-use crate::link::{new_link_id, HubEvent, HubTx, LinkCounters, Role, LINK_QUEUE};
+use crate::link::{new_link_id, HubEvent, HubTx, LinkCounters, LinkTx, Role, LINK_QUEUE};
 use crate::mav::Frame;
 use board::SitlBoard;
 
@@ -56,7 +56,7 @@ pub async fn run_in_process(board: SitlBoard, hub: HubTx) {
         id,
         name: "sitl (in-process)".into(),
         role: Role::Board,
-        tx,
+        tx: LinkTx::Queue(tx),
         counters: counters.clone(),
     };
     if hub.send(up).await.is_err() {
@@ -88,7 +88,7 @@ pub async fn run_in_process(board: SitlBoard, hub: HubTx) {
 }
 
 /// The links of an endpoint and their outbound queues.
-type Peers = Vec<(crate::link::LinkId, mpsc::Sender<Frame>)>;
+type Peers = Vec<(crate::link::LinkId, LinkTx, Arc<LinkCounters>)>;
 
 /// Runs `board` behind an endpoint (`rovpilot sitl --link udpout:...` and
 /// friends): every peer of the endpoint gets the board's frames.
@@ -104,14 +104,16 @@ pub async fn run_over_endpoint(
     tokio::spawn(async move {
         while let Some(ev) = ev_rx.recv().await {
             match ev {
-                HubEvent::LinkUp { id, tx, .. } => {
+                HubEvent::LinkUp {
+                    id, tx, counters, ..
+                } => {
                     if let Ok(mut p) = relay_peers.lock() {
-                        p.push((id, tx));
+                        p.push((id, tx, counters));
                     }
                 }
                 HubEvent::LinkDown { id } => {
                     if let Ok(mut p) = relay_peers.lock() {
-                        p.retain(|(i, _)| *i != id);
+                        p.retain(|(i, _, _)| *i != id);
                     }
                 }
                 HubEvent::Frame { frame, .. } => {
@@ -125,8 +127,8 @@ pub async fn run_over_endpoint(
     });
     run_realtime(board, in_rx, move |frame| {
         if let Ok(p) = peers.lock() {
-            for (_, tx) in p.iter() {
-                let _ = tx.try_send(frame.clone());
+            for (_, tx, counters) in p.iter() {
+                tx.send(&frame, counters);
             }
         }
     })
