@@ -114,6 +114,11 @@ struct SitlArgs {
 
 #[derive(Subcommand)]
 enum ParamsCmd {
+    /// Print every parameter: value, range, units, description (Markdown table).
+    List {
+        #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
+        params: PathBuf,
+    },
     /// Write the current parameters (defaults where the file has none) to FILE.
     Export {
         file: PathBuf,
@@ -204,6 +209,17 @@ fn sitl(a: SitlArgs) -> anyhow::Result<()> {
 
 fn params(cmd: ParamsCmd) -> anyhow::Result<()> {
     match cmd {
+        ParamsCmd::List { params } => {
+            let store = param_file::load(&params)?;
+            println!("| name | value | range | units | description |");
+            println!("| --- | --- | --- | --- | --- |");
+            for (d, v) in store.iter() {
+                println!(
+                    "| `{}` | {} | {} .. {} | {} | {} |",
+                    d.name, v, d.min, d.max, d.units, d.description
+                );
+            }
+        }
         ParamsCmd::Export { file, params } => {
             let store = param_file::load(&params)?;
             param_file::save(&store, &file)?;

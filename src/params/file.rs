@@ -177,6 +177,17 @@ mod tests {
     }
 
     #[test]
+    fn shipped_defaults_file_matches_the_table() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("params/defaults.parm");
+        let text = fs::read_to_string(&path).unwrap();
+        assert_eq!(
+            text,
+            render(&ParamStore::default()),
+            "regenerate with `rovpilot params export params/defaults.parm --params /nonexistent`"
+        );
+    }
+
+    #[test]
     fn save_then_load() {
         let dir = std::env::temp_dir().join(format!("rovpilot-params-{}", std::process::id()));
         let path = dir.join("t.parm");

@@ -17,6 +17,8 @@ pub mod param_proto;
 pub mod pilot;
 pub mod services;
 pub mod telemetry;
+#[cfg(test)]
+mod tests;
 
 use mavlink::dialects::ardupilotmega::*;
 
