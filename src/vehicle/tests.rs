@@ -1,4 +1,6 @@
 //! The vehicle state machine driven frame by frame, without sockets.
+// GET_HOME_POSITION is deprecated but MAVProxy still sends it.
+#![allow(deprecated)]
 
 use mavlink::dialects::ardupilotmega::*;
 
@@ -25,7 +27,7 @@ impl Bench {
         }
     }
 
-    fn from_gcs(&mut self, m: MavMessage) -> Vec<MavMessage> {
+    fn send_gcs(&mut self, m: MavMessage) -> Vec<MavMessage> {
         let f = self.gcs.encode(&m);
         self.frame_from_gcs(&f)
     }
@@ -55,7 +57,7 @@ impl Bench {
     }
 
     fn command(&mut self, cmd: MavCmd, comp: u8, p1: f32, p2: f32) -> Vec<MavMessage> {
-        self.from_gcs(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        self.send_gcs(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
             target_system: 1,
             target_component: comp,
             command: cmd,
@@ -129,7 +131,7 @@ fn manual_yaw_drives_the_rear_thrusters_differentially() {
     let mut b = Bench::new();
     b.imu(0.0);
     b.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1, 1.0, 0.0);
-    b.from_gcs(MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
+    b.send_gcs(MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
         target: 1,
         r: 1000,
         z: 500,
@@ -157,7 +159,7 @@ fn manual_yaw_drives_the_rear_thrusters_differentially() {
 #[test]
 fn disarmed_outputs_stay_neutral() {
     let mut b = Bench::new();
-    b.from_gcs(MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
+    b.send_gcs(MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
         target: 1,
         x: 1000,
         r: 1000,
@@ -220,7 +222,7 @@ fn commands_in_mavlink1_to_component_0_are_answered() {
 #[test]
 fn param_set_is_echoed_only_after_it_is_written() {
     let mut b = Bench::new();
-    let out = b.from_gcs(MavMessage::PARAM_SET(PARAM_SET_DATA {
+    let out = b.send_gcs(MavMessage::PARAM_SET(PARAM_SET_DATA {
         target_system: 1,
         target_component: 1,
         param_id: "JS_GAIN_DEFAULT".into(),
@@ -240,14 +242,14 @@ fn param_set_is_echoed_only_after_it_is_written() {
 #[test]
 fn failed_write_restores_the_old_value() {
     let mut b = Bench::new();
-    b.from_gcs(MavMessage::PARAM_SET(PARAM_SET_DATA {
+    b.send_gcs(MavMessage::PARAM_SET(PARAM_SET_DATA {
         target_system: 1,
         target_component: 1,
         param_id: "JS_GAIN_DEFAULT".into(),
         param_value: 0.75,
         param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
     }));
-    let seq = b.v.take_persist().last().unwrap().seq;
+    let seq = b.v.take_persist().next_back().unwrap().seq;
     b.v.persisted(seq, Err("disk full".into()));
     let out = b.drain();
     assert!(statustext(&out).unwrap().contains("disk full"));
@@ -260,7 +262,7 @@ fn failed_write_restores_the_old_value() {
 fn refused_param_values_echo_the_old_value_with_a_reason() {
     let mut b = Bench::new();
     for bad in [f32::NAN, f32::INFINITY, 5.0] {
-        let out = b.from_gcs(MavMessage::PARAM_SET(PARAM_SET_DATA {
+        let out = b.send_gcs(MavMessage::PARAM_SET(PARAM_SET_DATA {
             target_system: 1,
             target_component: 0,
             param_id: "JS_GAIN_DEFAULT".into(),
@@ -277,7 +279,7 @@ fn refused_param_values_echo_the_old_value_with_a_reason() {
 #[test]
 fn mission_download_is_empty_and_ftp_is_refused() {
     let mut b = Bench::new();
-    let out = b.from_gcs(MavMessage::MISSION_REQUEST_LIST(
+    let out = b.send_gcs(MavMessage::MISSION_REQUEST_LIST(
         MISSION_REQUEST_LIST_DATA {
             target_system: 1,
             target_component: 1,
@@ -290,7 +292,7 @@ fn mission_download_is_empty_and_ftp_is_refused() {
     let mut payload = [0u8; 251];
     payload[0..2].copy_from_slice(&7u16.to_le_bytes());
     payload[3] = 4; // OpenFileRO
-    let out = b.from_gcs(MavMessage::FILE_TRANSFER_PROTOCOL(
+    let out = b.send_gcs(MavMessage::FILE_TRANSFER_PROTOCOL(
         FILE_TRANSFER_PROTOCOL_DATA {
             target_network: 0,
             target_system: 1,
