@@ -9,6 +9,8 @@
 //! - [`params`]: the typed parameter table, the live store and its `.parm` file.
 //! - [`estimator`]: attitude from the board's IMU (the paper's complementary filter).
 //! - [`mixer`]: surge/yaw/heave demands to thruster pulses.
+//! - [`control`]: the paper's PI yaw controller, offline closed-loop step
+//!   simulation, step-response metrics.
 //! - [`vehicle`]: the ArduSub-compatible autopilot component: modes, arming,
 //!   commands, parameters, telemetry, as a state machine fed frames and time.
 //! - [`sitl::plant`], [`sitl::board`]: the paper's yaw model, discretised
@@ -23,6 +25,7 @@
 //!   behind any endpoint.
 //! - [`daemon`]: `rovpilot run`, everything started in order.
 
+pub mod control;
 pub mod daemon;
 pub mod endpoint;
 pub mod estimator;

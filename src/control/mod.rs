@@ -1,0 +1,15 @@
+//! Heading control, pure maths: the paper's PI controller on yaw
+//! ([`pi`]), the offline closed-loop simulation of a step through a plant
+//! model ([`sim`]), and step-response metrics ([`metrics`]).
+//!
+//! In: heading errors and sample times (controller), a plant model and gains
+//! (simulation). Out: differential thruster PWM, simulated responses and their
+//! figures. The daemon's heading-hold modes and the offline tools use the same
+//! controller code, so what is simulated is what flies.
+
+pub mod metrics;
+pub mod pi;
+pub mod sim;
+
+pub use metrics::StepMetrics;
+pub use pi::{PiConfig, YawPi};

@@ -1,0 +1,102 @@
+//! Offline closed-loop simulation of a heading step: the same PI controller
+//! as the daemon's, a plant model stepped exactly (zero-order hold), and the
+//! same sampling as the board link: at each sample the controller sees the
+//! yaw and its output is held until the next sample.
+
+use super::metrics::{step_metrics, StepMetrics};
+use super::pi::{PiConfig, YawPi};
+use crate::sitl::plant::{DiscretePlant, PlantError, StateSpace, TransferFunction};
+
+/// A simulated run's time series.
+#[derive(Debug, Clone, Default)]
+pub struct StepResponse {
+    pub t_s: Vec<f64>,
+    /// Heading target, rad.
+    pub target_rad: Vec<f64>,
+    /// Yaw, rad.
+    pub yaw_rad: Vec<f64>,
+    /// Differential PWM applied from this sample to the next.
+    pub u_pwm: Vec<f64>,
+}
+
+impl StepResponse {
+    /// Figures of the step (which starts at t = 0 from yaw 0).
+    pub fn metrics(&self) -> StepMetrics {
+        let step = self.target_rad.last().copied().unwrap_or(0.0);
+        step_metrics(&self.t_s, &self.yaw_rad, &self.u_pwm, 0.0, 0.0, step)
+    }
+}
+
+/// Simulates a `step_rad` heading step at t = 0 for `duration_s`, sampling
+/// every `dt_s`.
+pub fn simulate_step(
+    plant: &TransferFunction,
+    cfg: &PiConfig,
+    step_rad: f64,
+    dt_s: f64,
+    duration_s: f64,
+) -> Result<StepResponse, PlantError> {
+    let mut p = DiscretePlant::new(StateSpace::from_tf(plant)?, dt_s)?;
+    let mut pi = YawPi::new();
+    let n = (duration_s / dt_s).round() as usize;
+    let mut r = StepResponse::default();
+    for k in 0..=n {
+        let t = k as f64 * dt_s;
+        let y = p.output();
+        let u = pi.update(step_rad as f32, y as f32, if k == 0 { 0.0 } else { dt_s as f32 }, cfg);
+        r.t_s.push(t);
+        r.target_rad.push(step_rad);
+        r.yaw_rad.push(y);
+        r.u_pwm.push(u as f64);
+        p.step(u as f64);
+    }
+    Ok(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pure_gain_plant_matches_the_discrete_pi_by_hand() {
+        // Plant 1/(s + 1000): almost a unit static gain of 1e-3.
+        // Check the loop against a hand-rolled recursion of the same scheme.
+        let tf = TransferFunction {
+            num: vec![1.0],
+            den: vec![1.0, 1.0],
+        };
+        let cfg = PiConfig {
+            kp: 0.5,
+            ki: 0.2,
+            imax_pwm: 1e9,
+            limit_pwm: 1e9,
+        };
+        let dt = 0.01;
+        let r = simulate_step(&tf, &cfg, 1.0, dt, 5.0).unwrap();
+        let (a, b) = ((-dt).exp(), 1.0 - (-dt as f64).exp());
+        let (mut x, mut i) = (0.0f64, 0.0f64);
+        for k in 0..r.t_s.len() {
+            let e = 1.0 - x;
+            if k > 0 {
+                i += 0.2 * e * dt;
+            }
+            let u = 0.5 * e + i;
+            assert!((r.yaw_rad[k] - x).abs() < 1e-5, "k {k}");
+            assert!((r.u_pwm[k] - u).abs() < 1e-4);
+            x = a * x + b * u;
+        }
+    }
+
+    #[test]
+    fn ga_gains_on_equation_18_meet_the_papers_requirements() {
+        let r = simulate_step(&TransferFunction::paper_tf(), &PiConfig::paper_ga(), 0.5, 0.02, 30.0)
+            .unwrap();
+        let m = r.metrics();
+        assert!(m.tp_s <= 3.0 && m.overshoot_pct <= 25.0 && m.ts5_s < 6.0, "{m:?}");
+        assert!(m.ss_error < 1e-3);
+        // The first output is kp times the step.
+        assert!((r.u_pwm[0] - 130.0).abs() < 1e-3);
+        assert!(m.peak_effort_pwm >= 130.0);
+        eprintln!("GA on eq 18: {m:?}");
+    }
+}
