@@ -136,19 +136,21 @@ impl Estimator {
                 let alpha = self.config.tilt_tc_s / (self.config.tilt_tc_s + dt);
                 let roll = alpha * (l.roll_rad + p * dt) + (1.0 - alpha) * acc_roll;
                 let pitch = alpha * (l.pitch_rad + q * dt) + (1.0 - alpha) * acc_pitch;
-                (roll, pitch, Some(l.yaw_rad), dt)
+                (roll, pitch, Some((l.yaw_rad, l.yaw_rate_rad_s)), dt)
             }
         };
         // Euler yaw rate from body rates.
         let cp = pitch.cos().max(1e-3);
         let yaw_rate = (q * roll.sin() + r * roll.cos()) / cp;
         let mag_yaw = mag_heading(s.mag, roll, pitch);
+        // Trapezoidal integration of the rate between the two samples.
+        let predict = |(y, r0): (f32, f32)| y + 0.5 * (r0 + yaw_rate) * dt;
         let yaw = match (yaw_gyro, mag_yaw) {
             (None, Some(m)) => m,
             (None, None) => 0.0,
-            (Some(y), None) => wrap_pi(y + yaw_rate * dt),
-            (Some(y), Some(m)) => {
-                let pred = y + yaw_rate * dt;
+            (Some(prev), None) => wrap_pi(predict(prev)),
+            (Some(prev), Some(m)) => {
+                let pred = predict(prev);
                 let k = dt / (self.config.yaw_mag_tc_s + dt);
                 wrap_pi(pred + k * wrap_pi(m - pred))
             }

@@ -77,7 +77,9 @@ pub fn step_metrics(t: &[f64], y: &[f64], u: &[f64], t0: f64, y0: f64, step: f64
         for &i in &idx {
             if x(i) >= level {
                 return Some(match prev {
-                    Some(p) if x(i) != x(p) => tt(p) + (level - x(p)) / (x(i) - x(p)) * (tt(i) - tt(p)),
+                    Some(p) if x(i) != x(p) => {
+                        tt(p) + (level - x(p)) / (x(i) - x(p)) * (tt(i) - tt(p))
+                    }
                     _ => tt(i),
                 });
             }
@@ -138,8 +140,16 @@ mod tests {
         let m = step_metrics(&t, &y, &[], 0.0, 0.0, 0.5);
         let wd = wn * (1.0f64 - zeta * zeta).sqrt();
         let os = 100.0 * (-zeta * std::f64::consts::PI / (1.0 - zeta * zeta).sqrt()).exp();
-        assert!((m.tp_s - std::f64::consts::PI / wd).abs() < 1e-3, "{}", m.tp_s);
-        assert!((m.overshoot_pct - os).abs() < 1e-3, "{} vs {os}", m.overshoot_pct);
+        assert!(
+            (m.tp_s - std::f64::consts::PI / wd).abs() < 1e-3,
+            "{}",
+            m.tp_s
+        );
+        assert!(
+            (m.overshoot_pct - os).abs() < 1e-3,
+            "{} vs {os}",
+            m.overshoot_pct
+        );
         // Settling: the classic 4/(zeta wn) and 3/(zeta wn) are envelope
         // estimates; the true figures sit below them.
         assert!(m.ts2_s < 4.0 / (zeta * wn) && m.ts2_s > 0.7 * 4.0 / (zeta * wn));
@@ -168,7 +178,13 @@ mod tests {
         let t: Vec<f64> = (0..=3000).map(|i| i as f64 * 1e-3).collect();
         let y: Vec<f64> = t
             .iter()
-            .map(|&t| if t < 1.0 { 2.0 } else { 2.0 - 0.5 * second_order(t - 1.0, 0.5, 5.0) })
+            .map(|&t| {
+                if t < 1.0 {
+                    2.0
+                } else {
+                    2.0 - 0.5 * second_order(t - 1.0, 0.5, 5.0)
+                }
+            })
             .collect();
         let m = step_metrics(&t, &y, &[], 1.0, 2.0, -0.5);
         let os = 100.0 * (-0.5 * std::f64::consts::PI / 0.75f64.sqrt()).exp();

@@ -43,7 +43,12 @@ pub fn simulate_step(
     for k in 0..=n {
         let t = k as f64 * dt_s;
         let y = p.output();
-        let u = pi.update(step_rad as f32, y as f32, if k == 0 { 0.0 } else { dt_s as f32 }, cfg);
+        let u = pi.update(
+            step_rad as f32,
+            y as f32,
+            if k == 0 { 0.0 } else { dt_s as f32 },
+            cfg,
+        );
         r.t_s.push(t);
         r.target_rad.push(step_rad);
         r.yaw_rad.push(y);
@@ -89,10 +94,19 @@ mod tests {
 
     #[test]
     fn ga_gains_on_equation_18_meet_the_papers_requirements() {
-        let r = simulate_step(&TransferFunction::paper_tf(), &PiConfig::paper_ga(), 0.5, 0.02, 30.0)
-            .unwrap();
+        let r = simulate_step(
+            &TransferFunction::paper_tf(),
+            &PiConfig::paper_ga(),
+            0.5,
+            0.02,
+            30.0,
+        )
+        .unwrap();
         let m = r.metrics();
-        assert!(m.tp_s <= 3.0 && m.overshoot_pct <= 25.0 && m.ts5_s < 6.0, "{m:?}");
+        assert!(
+            m.tp_s <= 3.0 && m.overshoot_pct <= 25.0 && m.ts5_s < 6.0,
+            "{m:?}"
+        );
         assert!(m.ss_error < 1e-3);
         // The first output is kp times the step.
         assert!((r.u_pwm[0] - 130.0).abs() < 1e-3);

@@ -107,8 +107,28 @@ params! {
         "Pilot gain: fraction of full thrust that full stick deflection commands";
     "ARMING_CHECK", Int8, 1.0, 0.0, 1.0, "",
         "1: refuse to arm without a fresh attitude from the board; 0: arm regardless";
+    "YAW_KP", Float, 260.0, 0.0, 2000.0, "PWM/rad",
+        "Heading hold proportional gain (the paper's GA-tuned kp)";
+    "YAW_KI", Float, 70.0, 0.0, 2000.0, "PWM/rad/s",
+        "Heading hold integral gain (the paper's GA-tuned ki)";
+    "YAW_IMAX", Float, 200.0, 0.0, 400.0, "PWM",
+        "Largest integral term of the heading controller";
+    "YAW_RATE_MAX", Float, 45.0, 1.0, 180.0, "deg/s",
+        "STABILIZE: yaw rate commanded by full yaw stick";
+    "YAW_DZ", Float, 0.05, 0.0, 0.5, "",
+        "STABILIZE: yaw stick dead zone, fraction of full deflection";
+    "THR_LIMIT", Float, 400.0, 10.0, 400.0, "PWM",
+        "Largest differential PWM the heading controller commands";
+    "SURF_PWM", Float, 200.0, 0.0, 400.0, "PWM",
+        "SURFACE: upward thrust of the vertical thruster, offset from neutral";
+    "FS_GCS_ENABLE", Int8, 2.0, 0.0, 4.0, "",
+        "GCS heartbeat loss while armed: 0 off, 1 warn, 2 disarm, 3 hold heading (STABILIZE), 4 surface";
+    "FS_GCS_TIMEOUT", Float, 5.0, 0.1, 120.0, "s",
+        "Time without a GCS heartbeat before the GCS failsafe acts";
+    "FS_PILOT_INPUT", Int8, 2.0, 0.0, 2.0, "",
+        "Pilot input loss in MANUAL or STABILIZE: 0 neutral only, 1 warn, 2 disarm";
     "FS_PILOT_TIMEOUT", Float, 3.0, 0.1, 3.0, "s",
-        "Pilot input (MANUAL_CONTROL) older than this is replaced by neutral controls";
+        "Pilot input older than this is replaced by neutral controls, then FS_PILOT_INPUT acts";
     "BRD_TIMEOUT_MS", Int16, 500.0, 100.0, 5000.0, "ms",
-        "Board silence after which its sensors are reported unhealthy";
+        "Board silence after which its sensors are unhealthy and heading hold gives way to MANUAL";
 }

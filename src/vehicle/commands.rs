@@ -4,6 +4,7 @@
 
 use mavlink::dialects::ardupilotmega::*;
 
+use super::modes::Mode;
 use super::telemetry::Stream;
 use super::{Vehicle, VERSION};
 use crate::mav::Frame;
@@ -14,6 +15,7 @@ const COMMAND_ACK_ID: u32 = 77;
 
 /// Command numbers handled here (MAV_CMD_*).
 mod cmd {
+    pub const CONDITION_YAW: u16 = 115;
     pub const DO_SET_MODE: u16 = 176;
     pub const COMPONENT_ARM_DISARM: u16 = 400;
     pub const GET_HOME_POSITION: u16 = 410;
@@ -112,19 +114,21 @@ impl Vehicle {
                 if !p[1].is_finite() || p[1] < 0.0 || p[1] > u32::MAX as f32 {
                     return MavResult::MAV_RESULT_DENIED;
                 }
-                self.try_set_mode(p[1] as u32)
+                self.try_set_mode(p[1] as u32, now_us)
             }
+            cmd::CONDITION_YAW => self.condition_yaw(p),
             cmd::REQUEST_MESSAGE => {
                 if !p[0].is_finite() || p[0] < 0.0 {
                     return MavResult::MAV_RESULT_DENIED;
                 }
-                match self.one_shot(p[0] as u32, now_us) {
-                    Some(m) => {
-                        self.send(&m);
-                        MavResult::MAV_RESULT_ACCEPTED
-                    }
-                    None => MavResult::MAV_RESULT_UNSUPPORTED,
+                let msgs = self.one_shot(p[0] as u32, p[1], now_us);
+                if msgs.is_empty() {
+                    return MavResult::MAV_RESULT_UNSUPPORTED;
                 }
+                for m in msgs {
+                    self.send(&m);
+                }
+                MavResult::MAV_RESULT_ACCEPTED
             }
             cmd::REQUEST_AUTOPILOT_CAPABILITIES => {
                 let m = self.autopilot_version();
@@ -170,14 +174,57 @@ impl Vehicle {
         }
     }
 
-    /// A message sent once on MAV_CMD_REQUEST_MESSAGE, if the vehicle has it.
-    fn one_shot(&self, id: u32, now_us: u64) -> Option<MavMessage> {
+    /// Messages sent once on MAV_CMD_REQUEST_MESSAGE (`p2` is its param2),
+    /// empty when the vehicle does not have that message.
+    fn one_shot(&self, id: u32, p2: f32, now_us: u64) -> Vec<MavMessage> {
         match id {
-            148 => Some(self.autopilot_version()),
-            242 => Some(home_position()),
-            0 => Some(self.heartbeat()),
-            _ => Stream::from_msg_id(id).map(|s| self.build_stream(s, now_us)),
+            148 => vec![self.autopilot_version()],
+            242 => vec![home_position()],
+            0 => vec![self.heartbeat()],
+            435 => self.available_modes(p2),
+            436 => vec![self.current_mode()],
+            _ => Stream::from_msg_id(id)
+                .and_then(|s| self.build_stream(s, now_us))
+                .into_iter()
+                .collect(),
         }
+    }
+
+    /// AVAILABLE_MODES: every mode (`index` 0) or the one at 1-based `index`.
+    fn available_modes(&self, index: f32) -> Vec<MavMessage> {
+        let all = Mode::ALL;
+        let pick: Vec<usize> = if index >= 1.0 && (index as usize) <= all.len() {
+            vec![index as usize - 1]
+        } else if index == 0.0 || !index.is_finite() {
+            (0..all.len()).collect()
+        } else {
+            vec![]
+        };
+        pick.into_iter()
+            .map(|i| {
+                let m = all[i];
+                let mut props = MavModeProperty::empty();
+                if matches!(m, Mode::Guided | Mode::Surface) {
+                    props |= MavModeProperty::MAV_MODE_PROPERTY_AUTO_MODE;
+                }
+                MavMessage::AVAILABLE_MODES(AVAILABLE_MODES_DATA {
+                    custom_mode: m.number(),
+                    properties: props,
+                    number_modes: all.len() as u8,
+                    mode_index: i as u8 + 1,
+                    standard_mode: MavStandardMode::MAV_STANDARD_MODE_NON_STANDARD,
+                    mode_name: m.name().into(),
+                })
+            })
+            .collect()
+    }
+
+    fn current_mode(&self) -> MavMessage {
+        MavMessage::CURRENT_MODE(CURRENT_MODE_DATA {
+            custom_mode: self.mode.number(),
+            intended_custom_mode: self.mode.number(),
+            standard_mode: MavStandardMode::MAV_STANDARD_MODE_NON_STANDARD,
+        })
     }
 
     /// AUTOPILOT_VERSION with the capabilities rovpilot really has.

@@ -7,11 +7,15 @@
 //! other, and parameter snapshots to persist ([`Vehicle::take_persist`]).
 //! No I/O happens here, so every behaviour is testable without sockets.
 //!
-//! Submodules: [`commands`] (COMMAND_LONG/INT and their acks), [`param_proto`]
+//! Submodules: [`flight`] (the control cycle, arming, modes, heading hold),
+//! [`failsafe`] (GCS, pilot and board loss), [`commands`] (COMMAND_LONG/INT
+//! and their acks), [`param_proto`]
 //! (the PARAM protocol), [`pilot`] (stick input), [`services`] (mission and FTP answers), [`telemetry`]
 //! (streams and their rates), [`modes`] (ArduSub's mode numbers).
 
 pub mod commands;
+pub mod failsafe;
+pub mod flight;
 pub mod modes;
 pub mod param_proto;
 pub mod pilot;
@@ -24,7 +28,7 @@ use mavlink::dialects::ardupilotmega::*;
 
 use crate::estimator::{Attitude, Estimator, EstimatorConfig, ImuSample};
 use crate::mav::{Encoder, Frame};
-use crate::mixer::{self, MixerLimits, Outputs, NEUTRAL};
+use crate::mixer::{MixerLimits, Outputs, NEUTRAL};
 use crate::params::ParamStore;
 use modes::Mode;
 use param_proto::PendingSet;
@@ -70,6 +74,12 @@ pub struct Vehicle {
     sticks: pilot::Sticks,
     /// Daemon time of the last pilot input.
     last_pilot_us: Option<u64>,
+    /// Daemon time of the last arming or disarming.
+    armed_at_us: Option<u64>,
+    /// Heading hold's target and controller.
+    hold: flight::HeadingHold,
+    /// Failsafe latches.
+    fs: failsafe::FailsafeState,
     /// Pulses last sent to the board.
     outputs: Outputs,
     /// Daemon time the last thruster command was sent.
@@ -107,6 +117,9 @@ impl Vehicle {
             board_has_mag: false,
             sticks: pilot::Sticks::default(),
             last_pilot_us: None,
+            armed_at_us: None,
+            hold: flight::HeadingHold::default(),
+            fs: failsafe::FailsafeState::default(),
             outputs: NEUTRAL,
             last_output_us: None,
             streams: Streams::default(),
@@ -233,12 +246,17 @@ impl Vehicle {
         match msg {
             MavMessage::HEARTBEAT(hb) => {
                 if hb.mavtype == MavType::MAV_TYPE_GCS {
-                    self.last_gcs_heartbeat_us = Some(now_us);
+                    self.gcs_heartbeat(now_us);
                 }
             }
             MavMessage::MANUAL_CONTROL(mc) => {
                 if self.for_us(mc.target) {
                     self.handle_manual_control(&mc, now_us);
+                }
+            }
+            MavMessage::SET_ATTITUDE_TARGET(a) => {
+                if self.for_us_comp(a.target_system, a.target_component) {
+                    self.set_attitude_target(&a, now_us);
                 }
             }
             MavMessage::RC_CHANNELS_OVERRIDE(o) => {
@@ -252,7 +270,7 @@ impl Vehicle {
                         .base_mode
                         .contains(MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED)
                     {
-                        let _ = self.try_set_mode(sm.custom_mode);
+                        let _ = self.try_set_mode(sm.custom_mode, now_us);
                     } else {
                         self.status_text(
                             MavSeverity::MAV_SEVERITY_WARNING,
@@ -348,21 +366,6 @@ impl Vehicle {
         self.run_control(now_us);
     }
 
-    fn run_control(&mut self, now_us: u64) {
-        let demand = if !self.armed {
-            None
-        } else {
-            match self.mode {
-                Mode::Manual => Some(self.pilot_demand(now_us)),
-            }
-        };
-        self.outputs = match demand {
-            Some(d) => mixer::mix(d, &self.mixer_limits()),
-            None => NEUTRAL,
-        };
-        self.send_outputs(now_us);
-    }
-
     /// Sends the current pulses to the board as RC_CHANNELS_OVERRIDE.
     fn send_outputs(&mut self, now_us: u64) {
         let Some((bs, bc)) = self.board_id else {
@@ -382,55 +385,10 @@ impl Vehicle {
         self.last_output_us = Some(now_us);
     }
 
-    /// Arms or disarms; returns the ack result.
-    pub fn set_armed(&mut self, arm: bool, force: bool, now_us: u64) -> MavResult {
-        if arm == self.armed {
-            return MavResult::MAV_RESULT_ACCEPTED;
-        }
-        if arm && !force && self.params.value("ARMING_CHECK") != 0.0 && !self.attitude_fresh(now_us)
-        {
-            self.status_text(
-                MavSeverity::MAV_SEVERITY_CRITICAL,
-                "PreArm: no fresh attitude from the board",
-            );
-            return MavResult::MAV_RESULT_FAILED;
-        }
-        self.armed = arm;
-        self.status_text(
-            MavSeverity::MAV_SEVERITY_INFO,
-            if arm { "Armed" } else { "Disarmed" },
-        );
-        self.run_control(now_us);
-        self.send_heartbeat();
-        MavResult::MAV_RESULT_ACCEPTED
-    }
-
-    /// Enters the mode with ArduSub number `n`, or says why not.
-    pub fn try_set_mode(&mut self, n: u32) -> MavResult {
-        match Mode::from_number(n) {
-            Some(m) => {
-                if m != self.mode {
-                    self.mode = m;
-                    self.status_text(
-                        MavSeverity::MAV_SEVERITY_INFO,
-                        &format!("Mode {}", m.name()),
-                    );
-                }
-                self.send_heartbeat();
-                MavResult::MAV_RESULT_ACCEPTED
-            }
-            None => {
-                let name = modes::name_of(n).unwrap_or("unknown");
-                let text = format!("{name} ({n}) not available, still {}", self.mode.name());
-                self.status_text(MavSeverity::MAV_SEVERITY_WARNING, &text);
-                MavResult::MAV_RESULT_DENIED
-            }
-        }
-    }
-
     /// Periodic work: heartbeat, telemetry streams, keep-alive of the thruster
     /// command when the board's samples stop. Call often (every few ms).
     pub fn tick(&mut self, now_us: u64) {
+        self.check_failsafes(now_us);
         if now_us >= self.next_heartbeat_us {
             self.next_heartbeat_us = now_us + 1_000_000;
             self.send_heartbeat();
@@ -446,8 +404,9 @@ impl Vehicle {
             self.send_outputs(now_us);
         }
         for s in self.streams.due(now_us) {
-            let m = self.build_stream(s, now_us);
-            self.send(&m);
+            if let Some(m) = self.build_stream(s, now_us) {
+                self.send(&m);
+            }
         }
     }
 
@@ -462,6 +421,12 @@ impl Vehicle {
             | MavModeFlag::MAV_MODE_FLAG_MANUAL_INPUT_ENABLED;
         if self.armed {
             base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
+        }
+        if self.mode.holds_heading() {
+            base |= MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED;
+        }
+        if self.mode == Mode::Guided {
+            base |= MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED;
         }
         let status = if self.armed {
             MavState::MAV_STATE_ACTIVE

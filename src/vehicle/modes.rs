@@ -23,15 +23,24 @@ pub const ARDUSUB_MODES: &[(u32, &str)] = &[
 pub enum Mode {
     /// Pilot passthrough: MANUAL_CONTROL drives the thrusters directly.
     Manual,
+    /// Heading hold; the yaw stick commands a yaw rate, surge passes through.
+    Stabilize,
+    /// Heading set by a script (MAV_CMD_CONDITION_YAW, SET_ATTITUDE_TARGET).
+    Guided,
+    /// Vertical thruster up at SURF_PWM, heading held.
+    Surface,
 }
 
 impl Mode {
     /// Every mode rovpilot implements, in AVAILABLE_MODES order.
-    pub const ALL: &'static [Mode] = &[Mode::Manual];
+    pub const ALL: &'static [Mode] = &[Mode::Manual, Mode::Stabilize, Mode::Guided, Mode::Surface];
 
     /// ArduSub's number for the mode (HEARTBEAT.custom_mode).
     pub fn number(self) -> u32 {
         match self {
+            Mode::Stabilize => 0,
+            Mode::Guided => 4,
+            Mode::Surface => 9,
             Mode::Manual => 19,
         }
     }
@@ -43,6 +52,16 @@ impl Mode {
     /// The implemented mode with this number, if any.
     pub fn from_number(n: u32) -> Option<Mode> {
         Mode::ALL.iter().copied().find(|m| m.number() == n)
+    }
+
+    /// Whether the mode closes a loop on the heading (and so needs attitude).
+    pub fn holds_heading(self) -> bool {
+        !matches!(self, Mode::Manual)
+    }
+
+    /// Whether the pilot's sticks drive the mode (pilot-input failsafe applies).
+    pub fn uses_pilot(self) -> bool {
+        matches!(self, Mode::Manual | Mode::Stabilize)
     }
 }
 
@@ -57,10 +76,16 @@ mod tests {
 
     #[test]
     fn numbers_match_ardusub() {
-        assert_eq!(Mode::Manual.number(), 19);
-        assert_eq!(Mode::Manual.name(), "MANUAL");
-        assert_eq!(Mode::from_number(19), Some(Mode::Manual));
+        for (m, n, name) in [
+            (Mode::Manual, 19, "MANUAL"),
+            (Mode::Stabilize, 0, "STABILIZE"),
+            (Mode::Guided, 4, "GUIDED"),
+            (Mode::Surface, 9, "SURFACE"),
+        ] {
+            assert_eq!((m.number(), m.name()), (n, name));
+            assert_eq!(Mode::from_number(n), Some(m));
+        }
         assert_eq!(Mode::from_number(3), None);
-        assert_eq!(name_of(0), Some("STABILIZE"));
+        assert_eq!(name_of(2), Some("ALT_HOLD"));
     }
 }

@@ -47,13 +47,16 @@ impl Vehicle {
         self.last_pilot_us = Some(now_us);
     }
 
+    /// Whether the pilot's last input is younger than FS_PILOT_TIMEOUT.
+    pub(super) fn pilot_fresh(&self, now_us: u64) -> bool {
+        let timeout_us = (self.params.value("FS_PILOT_TIMEOUT") * 1e6) as u64;
+        self.last_pilot_us
+            .is_some_and(|t| now_us.saturating_sub(t) <= timeout_us)
+    }
+
     /// The pilot's demand now: neutral when the input is older than FS_PILOT_TIMEOUT.
     pub(super) fn pilot_demand(&self, now_us: u64) -> Demand {
-        let timeout_us = (self.params.value("FS_PILOT_TIMEOUT") * 1e6) as u64;
-        let fresh = self
-            .last_pilot_us
-            .is_some_and(|t| now_us.saturating_sub(t) <= timeout_us);
-        if !fresh {
+        if !self.pilot_fresh(now_us) {
             return Demand::default();
         }
         let lim = self.mixer_limits();

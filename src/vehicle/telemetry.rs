@@ -18,16 +18,22 @@ pub enum Stream {
     VfrHud,
     ServoOutputRaw,
     SystemTime,
+    /// PID_TUNING for the yaw axis, while a heading is held.
+    PidTuning,
+    /// NAMED_VALUE_FLOAT "HDG_TGT" (heading target, deg), while a heading is held.
+    HeadingTarget,
 }
 
 impl Stream {
-    pub const ALL: [Stream; 6] = [
+    pub const ALL: [Stream; 8] = [
         Stream::SysStatus,
         Stream::Attitude,
         Stream::GlobalPositionInt,
         Stream::VfrHud,
         Stream::ServoOutputRaw,
         Stream::SystemTime,
+        Stream::PidTuning,
+        Stream::HeadingTarget,
     ];
 
     pub fn msg_id(self) -> u32 {
@@ -38,6 +44,8 @@ impl Stream {
             Stream::VfrHud => 74,
             Stream::ServoOutputRaw => 36,
             Stream::SystemTime => 2,
+            Stream::PidTuning => 194,
+            Stream::HeadingTarget => 251,
         }
     }
 
@@ -54,6 +62,8 @@ impl Stream {
             Stream::VfrHud => Some(250_000),
             Stream::ServoOutputRaw => Some(250_000),
             Stream::SystemTime => None,
+            Stream::PidTuning => Some(100_000),
+            Stream::HeadingTarget => Some(100_000),
         }
     }
 
@@ -71,7 +81,7 @@ impl Stream {
             MavDataStream::MAV_DATA_STREAM_EXTENDED_STATUS => &[Stream::SysStatus],
             MavDataStream::MAV_DATA_STREAM_RC_CHANNELS => &[Stream::ServoOutputRaw],
             MavDataStream::MAV_DATA_STREAM_POSITION => &[Stream::GlobalPositionInt],
-            MavDataStream::MAV_DATA_STREAM_EXTRA1 => &[Stream::Attitude],
+            MavDataStream::MAV_DATA_STREAM_EXTRA1 => &[Stream::Attitude, Stream::PidTuning],
             MavDataStream::MAV_DATA_STREAM_EXTRA2 => &[Stream::VfrHud],
             MavDataStream::MAV_DATA_STREAM_EXTRA3 => &[Stream::SystemTime],
             _ => &[],
@@ -86,16 +96,16 @@ pub const MIN_INTERVAL_US: u64 = 20_000;
 #[derive(Debug, Clone)]
 pub struct Streams {
     /// Interval per stream (`None`: off), indexed like [`Stream::ALL`].
-    interval_us: [Option<u64>; 6],
+    interval_us: [Option<u64>; 8],
     /// When each stream is next due.
-    next_us: [u64; 6],
+    next_us: [u64; 8],
 }
 
 impl Default for Streams {
     fn default() -> Self {
         Streams {
             interval_us: Stream::ALL.map(|s| s.default_interval_us()),
-            next_us: [0; 6],
+            next_us: [0; 8],
         }
     }
 }
@@ -151,12 +161,14 @@ impl Streams {
 }
 
 impl Vehicle {
-    /// Builds one stream's message from the current state.
-    pub(super) fn build_stream(&self, s: Stream, now_us: u64) -> MavMessage {
+    /// Builds one stream's message from the current state (`None` for the
+    /// heading-hold streams outside heading hold).
+    pub(super) fn build_stream(&self, s: Stream, now_us: u64) -> Option<MavMessage> {
         let time_boot_ms = (now_us / 1000) as u32;
         let att = self.estimator.attitude().unwrap_or_default();
         let heading_deg = wrap_pi(att.yaw_rad).to_degrees().rem_euclid(360.0);
-        match s {
+        let holding = self.armed && self.mode.holds_heading();
+        Some(match s {
             Stream::SysStatus => MavMessage::SYS_STATUS(self.sys_status(now_us)),
             Stream::Attitude => MavMessage::ATTITUDE(ATTITUDE_DATA {
                 time_boot_ms,
@@ -194,7 +206,26 @@ impl Vehicle {
                     .unwrap_or(0),
                 time_boot_ms,
             }),
-        }
+            Stream::PidTuning if holding => {
+                let t = self.hold.pi.last();
+                MavMessage::PID_TUNING(PID_TUNING_DATA {
+                    desired: self.hold.target_rad.to_degrees(),
+                    achieved: att.yaw_rad.to_degrees(),
+                    P: t.p_pwm,
+                    I: t.i_pwm,
+                    axis: PidTuningAxis::PID_TUNING_YAW,
+                    ..Default::default()
+                })
+            }
+            Stream::HeadingTarget if holding => {
+                MavMessage::NAMED_VALUE_FLOAT(NAMED_VALUE_FLOAT_DATA {
+                    time_boot_ms,
+                    name: "HDG_TGT".into(),
+                    value: self.hold.target_rad.to_degrees().rem_euclid(360.0),
+                })
+            }
+            Stream::PidTuning | Stream::HeadingTarget => return None,
+        })
     }
 
     fn sys_status(&self, now_us: u64) -> SYS_STATUS_DATA {
