@@ -81,6 +81,14 @@ struct SimArgs {
     /// Heading at start, degrees.
     #[arg(long, value_name = "DEG", default_value_t = 0.0)]
     initial_heading: f64,
+    /// A constant disturbance torque on the simulated vehicle, as equivalent differential PWM.
+    #[arg(
+        long,
+        value_name = "PWM",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    disturbance_pwm: f64,
 }
 
 impl SimArgs {
@@ -94,10 +102,14 @@ impl SimArgs {
         if !self.initial_heading.is_finite() {
             bail!("--initial-heading must be a finite number of degrees");
         }
+        if !(self.disturbance_pwm.is_finite() && self.disturbance_pwm.abs() <= 400.0) {
+            bail!("--disturbance-pwm must be within -400..400");
+        }
         Ok(BoardConfig {
             seed: self.seed,
             imu_rate_hz: self.imu_rate,
             initial_yaw_rad: self.initial_heading.to_radians(),
+            disturbance_pwm: self.disturbance_pwm,
             ..BoardConfig::default()
         })
     }

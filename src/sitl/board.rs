@@ -42,6 +42,9 @@ pub struct BoardConfig {
     pub initial_yaw_rad: f64,
     /// MAVLink system id of the vehicle the board belongs to.
     pub sys_id: u8,
+    /// A constant disturbance torque, as the differential PWM that would
+    /// produce it (added to the plant's input).
+    pub disturbance_pwm: f64,
 }
 
 impl Default for BoardConfig {
@@ -57,6 +60,7 @@ impl Default for BoardConfig {
             override_timeout_s: 0.5,
             initial_yaw_rad: 0.0,
             sys_id: 1,
+            disturbance_pwm: 0.0,
         }
     }
 }
@@ -148,7 +152,7 @@ impl SitlBoard {
         if stale {
             self.pulses = NEUTRAL;
         }
-        let u = self.differential_pwm();
+        let u = self.differential_pwm() + self.config.disturbance_pwm;
         self.plant.step(u);
         self.t_us += self.period_us();
         let mut out = Vec::with_capacity(2);

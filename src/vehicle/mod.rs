@@ -23,6 +23,8 @@ pub mod services;
 pub mod telemetry;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_hold;
 
 use mavlink::dialects::ardupilotmega::*;
 
