@@ -23,16 +23,10 @@ pub enum DaemonError {
     Params(#[from] ParamFileError),
     #[error(transparent)]
     Tlog(#[from] TlogError),
-    #[error("{dir}: {source}")]
-    LogDir {
-        dir: PathBuf,
-        source: std::io::Error,
-    },
-    #[error("endpoint {spec}: {source}")]
-    Endpoint {
-        spec: String,
-        source: std::io::Error,
-    },
+    #[error("{dir}: {err}")]
+    LogDir { dir: PathBuf, err: std::io::Error },
+    #[error("endpoint {spec}: {err}")]
+    Endpoint { spec: String, err: std::io::Error },
     #[error("sitl: {0}")]
     Plant(#[from] PlantError),
 }
@@ -107,7 +101,7 @@ pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
         Some(dir) => {
             std::fs::create_dir_all(dir).map_err(|e| DaemonError::LogDir {
                 dir: dir.clone(),
-                source: e,
+                err: e,
             })?;
             let path = dir.join(format!("rovpilot-{}.tlog", utc_stamp(SystemTime::now())));
             tracing::info!("recording to {}", path.display());
@@ -131,7 +125,7 @@ pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
             .await
             .map_err(|e| DaemonError::Endpoint {
                 spec: spec.to_string(),
-                source: e,
+                err: e,
             })?;
         tracing::info!("ground stations on {spec}");
     }
@@ -146,7 +140,7 @@ pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
                 .await
                 .map_err(|e| DaemonError::Endpoint {
                     spec: spec.to_string(),
-                    source: e,
+                    err: e,
                 })?;
             tracing::info!("board on {spec}");
         }

@@ -36,6 +36,8 @@ enum Cmd {
     Run(RunArgs),
     /// Run the simulated board as its own process, on a pseudo-terminal or an endpoint.
     Sitl(SitlArgs),
+    /// Simulate a heading step through a plant with given PI gains and print its figures.
+    Analyze(AnalyzeArgs),
     /// Read or write the parameter file offline.
     Params {
         #[command(subcommand)]
@@ -116,6 +118,37 @@ impl SimArgs {
 }
 
 #[derive(Args)]
+struct AnalyzeArgs {
+    /// Plant model: `tf` (equation 18) or `armax` (equation 20).
+    #[arg(long, default_value = "tf")]
+    plant: String,
+    /// Proportional gain, PWM/rad.
+    #[arg(long, default_value_t = 260.0)]
+    kp: f32,
+    /// Integral gain, PWM/rad/s.
+    #[arg(long, default_value_t = 70.0)]
+    ki: f32,
+    /// Step size, rad.
+    #[arg(long, default_value_t = 0.5)]
+    step: f64,
+    /// Sample period, s (the board's IMU period).
+    #[arg(long, default_value_t = 0.02)]
+    dt: f64,
+    /// Simulated time, s.
+    #[arg(long, default_value_t = 30.0)]
+    horizon: f64,
+    /// Differential PWM limit (THR_LIMIT).
+    #[arg(long, default_value_t = 400.0)]
+    limit: f32,
+    /// Integrator limit (YAW_IMAX).
+    #[arg(long, default_value_t = 200.0)]
+    imax: f32,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
 struct SitlArgs {
     /// `pty` (prints the device), `pty:PATH` (also symlinks PATH to it), or an endpoint URL.
     #[arg(long, value_name = "LINK", default_value = "pty")]
@@ -145,7 +178,17 @@ enum ParamsCmd {
     },
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
+    match real_main() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("rovpilot: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn real_main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     tracing_subscriber::fmt()
         .with_env_filter(
@@ -157,6 +200,7 @@ fn main() -> anyhow::Result<()> {
     match cli.cmd {
         Cmd::Run(a) => run(a),
         Cmd::Sitl(a) => sitl(a),
+        Cmd::Analyze(a) => analyze(a),
         Cmd::Params { cmd } => params(cmd),
     }
 }
@@ -217,6 +261,61 @@ fn sitl(a: SitlArgs) -> anyhow::Result<()> {
             }
         }
     })
+}
+
+fn analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
+    use rovpilot::control::{sim::simulate_step, PiConfig};
+    use rovpilot::sitl::plant::TransferFunction;
+    let plant = match a.plant.as_str() {
+        "tf" => TransferFunction::paper_tf(),
+        "armax" => TransferFunction::paper_armax(),
+        other => bail!("--plant {other}: expected tf or armax"),
+    };
+    for (name, v) in [
+        ("--kp", a.kp),
+        ("--ki", a.ki),
+        ("--limit", a.limit),
+        ("--imax", a.imax),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            bail!("{name} must be a finite number >= 0, got {v}");
+        }
+    }
+    if !(a.dt.is_finite()
+        && a.dt > 0.0
+        && a.horizon.is_finite()
+        && a.horizon > a.dt
+        && a.horizon / a.dt <= 1e7)
+    {
+        bail!("--dt and --horizon must be positive with horizon/dt at most 1e7");
+    }
+    if !(a.step.is_finite() && a.step != 0.0) {
+        bail!("--step must be a non-zero number of radians");
+    }
+    let cfg = PiConfig {
+        kp: a.kp,
+        ki: a.ki,
+        imax_pwm: a.imax,
+        limit_pwm: a.limit,
+    };
+    let m = simulate_step(&plant, &cfg, a.step, a.dt, a.horizon)?.metrics();
+    if a.json {
+        println!("{}", serde_json::to_string(&m)?);
+    } else {
+        println!(
+            "plant {} kp {} ki {}: step {} rad",
+            a.plant, a.kp, a.ki, a.step
+        );
+        println!("  peak time        {:.3} s", m.tp_s);
+        println!("  settling (2 %)   {:.3} s", m.ts2_s);
+        println!("  settling (5 %)   {:.3} s", m.ts5_s);
+        println!("  overshoot        {:.2} %", m.overshoot_pct);
+        println!("  rise (10-90 %)   {:.3} s", m.rise_s);
+        println!("  steady error     {:.2e} rad", m.ss_error);
+        println!("  peak effort      {:.1} PWM", m.peak_effort_pwm);
+        println!("  ITAE {:.4}  ISE {:.4}  IAE {:.4}", m.itae, m.ise, m.iae);
+    }
+    Ok(())
 }
 
 fn params(cmd: ParamsCmd) -> anyhow::Result<()> {

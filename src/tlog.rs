@@ -15,11 +15,8 @@ use crate::mav::{Frame, Splitter};
 /// Errors of the tlog reader and writer.
 #[derive(Debug, thiserror::Error)]
 pub enum TlogError {
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    #[error("{path}: {err}")]
+    Io { path: PathBuf, err: std::io::Error },
 }
 
 /// Appends frames to a `.tlog` file, buffered; flushed by [`TlogWriter::flush`]
@@ -37,7 +34,7 @@ impl TlogWriter {
     pub fn create(path: &Path) -> Result<TlogWriter, TlogError> {
         let file = File::create(path).map_err(|e| TlogError::Io {
             path: path.to_path_buf(),
-            source: e,
+            err: e,
         })?;
         Ok(TlogWriter {
             path: path.to_path_buf(),
@@ -56,14 +53,14 @@ impl TlogWriter {
             .and_then(|_| self.out.write_all(frame.bytes()))
             .map_err(|e| TlogError::Io {
                 path: self.path.clone(),
-                source: e,
+                err: e,
             })
     }
 
     pub fn flush(&mut self) -> Result<(), TlogError> {
         self.out.flush().map_err(|e| TlogError::Io {
             path: self.path.clone(),
-            source: e,
+            err: e,
         })
     }
 }
@@ -76,7 +73,7 @@ impl TlogWriter {
 pub fn read(path: &Path) -> Result<Vec<(u64, Frame)>, TlogError> {
     let bytes = std::fs::read(path).map_err(|e| TlogError::Io {
         path: path.to_path_buf(),
-        source: e,
+        err: e,
     })?;
     Ok(parse(&bytes))
 }

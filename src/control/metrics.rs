@@ -6,8 +6,9 @@
 //! of the paper's equations 29 to 31 (ITAE, ISE, IAE), by the trapezoid rule.
 //! Times are measured from the step.
 
-/// Figures of one step response.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Figures of one step response (field names are the `--json` contract of
+/// `rovpilot analyze`; NaN becomes `null`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct StepMetrics {
     /// Time of the largest excursion towards the step.
     pub tp_s: f64,

@@ -78,7 +78,7 @@ mod tests {
         };
         let dt = 0.01;
         let r = simulate_step(&tf, &cfg, 1.0, dt, 5.0).unwrap();
-        let (a, b) = ((-dt).exp(), 1.0 - (-dt as f64).exp());
+        let (a, b) = ((-dt).exp(), 1.0 - (-dt).exp());
         let (mut x, mut i) = (0.0f64, 0.0f64);
         for k in 0..r.t_s.len() {
             let e = 1.0 - x;

@@ -14,22 +14,19 @@ use super::{ParamError, ParamStore};
 /// What went wrong with a parameter file.
 #[derive(Debug, thiserror::Error)]
 pub enum ParamFileError {
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    #[error("{path}: {err}")]
+    Io { path: PathBuf, err: std::io::Error },
     #[error("{path}:{line}: {what}")]
     Line {
         path: PathBuf,
         line: usize,
         what: String,
     },
-    #[error("{path}:{line}: {source}")]
+    #[error("{path}:{line}: {err}")]
     Value {
         path: PathBuf,
         line: usize,
-        source: ParamError,
+        err: ParamError,
     },
 }
 
@@ -65,7 +62,7 @@ pub fn parse_into(
         store.set(name, value).map_err(|e| ParamFileError::Value {
             path: path.to_path_buf(),
             line: line_no,
-            source: e,
+            err: e,
         })?;
         n += 1;
     }
@@ -83,7 +80,7 @@ pub fn load(path: &Path) -> Result<ParamStore, ParamFileError> {
         Err(e) => {
             return Err(ParamFileError::Io {
                 path: path.to_path_buf(),
-                source: e,
+                err: e,
             })
         }
     }
@@ -113,7 +110,7 @@ fn fmt_value(v: f32) -> String {
 pub fn save(store: &ParamStore, path: &Path) -> Result<(), ParamFileError> {
     let io = |e| ParamFileError::Io {
         path: path.to_path_buf(),
-        source: e,
+        err: e,
     };
     let dir = path
         .parent()

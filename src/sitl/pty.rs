@@ -21,11 +21,8 @@ use crate::mav::{Frame, Splitter};
 pub enum PtyError {
     #[error("creating a pseudo-terminal: {0}")]
     Open(#[from] nix::Error),
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    #[error("{path}: {err}")]
+    Io { path: PathBuf, err: std::io::Error },
 }
 
 /// An open pseudo-terminal pair.
@@ -54,7 +51,7 @@ pub fn open_pty() -> Result<Pty, PtyError> {
         .open(&slave_path)
         .map_err(|e| PtyError::Io {
             path: slave_path.clone(),
-            source: e,
+            err: e,
         })?;
     let mut t = termios::tcgetattr(&slave)?;
     termios::cfmakeraw(&mut t);
@@ -76,7 +73,7 @@ pub fn symlink_replace(target: &Path, link: &Path) -> Result<(), PtyError> {
         .and_then(|_| std::fs::rename(&tmp, link))
         .map_err(|e| PtyError::Io {
             path: link.to_path_buf(),
-            source: e,
+            err: e,
         })
 }
 
@@ -97,7 +94,7 @@ pub async fn run_pty(board: SitlBoard, link: Option<PathBuf>) -> Result<(), PtyE
     let Pty { master, slave, .. } = pty;
     let mut reader = master.try_clone().map_err(|e| PtyError::Io {
         path: "pty master".into(),
-        source: e,
+        err: e,
     })?;
     let (in_tx, in_rx) = mpsc::channel(crate::link::LINK_QUEUE);
     std::thread::spawn(move || {
