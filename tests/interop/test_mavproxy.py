@@ -43,6 +43,22 @@ class MavProxy:
                 return m
         raise AssertionError(f"no /{pattern}/ in MAVProxy output:\n" + "\n".join(self.seen[-40:]))
 
+    def expect_all(self, *patterns, timeout=20):
+        """Waits until every pattern has appeared, in any order."""
+        start = len(self.seen)
+        end = time.time() + timeout
+        todo = [re.compile(p) for p in patterns]
+        while time.time() < end:
+            todo = [rx for rx in todo if not any(rx.search(l) for l in self.seen[start:])]
+            if not todo:
+                return
+            try:
+                self.seen.append(self.lines.get(timeout=0.2))
+            except queue.Empty:
+                pass
+        raise AssertionError(f"missing {[rx.pattern for rx in todo]} in MAVProxy output:\n"
+                             + "\n".join(self.seen[-40:]))
+
     def close(self):
         try:
             self.cmd("exit")
@@ -71,7 +87,8 @@ def test_mavproxy_session(daemon, tmp_path):
         mp.cmd("param set JS_GAIN_DEFAULT 0.7")
         time.sleep(1.0)
         assert abs(param_value(mp, "JS_GAIN_DEFAULT") - 0.7) < 1e-6
-        mp.cmd("mode STABILIZE")
+        # Disarmed and without a fix yet is fine; a mode rovpilot does not fly is not.
+        mp.cmd("mode ALT_HOLD")
         mp.expect(r"DO_SET_MODE: DENIED")
     finally:
         mp.close()
@@ -93,6 +110,10 @@ def test_mavproxy_session(daemon, tmp_path):
         turned = (now - start) % 360
         assert 10 <= turned <= 180, f"heading went from {start} to {now}"
         mp.cmd("rc 4 1500")
+        # Mode switching by name, as a MAVProxy user does it.
+        for mode in ("STABILIZE", "GUIDED", "MANUAL"):
+            mp.cmd(f"mode {mode}")
+            mp.expect_all(r"DO_SET_MODE: ACCEPTED", rf"Mode {mode}")
         mp.cmd("disarm")
         mp.expect(r"COMPONENT_ARM_DISARM: ACCEPTED")
     finally:

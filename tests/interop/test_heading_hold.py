@@ -1,0 +1,120 @@
+"""Heading hold through the whole daemon, as the paper's experiment: the
+simulated board in its own process on a pseudo-terminal, the daemon on the
+serial side, a pymavlink script on UDP that arms, enters STABILIZE, then
+GUIDED, and steps the heading by 0.5 rad. The yaw the script records from
+ATTITUDE must give the figures of the offline simulation of the same plant
+and gains (`rovpilot analyze`) within 5 %."""
+import json
+import math
+import subprocess
+import time
+
+from pymavlink import mavutil
+
+from conftest import BIN, free_port
+from test_pymavlink import wait_vehicle_heartbeat
+
+M = mavutil.mavlink
+
+
+def metrics(t, y, t0, y0, step):
+    pts = [(ti - t0, (yi - y0) / step) for ti, yi in zip(t, y) if ti >= t0]
+    tp, peak = max(pts, key=lambda p: p[1])
+    def settle(band):
+        ts = 0.0
+        for (a, xa), (b, _) in zip(pts, pts[1:]):
+            if abs(xa - 1.0) > band:
+                ts = b
+        return ts
+    return {"tp_s": tp, "overshoot_pct": max(0.0, (peak - 1.0) * 100), "ts2_s": settle(0.02),
+            "ts5_s": settle(0.05), "ss_error": abs(1.0 - pts[-1][1]) * abs(step)}
+
+
+def command(m, cmd, *params, comp=1):
+    p = list(params) + [0] * (7 - len(params))
+    m.mav.command_long_send(1, comp, cmd, 0, *p)
+    end = time.time() + 3
+    while time.time() < end:
+        ack = m.recv_match(type="COMMAND_ACK", blocking=True, timeout=0.5)
+        if ack and ack.command == cmd:
+            return ack.result
+    raise AssertionError(f"no COMMAND_ACK for {cmd}")
+
+
+def wait_mode(m, number, timeout=3):
+    end = time.time() + timeout
+    while time.time() < end:
+        hb = m.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
+        if hb and hb.get_srcComponent() == 1 and hb.custom_mode == number:
+            return True
+    return False
+
+
+def test_paper_step_through_the_daemon_matches_the_offline_simulation(tmp_path):
+    link = tmp_path / "board-tty"
+    gcs = free_port()
+    log = open(tmp_path / "procs.log", "w")
+    sitl = subprocess.Popen([BIN, "sitl", "--link", f"pty:{link}", "--seed", "3"],
+                            stdout=log, stderr=log, cwd=tmp_path)
+    end = time.time() + 10
+    while not link.exists() and time.time() < end:
+        time.sleep(0.05)
+    daemon = subprocess.Popen(
+        [BIN, "run", "--board", f"serial:{link}:115200", "--gcs", f"udpout:127.0.0.1:{gcs}",
+         "--params", str(tmp_path / "p.parm")], stdout=log, stderr=log, cwd=tmp_path)
+    try:
+        m = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs}", source_system=255)
+        wait_vehicle_heartbeat(m)
+        assert command(m, M.MAV_CMD_SET_MESSAGE_INTERVAL, 30, 20000) == 0
+        assert command(m, M.MAV_CMD_SET_MESSAGE_INTERVAL, 251, 20000) == 0
+        end = time.time() + 10
+        while command(m, M.MAV_CMD_COMPONENT_ARM_DISARM, 1) != 0:
+            assert time.time() < end, "never armed"
+            time.sleep(0.2)
+        # Mode changes as QGroundControl makes them (DO_SET_MODE to component
+        # 1), as scripts often do (to component 0), and the old SET_MODE.
+        assert command(m, M.MAV_CMD_DO_SET_MODE, 1, 0) == 0
+        assert wait_mode(m, 0), "no STABILIZE in the heartbeat"
+        m.mav.manual_control_send(1, 0, 0, 500, 0, 0)
+        assert command(m, M.MAV_CMD_DO_SET_MODE, 1, 4, comp=0) == 0
+        assert wait_mode(m, 4), "no GUIDED in the heartbeat"
+        m.mav.set_mode_send(1, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4)
+        # An unknown mode is refused and changes nothing.
+        assert command(m, M.MAV_CMD_DO_SET_MODE, 1, 3) == M.MAV_RESULT_DENIED
+
+        # Settle, then the paper's step: 0.5 rad at once.
+        settle_until = time.time() + 2.0
+        yaws = []
+        while time.time() < settle_until:
+            a = m.recv_match(type="ATTITUDE", blocking=True, timeout=0.5)
+            if a:
+                yaws.append(a.yaw)
+        y0 = sum(yaws[-10:]) / 10
+        goal = math.degrees(y0 + 0.5) % 360.0
+        assert command(m, M.MAV_CMD_CONDITION_YAW, goal, 0, 0, 0) == 0
+        t, y, t_cmd = [], [], None
+        end = time.time() + 14
+        while time.time() < end:
+            msg = m.recv_match(type=["ATTITUDE", "NAMED_VALUE_FLOAT"], blocking=True, timeout=0.5)
+            if msg is None:
+                continue
+            if msg.get_type() == "ATTITUDE":
+                t.append(msg.time_boot_ms / 1000.0)
+                y.append(y0 + math.remainder(msg.yaw - y0, 2 * math.pi))
+            elif msg.name == "HDG_TGT" and t_cmd is None and abs(math.remainder(math.radians(msg.value) - y0 - 0.5, 2 * math.pi)) < 1e-3:
+                t_cmd = msg.time_boot_ms / 1000.0
+        assert t_cmd is not None, "heading target never reported"
+        # The target is reported 0..20 ms after it was set; take the middle.
+        got = metrics(t, y, t_cmd - 0.01, y0, 0.5)
+        sim = json.loads(subprocess.check_output([BIN, "analyze", "--plant", "tf", "--kp", "260",
+                                                  "--ki", "70", "--json"]))
+        print("daemon:", got, "\noffline:", sim)
+        for k in ("tp_s", "overshoot_pct", "ts2_s", "ts5_s"):
+            assert abs(got[k] - sim[k]) <= 0.05 * abs(sim[k]), f"{k}: {got[k]:.3f} vs {sim[k]:.3f}"
+        assert got["ss_error"] < 0.01
+    finally:
+        daemon.terminate()
+        sitl.terminate()
+        daemon.wait(5)
+        sitl.wait(5)
+        log.close()
