@@ -94,8 +94,11 @@ impl Hub {
 
     /// Runs until every event sender is gone (or forever, in the daemon).
     pub async fn run(mut self, mut rx: mpsc::Receiver<HubEvent>) {
-        let mut tick = tokio::time::interval(Duration::from_millis(10));
-        tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+        // The vehicle's periodic work wakes the hub only when something is
+        // due (a stream, the heartbeat, or a failsafe check every 100 ms),
+        // not on a fixed fast tick: idle, the daemon sleeps.
+        let next_tick = tokio::time::sleep(Duration::ZERO);
+        tokio::pin!(next_tick);
         let mut stats = tokio::time::interval(self.config.stats_interval);
         let mut status = tokio::time::interval(Duration::from_secs(1));
         let mut batch = Vec::with_capacity(256);
@@ -110,10 +113,12 @@ impl Hub {
                     }
                     self.flush_vehicle();
                 }
-                _ = tick.tick() => {
+                _ = &mut next_tick => {
                     let now = self.now_us();
                     self.vehicle.tick(now);
                     self.flush_vehicle();
+                    let wait = self.vehicle.next_tick_us(self.now_us()).saturating_sub(self.now_us());
+                    next_tick.as_mut().reset(tokio::time::Instant::now() + Duration::from_micros(wait));
                 }
                 _ = stats.tick() => self.log_stats(),
                 _ = status.tick() => {

@@ -34,6 +34,7 @@ where
     let mut splitter = Splitter::new();
     let mut buf = vec![0u8; 8192];
     let mut frames = Vec::new();
+    let mut out = Vec::with_capacity(8192);
     let result = loop {
         tokio::select! {
             n = r.read(&mut buf) => match n {
@@ -52,10 +53,23 @@ where
             },
             f = rx.recv() => match f {
                 Some(f) => {
-                    if let Err(e) = w.write_all(f.bytes()).await {
+                    // One write for everything queued: fewer syscalls on a
+                    // serial line that carries telemetry as well.
+                    out.clear();
+                    out.extend_from_slice(f.bytes());
+                    counters.sent(f.bytes().len());
+                    while out.len() < 4096 {
+                        match rx.try_recv() {
+                            Ok(g) => {
+                                out.extend_from_slice(g.bytes());
+                                counters.sent(g.bytes().len());
+                            }
+                            Err(_) => break,
+                        }
+                    }
+                    if let Err(e) = w.write_all(&out).await {
                         break Err(e);
                     }
-                    counters.sent(f.bytes().len());
                 }
                 None => break Ok(()),
             },

@@ -387,8 +387,22 @@ impl Vehicle {
         self.last_output_us = Some(now_us);
     }
 
+    /// Longest time between two ticks: failsafe timeouts and the thruster
+    /// keep-alive are checked at least this often.
+    pub const MAX_TICK_US: u64 = 100_000;
+
+    /// When [`Vehicle::tick`] next has work to do: the next stream or
+    /// heartbeat due, and at most [`Vehicle::MAX_TICK_US`] from `now_us`.
+    pub fn next_tick_us(&self, now_us: u64) -> u64 {
+        let mut t = (now_us + Self::MAX_TICK_US).min(self.next_heartbeat_us);
+        if let Some(s) = self.streams.next_due_us() {
+            t = t.min(s);
+        }
+        t.max(now_us + 1_000)
+    }
+
     /// Periodic work: heartbeat, telemetry streams, keep-alive of the thruster
-    /// command when the board's samples stop. Call often (every few ms).
+    /// command when the board's samples stop. Call at [`Vehicle::next_tick_us`].
     pub fn tick(&mut self, now_us: u64) {
         self.check_failsafes(now_us);
         if now_us >= self.next_heartbeat_us {

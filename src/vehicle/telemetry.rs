@@ -143,6 +143,14 @@ impl Streams {
         }
     }
 
+    /// When the next stream is due (`None`: all off).
+    pub fn next_due_us(&self) -> Option<u64> {
+        (0..Stream::ALL.len())
+            .filter(|&i| self.interval_us[i].is_some())
+            .map(|i| self.next_us[i])
+            .min()
+    }
+
     /// Streams due at `now_us`; each is rescheduled.
     pub fn due(&mut self, now_us: u64) -> Vec<Stream> {
         let mut v = Vec::new();
