@@ -347,50 +347,49 @@ fn cpu_ticks(pid: u32) -> Option<u64> {
     Some(f.get(11)?.parse::<u64>().ok()? + f.get(12)?.parse::<u64>().ok()?)
 }
 
+type Row = (String, f64, f64, usize);
+
+fn row(name: &str, mut lat: Vec<f64>) -> Row {
+    (
+        name.into(),
+        pct(&mut lat, 0.5),
+        pct(&mut lat, 0.99),
+        lat.len(),
+    )
+}
+
+/// A daemon on a fresh pty, armed in GUIDED, warmed up.
+fn engaged_daemon(dir: &std::path::Path) -> (Pty, Killed, std::net::UdpSocket) {
+    let mut pty = open_pty().unwrap();
+    let gcs = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let d = rovpilot(&pty, dir, gcs.local_addr().unwrap().port());
+    std::thread::sleep(Duration::from_millis(300));
+    over_pty(&mut pty, 0, 50.0, 50);
+    engage(&gcs);
+    (pty, d, gcs)
+}
+
 fn main() {
     let dir = std::env::temp_dir().join(format!("rovpilot-cbench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let mut rows: Vec<(String, f64, f64, usize)> = Vec::new();
+    let mut rows: Vec<Row> = Vec::new();
 
-    let mut lat = in_process(100_000);
-    rows.push((
-        "rovpilot control cycle (bytes in, bytes out, no I/O)".into(),
-        pct(&mut lat, 0.5),
-        pct(&mut lat, 0.99),
-        lat.len(),
+    rows.push(row(
+        "rovpilot control cycle (bytes in, bytes out, no I/O)",
+        in_process(100_000),
     ));
-    let mut lat = through_hub(20_000);
-    rows.push((
-        "rovpilot in-process through the hub (--sitl path)".into(),
-        pct(&mut lat, 0.5),
-        pct(&mut lat, 0.99),
-        lat.len(),
+    rows.push(row(
+        "rovpilot in-process through the hub (--sitl path)",
+        through_hub(20_000),
     ));
-    let mut lat = pty_floor(2000);
-    rows.push((
-        "pty transport alone (echo thread)".into(),
-        pct(&mut lat, 0.5),
-        pct(&mut lat, 0.99),
-        lat.len(),
-    ));
+    rows.push(row("pty transport alone (echo thread)", pty_floor(2000)));
 
     {
-        let mut pty = open_pty().unwrap();
-        let gcs = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
-        let d = rovpilot(&pty, &dir, gcs.local_addr().unwrap().port());
-        std::thread::sleep(Duration::from_millis(300));
-        over_pty(&mut pty, 0, 50.0, 50);
-        engage(&gcs);
-        let mut lat = over_pty(&mut pty, 2000, 200.0, 50);
+        let (mut pty, _d, _gcs) = engaged_daemon(&dir);
+        let lat = over_pty(&mut pty, 2000, 200.0, 50);
         if !lat.is_empty() {
-            rows.push((
-                "rovpilot over a pty".into(),
-                pct(&mut lat, 0.5),
-                pct(&mut lat, 0.99),
-                lat.len(),
-            ));
+            rows.push(row("rovpilot over a pty", lat));
         }
-        drop(d);
     }
 
     let py = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python");
@@ -430,14 +429,9 @@ fn main() {
                 .expect("start the pymavlink loop"),
         );
         std::thread::sleep(Duration::from_secs(2));
-        let mut lat = over_pty(&mut pty, 2000, 200.0, 50);
+        let lat = over_pty(&mut pty, 2000, 200.0, 50);
         if !lat.is_empty() {
-            rows.push((
-                "pymavlink PI loop over a pty".into(),
-                pct(&mut lat, 0.5),
-                pct(&mut lat, 0.99),
-                lat.len(),
-            ));
+            rows.push(row("pymavlink PI loop over a pty", lat));
         }
     } else {
         eprintln!("no .venv: pymavlink row skipped (run scripts/setup-venv.sh)");
@@ -445,12 +439,7 @@ fn main() {
 
     // CPU: 50 Hz, GUIDED, one ground station, 10 s.
     let cpu = {
-        let mut pty = open_pty().unwrap();
-        let gcs = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
-        let d = rovpilot(&pty, &dir, gcs.local_addr().unwrap().port());
-        std::thread::sleep(Duration::from_millis(300));
-        over_pty(&mut pty, 0, 50.0, 50);
-        engage(&gcs);
+        let (mut pty, d, _gcs) = engaged_daemon(&dir);
         let pid = d.0.id();
         let c0 = cpu_ticks(pid);
         let t0 = Instant::now();

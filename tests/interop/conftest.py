@@ -1,5 +1,6 @@
 """Fixtures for the interop tests: a real `rovpilot run --sitl` on loopback,
 restartable, with its own parameter file and ports."""
+import contextlib
 import os
 import socket
 import subprocess
@@ -53,6 +54,40 @@ class Daemon:
     def restart(self):
         self.stop()
         self.start()
+
+
+@contextlib.contextmanager
+def sitl_and_daemon(tmp_path, transport="pty", sitl_extra=()):
+    """`rovpilot sitl` as its own process (pty or UDP) and `rovpilot run` on
+    the other end; yields the UDP port the daemon sends ground-station traffic to."""
+    gcs = free_port()
+    if transport == "pty":
+        link = tmp_path / "board-tty"
+        sitl_args, board = ["--link", f"pty:{link}"], f"serial:{link}:115200"
+    else:
+        port = free_port()
+        sitl_args, board = ["--link", f"udpout:127.0.0.1:{port}"], f"udpin:127.0.0.1:{port}"
+    log = open(tmp_path / "procs.log", "w")
+    sitl = subprocess.Popen([BIN, "sitl", *sitl_args, *sitl_extra], stdout=log, stderr=log,
+                            cwd=tmp_path)
+    if transport == "pty":
+        end = time.time() + 10
+        while not link.exists() and time.time() < end:
+            time.sleep(0.05)
+    daemon = subprocess.Popen(
+        [BIN, "run", "--board", board, "--gcs", f"udpout:127.0.0.1:{gcs}",
+         "--params", str(tmp_path / "p.parm")], stdout=log, stderr=log, cwd=tmp_path)
+    try:
+        yield gcs
+    finally:
+        for p in (daemon, sitl):
+            p.terminate()
+            try:
+                p.wait(5)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        log.close()
 
 
 @pytest.fixture

@@ -11,7 +11,7 @@ import time
 
 from pymavlink import mavutil
 
-from conftest import BIN, free_port
+from conftest import BIN, sitl_and_daemon
 from test_pymavlink import wait_vehicle_heartbeat
 
 M = mavutil.mavlink
@@ -51,18 +51,7 @@ def wait_mode(m, number, timeout=3):
 
 
 def test_paper_step_through_the_daemon_matches_the_offline_simulation(tmp_path):
-    link = tmp_path / "board-tty"
-    gcs = free_port()
-    log = open(tmp_path / "procs.log", "w")
-    sitl = subprocess.Popen([BIN, "sitl", "--link", f"pty:{link}", "--seed", "3"],
-                            stdout=log, stderr=log, cwd=tmp_path)
-    end = time.time() + 10
-    while not link.exists() and time.time() < end:
-        time.sleep(0.05)
-    daemon = subprocess.Popen(
-        [BIN, "run", "--board", f"serial:{link}:115200", "--gcs", f"udpout:127.0.0.1:{gcs}",
-         "--params", str(tmp_path / "p.parm")], stdout=log, stderr=log, cwd=tmp_path)
-    try:
+    with sitl_and_daemon(tmp_path, "pty", ["--seed", "3"]) as gcs:
         m = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs}", source_system=255)
         wait_vehicle_heartbeat(m)
         assert command(m, M.MAV_CMD_SET_MESSAGE_INTERVAL, 30, 20000) == 0
@@ -112,9 +101,3 @@ def test_paper_step_through_the_daemon_matches_the_offline_simulation(tmp_path):
         for k in ("tp_s", "overshoot_pct", "ts2_s", "ts5_s"):
             assert abs(got[k] - sim[k]) <= 0.05 * abs(sim[k]), f"{k}: {got[k]:.3f} vs {sim[k]:.3f}"
         assert got["ss_error"] < 0.01
-    finally:
-        daemon.terminate()
-        sitl.terminate()
-        daemon.wait(5)
-        sitl.wait(5)
-        log.close()

@@ -2,37 +2,18 @@
 daemon over a pseudo-terminal (the daemon's serial path, as with hardware) or
 over UDP; a pymavlink script arms and turns the vehicle."""
 import math
-import subprocess
 import time
 
 import pytest
 from pymavlink import mavutil
 
-from conftest import BIN, free_port
+from conftest import sitl_and_daemon
 from test_pymavlink import wait_vehicle_heartbeat, yaw_now
 
 
 @pytest.mark.parametrize("transport", ["pty", "udp"])
 def test_separate_sitl_process(tmp_path, transport):
-    gcs = free_port()
-    if transport == "pty":
-        link = tmp_path / "board-tty"
-        sitl_args = ["--link", f"pty:{link}"]
-        board = f"serial:{link}:115200"
-    else:
-        port = free_port()
-        sitl_args = ["--link", f"udpout:127.0.0.1:{port}"]
-        board = f"udpin:127.0.0.1:{port}"
-    log = open(tmp_path / "procs.log", "w")
-    sitl = subprocess.Popen([BIN, "sitl", *sitl_args], stdout=log, stderr=log, cwd=tmp_path)
-    if transport == "pty":
-        end = time.time() + 10
-        while not link.exists() and time.time() < end:
-            time.sleep(0.05)
-    daemon = subprocess.Popen(
-        [BIN, "run", "--board", board, "--gcs", f"udpout:127.0.0.1:{gcs}",
-         "--params", str(tmp_path / "p.parm")], stdout=log, stderr=log, cwd=tmp_path)
-    try:
+    with sitl_and_daemon(tmp_path, transport) as gcs:
         m = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs}", source_system=255)
         wait_vehicle_heartbeat(m)
         end = time.time() + 10
@@ -49,9 +30,3 @@ def test_separate_sitl_process(tmp_path, transport):
             time.sleep(0.05)
         turned = math.remainder(yaw_now(m) - before, 2 * math.pi)
         assert turned < -0.2, f"heading moved {turned:.3f} rad"
-    finally:
-        daemon.terminate()
-        sitl.terminate()
-        daemon.wait(5)
-        sitl.wait(5)
-        log.close()
