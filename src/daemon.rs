@@ -35,7 +35,7 @@ pub enum DaemonError {
 #[derive(Debug, Clone)]
 pub enum BoardSpec {
     /// The built-in simulated board, in-process.
-    Sitl(BoardConfig),
+    Sitl(Box<BoardConfig>),
     /// A real (or separately simulated) board behind an endpoint.
     Endpoint(EndpointSpec),
     /// No board (a router only).
@@ -131,7 +131,7 @@ pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
     }
     match &cfg.board {
         BoardSpec::Sitl(bc) => {
-            let board = SitlBoard::new(bc.clone())?;
+            let board = SitlBoard::new((**bc).clone())?;
             tokio::spawn(crate::sitl::run_in_process(board, tx.clone()));
             tracing::info!("built-in SITL board running");
         }

@@ -11,6 +11,7 @@ use rovpilot::daemon::{self, BoardSpec, RunConfig};
 use rovpilot::endpoint::EndpointSpec;
 use rovpilot::params::file as param_file;
 use rovpilot::sitl::board::{BoardConfig, SitlBoard};
+use rovpilot::sitl::models::{Model, Physical, PlantSpec};
 
 /// Default home of the parameter file, relative to the working directory.
 const DEFAULT_PARAMS: &str = "params/rovpilot.parm";
@@ -72,8 +73,95 @@ struct RunArgs {
     sim: SimArgs,
 }
 
+/// The plant model and its effects (for the simulated board and `analyze`).
+#[derive(Args, Clone)]
+struct PlantArgs {
+    /// Plant: first-principles (eq 11), tf (eq 18), armax (eq 20), or tf:NUM/DEN.
+    #[arg(long, value_name = "MODEL", default_value = "tf")]
+    plant: Model,
+    /// Thruster lag of equation 14: on or off (default: on for first-principles only).
+    #[arg(long, value_name = "on|off")]
+    thruster_lag: Option<OnOff>,
+    /// Inertia scale (the paper's robustness study uses 0.5 and 1.5).
+    #[arg(long, value_name = "X", default_value_t = 1.0)]
+    inertia_scale: f64,
+    /// Tether torsion spring, PWM of differential thrust per rad of accumulated yaw.
+    #[arg(long, value_name = "PWM/RAD", default_value_t = 0.0)]
+    tether: f64,
+    /// Thruster dead zone around neutral, PWM.
+    #[arg(long, value_name = "PWM", default_value_t = 0.0)]
+    dead_zone: f64,
+    /// Quadratic yaw drag instead of linear, N m s^2/rad^2 (first-principles only).
+    #[arg(long, value_name = "C")]
+    quadratic_drag: Option<f64>,
+    /// ARMAX coloured disturbance: standard deviation of the white input e, rad.
+    #[arg(long, value_name = "RAD", default_value_t = 0.0)]
+    noise: f64,
+    /// First-principles: yaw inertia, kg m^2.
+    #[arg(long, default_value_t = 0.019)]
+    iz: f64,
+    /// First-principles: linear yaw drag, N m s/rad.
+    #[arg(long, default_value_t = 0.33)]
+    b_yaw: f64,
+    /// First-principles: thruster moment arm, m.
+    #[arg(long, default_value_t = 0.11)]
+    arm: f64,
+    /// First-principles: thrust per PWM, N.
+    #[arg(long, default_value_t = 0.006)]
+    thrust_gain: f64,
+    /// First-principles: thruster time constant, s.
+    #[arg(long, default_value_t = 0.3)]
+    tau: f64,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum OnOff {
+    On,
+    Off,
+}
+
+impl PlantArgs {
+    fn spec(&self) -> anyhow::Result<PlantSpec> {
+        if self.quadratic_drag.is_some() && self.plant != Model::FirstPrinciples {
+            bail!("--quadratic-drag applies to --plant first-principles only");
+        }
+        let spec = PlantSpec {
+            model: self.plant.clone(),
+            physical: Physical {
+                iz_kgm2: self.iz,
+                b_nms: self.b_yaw,
+                arm_m: self.arm,
+                thrust_n_per_pwm: self.thrust_gain,
+                tau_s: self.tau,
+            },
+            thruster_lag: self.thruster_lag.map(|o| matches!(o, OnOff::On)),
+            inertia_scale: self.inertia_scale,
+            tether_pwm_per_rad: self.tether,
+            dead_zone_pwm: self.dead_zone,
+            quadratic_drag: self.quadratic_drag,
+            noise_sd_rad: self.noise,
+            ..PlantSpec::default()
+        };
+        spec.validate().context("plant settings")?;
+        Ok(spec)
+    }
+}
+
 #[derive(Args, Clone)]
 struct SimArgs {
+    #[command(flatten)]
+    plant: PlantArgs,
+    /// Gyro bias at start, rad/s.
+    #[arg(
+        long,
+        value_name = "RAD/S",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    gyro_bias: f64,
+    /// Random walk of the gyro bias, rad/s per sqrt(s).
+    #[arg(long, value_name = "X", default_value_t = 0.0)]
+    gyro_bias_walk: f64,
     /// Seed of the simulated sensors' noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -112,6 +200,9 @@ impl SimArgs {
             imu_rate_hz: self.imu_rate,
             initial_yaw_rad: self.initial_heading.to_radians(),
             disturbance_pwm: self.disturbance_pwm,
+            plant: self.plant.spec()?,
+            gyro_bias_rad_s: self.gyro_bias,
+            gyro_bias_walk: self.gyro_bias_walk,
             ..BoardConfig::default()
         })
     }
@@ -119,9 +210,8 @@ impl SimArgs {
 
 #[derive(Args)]
 struct AnalyzeArgs {
-    /// Plant model: `tf` (equation 18) or `armax` (equation 20).
-    #[arg(long, default_value = "tf")]
-    plant: String,
+    #[command(flatten)]
+    plant: PlantArgs,
     /// Proportional gain, PWM/rad.
     #[arg(long, default_value_t = 260.0)]
     kp: f32,
@@ -218,7 +308,7 @@ fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
 
 fn run(a: RunArgs) -> anyhow::Result<()> {
     let board = match (a.sitl, a.board.as_deref()) {
-        (true, _) | (false, Some("sitl")) => BoardSpec::Sitl(a.sim.board_config()?),
+        (true, _) | (false, Some("sitl")) => BoardSpec::Sitl(Box::new(a.sim.board_config()?)),
         (false, Some(url)) => {
             BoardSpec::Endpoint(url.parse().with_context(|| "--board".to_string())?)
         }
@@ -265,12 +355,7 @@ fn sitl(a: SitlArgs) -> anyhow::Result<()> {
 
 fn analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     use rovpilot::control::{sim::simulate_step, PiConfig};
-    use rovpilot::sitl::plant::TransferFunction;
-    let plant = match a.plant.as_str() {
-        "tf" => TransferFunction::paper_tf(),
-        "armax" => TransferFunction::paper_armax(),
-        other => bail!("--plant {other}: expected tf or armax"),
-    };
+    let plant = a.plant.spec()?;
     for (name, v) in [
         ("--kp", a.kp),
         ("--ki", a.ki),
@@ -302,9 +387,10 @@ fn analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     if a.json {
         println!("{}", serde_json::to_string(&m)?);
     } else {
+        let tf = plant.transfer_function();
         println!(
-            "plant {} kp {} ki {}: step {} rad",
-            a.plant, a.kp, a.ki, a.step
+            "plant {:?}: linear part num {:?} den {:?}; kp {} ki {}; step {} rad",
+            plant.model, tf.num, tf.den, a.kp, a.ki, a.step
         );
         println!("  peak time        {:.3} s", m.tp_s);
         println!("  settling (2 %)   {:.3} s", m.ts2_s);

@@ -5,7 +5,8 @@
 
 use super::metrics::{step_metrics, StepMetrics};
 use super::pi::{PiConfig, YawPi};
-use crate::sitl::plant::{DiscretePlant, PlantError, StateSpace, TransferFunction};
+use crate::sitl::models::PlantSpec;
+use crate::sitl::plant::PlantError;
 
 /// A simulated run's time series.
 #[derive(Debug, Clone, Default)]
@@ -30,19 +31,19 @@ impl StepResponse {
 /// Simulates a `step_rad` heading step at t = 0 for `duration_s`, sampling
 /// every `dt_s`.
 pub fn simulate_step(
-    plant: &TransferFunction,
+    plant: &PlantSpec,
     cfg: &PiConfig,
     step_rad: f64,
     dt_s: f64,
     duration_s: f64,
 ) -> Result<StepResponse, PlantError> {
-    let mut p = DiscretePlant::new(StateSpace::from_tf(plant)?, dt_s)?;
+    let mut p = plant.build(dt_s, 1)?;
     let mut pi = YawPi::new();
     let n = (duration_s / dt_s).round() as usize;
     let mut r = StepResponse::default();
     for k in 0..=n {
         let t = k as f64 * dt_s;
-        let y = p.output();
+        let y = p.yaw_rad();
         let u = pi.update(
             step_rad as f32,
             y as f32,
@@ -61,14 +62,19 @@ pub fn simulate_step(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sitl::models::Model;
+    use crate::sitl::plant::TransferFunction;
 
     #[test]
-    fn pure_gain_plant_matches_the_discrete_pi_by_hand() {
-        // Plant 1/(s + 1000): almost a unit static gain of 1e-3.
-        // Check the loop against a hand-rolled recursion of the same scheme.
-        let tf = TransferFunction {
-            num: vec![1.0],
-            den: vec![1.0, 1.0],
+    fn first_order_plant_matches_the_discrete_pi_by_hand() {
+        // Plant 1/(s + 1): checked against a hand-rolled recursion of the
+        // same scheme (exact ZOH: x+ = e^-dt x + (1 - e^-dt) u).
+        let tf = PlantSpec {
+            model: Model::Custom(TransferFunction {
+                num: vec![1.0],
+                den: vec![1.0, 1.0],
+            }),
+            ..PlantSpec::default()
         };
         let cfg = PiConfig {
             kp: 0.5,
@@ -95,7 +101,7 @@ mod tests {
     #[test]
     fn ga_gains_on_equation_18_meet_the_papers_requirements() {
         let r = simulate_step(
-            &TransferFunction::paper_tf(),
+            &PlantSpec::default(),
             &PiConfig::paper_ga(),
             0.5,
             0.02,

@@ -12,7 +12,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use super::plant::{DiscretePlant, PlantError, StateSpace, TransferFunction};
+use super::models::{Plant, PlantSpec};
+use super::plant::PlantError;
 use crate::mav::{Encoder, Frame};
 use crate::mixer::{Outputs, NEUTRAL, NEUTRAL_PWM};
 
@@ -22,12 +23,16 @@ pub const BOARD_COMP_ID: u8 = 158;
 /// Settings of the simulated board.
 #[derive(Debug, Clone)]
 pub struct BoardConfig {
-    /// Plant from differential PWM to yaw (rad).
-    pub plant: TransferFunction,
+    /// Plant from differential PWM to yaw (rad), with its effects.
+    pub plant: PlantSpec,
     /// IMU sample rate.
     pub imu_rate_hz: f64,
     /// Standard deviation of the gyro's white noise, rad/s.
     pub gyro_noise_rad_s: f64,
+    /// Gyro bias at start, rad/s (all axes).
+    pub gyro_bias_rad_s: f64,
+    /// Random walk of the gyro bias, rad/s per sqrt(s).
+    pub gyro_bias_walk: f64,
     /// Standard deviation of the accelerometer's noise, mG.
     pub accel_noise_mg: f64,
     /// Standard deviation of the magnetometer's noise, mGauss.
@@ -50,9 +55,11 @@ pub struct BoardConfig {
 impl Default for BoardConfig {
     fn default() -> Self {
         BoardConfig {
-            plant: TransferFunction::paper_tf(),
+            plant: PlantSpec::default(),
             imu_rate_hz: 50.0,
             gyro_noise_rad_s: 0.002,
+            gyro_bias_rad_s: 0.0,
+            gyro_bias_walk: 0.0,
             accel_noise_mg: 5.0,
             mag_noise_mgauss: 2.0,
             earth_field_mgauss: [200.0, 0.0, 400.0],
@@ -68,7 +75,9 @@ impl Default for BoardConfig {
 /// The simulated board's state.
 pub struct SitlBoard {
     pub config: BoardConfig,
-    plant: DiscretePlant,
+    plant: Plant,
+    /// Current gyro bias, rad/s (x, y, z).
+    bias: [f64; 3],
     rng: ChaCha8Rng,
     enc: Encoder,
     /// Simulated time since start, microseconds.
@@ -84,11 +93,23 @@ pub struct SitlBoard {
 impl SitlBoard {
     pub fn new(config: BoardConfig) -> Result<SitlBoard, PlantError> {
         let dt = 1.0 / config.imu_rate_hz;
-        let plant = DiscretePlant::new(StateSpace::from_tf(&config.plant)?, dt)?;
+        let plant = config.plant.build(dt, config.seed)?;
+        if ![
+            config.gyro_noise_rad_s,
+            config.gyro_bias_rad_s,
+            config.gyro_bias_walk,
+            config.imu_rate_hz,
+        ]
+        .iter()
+        .all(|v| v.is_finite())
+        {
+            return Err(PlantError::NotFinite);
+        }
         Ok(SitlBoard {
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             enc: Encoder::new(config.sys_id, BOARD_COMP_ID),
             plant,
+            bias: [config.gyro_bias_rad_s; 3],
             config,
             t_us: 0,
             last_cmd_us: None,
@@ -104,7 +125,7 @@ impl SitlBoard {
 
     /// True heading (accumulated, not wrapped), rad.
     pub fn yaw_rad(&self) -> f64 {
-        self.config.initial_yaw_rad + self.plant.output()
+        self.config.initial_yaw_rad + self.plant.yaw_rad()
     }
 
     /// Pulses the thrusters are getting.
@@ -182,13 +203,18 @@ impl SitlBoard {
     }
 
     fn imu(&mut self, u: f64) -> SCALED_IMU_DATA {
-        let r = self.plant.output_rate(u);
+        let r = self.plant.yaw_rate_rad_s(u);
+        let walk = self.config.gyro_bias_walk * (1.0 / self.config.imu_rate_hz).sqrt();
+        for i in 0..3 {
+            let w = self.noise(walk);
+            self.bias[i] += w;
+        }
         let psi = self.yaw_rad();
         let [bn, be, bd] = self.config.earth_field_mgauss;
         let (s, c) = psi.sin_cos();
-        let gz = r + self.noise(self.config.gyro_noise_rad_s);
-        let gx = self.noise(self.config.gyro_noise_rad_s);
-        let gy = self.noise(self.config.gyro_noise_rad_s);
+        let gz = r + self.bias[2] + self.noise(self.config.gyro_noise_rad_s);
+        let gx = self.bias[0] + self.noise(self.config.gyro_noise_rad_s);
+        let gy = self.bias[1] + self.noise(self.config.gyro_noise_rad_s);
         let an = self.config.accel_noise_mg;
         let mn = self.config.mag_noise_mgauss;
         let has_mag = bn != 0.0 || be != 0.0 || bd != 0.0;

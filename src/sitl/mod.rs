@@ -7,6 +7,7 @@
 //! port, or over any endpoint URL (`rovpilot sitl --link ...`).
 
 pub mod board;
+pub mod models;
 pub mod plant;
 pub mod pty;
 

@@ -8,7 +8,7 @@ use crate::control::metrics::step_metrics;
 use crate::control::sim::simulate_step;
 use crate::mav::Encoder;
 use crate::sitl::board::{BoardConfig, SitlBoard};
-use crate::sitl::plant::TransferFunction;
+use crate::sitl::models::PlantSpec;
 
 /// A vehicle wired to a simulated board, frame for frame.
 struct Loop {
@@ -153,14 +153,7 @@ fn guided_step_through_the_vehicle_matches_the_offline_simulation() {
     let (t, y, u) = guided_step(&mut l, 30.0);
     // The board applies the command from the sample after the step was set:
     // the loop's response is the offline one delayed by one sample.
-    let sim = simulate_step(
-        &TransferFunction::paper_tf(),
-        &l.v.pi_config(),
-        0.5,
-        0.02,
-        30.0,
-    )
-    .unwrap();
+    let sim = simulate_step(&PlantSpec::default(), &l.v.pi_config(), 0.5, 0.02, 30.0).unwrap();
     let m_sim = sim.metrics();
     let m = step_metrics(&t, &y, &u, 0.02, 0.0, 0.5);
     let close = |a: f64, b: f64| (a - b).abs() <= 0.05 * b.abs().max(1e-9);
