@@ -96,6 +96,7 @@ pub fn utc_stamp(t: SystemTime) -> String {
 pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
     let params = param_file::load(&cfg.params_path)?;
     tracing::info!("parameters from {}", cfg.params_path.display());
+    let sys_id = params.value("SYSID_THISMAV") as u8;
     let vehicle = Vehicle::new(params);
     let tlog = match &cfg.log_dir {
         Some(dir) => {
@@ -131,7 +132,11 @@ pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
     }
     match &cfg.board {
         BoardSpec::Sitl(bc) => {
-            let board = SitlBoard::new((**bc).clone())?;
+            // The built-in board belongs to this vehicle's system.
+            let board = SitlBoard::new(BoardConfig {
+                sys_id,
+                ..(**bc).clone()
+            })?;
             tokio::spawn(crate::sitl::run_in_process(board, tx.clone()));
             tracing::info!("built-in SITL board running");
         }

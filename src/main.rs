@@ -162,6 +162,10 @@ struct SimArgs {
     /// Random walk of the gyro bias, rad/s per sqrt(s).
     #[arg(long, value_name = "X", default_value_t = 0.0)]
     gyro_bias_walk: f64,
+    /// MAVLink system id of the vehicle the simulated board belongs to
+    /// (`rovpilot sitl`; with `run --sitl` it follows SYSID_THISMAV).
+    #[arg(long, value_name = "ID", default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..))]
+    sysid: u8,
     /// Seed of the simulated sensors' noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -203,6 +207,7 @@ impl SimArgs {
             plant: self.plant.spec()?,
             gyro_bias_rad_s: self.gyro_bias,
             gyro_bias_walk: self.gyro_bias_walk,
+            sys_id: self.sysid,
             ..BoardConfig::default()
         })
     }
