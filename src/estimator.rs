@@ -83,16 +83,23 @@ pub struct Estimator {
     pub config: EstimatorConfig,
     /// Last estimate, `None` until the first sample.
     last: Option<Attitude>,
+    /// Samples folded in since the last restart (for the initial alignment).
+    samples: u32,
 }
 
 impl Estimator {
     pub fn new(config: EstimatorConfig) -> Estimator {
-        Estimator { config, last: None }
+        Estimator {
+            config,
+            last: None,
+            samples: 0,
+        }
     }
 
     /// Forgets the state; the next sample starts the filter afresh.
     pub fn reset(&mut self) {
         self.last = None;
+        self.samples = 0;
     }
 
     /// Takes an attitude fused elsewhere (a board that sends ATTITUDE).
@@ -151,9 +158,17 @@ impl Estimator {
             (Some(prev), None) => wrap_pi(predict(prev)),
             (Some(prev), Some(m)) => {
                 let pred = predict(prev);
-                let k = dt / (self.config.yaw_mag_tc_s + dt);
+                // Initial alignment: average the first magnetometer headings
+                // (gain 1/n) until the complementary gain takes over.
+                let k =
+                    (dt / (self.config.yaw_mag_tc_s + dt)).max(1.0 / (self.samples as f32 + 1.0));
                 wrap_pi(pred + k * wrap_pi(m - pred))
             }
+        };
+        self.samples = if prev.is_some() {
+            self.samples.saturating_add(1)
+        } else {
+            1
         };
         let att = Attitude {
             time_us: s.time_us,

@@ -24,6 +24,8 @@
 //! - [`sitl`]: runs a simulated board in-process, on a pseudo-terminal or
 //!   behind any endpoint.
 //! - [`daemon`]: `rovpilot run`, everything started in order.
+//! - [`scenario`]: scenario files (parsed purely), played in lock-step
+//!   through the whole daemon, reported as text, JSON, CSV and JUnit.
 
 pub mod control;
 pub mod daemon;
@@ -35,6 +37,7 @@ pub mod mav;
 pub mod mixer;
 pub mod params;
 pub mod router;
+pub mod scenario;
 pub mod sitl;
 pub mod tlog;
 pub mod vehicle;

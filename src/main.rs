@@ -248,6 +248,27 @@ struct SitlArgs {
     /// `pty` (prints the device), `pty:PATH` (also symlinks PATH to it), or an endpoint URL.
     #[arg(long, value_name = "LINK", default_value = "pty")]
     link: String,
+    /// Play a scenario file through the whole daemon (in this process) instead.
+    #[arg(long, value_name = "FILE")]
+    scenario: Option<PathBuf>,
+    /// With --scenario: `max` (lock-step, as fast as possible) or N times real time.
+    #[arg(long, default_value = "max")]
+    speed: String,
+    /// With --scenario: print each step's figures.
+    #[arg(long)]
+    report: bool,
+    /// With --scenario --report: one JSON object.
+    #[arg(long)]
+    json: bool,
+    /// With --scenario: exit non-zero if a `check` fails, naming it.
+    #[arg(long)]
+    check: bool,
+    /// With --scenario: write a JUnit XML report to FILE.
+    #[arg(long, value_name = "FILE")]
+    junit: Option<PathBuf>,
+    /// With --scenario: folder for the .tlog, run.csv and params (default logs/scenario-NAME).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
     #[command(flatten)]
     sim: SimArgs,
 }
@@ -339,7 +360,58 @@ fn run(a: RunArgs) -> anyhow::Result<()> {
     })
 }
 
+fn scenario(a: &SitlArgs, file: &std::path::Path) -> anyhow::Result<()> {
+    use rovpilot::scenario::{run, Scenario};
+    let scn = Scenario::load(file)?;
+    let speed = match a.speed.as_str() {
+        "max" => None,
+        s => match s.parse::<f64>() {
+            Ok(v) if v.is_finite() && v > 0.0 => Some(v),
+            _ => bail!("--speed {s}: expected max or a positive number"),
+        },
+    };
+    let name = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let dir = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("logs").join(format!("scenario-{name}")));
+    let out = run::run(&scn, &dir, speed)?;
+    if a.report || !a.check {
+        if a.json {
+            println!("{}", serde_json::to_string(&out.report)?);
+        } else {
+            print!("{}", out.report.text());
+            println!("recorded in {}", out.dir.display());
+        }
+    }
+    if let Some(j) = &a.junit {
+        std::fs::write(j, out.report.junit(&name, &scn.checks))
+            .with_context(|| j.display().to_string())?;
+    }
+    if a.check && !out.report.failures.is_empty() {
+        let names: Vec<String> = out
+            .report
+            .failures
+            .iter()
+            .map(|f| {
+                format!(
+                    "step {}: {} = {:.4} (needs {})",
+                    f.step, f.metric, f.value, f.limit
+                )
+            })
+            .collect();
+        bail!("{} check(s) failed: {}", names.len(), names.join("; "));
+    }
+    Ok(())
+}
+
 fn sitl(a: SitlArgs) -> anyhow::Result<()> {
+    if let Some(file) = a.scenario.clone() {
+        return scenario(&a, &file);
+    }
     let board = SitlBoard::new(a.sim.board_config()?)?;
     runtime()?.block_on(async {
         if a.link == "pty" || a.link.starts_with("pty:") {

@@ -44,12 +44,10 @@ pub fn simulate_step(
     for k in 0..=n {
         let t = k as f64 * dt_s;
         let y = p.yaw_rad();
-        let u = pi.update(
-            step_rad as f32,
-            y as f32,
-            if k == 0 { 0.0 } else { dt_s as f32 },
-            cfg,
-        );
+        // The loop was already running when the step came: every sample,
+        // the first included, integrates its error over one period, as the
+        // daemon's control cycle does.
+        let u = pi.update(step_rad as f32, y as f32, dt_s as f32, cfg);
         r.t_s.push(t);
         r.target_rad.push(step_rad);
         r.yaw_rad.push(y);
@@ -88,9 +86,7 @@ mod tests {
         let (mut x, mut i) = (0.0f64, 0.0f64);
         for k in 0..r.t_s.len() {
             let e = 1.0 - x;
-            if k > 0 {
-                i += 0.2 * e * dt;
-            }
+            i += 0.2 * e * dt;
             let u = 0.5 * e + i;
             assert!((r.yaw_rad[k] - x).abs() < 1e-5, "k {k}");
             assert!((r.u_pwm[k] - u).abs() < 1e-4);
@@ -114,8 +110,8 @@ mod tests {
             "{m:?}"
         );
         assert!(m.ss_error < 1e-3);
-        // The first output is kp times the step.
-        assert!((r.u_pwm[0] - 130.0).abs() < 1e-3);
+        // The first output is kp times the step, plus one period of integral.
+        assert!((r.u_pwm[0] - (130.0 + 70.0 * 0.5 * 0.02)).abs() < 1e-3);
         assert!(m.peak_effort_pwm >= 130.0);
         eprintln!("GA on eq 18: {m:?}");
     }

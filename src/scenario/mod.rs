@@ -1,0 +1,321 @@
+//! Scenario files: a SITL run described as text (pure parsing and checking).
+//!
+//! In: the file's text. Out: a [`Scenario`] (plant, seed, gains, a timeline
+//! of events, pass/fail criteria), or an error naming the file and line.
+//! [`run`] plays a scenario through the whole daemon; [`report`] turns the
+//! recorded run into step figures and verdicts.
+//!
+//! Format: one directive per line, `#` starts a comment.
+//!
+//! ```text
+//! plant tf                 # first-principles | tf | armax | tf:NUM/DEN
+//! seed 3
+//! gains 260 70             # YAW_KP YAW_KI
+//! duration 20              # simulated seconds
+//! initial_heading 0        # degrees
+//! inertia_scale 1.0        # also: tether PWM/RAD, dead_zone PWM, noise RAD, thruster_lag on|off
+//! sensor_noise on          # off: an ideal IMU
+//! magnetometer on          # off: gyro-only heading, as the paper's board
+//! at 1 mode GUIDED         # MANUAL | STABILIZE | GUIDED | SURFACE
+//! at 2 step 0.5            # heading step, rad, from the current target (CONDITION_YAW, rate 0)
+//! at 12 disturbance 40     # constant disturbance torque from now on, as PWM
+//! at 15 stick 0.3          # yaw stick position, -1..1 (MANUAL_CONTROL r)
+//! check overshoot_pct < 25 # a criterion on every step's figures (any field of analyze --json)
+//! ```
+
+pub mod report;
+pub mod run;
+
+use std::path::Path;
+
+use crate::sitl::models::{Model, PlantSpec};
+
+/// Why a scenario file was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("{path}: {err}")]
+    Io { path: String, err: std::io::Error },
+    #[error("{path}:{line}: {what}")]
+    Line {
+        path: String,
+        line: usize,
+        what: String,
+    },
+}
+
+/// Something the timeline does at a simulated time.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Action {
+    /// Enter a mode (ArduSub number).
+    Mode(u32),
+    /// Move the heading target by this many rad, at once.
+    Step(f64),
+    /// Set the constant disturbance, PWM.
+    Disturbance(f64),
+    /// Set the yaw stick, -1..1.
+    Stick(f64),
+}
+
+/// A pass/fail criterion on each step's figures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Check {
+    /// A field of the step figures (`overshoot_pct`, `ts2_s`, ...).
+    pub metric: String,
+    /// True for `<`, false for `>`.
+    pub below: bool,
+    pub limit: f64,
+}
+
+/// A whole scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    pub plant: PlantSpec,
+    pub seed: u64,
+    pub kp: f32,
+    pub ki: f32,
+    pub duration_s: f64,
+    pub initial_heading_deg: f64,
+    /// Events sorted by time.
+    pub timeline: Vec<(f64, Action)>,
+    pub checks: Vec<Check>,
+    /// Whether the simulated IMU adds its noise (off: an ideal sensor).
+    pub sensor_noise: bool,
+    /// Whether the simulated IMU has a magnetometer (off: gyro-only heading,
+    /// as the paper's board).
+    pub magnetometer: bool,
+}
+
+/// The metric names a check may use.
+pub const METRICS: &[&str] = &[
+    "tp_s",
+    "ts2_s",
+    "ts5_s",
+    "overshoot_pct",
+    "rise_s",
+    "ss_error",
+    "peak_effort_pwm",
+    "itae",
+    "ise",
+    "iae",
+];
+
+fn mode_number(name: &str) -> Option<u32> {
+    crate::vehicle::modes::Mode::ALL
+        .iter()
+        .find(|m| m.name().eq_ignore_ascii_case(name))
+        .map(|m| m.number())
+}
+
+impl Scenario {
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+            path: path.display().to_string(),
+            err: e,
+        })?;
+        Scenario::parse(&text, &path.display().to_string())
+    }
+
+    pub fn parse(text: &str, path: &str) -> Result<Scenario, ScenarioError> {
+        let mut s = Scenario {
+            plant: PlantSpec::default(),
+            seed: 1,
+            kp: 260.0,
+            ki: 70.0,
+            duration_s: 20.0,
+            initial_heading_deg: 0.0,
+            timeline: Vec::new(),
+            checks: Vec::new(),
+            sensor_noise: true,
+            magnetometer: true,
+        };
+        for (i, raw) in text.lines().enumerate() {
+            let line = raw.split('#').next().unwrap_or("").trim();
+            if line.is_empty() {
+                continue;
+            }
+            let err = |what: String| ScenarioError::Line {
+                path: path.to_string(),
+                line: i + 1,
+                what,
+            };
+            let w: Vec<&str> = line.split_whitespace().collect();
+            let num = |k: usize| -> Result<f64, ScenarioError> {
+                let t = w
+                    .get(k)
+                    .ok_or_else(|| err(format!("`{line}`: missing a number")))?;
+                t.parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| err(format!("`{t}` is not a finite number")))
+            };
+            let arity = |n: usize| -> Result<(), ScenarioError> {
+                if w.len() == n {
+                    Ok(())
+                } else {
+                    Err(err(format!("`{line}`: expected {} word(s)", n)))
+                }
+            };
+            match w[0] {
+                "plant" => {
+                    arity(2)?;
+                    s.plant.model = w[1].parse::<Model>().map_err(err)?;
+                }
+                "seed" => {
+                    arity(2)?;
+                    s.seed = w[1]
+                        .parse()
+                        .map_err(|_| err(format!("`{}` is not a seed", w[1])))?;
+                }
+                "gains" => {
+                    arity(3)?;
+                    s.kp = num(1)? as f32;
+                    s.ki = num(2)? as f32;
+                    if s.kp < 0.0 || s.ki < 0.0 || s.kp > 2000.0 || s.ki > 2000.0 {
+                        return Err(err(
+                            "gains must be within 0..2000 (YAW_KP/YAW_KI ranges)".into()
+                        ));
+                    }
+                }
+                "duration" => {
+                    arity(2)?;
+                    s.duration_s = num(1)?;
+                    if !(0.0..=86_400.0).contains(&s.duration_s) || s.duration_s == 0.0 {
+                        return Err(err("duration must be within 0..86400 s".into()));
+                    }
+                }
+                "initial_heading" => {
+                    arity(2)?;
+                    s.initial_heading_deg = num(1)?;
+                }
+                "inertia_scale" | "tether" | "dead_zone" | "noise" => {
+                    arity(2)?;
+                    let v = num(1)?;
+                    match w[0] {
+                        "inertia_scale" => s.plant.inertia_scale = v,
+                        "tether" => s.plant.tether_pwm_per_rad = v,
+                        "dead_zone" => s.plant.dead_zone_pwm = v,
+                        _ => s.plant.noise_sd_rad = v,
+                    }
+                }
+                "sensor_noise" | "magnetometer" => {
+                    arity(2)?;
+                    let v = match w[1] {
+                        "on" => true,
+                        "off" => false,
+                        o => return Err(err(format!("{} `{o}`: expected on or off", w[0]))),
+                    };
+                    if w[0] == "sensor_noise" {
+                        s.sensor_noise = v;
+                    } else {
+                        s.magnetometer = v;
+                    }
+                }
+                "thruster_lag" => {
+                    arity(2)?;
+                    s.plant.thruster_lag = Some(match w[1] {
+                        "on" => true,
+                        "off" => false,
+                        o => return Err(err(format!("thruster_lag `{o}`: expected on or off"))),
+                    });
+                }
+                "at" => {
+                    if w.len() != 4 {
+                        return Err(err(format!("`{line}`: expected `at TIME ACTION VALUE`")));
+                    }
+                    let t = num(1)?;
+                    if t < 0.0 {
+                        return Err(err("times must be >= 0".into()));
+                    }
+                    let a = match w[2] {
+                        "mode" => Action::Mode(mode_number(w[3]).ok_or_else(|| {
+                            err(format!(
+                                "mode `{}`: rovpilot flies MANUAL, STABILIZE, GUIDED, SURFACE",
+                                w[3]
+                            ))
+                        })?),
+                        "step" => Action::Step(num(3)?),
+                        "disturbance" => Action::Disturbance(num(3)?.clamp(-400.0, 400.0)),
+                        "stick" => {
+                            let v = num(3)?;
+                            if v.abs() > 1.0 {
+                                return Err(err("stick positions are within -1..1".into()));
+                            }
+                            Action::Stick(v)
+                        }
+                        o => {
+                            return Err(err(format!(
+                                "unknown action `{o}`: mode, step, disturbance or stick"
+                            )))
+                        }
+                    };
+                    s.timeline.push((t, a));
+                }
+                "check" => {
+                    arity(4)?;
+                    if !METRICS.contains(&w[1]) {
+                        return Err(err(format!(
+                            "unknown metric `{}`; one of {}",
+                            w[1],
+                            METRICS.join(", ")
+                        )));
+                    }
+                    let below = match w[2] {
+                        "<" => true,
+                        ">" => false,
+                        o => return Err(err(format!("`{o}`: expected < or >"))),
+                    };
+                    s.checks.push(Check {
+                        metric: w[1].to_string(),
+                        below,
+                        limit: num(3)?,
+                    });
+                }
+                other => return Err(err(format!("unknown directive `{other}`"))),
+            }
+        }
+        s.plant.validate().map_err(|e| ScenarioError::Line {
+            path: path.to_string(),
+            line: 0,
+            what: format!("plant: {e}"),
+        })?;
+        s.timeline.sort_by(|a, b| a.0.total_cmp(&b.0));
+        Ok(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_a_full_scenario() {
+        let s = Scenario::parse(
+            "plant armax\nseed 9\ngains 230 90 # root locus\nduration 12\n\
+             at 2 step 0.5\nat 1 mode guided\nat 5 disturbance 40\ncheck overshoot_pct < 25\n",
+            "x.scn",
+        )
+        .unwrap();
+        assert_eq!(s.plant.model, Model::Armax);
+        assert_eq!((s.seed, s.kp, s.ki, s.duration_s), (9, 230.0, 90.0, 12.0));
+        assert_eq!(s.timeline[0], (1.0, Action::Mode(4)));
+        assert_eq!(s.timeline[1], (2.0, Action::Step(0.5)));
+        assert_eq!(s.checks[0].metric, "overshoot_pct");
+    }
+
+    #[test]
+    fn errors_name_file_and_line() {
+        for (text, line, what) in [
+            ("seed 1\nbogus 3\n", 2, "unknown directive"),
+            ("at 1 mode AUTO\n", 1, "rovpilot flies"),
+            ("at x step 1\n", 1, "not a finite number"),
+            ("\n\ncheck speed < 3\n", 3, "unknown metric"),
+            ("gains 1\n", 1, "expected 3"),
+            ("at 1 stick 2\n", 1, "within -1..1"),
+            ("plant nope\n", 1, "unknown plant"),
+        ] {
+            let e = Scenario::parse(text, "s.scn").unwrap_err().to_string();
+            assert!(e.starts_with(&format!("s.scn:{line}:")), "{e}");
+            assert!(e.contains(what), "{e}");
+        }
+    }
+}

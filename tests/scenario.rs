@@ -1,0 +1,117 @@
+//! Scenario runs in lock-step through the whole daemon (board link over a
+//! pseudo-terminal, control in the daemon): the paper's 0.5 rad step with the
+//! GA and root-locus gains on the tf and armax plants. Every rerun gives the
+//! same figures, and they agree with the offline simulation within 2 %.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+use serde_json::Value;
+
+fn rovpilot(args: &[&str], dir: &Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_rovpilot"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run rovpilot")
+}
+
+fn scenario_json(file: &Path, out: &Path) -> Value {
+    let o = rovpilot(
+        &[
+            "--log-level",
+            "warn",
+            "sitl",
+            "--scenario",
+            &file.display().to_string(),
+            "--report",
+            "--json",
+            "--out",
+            &out.display().to_string(),
+        ],
+        out.parent().unwrap(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).expect("one JSON object")
+}
+
+#[test]
+fn paper_steps_are_deterministic_and_match_the_offline_simulation() {
+    let dir = common::temp_dir("scenario");
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (name, kp, ki) in [
+        ("paper-step-ga", "260", "70"),
+        ("paper-step-rl", "230", "90"),
+    ] {
+        let text =
+            std::fs::read_to_string(repo.join(format!("scripts/scenarios/{name}.scn"))).unwrap();
+        for plant in ["tf", "armax"] {
+            let file = dir.join(format!("{name}-{plant}.scn"));
+            std::fs::write(&file, text.replace("plant tf", &format!("plant {plant}"))).unwrap();
+            let a = scenario_json(&file, &dir.join(format!("{name}-{plant}-a")));
+            let b = scenario_json(&file, &dir.join(format!("{name}-{plant}-b")));
+            assert_eq!(a["steps"], b["steps"], "{name} {plant}: reruns differ");
+            assert!(dir.join(format!("{name}-{plant}-a/run.csv")).exists());
+            let o = rovpilot(
+                &[
+                    "analyze", "--plant", plant, "--kp", kp, "--ki", ki, "--json",
+                ],
+                &dir,
+            );
+            let sim: Value = serde_json::from_slice(&o.stdout).unwrap();
+            let step = &a["steps"][0];
+            for k in ["tp_s", "ts2_s", "ts5_s", "overshoot_pct"] {
+                let (got, want) = (step[k].as_f64().unwrap(), sim[k].as_f64().unwrap());
+                assert!(
+                    (got - want).abs() <= 0.02 * want.abs(),
+                    "{name} on {plant}: {k} {got} vs offline {want}"
+                );
+            }
+            let sim_s = a["sim_seconds"].as_f64().unwrap();
+            let wall_s = a["wall_seconds"].as_f64().unwrap();
+            assert!(sim_s >= 16.0 && wall_s < sim_s, "not faster than real time");
+        }
+    }
+}
+
+#[test]
+fn checks_fail_by_name_and_write_junit() {
+    let dir = common::temp_dir("scenario-check");
+    let file = dir.join("strict.scn");
+    std::fs::write(
+        &file,
+        "plant tf\nduration 8\nat 0.5 mode GUIDED\nat 1 step 0.5\ncheck overshoot_pct < 5\ncheck tp_s < 3\n",
+    )
+    .unwrap();
+    let junit = dir.join("report.xml");
+    let o = rovpilot(
+        &[
+            "--log-level",
+            "warn",
+            "sitl",
+            "--scenario",
+            &file.display().to_string(),
+            "--check",
+            "--junit",
+            &junit.display().to_string(),
+            "--out",
+            &dir.join("out").display().to_string(),
+        ],
+        &dir,
+    );
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("overshoot_pct") && !err.contains("tp_s ="),
+        "{err}"
+    );
+    let x = std::fs::read_to_string(&junit).unwrap();
+    assert!(x.contains("tests=\"2\" failures=\"1\""), "{x}");
+    // A broken file names its line.
+    std::fs::write(&file, "plant tf\nat 1 mode AUTO\n").unwrap();
+    let o = rovpilot(&["sitl", "--scenario", &file.display().to_string()], &dir);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("strict.scn:2:"));
+}
