@@ -81,6 +81,17 @@ impl Gcs {
         None
     }
 
+    /// Discards what has arrived: the daemon forwards every board sample to
+    /// the ground station, and in lock-step they would fill the socket's
+    /// buffer until the kernel dropped the next COMMAND_ACK.
+    fn drain(&mut self) {
+        let mut buf = [0u8; 2048];
+        if self.sock.set_nonblocking(true).is_ok() {
+            while self.sock.recv_from(&mut buf).is_ok() {}
+            let _ = self.sock.set_nonblocking(false);
+        }
+    }
+
     fn send(&mut self, m: &MavMessage) {
         if let Some(p) = self.peer {
             let f = self.enc.encode(m);
@@ -89,6 +100,7 @@ impl Gcs {
     }
 
     fn command(&mut self, cmd: MavCmd, p: [f32; 4]) -> Result<u8, RunError> {
+        self.drain();
         self.send(&MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
             target_system: 1,
             target_component: 1,
@@ -128,12 +140,30 @@ impl Board {
         }
     }
 
+    /// Writes all of `bytes`, waiting (up to a second) while the terminal's
+    /// buffer is full.
+    fn write(&mut self, mut bytes: &[u8]) -> bool {
+        let end = Instant::now() + Duration::from_secs(1);
+        while !bytes.is_empty() {
+            match self.master.write(bytes) {
+                Ok(n) => bytes = &bytes[n..],
+                Err(e) if e.kind() == std::io::ErrorKind::WouldBlock && Instant::now() < end => {
+                    self.drain();
+                    let mut fds = [PollFd::new(self.master.as_fd(), PollFlags::POLLOUT)];
+                    let _ = poll(&mut fds, PollTimeout::from(10u16));
+                }
+                Err(_) => return false,
+            }
+        }
+        true
+    }
+
     /// One sample: the plant advances, the IMU goes out, and the daemon's
     /// thruster command is awaited before returning.
     fn step(&mut self) -> bool {
         self.drain();
         for f in self.sim.step() {
-            if self.master.write_all(f.bytes()).is_err() {
+            if !self.write(f.bytes()) {
                 return false;
             }
         }
@@ -236,12 +266,20 @@ pub fn run(scn: &Scenario, dir: &Path, speed: Option<f64>) -> Result<RunOutput, 
         f.msg_id() == 0 && f.comp_id() == 1
     })
     .ok_or_else(|| RunError::NoAnswer("no HEARTBEAT from the vehicle".into()))?;
-    // Five seconds of samples for the estimator to align, then arm.
+    // Five seconds of answered samples for the estimator to align, then arm.
     let mut armed = false;
-    for k in 0..1000 {
-        board.step();
-        if k >= 250
-            && k % 5 == 0
+    let mut answered = 0u32;
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while Instant::now() < deadline {
+        if !board.step() {
+            continue;
+        }
+        answered += 1;
+        if answered.is_multiple_of(20) {
+            gcs.drain();
+        }
+        if answered >= 250
+            && answered.is_multiple_of(5)
             && gcs.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0])? == 0
         {
             armed = true;
@@ -249,7 +287,9 @@ pub fn run(scn: &Scenario, dir: &Path, speed: Option<f64>) -> Result<RunOutput, 
         }
     }
     if !armed {
-        return Err(RunError::NoAnswer("the vehicle would not arm".into()));
+        return Err(RunError::NoAnswer(format!(
+            "the vehicle would not arm ({answered} samples answered)"
+        )));
     }
     let t_base = board.sim.time_s();
     let mut setpoint = board.sim.yaw_rad();
@@ -284,6 +324,7 @@ pub fn run(scn: &Scenario, dir: &Path, speed: Option<f64>) -> Result<RunOutput, 
             events.next();
         }
         if k % 5 == 0 {
+            gcs.drain();
             gcs.send(&MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
                 target: 1,
                 r: (stick * 1000.0) as i16,
