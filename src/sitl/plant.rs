@@ -115,6 +115,8 @@ pub struct DiscretePlant {
     bd: DVector<f64>,
     /// State.
     x: DVector<f64>,
+    /// Scratch for the next state, so a step allocates nothing.
+    next: DVector<f64>,
 }
 
 impl DiscretePlant {
@@ -132,6 +134,7 @@ impl DiscretePlant {
         let bd = e.view((0, n), (n, 1)).column(0).into_owned();
         Ok(DiscretePlant {
             x: DVector::zeros(n),
+            next: DVector::zeros(n),
             ss,
             dt_s,
             ad,
@@ -142,7 +145,10 @@ impl DiscretePlant {
     /// Advances one step with input `u` held over it.
     pub fn step(&mut self, u: f64) {
         let u = if u.is_finite() { u } else { 0.0 };
-        self.x = &self.ad * &self.x + &self.bd * u;
+        // next = Ad x + Bd u, in place.
+        self.next.copy_from(&self.bd);
+        self.next.gemv(1.0, &self.ad, &self.x, u);
+        std::mem::swap(&mut self.x, &mut self.next);
     }
 
     /// Output y = C x.
