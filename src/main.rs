@@ -388,7 +388,7 @@ fn scenario(a: &SitlArgs, file: &std::path::Path) -> anyhow::Result<()> {
         }
     }
     if let Some(j) = &a.junit {
-        std::fs::write(j, out.report.junit(&name, &scn.checks))
+        std::fs::write(j, out.report.junit(&name, &scn.checks, scn.no_failsafe))
             .with_context(|| j.display().to_string())?;
     }
     if a.check && !out.report.failures.is_empty() {

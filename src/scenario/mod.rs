@@ -21,6 +21,7 @@
 //! at 12 disturbance 40     # constant disturbance torque from now on, as PWM
 //! at 15 stick 0.3          # yaw stick position, -1..1 (MANUAL_CONTROL r)
 //! check overshoot_pct < 25 # a criterion on every step's figures (any field of analyze --json)
+//! check no_failsafe        # fails if any failsafe trips during the run
 //! ```
 
 pub mod report;
@@ -83,6 +84,8 @@ pub struct Scenario {
     /// Whether the simulated IMU has a magnetometer (off: gyro-only heading,
     /// as the paper's board).
     pub magnetometer: bool,
+    /// `check no_failsafe`: the run fails if any failsafe trips.
+    pub no_failsafe: bool,
 }
 
 /// The metric names a check may use.
@@ -127,6 +130,7 @@ impl Scenario {
             checks: Vec::new(),
             sensor_noise: true,
             magnetometer: true,
+            no_failsafe: false,
         };
         for (i, raw) in text.lines().enumerate() {
             let line = raw.split('#').next().unwrap_or("").trim();
@@ -249,6 +253,10 @@ impl Scenario {
                         }
                     };
                     s.timeline.push((t, a));
+                }
+                "check" if w.get(1) == Some(&"no_failsafe") => {
+                    arity(2)?;
+                    s.no_failsafe = true;
                 }
                 "check" => {
                     arity(4)?;

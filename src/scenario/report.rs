@@ -48,6 +48,8 @@ pub struct Report {
     pub wall_seconds: f64,
     pub steps: Vec<StepReport>,
     pub failures: Vec<Failure>,
+    /// Failsafe messages the vehicle sent during the run.
+    pub failsafes: Vec<String>,
 }
 
 fn metric(m: &StepMetrics, name: &str) -> f64 {
@@ -73,6 +75,7 @@ pub fn build(
     scn: &Scenario,
     samples: &[Sample],
     steps: &[(f64, f64)],
+    failsafes: Vec<String>,
     wall_seconds: f64,
 ) -> Report {
     let mut out = Vec::new();
@@ -98,12 +101,21 @@ pub fn build(
             metrics: m,
         });
     }
-    let failures = check(&scn.checks, &out);
+    let mut failures = check(&scn.checks, &out);
+    if scn.no_failsafe && !failsafes.is_empty() {
+        failures.push(Failure {
+            step: 0,
+            metric: "no_failsafe".into(),
+            value: failsafes.len() as f64,
+            limit: failsafes.join("; "),
+        });
+    }
     Report {
         sim_seconds: samples.last().map_or(0.0, |s| s.t_s),
         wall_seconds,
         steps: out,
         failures,
+        failsafes,
     }
 }
 
@@ -152,15 +164,15 @@ impl Report {
         s
     }
 
-    /// JUnit XML: one test case per (step, check).
-    pub fn junit(&self, name: &str, checks: &[Check]) -> String {
+    /// JUnit XML: one test case per (step, check), and one for `no_failsafe`.
+    pub fn junit(&self, name: &str, checks: &[Check], no_failsafe: bool) -> String {
         let esc = |t: &str| {
             t.replace('&', "&amp;")
                 .replace('<', "&lt;")
                 .replace('>', "&gt;")
                 .replace('"', "&quot;")
         };
-        let total = self.steps.len() * checks.len();
+        let total = self.steps.len() * checks.len() + usize::from(no_failsafe);
         let mut x = format!(
             "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuite name=\"{}\" tests=\"{}\" failures=\"{}\" time=\"{:.3}\">\n",
             esc(name),
@@ -198,6 +210,22 @@ impl Report {
                     }
                     None => x.push_str("/>\n"),
                 }
+            }
+        }
+        if no_failsafe {
+            let _ = write!(
+                x,
+                "  <testcase classname=\"{}\" name=\"no failsafe\"",
+                esc(name)
+            );
+            if self.failsafes.is_empty() {
+                x.push_str("/>\n");
+            } else {
+                let _ = writeln!(
+                    x,
+                    ">\n    <failure message=\"{}\"/>\n  </testcase>",
+                    esc(&self.failsafes.join("; "))
+                );
             }
         }
         x.push_str("</testsuite>\n");
@@ -245,15 +273,30 @@ mod tests {
                 }
             })
             .collect();
-        let r = build(&scn, &samples, &[(1.0, 0.5)], 0.1);
+        let r = build(&scn, &samples, &[(1.0, 0.5)], Vec::new(), 0.1);
         assert_eq!(r.steps.len(), 1);
         let m = &r.steps[0].metrics;
         assert!((m.overshoot_pct - 37.2).abs() < 0.5, "{}", m.overshoot_pct);
         assert!((m.tp_s - std::f64::consts::PI / wd).abs() < 0.021);
         assert_eq!(r.failures.len(), 1);
         assert_eq!(r.failures[0].metric, "overshoot_pct");
-        let x = r.junit("demo", &scn.checks);
+        let x = r.junit("demo", &scn.checks, false);
         assert!(x.contains("tests=\"2\" failures=\"1\""));
+        // A tripped failsafe fails `check no_failsafe`.
+        let strict = Scenario::parse("check no_failsafe\n", "t").unwrap();
+        let r = build(
+            &strict,
+            &samples,
+            &[(1.0, 0.5)],
+            vec!["GCS failsafe: disarming".into()],
+            0.1,
+        );
+        assert_eq!(r.failures.len(), 1);
+        assert!(r
+            .junit("demo", &[], true)
+            .contains("GCS failsafe: disarming"));
+        let clean = build(&strict, &samples, &[(1.0, 0.5)], Vec::new(), 0.1);
+        assert!(clean.failures.is_empty());
         assert_eq!(csv(&samples).lines().count(), 502);
     }
 }

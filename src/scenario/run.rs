@@ -41,6 +41,9 @@ pub struct RunOutput {
     pub samples: Vec<Sample>,
     /// Folder holding the `.tlog`, the CSV and the parameters used.
     pub dir: PathBuf,
+    /// The terminal stays open while the output lives, so the daemon does
+    /// not see its board vanish before the report is out.
+    _link: (crate::sitl::pty::Pty, Board),
 }
 
 fn setup<E: std::fmt::Display>(what: &str) -> impl Fn(E) -> RunError + '_ {
@@ -53,6 +56,22 @@ struct Gcs {
     enc: Encoder,
     split: Splitter,
     peer: Option<std::net::SocketAddr>,
+    /// Failsafe STATUSTEXTs seen.
+    failsafes: Vec<String>,
+}
+
+/// Keeps the text of a failsafe STATUSTEXT from the vehicle.
+fn note_failsafe(f: &Frame, out: &mut Vec<String>) {
+    if f.msg_id() == 253 && f.comp_id() == 1 {
+        if let Ok(MavMessage::STATUSTEXT(t)) = f.decode() {
+            if let Ok(text) = t.text.to_str() {
+                let l = text.to_ascii_lowercase();
+                if l.contains("failsafe") || l.contains("lost") || l.contains("silent") {
+                    out.push(text.to_string());
+                }
+            }
+        }
+    }
 }
 
 impl Gcs {
@@ -68,7 +87,9 @@ impl Gcs {
             if let Ok((n, from)) = self.sock.recv_from(&mut buf) {
                 self.peer = Some(from);
                 let mut hit = None;
+                let fs = &mut self.failsafes;
                 self.split.push(&buf[..n], |f| {
+                    note_failsafe(&f, fs);
                     if hit.is_none() && pred(&f) {
                         hit = Some(f);
                     }
@@ -87,7 +108,10 @@ impl Gcs {
     fn drain(&mut self) {
         let mut buf = [0u8; 2048];
         if self.sock.set_nonblocking(true).is_ok() {
-            while self.sock.recv_from(&mut buf).is_ok() {}
+            while let Ok(n) = self.sock.recv(&mut buf) {
+                let fs = &mut self.failsafes;
+                self.split.push(&buf[..n], |f| note_failsafe(&f, fs));
+            }
             let _ = self.sock.set_nonblocking(false);
         }
     }
@@ -261,6 +285,7 @@ pub fn run(scn: &Scenario, dir: &Path, speed: Option<f64>) -> Result<RunOutput, 
         enc: Encoder::new(255, 190),
         split: Splitter::new(),
         peer: None,
+        failsafes: Vec::new(),
     };
     gcs.wait(Duration::from_secs(10), |f| {
         f.msg_id() == 0 && f.comp_id() == 1
@@ -355,11 +380,19 @@ pub fn run(scn: &Scenario, dir: &Path, speed: Option<f64>) -> Result<RunOutput, 
         }
     }
     let wall = wall0.elapsed().as_secs_f64();
-    let report = report::build(scn, &samples, &steps, wall);
+    gcs.drain();
+    let report = report::build(
+        scn,
+        &samples,
+        &steps,
+        std::mem::take(&mut gcs.failsafes),
+        wall,
+    );
     std::fs::write(dir.join("run.csv"), report::csv(&samples)).map_err(setup("csv"))?;
     Ok(RunOutput {
         report,
         samples,
         dir: dir.to_path_buf(),
+        _link: (_keep, board),
     })
 }
