@@ -1,0 +1,293 @@
+//! The command line (binary only): every subcommand's arguments, parsed by
+//! clap, and their checks. Values are validated here, before any library
+//! code runs, with messages that name the flag.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context};
+use clap::{Args, Parser, Subcommand};
+
+use rovpilot::endpoint::EndpointSpec;
+use rovpilot::sitl::board::BoardConfig;
+use rovpilot::sitl::models::{Model, Physical, PlantSpec};
+
+/// Default home of the parameter file, relative to the working directory.
+pub const DEFAULT_PARAMS: &str = "params/rovpilot.parm";
+
+#[derive(Parser)]
+#[command(
+    name = "rovpilot",
+    version,
+    about = "Topside MAVLink autopilot for small tethered ROVs (ArduSub-compatible)"
+)]
+pub struct Cli {
+    /// Log filter (tracing's RUST_LOG syntax), e.g. `info` or `rovpilot=debug`.
+    #[arg(long, global = true, default_value = "info")]
+    pub log_level: String,
+    #[command(subcommand)]
+    pub cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+pub enum Cmd {
+    /// Run the daemon: route MAVLink between the board and ground stations and
+    /// present the vehicle as an ArduSub submarine.
+    Run(RunArgs),
+    /// Run the simulated board as its own process, on a pseudo-terminal or an endpoint.
+    Sitl(SitlArgs),
+    /// Simulate a heading step through a plant with given PI gains and print its figures.
+    Analyze(AnalyzeArgs),
+    /// Read or write the parameter file offline.
+    Params {
+        #[command(subcommand)]
+        cmd: ParamsCmd,
+    },
+}
+
+#[derive(Args)]
+pub struct RunArgs {
+    /// Ground-station endpoint (repeatable). Default: udpout:127.0.0.1:14550 and tcpin:127.0.0.1:5760.
+    #[arg(long = "gcs", value_name = "URL")]
+    pub gcs: Vec<EndpointSpec>,
+    /// Board endpoint (serial:/dev/ttyUSB0:115200, udpin:..., ...), or `sitl` for the built-in one.
+    #[arg(long, value_name = "URL", conflicts_with = "sitl")]
+    pub board: Option<String>,
+    /// Use the built-in simulated board (same as --board sitl).
+    #[arg(long)]
+    pub sitl: bool,
+    /// Parameter file.
+    #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
+    pub params: PathBuf,
+    /// Record every frame to DIR/rovpilot-YYYYmmdd-HHMMSS.tlog.
+    #[arg(long, value_name = "DIR")]
+    pub log: Option<PathBuf>,
+    /// Rewrite FILE every second with per-link counters (JSON).
+    #[arg(long, value_name = "FILE")]
+    pub status: Option<PathBuf>,
+    /// Seconds between link-counter log lines.
+    #[arg(long, value_name = "S", default_value_t = 60)]
+    pub stats_interval: u64,
+    #[command(flatten)]
+    pub sim: SimArgs,
+}
+
+/// The plant model and its effects (for the simulated board and `analyze`).
+#[derive(Args, Clone)]
+pub struct PlantArgs {
+    /// Plant: first-principles (eq 11), tf (eq 18), armax (eq 20), or tf:NUM/DEN.
+    #[arg(long, value_name = "MODEL", default_value = "tf")]
+    pub plant: Model,
+    /// Thruster lag of equation 14: on or off (default: on for first-principles only).
+    #[arg(long, value_name = "on|off")]
+    pub thruster_lag: Option<OnOff>,
+    /// Inertia scale (the paper's robustness study uses 0.5 and 1.5).
+    #[arg(long, value_name = "X", default_value_t = 1.0)]
+    pub inertia_scale: f64,
+    /// Tether torsion spring, PWM of differential thrust per rad of accumulated yaw.
+    #[arg(long, value_name = "PWM/RAD", default_value_t = 0.0)]
+    pub tether: f64,
+    /// Thruster dead zone around neutral, PWM.
+    #[arg(long, value_name = "PWM", default_value_t = 0.0)]
+    pub dead_zone: f64,
+    /// Quadratic yaw drag instead of linear, N m s^2/rad^2 (first-principles only).
+    #[arg(long, value_name = "C")]
+    pub quadratic_drag: Option<f64>,
+    /// ARMAX coloured disturbance: standard deviation of the white input e, rad.
+    #[arg(long, value_name = "RAD", default_value_t = 0.0)]
+    pub noise: f64,
+    /// First-principles: yaw inertia, kg m^2.
+    #[arg(long, default_value_t = 0.019)]
+    pub iz: f64,
+    /// First-principles: linear yaw drag, N m s/rad.
+    #[arg(long, default_value_t = 0.33)]
+    pub b_yaw: f64,
+    /// First-principles: thruster moment arm, m.
+    #[arg(long, default_value_t = 0.11)]
+    pub arm: f64,
+    /// First-principles: thrust per PWM, N.
+    #[arg(long, default_value_t = 0.006)]
+    pub thrust_gain: f64,
+    /// First-principles: thruster time constant, s.
+    #[arg(long, default_value_t = 0.3)]
+    pub tau: f64,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum OnOff {
+    On,
+    Off,
+}
+
+impl PlantArgs {
+    pub fn spec(&self) -> anyhow::Result<PlantSpec> {
+        if self.quadratic_drag.is_some() && self.plant != Model::FirstPrinciples {
+            bail!("--quadratic-drag applies to --plant first-principles only");
+        }
+        let spec = PlantSpec {
+            model: self.plant.clone(),
+            physical: Physical {
+                iz_kgm2: self.iz,
+                b_nms: self.b_yaw,
+                arm_m: self.arm,
+                thrust_n_per_pwm: self.thrust_gain,
+                tau_s: self.tau,
+            },
+            thruster_lag: self.thruster_lag.map(|o| matches!(o, OnOff::On)),
+            inertia_scale: self.inertia_scale,
+            tether_pwm_per_rad: self.tether,
+            dead_zone_pwm: self.dead_zone,
+            quadratic_drag: self.quadratic_drag,
+            noise_sd_rad: self.noise,
+            ..PlantSpec::default()
+        };
+        spec.validate().context("plant settings")?;
+        Ok(spec)
+    }
+}
+
+#[derive(Args, Clone)]
+pub struct SimArgs {
+    #[command(flatten)]
+    pub plant: PlantArgs,
+    /// Gyro bias at start, rad/s.
+    #[arg(
+        long,
+        value_name = "RAD/S",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub gyro_bias: f64,
+    /// Random walk of the gyro bias, rad/s per sqrt(s).
+    #[arg(long, value_name = "X", default_value_t = 0.0)]
+    pub gyro_bias_walk: f64,
+    /// MAVLink system id of the vehicle the simulated board belongs to
+    /// (`rovpilot sitl`; with `run --sitl` it follows SYSID_THISMAV).
+    #[arg(long, value_name = "ID", default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..))]
+    pub sysid: u8,
+    /// Seed of the simulated sensors' noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Simulated IMU sample rate, Hz.
+    #[arg(long, value_name = "HZ", default_value_t = 50.0)]
+    pub imu_rate: f64,
+    /// Heading at start, degrees.
+    #[arg(long, value_name = "DEG", default_value_t = 0.0)]
+    pub initial_heading: f64,
+    /// A constant disturbance torque on the simulated vehicle, as equivalent differential PWM.
+    #[arg(
+        long,
+        value_name = "PWM",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub disturbance_pwm: f64,
+}
+
+impl SimArgs {
+    pub fn board_config(&self) -> anyhow::Result<BoardConfig> {
+        if !(self.imu_rate.is_finite() && (1.0..=1000.0).contains(&self.imu_rate)) {
+            bail!(
+                "--imu-rate must be between 1 and 1000 Hz, got {}",
+                self.imu_rate
+            );
+        }
+        if !self.initial_heading.is_finite() {
+            bail!("--initial-heading must be a finite number of degrees");
+        }
+        if !(self.disturbance_pwm.is_finite() && self.disturbance_pwm.abs() <= 400.0) {
+            bail!("--disturbance-pwm must be within -400..400");
+        }
+        Ok(BoardConfig {
+            seed: self.seed,
+            imu_rate_hz: self.imu_rate,
+            initial_yaw_rad: self.initial_heading.to_radians(),
+            disturbance_pwm: self.disturbance_pwm,
+            plant: self.plant.spec()?,
+            gyro_bias_rad_s: self.gyro_bias,
+            gyro_bias_walk: self.gyro_bias_walk,
+            sys_id: self.sysid,
+            ..BoardConfig::default()
+        })
+    }
+}
+
+#[derive(Args)]
+pub struct AnalyzeArgs {
+    #[command(flatten)]
+    pub plant: PlantArgs,
+    /// Proportional gain, PWM/rad.
+    #[arg(long, default_value_t = 260.0)]
+    pub kp: f32,
+    /// Integral gain, PWM/rad/s.
+    #[arg(long, default_value_t = 70.0)]
+    pub ki: f32,
+    /// Step size, rad.
+    #[arg(long, default_value_t = 0.5)]
+    pub step: f64,
+    /// Sample period, s (the board's IMU period).
+    #[arg(long, default_value_t = 0.02)]
+    pub dt: f64,
+    /// Simulated time, s.
+    #[arg(long, default_value_t = 30.0)]
+    pub horizon: f64,
+    /// Differential PWM limit (THR_LIMIT).
+    #[arg(long, default_value_t = 400.0)]
+    pub limit: f32,
+    /// Integrator limit (YAW_IMAX).
+    #[arg(long, default_value_t = 200.0)]
+    pub imax: f32,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args)]
+pub struct SitlArgs {
+    /// `pty` (prints the device), `pty:PATH` (also symlinks PATH to it), or an endpoint URL.
+    #[arg(long, value_name = "LINK", default_value = "pty")]
+    pub link: String,
+    /// Play a scenario file through the whole daemon (in this process) instead.
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
+    /// With --scenario: `max` (lock-step, as fast as possible) or N times real time.
+    #[arg(long, default_value = "max")]
+    pub speed: String,
+    /// With --scenario: print each step's figures.
+    #[arg(long)]
+    pub report: bool,
+    /// With --scenario --report: one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// With --scenario: exit non-zero if a `check` fails, naming it.
+    #[arg(long)]
+    pub check: bool,
+    /// With --scenario: write a JUnit XML report to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub junit: Option<PathBuf>,
+    /// With --scenario: folder for the .tlog, run.csv and params (default logs/scenario-NAME).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub sim: SimArgs,
+}
+
+#[derive(Subcommand)]
+pub enum ParamsCmd {
+    /// Print every parameter: value, range, units, description (Markdown table).
+    List {
+        #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
+        params: PathBuf,
+    },
+    /// Write the current parameters (defaults where the file has none) to FILE.
+    Export {
+        file: PathBuf,
+        #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
+        params: PathBuf,
+    },
+    /// Check FILE and merge its values into the parameter file.
+    Import {
+        file: PathBuf,
+        #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
+        params: PathBuf,
+    },
+}

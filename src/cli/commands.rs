@@ -1,0 +1,215 @@
+//! What each subcommand does (binary only): start the daemon or the
+//! simulated board, play a scenario, analyse gains, edit parameter files.
+//! Errors become `anyhow` here, at the binary's edge.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{bail, Context};
+
+use super::args::{AnalyzeArgs, ParamsCmd, RunArgs, SitlArgs};
+use rovpilot::daemon::{self, BoardSpec, RunConfig};
+use rovpilot::endpoint::EndpointSpec;
+use rovpilot::params::file as param_file;
+use rovpilot::sitl::board::SitlBoard;
+
+/// One thread runs every task: the daemon's work per frame is small, and
+/// keeping the hub, the endpoints and the control loop on one thread avoids
+/// cross-thread wake-ups on the IMU-to-thruster path. Parameter writes have a
+/// thread of their own.
+fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .context("starting the async runtime")
+}
+
+pub fn run(a: RunArgs) -> anyhow::Result<()> {
+    let board = match (a.sitl, a.board.as_deref()) {
+        (true, _) | (false, Some("sitl")) => BoardSpec::Sitl(Box::new(a.sim.board_config()?)),
+        (false, Some(url)) => {
+            BoardSpec::Endpoint(url.parse().with_context(|| "--board".to_string())?)
+        }
+        (false, None) => BoardSpec::None,
+    };
+    let cfg = RunConfig {
+        gcs: if a.gcs.is_empty() {
+            daemon::default_gcs()
+        } else {
+            a.gcs
+        },
+        board,
+        params_path: a.params,
+        log_dir: a.log,
+        status_path: a.status,
+        stats_interval: Duration::from_secs(a.stats_interval.max(1)),
+    };
+    runtime()?.block_on(async {
+        tokio::select! {
+            r = daemon::run(cfg) => r.map_err(anyhow::Error::from),
+            _ = tokio::signal::ctrl_c() => Ok(()),
+        }
+    })
+}
+
+fn scenario(a: &SitlArgs, file: &std::path::Path) -> anyhow::Result<()> {
+    use rovpilot::scenario::{run, Scenario};
+    let scn = Scenario::load(file)?;
+    let speed = match a.speed.as_str() {
+        "max" => None,
+        s => match s.parse::<f64>() {
+            Ok(v) if v.is_finite() && v > 0.0 => Some(v),
+            _ => bail!("--speed {s}: expected max or a positive number"),
+        },
+    };
+    let name = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let dir = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("logs").join(format!("scenario-{name}")));
+    let out = run::run(&scn, &dir, speed)?;
+    if a.report || !a.check {
+        if a.json {
+            println!("{}", serde_json::to_string(&out.report)?);
+        } else {
+            print!("{}", out.report.text());
+            println!("recorded in {}", out.dir.display());
+        }
+    }
+    if let Some(j) = &a.junit {
+        std::fs::write(j, out.report.junit(&name, &scn.checks, scn.no_failsafe))
+            .with_context(|| j.display().to_string())?;
+    }
+    if a.check && !out.report.failures.is_empty() {
+        let names: Vec<String> = out
+            .report
+            .failures
+            .iter()
+            .map(|f| {
+                format!(
+                    "step {}: {} = {:.4} (needs {})",
+                    f.step, f.metric, f.value, f.limit
+                )
+            })
+            .collect();
+        bail!("{} check(s) failed: {}", names.len(), names.join("; "));
+    }
+    Ok(())
+}
+
+pub fn sitl(a: SitlArgs) -> anyhow::Result<()> {
+    if let Some(file) = a.scenario.clone() {
+        return scenario(&a, &file);
+    }
+    let board = SitlBoard::new(a.sim.board_config()?)?;
+    runtime()?.block_on(async {
+        if a.link == "pty" || a.link.starts_with("pty:") {
+            let path = a.link.strip_prefix("pty:").map(PathBuf::from);
+            tokio::select! {
+                r = rovpilot::sitl::run_pty(board, path) => r.map_err(anyhow::Error::from),
+                _ = tokio::signal::ctrl_c() => Ok(()),
+            }
+        } else {
+            let spec: EndpointSpec = a.link.parse().context("--link")?;
+            tokio::select! {
+                r = rovpilot::sitl::run_over_endpoint(board, spec) => r.map_err(anyhow::Error::from),
+                _ = tokio::signal::ctrl_c() => Ok(()),
+            }
+        }
+    })
+}
+
+pub fn analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
+    use rovpilot::control::{sim::simulate_step, PiConfig};
+    let plant = a.plant.spec()?;
+    for (name, v) in [
+        ("--kp", a.kp),
+        ("--ki", a.ki),
+        ("--limit", a.limit),
+        ("--imax", a.imax),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            bail!("{name} must be a finite number >= 0, got {v}");
+        }
+    }
+    if !(a.dt.is_finite()
+        && a.dt > 0.0
+        && a.horizon.is_finite()
+        && a.horizon > a.dt
+        && a.horizon / a.dt <= 1e7)
+    {
+        bail!("--dt and --horizon must be positive with horizon/dt at most 1e7");
+    }
+    if !(a.step.is_finite() && a.step != 0.0) {
+        bail!("--step must be a non-zero number of radians");
+    }
+    let cfg = PiConfig {
+        kp: a.kp,
+        ki: a.ki,
+        imax_pwm: a.imax,
+        limit_pwm: a.limit,
+    };
+    let m = simulate_step(&plant, &cfg, a.step, a.dt, a.horizon)?.metrics();
+    if a.json {
+        println!("{}", serde_json::to_string(&m)?);
+    } else {
+        let tf = plant.transfer_function();
+        println!(
+            "plant {:?}: linear part num {:?} den {:?}; kp {} ki {}; step {} rad",
+            plant.model, tf.num, tf.den, a.kp, a.ki, a.step
+        );
+        println!("  peak time        {:.3} s", m.tp_s);
+        println!("  settling (2 %)   {:.3} s", m.ts2_s);
+        println!("  settling (5 %)   {:.3} s", m.ts5_s);
+        println!("  overshoot        {:.2} %", m.overshoot_pct);
+        println!("  rise (10-90 %)   {:.3} s", m.rise_s);
+        println!("  steady error     {:.2e} rad", m.ss_error);
+        println!("  peak effort      {:.1} PWM", m.peak_effort_pwm);
+        println!("  ITAE {:.4}  ISE {:.4}  IAE {:.4}", m.itae, m.ise, m.iae);
+    }
+    Ok(())
+}
+
+pub fn params(cmd: ParamsCmd) -> anyhow::Result<()> {
+    match cmd {
+        ParamsCmd::List { params } => {
+            let store = param_file::load(&params)?;
+            println!("| name | value | range | units | description |");
+            println!("| --- | --- | --- | --- | --- |");
+            for (d, v) in store.iter() {
+                println!(
+                    "| `{}` | {} | {} .. {} | {} | {} |",
+                    d.name, v, d.min, d.max, d.units, d.description
+                );
+            }
+        }
+        ParamsCmd::Export { file, params } => {
+            let store = param_file::load(&params)?;
+            param_file::save(&store, &file)?;
+            println!("wrote {} parameters to {}", store.len(), file.display());
+        }
+        ParamsCmd::Import { file, params } => {
+            let mut store = param_file::load(&params)?;
+            let text =
+                std::fs::read_to_string(&file).with_context(|| file.display().to_string())?;
+            let mut incoming = store.clone();
+            let n = param_file::parse_into(&mut incoming, &text, &file)?;
+            let changed = store
+                .iter()
+                .zip(incoming.iter())
+                .filter(|(a, b)| a.1.to_bits() != b.1.to_bits())
+                .count();
+            store = incoming;
+            param_file::save(&store, &params)?;
+            println!(
+                "imported {n} values from {} ({changed} changed) into {}",
+                file.display(),
+                params.display()
+            );
+        }
+    }
+    Ok(())
+}

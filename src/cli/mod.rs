@@ -1,0 +1,5 @@
+//! The binary's command line: [`args`] (what can be typed) and
+//! [`commands`] (what each subcommand does). Not part of the library.
+
+pub mod args;
+pub mod commands;
