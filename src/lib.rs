@@ -16,6 +16,8 @@
 //! - [`sitl::plant`], [`sitl::board`]: the paper's yaw model, discretised
 //!   exactly, inside a simulated board with an MPU-9250 model.
 //! - [`tlog`]: `.tlog` recording and reading.
+//! - [`tune`]: closed-loop transfer functions, poles, stability margins, LQR
+//!   with its own Riccati solver.
 //!
 //! Asynchronous I/O (tokio):
 //! - [`link`]: the messages between endpoints and the hub, and link counters.
@@ -40,4 +42,5 @@ pub mod router;
 pub mod scenario;
 pub mod sitl;
 pub mod tlog;
+pub mod tune;
 pub mod vehicle;

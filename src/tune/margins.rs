@@ -1,0 +1,128 @@
+//! Gain and phase margins of a loop gain `L(s)` from its frequency response,
+//! by a logarithmic sweep refined with bisection at each crossing.
+
+use nalgebra::Complex;
+
+use super::poly;
+use crate::sitl::plant::TransferFunction;
+
+/// Stability margins.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Margins {
+    /// Gain margin, dB (`None`: infinite, the phase never crosses -180 deg).
+    pub gain_margin_db: Option<f64>,
+    /// Frequency of the phase crossover, rad/s.
+    pub phase_crossover_rad_s: Option<f64>,
+    /// Phase margin, degrees (`None`: |L| never crosses 1).
+    pub phase_margin_deg: Option<f64>,
+    /// Frequency of the gain crossover, rad/s.
+    pub gain_crossover_rad_s: Option<f64>,
+}
+
+fn response(l: &TransferFunction, w: f64) -> Complex<f64> {
+    let s = Complex::new(0.0, w);
+    poly::eval(&l.num, s) / poly::eval(&l.den, s)
+}
+
+/// Phase in degrees, unwrapped along the sweep by the caller.
+fn phase_deg(c: Complex<f64>) -> f64 {
+    c.im.atan2(c.re).to_degrees()
+}
+
+fn bisect(mut lo: f64, mut hi: f64, f: impl Fn(f64) -> f64) -> f64 {
+    let flo = f(lo);
+    for _ in 0..100 {
+        let mid = (lo * hi).sqrt();
+        if (f(mid) > 0.0) == (flo > 0.0) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (lo * hi).sqrt()
+}
+
+/// Margins of `l` over 1e-4 .. 1e4 rad/s (the smallest of each kind).
+pub fn margins(l: &TransferFunction) -> Margins {
+    let n = 20_000;
+    let ws: Vec<f64> = (0..=n).map(|k| 10f64.powf(-4.0 + 8.0 * k as f64 / n as f64)).collect();
+    let mut unwrapped = Vec::with_capacity(ws.len());
+    let mut prev: Option<f64> = None;
+    for &w in &ws {
+        let p = phase_deg(response(l, w));
+        let p = match prev {
+            Some(q) => p + 360.0 * ((q - p) / 360.0).round(),
+            None => p,
+        };
+        unwrapped.push(p);
+        prev = Some(p);
+    }
+    let mut out = Margins {
+        gain_margin_db: None,
+        phase_crossover_rad_s: None,
+        phase_margin_deg: None,
+        gain_crossover_rad_s: None,
+    };
+    for k in 0..n {
+        let (w0, w1) = (ws[k], ws[k + 1]);
+        let (m0, m1) = (response(l, w0).norm(), response(l, w1).norm());
+        if out.phase_margin_deg.is_none() && (m0 - 1.0) * (m1 - 1.0) <= 0.0 && m0 != m1 {
+            let wc = bisect(w0, w1, |w| response(l, w).norm() - 1.0);
+            let ph = unwrapped[k] + (phase_deg(response(l, wc)) - unwrapped[k] + 180.0).rem_euclid(360.0) - 180.0;
+            out.gain_crossover_rad_s = Some(wc);
+            out.phase_margin_deg = Some(180.0 + ph);
+        }
+        let (p0, p1) = (unwrapped[k] + 180.0, unwrapped[k + 1] + 180.0);
+        // A crossing of -180 deg (mod 360).
+        let c0 = (p0 / 360.0).floor();
+        let c1 = (p1 / 360.0).floor();
+        if out.gain_margin_db.is_none() && c0 != c1 {
+            let target = c0.max(c1) * 360.0 - 180.0;
+            let wp = bisect(w0, w1, |w| {
+                let p = phase_deg(response(l, w));
+                let u = unwrapped[k] + (p - unwrapped[k] + 180.0).rem_euclid(360.0) - 180.0;
+                u - target
+            });
+            out.phase_crossover_rad_s = Some(wp);
+            out.gain_margin_db = Some(-20.0 * response(l, wp).norm().log10());
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tune::{closed_loop, loop_gain};
+
+    #[test]
+    fn textbook_loops() {
+        // 1/(s (s + 1)): PM = 90 - atan(wc) with wc^2 sqrt(1 + wc^2) ... = 51.8 deg, GM infinite.
+        let l = TransferFunction { num: vec![1.0], den: vec![1.0, 1.0, 0.0] };
+        let m = margins(&l);
+        assert!((m.phase_margin_deg.unwrap() - 51.827).abs() < 0.01, "{m:?}");
+        assert!(m.gain_margin_db.is_none());
+        // 1/(s+1)^3 with gain 2: phase -180 at w = sqrt(3), |L| = 2/8 -> GM = 12.04 dB.
+        let l = TransferFunction { num: vec![2.0], den: vec![1.0, 3.0, 3.0, 1.0] };
+        let m = margins(&l);
+        assert!((m.phase_crossover_rad_s.unwrap() - 3f64.sqrt()).abs() < 1e-6);
+        assert!((m.gain_margin_db.unwrap() - 20.0 * 4f64.log10()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_papers_table_7_margins_are_those_of_the_closed_loop() {
+        // Table 7: PM 73.4 deg (hand-tuned 225/110, equation 28) and 84.2 deg
+        // (GA 260/70, equation 32), GM infinite. They are the margins of the
+        // closed-loop transfer function read as if it were a loop gain; the
+        // real loop gain C(s)G(s) has 43.4 and 49.6 deg.
+        let g = TransferFunction::paper_tf();
+        let cl = |kp, ki| margins(&closed_loop(&g, kp, ki));
+        let lg = |kp, ki| margins(&loop_gain(&g, kp, ki));
+        assert!((cl(225.0, 110.0).phase_margin_deg.unwrap() - 73.4).abs() < 0.05);
+        assert!((cl(260.0, 70.0).phase_margin_deg.unwrap() - 84.2).abs() < 0.05);
+        assert!(cl(260.0, 70.0).gain_margin_db.is_none());
+        assert!((lg(225.0, 110.0).phase_margin_deg.unwrap() - 43.4).abs() < 0.1);
+        assert!((lg(260.0, 70.0).phase_margin_deg.unwrap() - 49.6).abs() < 0.1);
+        assert!(lg(260.0, 70.0).gain_margin_db.is_none());
+    }
+}
