@@ -32,6 +32,7 @@ fn real_main() -> anyhow::Result<()> {
         Cmd::Run(a) => commands::run(a),
         Cmd::Sitl(a) => commands::sitl(a),
         Cmd::Analyze(a) => commands::analyze(a),
+        Cmd::Tune(a) => commands::tune(a),
         Cmd::Params { cmd } => commands::params(cmd),
     }
 }

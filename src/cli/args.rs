@@ -37,6 +37,8 @@ pub enum Cmd {
     Sitl(SitlArgs),
     /// Simulate a heading step through a plant with given PI gains and print its figures.
     Analyze(AnalyzeArgs),
+    /// Design a controller for a plant (this version: the LQR of the paper's Annex A).
+    Tune(TuneArgs),
     /// Read or write the parameter file offline.
     Params {
         #[command(subcommand)]
@@ -239,6 +241,33 @@ pub struct AnalyzeArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Args)]
+pub struct TuneArgs {
+    /// Design method. Root locus, GA and MPA are not built yet.
+    #[arg(long, value_enum)]
+    pub method: TuneMethod,
+    /// Plant (LQR: a second-order `b0 / (s^2 + a1 s + a0)`, such as tf).
+    #[arg(long, default_value = "tf")]
+    pub plant: Model,
+    /// LQR: weight on yaw.
+    #[arg(long, default_value_t = 240.0)]
+    pub q_yaw: f64,
+    /// LQR: weight on yaw rate.
+    #[arg(long, default_value_t = 0.1)]
+    pub q_rate: f64,
+    /// LQR: weight on the input.
+    #[arg(long, default_value_t = 1.0 / 1000.0)]
+    pub r: f64,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum TuneMethod {
+    Lqr,
 }
 
 #[derive(Args)]

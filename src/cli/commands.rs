@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use anyhow::{bail, Context};
 
-use super::args::{AnalyzeArgs, ParamsCmd, RunArgs, SitlArgs};
+use super::args::{AnalyzeArgs, ParamsCmd, RunArgs, SitlArgs, TuneArgs, TuneMethod};
 use rovpilot::daemon::{self, BoardSpec, RunConfig};
 use rovpilot::endpoint::EndpointSpec;
 use rovpilot::params::file as param_file;
@@ -153,8 +153,41 @@ pub fn analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
         limit_pwm: a.limit,
     };
     let m = simulate_step(&plant, &cfg, a.step, a.dt, a.horizon)?.metrics();
+    let tf = plant.transfer_function();
+    let (kp, ki) = (a.kp as f64, a.ki as f64);
+    let cl = rovpilot::tune::closed_loop(&tf, kp, ki);
+    let poles: Vec<(f64, f64)> = rovpilot::tune::poly::roots(&cl.den)
+        .iter()
+        .map(|c| (c.re, c.im))
+        .collect();
+    let lm = rovpilot::tune::margins::margins(&rovpilot::tune::loop_gain(&tf, kp, ki));
+    let cm = rovpilot::tune::margins::margins(&cl);
     if a.json {
-        println!("{}", serde_json::to_string(&m)?);
+        let mut v = serde_json::to_value(m)?;
+        if let Some(o) = v.as_object_mut() {
+            o.insert("poles".into(), serde_json::json!(poles));
+            o.insert(
+                "gain_margin_db".into(),
+                serde_json::json!(lm.gain_margin_db),
+            );
+            o.insert(
+                "phase_margin_deg".into(),
+                serde_json::json!(lm.phase_margin_deg),
+            );
+            o.insert(
+                "cl_gain_margin_db".into(),
+                serde_json::json!(cm.gain_margin_db),
+            );
+            o.insert(
+                "cl_phase_margin_deg".into(),
+                serde_json::json!(cm.phase_margin_deg),
+            );
+            o.insert(
+                "closed_loop".into(),
+                serde_json::json!({"num": cl.num, "den": cl.den}),
+            );
+        }
+        println!("{v}");
     } else {
         let tf = plant.transfer_function();
         println!(
@@ -169,6 +202,66 @@ pub fn analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
         println!("  steady error     {:.2e} rad", m.ss_error);
         println!("  peak effort      {:.1} PWM", m.peak_effort_pwm);
         println!("  ITAE {:.4}  ISE {:.4}  IAE {:.4}", m.itae, m.ise, m.iae);
+        let fmt_gm = |g: Option<f64>| g.map_or("infinite".to_string(), |g| format!("{g:.2} dB"));
+        let fmt_pm = |p: Option<f64>| p.map_or("none".to_string(), |p| format!("{p:.1} deg"));
+        println!("  closed-loop poles {:?}", poles);
+        println!(
+            "  loop gain C(s)G(s): gain margin {}, phase margin {}",
+            fmt_gm(lm.gain_margin_db),
+            fmt_pm(lm.phase_margin_deg)
+        );
+        println!(
+            "  closed loop read as a loop gain (the paper's table 7): gain margin {}, phase margin {}",
+            fmt_gm(cm.gain_margin_db),
+            fmt_pm(cm.phase_margin_deg)
+        );
+    }
+    Ok(())
+}
+
+pub fn tune(a: TuneArgs) -> anyhow::Result<()> {
+    use rovpilot::sitl::models::PlantSpec;
+    use rovpilot::tune::lqr;
+    for (name, v) in [("--q-yaw", a.q_yaw), ("--q-rate", a.q_rate), ("--r", a.r)] {
+        if !(v.is_finite() && v > 0.0) {
+            bail!("{name} must be a positive number, got {v}");
+        }
+    }
+    match a.method {
+        TuneMethod::Lqr => {
+            let plant = PlantSpec {
+                model: a.plant.clone(),
+                ..PlantSpec::default()
+            }
+            .transfer_function();
+            let d = lqr::design(&plant, a.q_yaw, a.q_rate, a.r)
+                .with_context(|| format!("LQR on {:?}", a.plant))?;
+            let m = lqr::step_metrics(&d, &plant, 0.5, 0.02, 30.0)?;
+            if a.json {
+                let mut v = serde_json::to_value(&d)?;
+                if let Some(o) = v.as_object_mut() {
+                    o.insert("method".into(), serde_json::json!("lqr"));
+                    o.insert("cost".into(), serde_json::json!(m.itae));
+                    o.insert("step".into(), serde_json::to_value(m)?);
+                }
+                println!("{v}");
+            } else {
+                println!(
+                    "LQR on {:?}, Q = diag({}, {}), R = {}",
+                    a.plant, a.q_yaw, a.q_rate, a.r
+                );
+                println!("  K = [{:.2} {:.2}], N = {:.2}", d.k[0], d.k[1], d.n_bar);
+                println!(
+                    "  Riccati residual {:.1e}, the two solvers agree to {:.1e}",
+                    d.residual, d.solver_gap
+                );
+                println!("  closed-loop poles {:?}", d.poles);
+                println!(
+                    "  0.5 rad step: tp {:.2} s, ts2 {:.2} s, overshoot {:.2} %, peak effort {:.0} PWM, ITAE {:.4}",
+                    m.tp_s, m.ts2_s, m.overshoot_pct, m.peak_effort_pwm, m.itae
+                );
+            }
+        }
     }
     Ok(())
 }

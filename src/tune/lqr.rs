@@ -1,1 +1,322 @@
-pub fn placeholder() {}
+//! The LQR of the paper's Annex A, with a continuous algebraic Riccati
+//! equation solver written here (nalgebra has none), two ways: the matrix
+//! sign function of the Hamiltonian, and Newton-Kleinman iteration from it.
+//! Each solution is checked by its residual.
+//!
+//! The paper reports K = [458 147] and N = 491 for Q = diag(240, 0.1),
+//! R = 1/1000 on equation 18 in the states (yaw, yaw rate). Those numbers
+//! come out of plain state feedback `u = -K x + N r` with MATLAB's reference
+//! scaling `N = -1 / (C (A - B K)^-1 B)`, and with `B = [0; 0.01394]`, the
+//! gain of equation 18: Annex A's printed `B = [0; 0.1394]` is a misprint
+//! (with it K = [487 70.5]). It is not an integral servo, whatever the text
+//! says: the prefilter, not an integrator, removes the steady-state error.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::sitl::plant::TransferFunction;
+
+/// Why the Riccati equation could not be solved.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum LqrError {
+    #[error("matrix sizes do not fit together")]
+    Shape,
+    #[error("the LQR design needs a plant b0 / (s^2 + a1 s + a0) (no zeros, second order)")]
+    NotSecondOrder,
+    #[error("R is not invertible")]
+    SingularR,
+    #[error("the iteration did not converge (is (A, B) stabilisable?)")]
+    NoConvergence,
+    #[error("a matrix to invert is singular")]
+    Singular,
+}
+
+/// `max |A'P + PA - P B R^-1 B' P + Q|`.
+pub fn residual(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    p: &DMatrix<f64>,
+) -> f64 {
+    let ri = r
+        .clone()
+        .try_inverse()
+        .unwrap_or_else(|| DMatrix::from_element(r.nrows(), r.ncols(), f64::NAN));
+    let res = a.transpose() * p + p * a - p * b * ri * b.transpose() * p + q;
+    res.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+}
+
+fn check(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<DMatrix<f64>, LqrError> {
+    let n = a.nrows();
+    if a.ncols() != n
+        || b.nrows() != n
+        || q.shape() != (n, n)
+        || r.shape() != (b.ncols(), b.ncols())
+    {
+        return Err(LqrError::Shape);
+    }
+    r.clone().try_inverse().ok_or(LqrError::SingularR)
+}
+
+/// CARE by the matrix sign function of the Hamiltonian (with determinant scaling).
+pub fn care_sign(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<DMatrix<f64>, LqrError> {
+    let ri = check(a, b, q, r)?;
+    let n = a.nrows();
+    let mut h = DMatrix::zeros(2 * n, 2 * n);
+    h.view_mut((0, 0), (n, n)).copy_from(a);
+    h.view_mut((0, n), (n, n))
+        .copy_from(&(-(b * &ri * b.transpose())));
+    h.view_mut((n, 0), (n, n)).copy_from(&(-q));
+    h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+    let mut z = h;
+    let mut converged = false;
+    for _ in 0..100 {
+        let det = z.determinant().abs();
+        let c = if det > 0.0 && det.is_finite() {
+            det.powf(-1.0 / (2 * n) as f64)
+        } else {
+            1.0
+        };
+        let zi = (&z * c).try_inverse().ok_or(LqrError::Singular)?;
+        let next = (&z * c + zi) * 0.5;
+        let diff = (&next - &z).norm() / next.norm().max(1e-300);
+        z = next;
+        if diff < 1e-14 {
+            converged = true;
+            break;
+        }
+    }
+    if !converged {
+        return Err(LqrError::NoConvergence);
+    }
+    let w11 = z.view((0, 0), (n, n)).into_owned();
+    let w12 = z.view((0, n), (n, n)).into_owned();
+    let w21 = z.view((n, 0), (n, n)).into_owned();
+    let w22 = z.view((n, n), (n, n)).into_owned();
+    let id = DMatrix::<f64>::identity(n, n);
+    let mut m = DMatrix::zeros(2 * n, n);
+    m.view_mut((0, 0), (n, n)).copy_from(&w12);
+    m.view_mut((n, 0), (n, n)).copy_from(&(&w22 + &id));
+    let mut rhs = DMatrix::zeros(2 * n, n);
+    rhs.view_mut((0, 0), (n, n)).copy_from(&(-(&w11 + &id)));
+    rhs.view_mut((n, 0), (n, n)).copy_from(&(-w21));
+    let mtm = (m.transpose() * &m)
+        .try_inverse()
+        .ok_or(LqrError::Singular)?;
+    let p = mtm * m.transpose() * rhs;
+    Ok((&p + p.transpose()) * 0.5)
+}
+
+/// Solves `A' X + X A = -M` for small systems (Kronecker form).
+fn lyapunov(a: &DMatrix<f64>, m: &DMatrix<f64>) -> Result<DMatrix<f64>, LqrError> {
+    let n = a.nrows();
+    let id = DMatrix::<f64>::identity(n, n);
+    let at = a.transpose();
+    let big = id.kronecker(&at) + at.kronecker(&id);
+    let rhs = DVector::from_iterator(n * n, m.iter().map(|v| -v));
+    let x = big.lu().solve(&rhs).ok_or(LqrError::Singular)?;
+    Ok(DMatrix::from_iterator(n, n, x.iter().copied()))
+}
+
+/// CARE by Newton-Kleinman iteration from a stabilising gain `k0`.
+pub fn care_newton(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    k0: &DMatrix<f64>,
+) -> Result<DMatrix<f64>, LqrError> {
+    let ri = check(a, b, q, r)?;
+    let mut k = k0.clone();
+    let mut p_prev: Option<DMatrix<f64>> = None;
+    for _ in 0..200 {
+        let ak = a - b * &k;
+        let m = q + k.transpose() * r * &k;
+        let p = lyapunov(&ak, &m)?;
+        k = &ri * b.transpose() * &p;
+        if let Some(pp) = &p_prev {
+            if (&p - pp).norm() <= 1e-13 * p.norm().max(1.0) {
+                return Ok(p);
+            }
+        }
+        p_prev = Some(p);
+    }
+    Err(LqrError::NoConvergence)
+}
+
+/// An LQR design on a second-order plant in the states (yaw, yaw rate).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LqrDesign {
+    /// State-feedback gains [yaw, yaw rate].
+    pub k: Vec<f64>,
+    /// Reference prefilter N = -1 / (C (A - B K)^-1 B).
+    pub n_bar: f64,
+    /// Riccati residual of the solution.
+    pub residual: f64,
+    /// Largest difference between the two solvers' P.
+    pub solver_gap: f64,
+    /// Closed-loop poles (re, im).
+    pub poles: Vec<(f64, f64)>,
+}
+
+/// The Annex A design for `plant = b0 / (s^2 + a1 s + a0)`.
+pub fn design(
+    plant: &TransferFunction,
+    q_yaw: f64,
+    q_rate: f64,
+    r: f64,
+) -> Result<LqrDesign, LqrError> {
+    let (num, den) = (&plant.num, &plant.den);
+    if num.len() != 1 || den.len() != 3 || den[0] == 0.0 {
+        return Err(LqrError::NotSecondOrder);
+    }
+    let (b0, a1, a0) = (num[0] / den[0], den[1] / den[0], den[2] / den[0]);
+    let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -a0, -a1]);
+    let b = DMatrix::from_row_slice(2, 1, &[0.0, b0]);
+    let q = DMatrix::from_row_slice(2, 2, &[q_yaw, 0.0, 0.0, q_rate]);
+    let rm = DMatrix::from_element(1, 1, r);
+    let p = care_sign(&a, &b, &q, &rm)?;
+    let k = (b.transpose() * &p) / r;
+    // Newton-Kleinman needs a stabilising start: none when A is stable,
+    // else the sign method's own gain.
+    let stable = a.complex_eigenvalues().iter().all(|e| e.re < 0.0);
+    let k0 = if stable {
+        DMatrix::zeros(1, 2)
+    } else {
+        k.clone()
+    };
+    let p2 = care_newton(&a, &b, &q, &rm, &k0)?;
+    let acl = &a - &b * &k;
+    let c = DMatrix::from_row_slice(1, 2, &[1.0, 0.0]);
+    let inv = acl.clone().try_inverse().ok_or(LqrError::Singular)?;
+    let dc = (c * inv * &b)[0];
+    let poles = acl
+        .complex_eigenvalues()
+        .iter()
+        .map(|e| (e.re, e.im))
+        .collect();
+    Ok(LqrDesign {
+        k: k.iter().copied().collect(),
+        n_bar: -1.0 / dc,
+        residual: residual(&a, &b, &q, &rm, &p),
+        solver_gap: (&p - &p2).iter().fold(0.0f64, |m, v| m.max(v.abs())),
+        poles,
+    })
+}
+
+/// Step figures of an LQR design on its plant: `u = N r - K x`, simulated
+/// exactly (the closed loop is linear) with the effort from the states.
+pub fn step_metrics(
+    d: &LqrDesign,
+    plant: &TransferFunction,
+    step_rad: f64,
+    dt_s: f64,
+    horizon_s: f64,
+) -> Result<crate::control::StepMetrics, crate::sitl::plant::PlantError> {
+    use crate::sitl::plant::{DiscretePlant, StateSpace};
+    let (b0, a1, a0) = (
+        plant.num[0] / plant.den[0],
+        plant.den[1] / plant.den[0],
+        plant.den[2] / plant.den[0],
+    );
+    // y / r = N b0 / (s^2 + (a1 + b0 k2) s + (a0 + b0 k1)).
+    let cl = TransferFunction {
+        num: vec![d.n_bar * b0],
+        den: vec![1.0, a1 + b0 * d.k[1], a0 + b0 * d.k[0]],
+    };
+    let mut p = DiscretePlant::new(StateSpace::from_tf(&cl)?, dt_s)?;
+    let n = (horizon_s / dt_s).round() as usize;
+    let (mut t, mut y, mut u) = (
+        Vec::with_capacity(n + 1),
+        Vec::with_capacity(n + 1),
+        Vec::with_capacity(n + 1),
+    );
+    for k in 0..=n {
+        let (yaw, rate) = (p.output(), p.output_rate(step_rad));
+        t.push(k as f64 * dt_s);
+        y.push(yaw);
+        u.push(d.n_bar * step_rad - d.k[0] * yaw - d.k[1] * rate);
+        p.step(step_rad);
+    }
+    Ok(crate::control::metrics::step_metrics(
+        &t, &y, &u, 0.0, 0.0, step_rad,
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_figures_match_table_6() {
+        // Table 6's LQR column: peak time 1.96 s, overshoot 1.7 %, and about
+        // twice the GA controller's effort (GA: 132 PWM for this step).
+        let g = TransferFunction::paper_tf();
+        let d = design(&g, 240.0, 0.1, 1e-3).unwrap();
+        let m = step_metrics(&d, &g, 0.5, 0.02, 30.0).unwrap();
+        assert!((m.tp_s - 1.96).abs() < 0.03, "{m:?}");
+        assert!((m.overshoot_pct - 1.7).abs() < 0.1, "{m:?}");
+        assert!(m.peak_effort_pwm > 1.8 * 132.0 && m.ss_error < 1e-9);
+    }
+
+    #[test]
+    fn reproduces_annex_a() {
+        let d = design(&TransferFunction::paper_tf(), 240.0, 0.1, 1e-3).unwrap();
+        assert!(
+            (d.k[0] - 458.0).abs() < 1.0 && (d.k[1] - 147.0).abs() < 1.0,
+            "{:?}",
+            d.k
+        );
+        assert!((d.n_bar - 491.0).abs() < 1.0, "{}", d.n_bar);
+        assert!(d.residual < 1e-9, "residual {}", d.residual);
+        assert!(d.solver_gap < 1e-6, "solvers differ by {}", d.solver_gap);
+        assert!(d.poles.iter().all(|p| p.0 < 0.0));
+        // With the misprinted B = [0; 0.1394] the gains are not the paper's.
+        let misprint = TransferFunction {
+            num: vec![0.1394],
+            den: vec![1.0, 2.08, 0.4681],
+        };
+        let m = design(&misprint, 240.0, 0.1, 1e-3).unwrap();
+        assert!(
+            (m.k[0] - 486.6).abs() < 1.0 && (m.k[1] - 70.5).abs() < 1.0,
+            "{:?}",
+            m.k
+        );
+    }
+
+    #[test]
+    fn scalar_riccati_has_its_closed_form() {
+        // a = 1, b = 1, q = 1, r = 1: p = 1 + sqrt(2).
+        let one = |v: f64| DMatrix::from_element(1, 1, v);
+        let p = care_sign(&one(1.0), &one(1.0), &one(1.0), &one(1.0)).unwrap();
+        assert!((p[0] - (1.0 + 2f64.sqrt())).abs() < 1e-12);
+        let p2 = care_newton(&one(1.0), &one(1.0), &one(1.0), &one(1.0), &one(3.0)).unwrap();
+        assert!((p2[0] - p[0]).abs() < 1e-12);
+        assert!(residual(&one(1.0), &one(1.0), &one(1.0), &one(1.0), &p) < 1e-12);
+    }
+
+    #[test]
+    fn bad_inputs_are_errors() {
+        let one = |v: f64| DMatrix::from_element(1, 1, v);
+        assert_eq!(
+            care_sign(&one(1.0), &one(1.0), &one(1.0), &one(0.0)).unwrap_err(),
+            LqrError::SingularR
+        );
+        let a2 = DMatrix::<f64>::zeros(2, 2);
+        assert_eq!(
+            care_sign(&a2, &one(1.0), &one(1.0), &one(1.0)).unwrap_err(),
+            LqrError::Shape
+        );
+        assert!(design(&TransferFunction::paper_armax(), 240.0, 0.1, 1e-3).is_err());
+    }
+}

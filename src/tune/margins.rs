@@ -45,7 +45,9 @@ fn bisect(mut lo: f64, mut hi: f64, f: impl Fn(f64) -> f64) -> f64 {
 /// Margins of `l` over 1e-4 .. 1e4 rad/s (the smallest of each kind).
 pub fn margins(l: &TransferFunction) -> Margins {
     let n = 20_000;
-    let ws: Vec<f64> = (0..=n).map(|k| 10f64.powf(-4.0 + 8.0 * k as f64 / n as f64)).collect();
+    let ws: Vec<f64> = (0..=n)
+        .map(|k| 10f64.powf(-4.0 + 8.0 * k as f64 / n as f64))
+        .collect();
     let mut unwrapped = Vec::with_capacity(ws.len());
     let mut prev: Option<f64> = None;
     for &w in &ws {
@@ -68,7 +70,9 @@ pub fn margins(l: &TransferFunction) -> Margins {
         let (m0, m1) = (response(l, w0).norm(), response(l, w1).norm());
         if out.phase_margin_deg.is_none() && (m0 - 1.0) * (m1 - 1.0) <= 0.0 && m0 != m1 {
             let wc = bisect(w0, w1, |w| response(l, w).norm() - 1.0);
-            let ph = unwrapped[k] + (phase_deg(response(l, wc)) - unwrapped[k] + 180.0).rem_euclid(360.0) - 180.0;
+            let ph = unwrapped[k]
+                + (phase_deg(response(l, wc)) - unwrapped[k] + 180.0).rem_euclid(360.0)
+                - 180.0;
             out.gain_crossover_rad_s = Some(wc);
             out.phase_margin_deg = Some(180.0 + ph);
         }
@@ -98,12 +102,18 @@ mod tests {
     #[test]
     fn textbook_loops() {
         // 1/(s (s + 1)): PM = 90 - atan(wc) with wc^2 sqrt(1 + wc^2) ... = 51.8 deg, GM infinite.
-        let l = TransferFunction { num: vec![1.0], den: vec![1.0, 1.0, 0.0] };
+        let l = TransferFunction {
+            num: vec![1.0],
+            den: vec![1.0, 1.0, 0.0],
+        };
         let m = margins(&l);
         assert!((m.phase_margin_deg.unwrap() - 51.827).abs() < 0.01, "{m:?}");
         assert!(m.gain_margin_db.is_none());
         // 1/(s+1)^3 with gain 2: phase -180 at w = sqrt(3), |L| = 2/8 -> GM = 12.04 dB.
-        let l = TransferFunction { num: vec![2.0], den: vec![1.0, 3.0, 3.0, 1.0] };
+        let l = TransferFunction {
+            num: vec![2.0],
+            den: vec![1.0, 3.0, 3.0, 1.0],
+        };
         let m = margins(&l);
         assert!((m.phase_crossover_rad_s.unwrap() - 3f64.sqrt()).abs() < 1e-6);
         assert!((m.gain_margin_db.unwrap() - 20.0 * 4f64.log10()).abs() < 1e-6);

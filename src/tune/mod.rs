@@ -45,11 +45,23 @@ mod tests {
         // Equation 28 (hand-tuned 225/110): (3.136 s + 1.533) / (s^3 + 2.08 s^2 + 3.605 s + 1.533).
         let t = closed_loop(&g, 225.0, 110.0);
         assert!(printed(&t.num, &[3.136, 1.533], 3), "{:?}", t.num);
-        assert!(printed(&t.den, &[1.0, 2.08, 3.605, 1.533], 3), "{:?}", t.den);
+        assert!(
+            printed(&t.den, &[1.0, 2.08, 3.605, 1.533], 3),
+            "{:?}",
+            t.den
+        );
         // Equation 32 (GA 260/70): (3.624 s + 0.9758) / (s^3 + 2.08 s^2 + 4.092 s + 0.9758).
         let t = closed_loop(&g, 260.0, 70.0);
-        assert!(printed(&t.num[..1], &[3.624], 3) && printed(&t.num[1..], &[0.9758], 4), "{:?}", t.num);
-        assert!(printed(&t.den[..3], &[1.0, 2.08, 4.092], 3) && printed(&t.den[3..], &[0.9758], 4), "{:?}", t.den);
+        assert!(
+            printed(&t.num[..1], &[3.624], 3) && printed(&t.num[1..], &[0.9758], 4),
+            "{:?}",
+            t.num
+        );
+        assert!(
+            printed(&t.den[..3], &[1.0, 2.08, 4.092], 3) && printed(&t.den[3..], &[0.9758], 4),
+            "{:?}",
+            t.den
+        );
         // Equation 25 in general: the s coefficient is 0.4681 + 0.01394 kp.
         let t = closed_loop(&g, 200.0, 50.0);
         assert!((t.den[2] - (0.4681 + 0.01394 * 200.0)).abs() < 1e-12);
