@@ -25,6 +25,7 @@ use crate::mav::{Encoder, Frame, Splitter};
 use crate::params::{file as param_file, ParamStore};
 use crate::sitl::board::{BoardConfig, SitlBoard};
 use crate::sitl::pty::open_pty;
+use crate::vehicle::commands::command_long;
 
 /// Why a run could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -125,16 +126,7 @@ impl Gcs {
 
     fn command(&mut self, cmd: MavCmd, p: [f32; 4]) -> Result<u8, RunError> {
         self.drain();
-        self.send(&MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-            target_system: 1,
-            target_component: 1,
-            command: cmd,
-            param1: p[0],
-            param2: p[1],
-            param3: p[2],
-            param4: p[3],
-            ..Default::default()
-        }));
+        self.send(&command_long(1, cmd, p));
         let id = cmd as u16;
         self.wait(Duration::from_secs(2), |f| {
             f.msg_id() == 77 && f.payload().get(..2) == Some(&id.to_le_bytes()[..])

@@ -254,6 +254,21 @@ impl Vehicle {
     }
 }
 
+/// A COMMAND_LONG to the autopilot of `sys_id` with params 1 to 4 (the rest
+/// zero), as ground stations send them; for tools and tests that play one.
+pub fn command_long(sys_id: u8, cmd: MavCmd, p: [f32; 4]) -> MavMessage {
+    MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        target_system: sys_id,
+        target_component: super::AUTOPILOT_COMP_ID,
+        command: cmd,
+        param1: p[0],
+        param2: p[1],
+        param3: p[2],
+        param4: p[3],
+        ..Default::default()
+    })
+}
+
 /// HOME_POSITION: a tethered vehicle without GPS has its home at the origin of
 /// its local frame (where it was launched), latitude and longitude unknown (0).
 fn home_position() -> MavMessage {

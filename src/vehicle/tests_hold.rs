@@ -76,16 +76,7 @@ impl Loop {
     }
 
     fn command(&mut self, cmd: MavCmd, p: [f32; 4]) -> MavResult {
-        let out = self.send(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-            target_system: 1,
-            target_component: 1,
-            command: cmd,
-            param1: p[0],
-            param2: p[1],
-            param3: p[2],
-            param4: p[3],
-            ..Default::default()
-        }));
+        let out = self.send(super::commands::command_long(1, cmd, p));
         out.iter()
             .find_map(|m| match m {
                 MavMessage::COMMAND_ACK(a) => Some(a.result),
