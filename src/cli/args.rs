@@ -37,7 +37,7 @@ pub enum Cmd {
     Sitl(SitlArgs),
     /// Simulate a heading step through a plant with given PI gains and print its figures.
     Analyze(AnalyzeArgs),
-    /// Design a controller for a plant (this version: the LQR of the paper's Annex A).
+    /// Design a controller for a plant: root locus (section 6) or LQR (Annex A).
     Tune(TuneArgs),
     /// Read or write the parameter file offline.
     Params {
@@ -245,9 +245,21 @@ pub struct AnalyzeArgs {
 
 #[derive(Args)]
 pub struct TuneArgs {
-    /// Design method. Root locus, GA and MPA are not built yet.
+    /// Design method (GA and MPA are not built yet).
     #[arg(long, value_enum)]
     pub method: TuneMethod,
+    /// Root locus: largest overshoot, percent (equation 22).
+    #[arg(long, default_value_t = 20.0)]
+    pub overshoot: f64,
+    /// Root locus: settling time, s (equation 23).
+    #[arg(long, default_value_t = 5.0)]
+    pub settling: f64,
+    /// Root locus: set the natural frequency directly (the paper's equation 24 uses 1.75).
+    #[arg(long)]
+    pub wn: Option<f64>,
+    /// Root locus: the proportional gains to try (figure 12 uses 200,230,250).
+    #[arg(long, value_delimiter = ',', default_value = "200,230,250")]
+    pub kp_set: Vec<f64>,
     /// Plant (LQR: a second-order `b0 / (s^2 + a1 s + a0)`, such as tf).
     #[arg(long, default_value = "tf")]
     pub plant: Model,
@@ -267,6 +279,7 @@ pub struct TuneArgs {
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 pub enum TuneMethod {
+    RootLocus,
     Lqr,
 }
 

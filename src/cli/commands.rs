@@ -228,6 +228,54 @@ pub fn tune(a: TuneArgs) -> anyhow::Result<()> {
         }
     }
     match a.method {
+        TuneMethod::RootLocus => {
+            use rovpilot::tune::root_locus;
+            if !(a.overshoot > 0.0
+                && a.overshoot < 100.0
+                && a.settling > 0.0
+                && a.settling.is_finite())
+            {
+                bail!("--overshoot must be within 0..100 % and --settling positive");
+            }
+            if a.kp_set.is_empty() || a.kp_set.iter().any(|k| !(k.is_finite() && *k >= 0.0)) {
+                bail!("--kp-set needs finite gains >= 0");
+            }
+            let zeta = root_locus::zeta_for_overshoot(a.overshoot);
+            let wn = match a.wn {
+                Some(w) if w.is_finite() && w > 0.0 => w,
+                Some(w) => bail!("--wn must be positive, got {w}"),
+                None => root_locus::wn_for_settling(zeta, a.settling),
+            };
+            let plant = PlantSpec {
+                model: a.plant.clone(),
+                ..PlantSpec::default()
+            }
+            .transfer_function();
+            let c = root_locus::design(&plant, zeta, wn, &a.kp_set, 1000.0);
+            let best = c.first().context("no candidate")?;
+            if a.json {
+                println!(
+                    "{}",
+                    serde_json::json!({
+                        "method": "root-locus", "kp": best.kp, "ki": best.ki, "cost": best.distance,
+                        "zeta": zeta, "wn": wn, "predicted_overshoot_pct": best.predicted_overshoot_pct,
+                        "candidates": c,
+                    })
+                );
+            } else {
+                println!(
+                    "root locus on {:?}: desired zeta {zeta:.3}, wn {wn:.3} rad/s",
+                    a.plant
+                );
+                for x in &c {
+                    println!(
+                        "  kp {:>7.1}: ki {:>7.2}, nearest pole {:.4} away (zeta {:.3}, wn {:.3}, overshoot {:.1} %)",
+                        x.kp, x.ki, x.distance, x.zeta, x.wn, x.predicted_overshoot_pct
+                    );
+                }
+                println!("chosen: kp {:.1}, ki {:.2}", best.kp, best.ki);
+            }
+        }
         TuneMethod::Lqr => {
             let plant = PlantSpec {
                 model: a.plant.clone(),

@@ -8,6 +8,7 @@
 pub mod lqr;
 pub mod margins;
 pub mod poly;
+pub mod root_locus;
 
 use crate::sitl::plant::TransferFunction;
 
