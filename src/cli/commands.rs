@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use anyhow::{bail, Context};
 
-use super::args::{AnalyzeArgs, ParamsCmd, RunArgs, SitlArgs, TuneArgs, TuneMethod};
+use super::args::{AnalyzeArgs, CostArg, ParamsCmd, RunArgs, SitlArgs, TuneArgs, TuneMethod};
 use rovpilot::daemon::{self, BoardSpec, RunConfig};
 use rovpilot::endpoint::EndpointSpec;
 use rovpilot::params::file as param_file;
@@ -274,6 +274,55 @@ pub fn tune(a: TuneArgs) -> anyhow::Result<()> {
                     );
                 }
                 println!("chosen: kp {:.1}, ki {:.2}", best.kp, best.ki);
+            }
+        }
+        TuneMethod::Ga => {
+            use rovpilot::tune::ga;
+            if !(a.horizon.is_finite() && (1.0..=600.0).contains(&a.horizon)) {
+                bail!("--horizon must be within 1..600 s");
+            }
+            let plant = PlantSpec {
+                model: a.plant.clone(),
+                ..PlantSpec::default()
+            };
+            let cfg = ga::GaConfig {
+                cost: match a.cost {
+                    CostArg::Itae => ga::Cost::Itae,
+                    CostArg::Ise => ga::Cost::Ise,
+                    CostArg::Iae => ga::Cost::Iae,
+                },
+                horizon_s: a.horizon,
+                ..ga::GaConfig::default()
+            };
+            let t0 = std::time::Instant::now();
+            let runs: Vec<ga::GaResult> = (0..a.runs as u64)
+                .map(|k| ga::run(&plant, &cfg, a.seed + k))
+                .collect();
+            let wall = t0.elapsed().as_secs_f64();
+            let best = runs
+                .iter()
+                .min_by(|x, y| x.cost.total_cmp(&y.cost))
+                .context("no run")?;
+            if a.json {
+                println!(
+                    "{}",
+                    serde_json::json!({
+                        "method": "ga", "kp": best.kp, "ki": best.ki, "cost": best.cost,
+                        "cost_function": cfg.cost, "seed": a.seed, "runs": runs, "wall_seconds": wall,
+                    })
+                );
+            } else {
+                println!(
+                    "GA on {:?}, cost {:?} over {} s:",
+                    a.plant, cfg.cost, cfg.horizon_s
+                );
+                for (k, r) in runs.iter().enumerate() {
+                    println!(
+                        "  seed {:>4}: kp {:>7.2}, ki {:>7.2}, cost {:.5} ({} generations, {} evaluations)",
+                        a.seed + k as u64, r.kp, r.ki, r.cost, r.generations, r.evaluations
+                    );
+                }
+                println!("best: kp {:.2}, ki {:.2} ({:.2} s)", best.kp, best.ki, wall);
             }
         }
         TuneMethod::Lqr => {

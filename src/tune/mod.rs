@@ -5,6 +5,7 @@
 //!
 //! In: plant transfer functions and gains. Out: poles, margins, gains. No I/O.
 
+pub mod ga;
 pub mod lqr;
 pub mod margins;
 pub mod poly;
