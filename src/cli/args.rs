@@ -37,7 +37,7 @@ pub enum Cmd {
     Sitl(SitlArgs),
     /// Simulate a heading step through a plant with given PI gains and print its figures.
     Analyze(AnalyzeArgs),
-    /// Design a controller for a plant: root locus (section 6), GA (section 8) or LQR (Annex A).
+    /// Design a controller for a plant: root locus (section 6), GA (section 8), MPA (section 10) or LQR (Annex A).
     Tune(TuneArgs),
     /// Read or write the parameter file offline.
     Params {
@@ -245,7 +245,7 @@ pub struct AnalyzeArgs {
 
 #[derive(Args)]
 pub struct TuneArgs {
-    /// Design method (MPA is not built yet).
+    /// Design method.
     #[arg(long, value_enum)]
     pub method: TuneMethod,
     /// Root locus: largest overshoot, percent (equation 22).
@@ -263,16 +263,16 @@ pub struct TuneArgs {
     /// Plant (LQR: a second-order `b0 / (s^2 + a1 s + a0)`, such as tf).
     #[arg(long, default_value = "tf")]
     pub plant: Model,
-    /// GA: the cost to minimise (equations 29 to 31).
+    /// GA and MPA: the cost to minimise (equations 29 to 31).
     #[arg(long, value_enum, default_value = "itae")]
     pub cost: CostArg,
-    /// GA: seed of the random generator.
+    /// GA and MPA: seed of the random generator.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// GA: runs with seeds seed, seed+1, ... (the paper's figure 19 spread).
+    /// GA and MPA: runs with seeds seed, seed+1, ... (the paper's figure 19 spread).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub runs: u32,
-    /// GA: simulated horizon of each cost evaluation, s.
+    /// GA and MPA: simulated horizon of each cost evaluation, s.
     #[arg(long, default_value_t = 20.0)]
     pub horizon: f64,
     /// LQR: weight on yaw.
@@ -293,6 +293,7 @@ pub struct TuneArgs {
 pub enum TuneMethod {
     RootLocus,
     Ga,
+    Mpa,
     Lqr,
 }
 

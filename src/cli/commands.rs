@@ -276,8 +276,8 @@ pub fn tune(a: TuneArgs) -> anyhow::Result<()> {
                 println!("chosen: kp {:.1}, ki {:.2}", best.kp, best.ki);
             }
         }
-        TuneMethod::Ga => {
-            use rovpilot::tune::ga;
+        TuneMethod::Ga | TuneMethod::Mpa => {
+            use rovpilot::tune::{ga, mpa};
             if !(a.horizon.is_finite() && (1.0..=600.0).contains(&a.horizon)) {
                 bail!("--horizon must be within 1..600 s");
             }
@@ -294,35 +294,62 @@ pub fn tune(a: TuneArgs) -> anyhow::Result<()> {
                 horizon_s: a.horizon,
                 ..ga::GaConfig::default()
             };
+            let is_ga = matches!(a.method, TuneMethod::Ga);
+            let name = if is_ga { "ga" } else { "mpa" };
             let t0 = std::time::Instant::now();
-            let runs: Vec<ga::GaResult> = (0..a.runs as u64)
-                .map(|k| ga::run(&plant, &cfg, a.seed + k))
+            // (kp, ki, cost, evaluations) of each seed's run.
+            let runs: Vec<(f64, f64, f64, usize)> = (0..a.runs as u64)
+                .map(|k| {
+                    if is_ga {
+                        let r = ga::run(&plant, &cfg, a.seed + k);
+                        (r.kp, r.ki, r.cost, r.evaluations)
+                    } else {
+                        let m = mpa::MpaConfig {
+                            sim: cfg.clone(),
+                            ..mpa::MpaConfig::default()
+                        };
+                        let r = mpa::run(&plant, &m, a.seed + k);
+                        (r.kp, r.ki, r.cost, r.evaluations)
+                    }
+                })
                 .collect();
             let wall = t0.elapsed().as_secs_f64();
             let best = runs
                 .iter()
-                .min_by(|x, y| x.cost.total_cmp(&y.cost))
+                .min_by(|x, y| x.2.total_cmp(&y.2))
                 .context("no run")?;
             if a.json {
+                let list: Vec<_> = runs
+                    .iter()
+                    .enumerate()
+                    .map(|(k, r)| serde_json::json!({"seed": a.seed + k as u64, "kp": r.0, "ki": r.1, "cost": r.2, "evaluations": r.3}))
+                    .collect();
                 println!(
                     "{}",
                     serde_json::json!({
-                        "method": "ga", "kp": best.kp, "ki": best.ki, "cost": best.cost,
-                        "cost_function": cfg.cost, "seed": a.seed, "runs": runs, "wall_seconds": wall,
+                        "method": name, "kp": best.0, "ki": best.1, "cost": best.2,
+                        "cost_function": cfg.cost, "runs": list, "wall_seconds": wall,
                     })
                 );
             } else {
                 println!(
-                    "GA on {:?}, cost {:?} over {} s:",
-                    a.plant, cfg.cost, cfg.horizon_s
+                    "{} on {:?}, cost {:?} over {} s:",
+                    name.to_uppercase(),
+                    a.plant,
+                    cfg.cost,
+                    cfg.horizon_s
                 );
                 for (k, r) in runs.iter().enumerate() {
                     println!(
-                        "  seed {:>4}: kp {:>7.2}, ki {:>7.2}, cost {:.5} ({} generations, {} evaluations)",
-                        a.seed + k as u64, r.kp, r.ki, r.cost, r.generations, r.evaluations
+                        "  seed {:>4}: kp {:>7.2}, ki {:>7.2}, cost {:.5} ({} evaluations)",
+                        a.seed + k as u64,
+                        r.0,
+                        r.1,
+                        r.2,
+                        r.3
                     );
                 }
-                println!("best: kp {:.2}, ki {:.2} ({:.2} s)", best.kp, best.ki, wall);
+                println!("best: kp {:.2}, ki {:.2} ({:.2} s)", best.0, best.1, wall);
             }
         }
         TuneMethod::Lqr => {

@@ -8,6 +8,7 @@
 pub mod ga;
 pub mod lqr;
 pub mod margins;
+pub mod mpa;
 pub mod poly;
 pub mod root_locus;
 
