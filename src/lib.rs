@@ -26,6 +26,8 @@
 //! - [`sitl`]: runs a simulated board in-process, on a pseudo-terminal or
 //!   behind any endpoint.
 //! - [`daemon`]: `rovpilot run`, everything started in order.
+//! - [`gcs_client`]: a small blocking ground-station client for the tools
+//!   (`tune --apply`).
 //! - [`scenario`]: scenario files (parsed purely), played in lock-step
 //!   through the whole daemon, reported as text, JSON, CSV and JUnit.
 
@@ -33,6 +35,7 @@ pub mod control;
 pub mod daemon;
 pub mod endpoint;
 pub mod estimator;
+pub mod gcs_client;
 pub mod hub;
 pub mod link;
 pub mod mav;

@@ -275,6 +275,10 @@ pub struct TuneArgs {
     /// GA and MPA: simulated horizon of each cost evaluation, s.
     #[arg(long, default_value_t = 20.0)]
     pub horizon: f64,
+    /// Send the chosen kp and ki to a running vehicle as YAW_KP and YAW_KI
+    /// (tcp:HOST:PORT, udpin:ADDR:PORT or udpout:ADDR:PORT) and confirm the echo.
+    #[arg(long, value_name = "URL")]
+    pub apply: Option<String>,
     /// LQR: weight on yaw.
     #[arg(long, default_value_t = 240.0)]
     pub q_yaw: f64,

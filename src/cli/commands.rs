@@ -275,6 +275,7 @@ pub fn tune(a: TuneArgs) -> anyhow::Result<()> {
                 }
                 println!("chosen: kp {:.1}, ki {:.2}", best.kp, best.ki);
             }
+            apply(&a, best.kp, best.ki)?;
         }
         TuneMethod::Ga | TuneMethod::Mpa => {
             use rovpilot::tune::{ga, mpa};
@@ -351,8 +352,12 @@ pub fn tune(a: TuneArgs) -> anyhow::Result<()> {
                 }
                 println!("best: kp {:.2}, ki {:.2} ({:.2} s)", best.0, best.1, wall);
             }
+            apply(&a, best.0, best.1)?;
         }
         TuneMethod::Lqr => {
+            if a.apply.is_some() {
+                bail!("--apply sets YAW_KP and YAW_KI; an LQR design has no PI gains to apply");
+            }
             let plant = PlantSpec {
                 model: a.plant.clone(),
                 ..PlantSpec::default()
@@ -387,6 +392,22 @@ pub fn tune(a: TuneArgs) -> anyhow::Result<()> {
             }
         }
     }
+    Ok(())
+}
+
+/// `--apply URL`: sets YAW_KP and YAW_KI on the vehicle and checks the echoes.
+fn apply(a: &TuneArgs, kp: f64, ki: f64) -> anyhow::Result<()> {
+    let Some(url) = &a.apply else {
+        return Ok(());
+    };
+    let mut c = rovpilot::gcs_client::Client::connect(url)?;
+    // The parameters hold single-precision values; round to what they can keep.
+    let kp = c.set_param("YAW_KP", kp as f32)?;
+    let ki = c.set_param("YAW_KI", ki as f32)?;
+    eprintln!(
+        "applied to system {} on {url}: YAW_KP {kp}, YAW_KI {ki} (echo confirmed)",
+        c.sys_id
+    );
     Ok(())
 }
 

@@ -1,0 +1,204 @@
+//! A small blocking ground-station client for rovpilot's own tools (`tune
+//! --apply`): connects to a running vehicle by URL, waits for its heartbeat,
+//! and sets parameters, confirming each by its PARAM_VALUE echo.
+//!
+//! URLs: `tcp:HOST:PORT` / `tcpout:HOST:PORT` (the daemon's `tcpin:`,
+//! 127.0.0.1:5760 by default), `udpin:ADDR:PORT` (listen where the daemon's
+//! `udpout:` sends, 14550 by default), `udpout:ADDR:PORT` (send to a daemon's
+//! `udpin:`).
+
+use std::io::{Read, Write};
+use std::net::{TcpStream, UdpSocket};
+use std::time::{Duration, Instant};
+
+use mavlink::dialects::ardupilotmega::*;
+
+use crate::mav::{Encoder, Frame, Splitter};
+
+/// Why talking to the vehicle failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ClientError {
+    #[error("`{0}`: expected tcp:HOST:PORT, udpin:ADDR:PORT or udpout:ADDR:PORT")]
+    Url(String),
+    #[error("{url}: {err}")]
+    Io { url: String, err: std::io::Error },
+    #[error("no HEARTBEAT from an autopilot on {0} within 10 s")]
+    NoVehicle(String),
+    #[error("{name}: no PARAM_VALUE echo within 3 s")]
+    NoEcho { name: String },
+    #[error("{name}: the vehicle kept {got} (asked for {wanted}){why}")]
+    Refused {
+        name: String,
+        wanted: f32,
+        got: f32,
+        why: String,
+    },
+}
+
+enum Link {
+    Tcp(TcpStream),
+    Udp {
+        sock: UdpSocket,
+        peer: Option<std::net::SocketAddr>,
+    },
+}
+
+/// A connection to one vehicle.
+pub struct Client {
+    url: String,
+    link: Link,
+    enc: Encoder,
+    split: Splitter,
+    /// The vehicle's system id, from its heartbeat.
+    pub sys_id: u8,
+}
+
+impl Client {
+    /// Connects and waits for the autopilot's heartbeat.
+    pub fn connect(url: &str) -> Result<Client, ClientError> {
+        let io = |e| ClientError::Io {
+            url: url.to_string(),
+            err: e,
+        };
+        let (scheme, rest) = url
+            .split_once(':')
+            .ok_or_else(|| ClientError::Url(url.into()))?;
+        let link = match scheme {
+            "tcp" | "tcpout" => Link::Tcp(TcpStream::connect(rest).map_err(io)?),
+            "udpin" => Link::Udp {
+                sock: UdpSocket::bind(rest).map_err(io)?,
+                peer: None,
+            },
+            "udpout" => {
+                let sock = UdpSocket::bind("0.0.0.0:0").map_err(io)?;
+                let peer = std::net::ToSocketAddrs::to_socket_addrs(rest)
+                    .map_err(io)?
+                    .next()
+                    .ok_or_else(|| ClientError::Url(url.into()))?;
+                Link::Udp {
+                    sock,
+                    peer: Some(peer),
+                }
+            }
+            _ => return Err(ClientError::Url(url.into())),
+        };
+        let mut c = Client {
+            url: url.to_string(),
+            link,
+            enc: Encoder::new(255, 190),
+            split: Splitter::new(),
+            sys_id: 1,
+        };
+        // A GCS heartbeat first: a daemon's udpin learns us from it.
+        c.send(&MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            mavtype: MavType::MAV_TYPE_GCS,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+            mavlink_version: 3,
+            ..Default::default()
+        }))?;
+        let hb = c
+            .wait(Duration::from_secs(10), |f| {
+                f.msg_id() == 0 && f.comp_id() == 1
+            })?
+            .ok_or_else(|| ClientError::NoVehicle(url.to_string()))?;
+        c.sys_id = hb.sys_id();
+        Ok(c)
+    }
+
+    fn send(&mut self, m: &MavMessage) -> Result<(), ClientError> {
+        let f = self.enc.encode(m);
+        let r = match &mut self.link {
+            Link::Tcp(s) => s.write_all(f.bytes()),
+            Link::Udp {
+                sock,
+                peer: Some(p),
+            } => sock.send_to(f.bytes(), *p).map(|_| ()),
+            Link::Udp { peer: None, .. } => Ok(()),
+        };
+        r.map_err(|e| ClientError::Io {
+            url: self.url.clone(),
+            err: e,
+        })
+    }
+
+    /// Reads until `pred` accepts a frame or `timeout` passes.
+    fn wait(
+        &mut self,
+        timeout: Duration,
+        mut pred: impl FnMut(&Frame) -> bool,
+    ) -> Result<Option<Frame>, ClientError> {
+        let end = Instant::now() + timeout;
+        let mut buf = [0u8; 65536];
+        while Instant::now() < end {
+            let left = end
+                .saturating_duration_since(Instant::now())
+                .max(Duration::from_millis(1));
+            let n = match &mut self.link {
+                Link::Tcp(s) => {
+                    let _ = s.set_read_timeout(Some(left));
+                    s.read(&mut buf).ok()
+                }
+                Link::Udp { sock, peer } => {
+                    let _ = sock.set_read_timeout(Some(left));
+                    sock.recv_from(&mut buf).ok().map(|(n, from)| {
+                        peer.get_or_insert(from);
+                        n
+                    })
+                }
+            };
+            let Some(n) = n.filter(|n| *n > 0) else {
+                continue;
+            };
+            let mut hit = None;
+            self.split.push(&buf[..n], |f| {
+                if hit.is_none() && pred(&f) {
+                    hit = Some(f);
+                }
+            });
+            if hit.is_some() {
+                return Ok(hit);
+            }
+        }
+        Ok(None)
+    }
+
+    /// Sets a parameter and returns the value the vehicle echoed; an echo
+    /// that differs from the request is an error carrying the vehicle's reason.
+    pub fn set_param(&mut self, name: &str, value: f32) -> Result<f32, ClientError> {
+        self.send(&MavMessage::PARAM_SET(PARAM_SET_DATA {
+            target_system: self.sys_id,
+            target_component: 1,
+            param_id: name.into(),
+            param_value: value,
+            param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+        }))?;
+        let mut why = String::new();
+        let echo = self.wait(Duration::from_secs(3), |f| match f.decode() {
+            Ok(MavMessage::PARAM_VALUE(p)) => p.param_id.to_str() == Ok(name),
+            Ok(MavMessage::STATUSTEXT(t)) => {
+                if let Ok(s) = t.text.to_str() {
+                    why = format!(": {s}");
+                }
+                false
+            }
+            _ => false,
+        })?;
+        let got = match echo.map(|f| f.decode()) {
+            Some(Ok(MavMessage::PARAM_VALUE(p))) => p.param_value,
+            _ => {
+                return Err(ClientError::NoEcho {
+                    name: name.to_string(),
+                })
+            }
+        };
+        if (got - value).abs() > 1e-4 * value.abs().max(1.0) {
+            return Err(ClientError::Refused {
+                name: name.to_string(),
+                wanted: value,
+                got,
+                why,
+            });
+        }
+        Ok(got)
+    }
+}
