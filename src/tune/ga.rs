@@ -12,9 +12,10 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+#[cfg(test)]
 use crate::control::sim::simulate_step;
-use crate::control::PiConfig;
-use crate::sitl::models::PlantSpec;
+use crate::control::{PiConfig, YawPi};
+use crate::sitl::models::{Plant, PlantSpec};
 
 /// Which integral of the error is minimised.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -78,30 +79,66 @@ pub struct GaResult {
     pub evaluations: usize,
 }
 
-/// The cost of gains on a plant (infinite when the simulation fails).
-pub fn cost_of(plant: &PlantSpec, cfg: &GaConfig, kp: f64, ki: f64) -> f64 {
-    let pi = PiConfig {
-        kp: kp as f32,
-        ki: ki as f32,
-        imax_pwm: cfg.limit_pwm,
-        limit_pwm: cfg.limit_pwm,
-    };
-    match simulate_step(plant, &pi, cfg.step_rad, cfg.dt_s, cfg.horizon_s) {
-        Ok(r) => {
-            let m = r.metrics();
-            let c = match cfg.cost {
-                Cost::Itae => m.itae,
-                Cost::Ise => m.ise,
-                Cost::Iae => m.iae,
-            };
-            if c.is_finite() {
-                c
-            } else {
-                f64::INFINITY
-            }
+/// Evaluates the cost of gains: the plant is discretised once, then every
+/// evaluation runs the same closed loop as [`simulate_step`] and integrates
+/// the cost on the fly, with no allocation.
+pub struct Evaluator {
+    /// The plant at rest, cloned for each evaluation (`None`: it could not be built).
+    base: Option<Plant>,
+    cfg: GaConfig,
+}
+
+impl Evaluator {
+    pub fn new(plant: &PlantSpec, cfg: &GaConfig) -> Evaluator {
+        Evaluator {
+            base: plant.build(cfg.dt_s, 1).ok(),
+            cfg: cfg.clone(),
         }
-        Err(_) => f64::INFINITY,
     }
+
+    /// The cost of (kp, ki); infinite when it cannot be computed.
+    pub fn cost(&self, kp: f64, ki: f64) -> f64 {
+        let Some(base) = &self.base else {
+            return f64::INFINITY;
+        };
+        let c = &self.cfg;
+        let pi_cfg = PiConfig {
+            kp: kp as f32,
+            ki: ki as f32,
+            imax_pwm: c.limit_pwm,
+            limit_pwm: c.limit_pwm,
+        };
+        let mut p = base.clone();
+        let mut pi = YawPi::new();
+        let n = (c.horizon_s / c.dt_s).round() as usize;
+        let (mut acc, mut prev) = (0.0, None::<(f64, f64)>);
+        for k in 0..=n {
+            let t = k as f64 * c.dt_s;
+            let y = p.yaw_rad();
+            let e = c.step_rad - y;
+            let g = match c.cost {
+                Cost::Itae => t * e.abs(),
+                Cost::Ise => e * e,
+                Cost::Iae => e.abs(),
+            };
+            if let Some((tp, gp)) = prev {
+                acc += (t - tp) * (g + gp) / 2.0;
+            }
+            prev = Some((t, g));
+            let u = pi.update(c.step_rad as f32, y as f32, c.dt_s as f32, &pi_cfg);
+            p.step(u as f64);
+        }
+        if acc.is_finite() {
+            acc
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+/// The cost of gains on a plant (see [`Evaluator`]; build one for many calls).
+pub fn cost_of(plant: &PlantSpec, cfg: &GaConfig, kp: f64, ki: f64) -> f64 {
+    Evaluator::new(plant, cfg).cost(kp, ki)
 }
 
 fn clamp(x: (f64, f64), cfg: &GaConfig) -> (f64, f64) {
@@ -231,6 +268,34 @@ mod tests {
     use super::*;
 
     #[test]
+    fn fast_cost_equals_the_simulated_step_figures() {
+        let p = PlantSpec::default();
+        for cost in [Cost::Itae, Cost::Ise, Cost::Iae] {
+            let cfg = GaConfig {
+                cost,
+                ..GaConfig::default()
+            };
+            let pi = PiConfig {
+                kp: 240.0,
+                ki: 80.0,
+                imax_pwm: 400.0,
+                limit_pwm: 400.0,
+            };
+            let m = simulate_step(&p, &pi, 0.5, 0.02, 20.0).unwrap().metrics();
+            let want = match cost {
+                Cost::Itae => m.itae,
+                Cost::Ise => m.ise,
+                Cost::Iae => m.iae,
+            };
+            let got = cost_of(&p, &cfg, 240.0, 80.0);
+            assert!(
+                (got - want).abs() < 1e-12 * want.max(1.0),
+                "{cost:?}: {got} vs {want}"
+            );
+        }
+    }
+
+    #[test]
     fn same_seed_same_result_and_within_bounds() {
         let cfg = GaConfig {
             max_generations: 30,
@@ -249,10 +314,11 @@ mod tests {
         let p = PlantSpec::default();
         let r = run(&p, &cfg, 1);
         // Brute force on a grid: the GA must do at least as well to within 1 %.
+        let ev = Evaluator::new(&p, &cfg);
         let mut best = f64::INFINITY;
         for i in 0..=50 {
             for j in 0..=40 {
-                let c = cost_of(&p, &cfg, 50.0 + 5.0 * i as f64, 5.0 * j as f64);
+                let c = ev.cost(50.0 + 5.0 * i as f64, 5.0 * j as f64);
                 best = best.min(c);
             }
         }

@@ -9,7 +9,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal, StandardNormal};
 
-use super::ga::{cost_of, GaConfig};
+use super::ga::{Evaluator, GaConfig};
 use crate::sitl::models::PlantSpec;
 
 /// MPA settings (table 5).
@@ -74,9 +74,10 @@ pub fn run(plant: &PlantSpec, cfg: &MpaConfig, seed: u64) -> MpaResult {
         })
         .collect();
     let mut evaluations = 0usize;
+    let evaluator = Evaluator::new(plant, &cfg.sim);
     let mut eval = |x: &[f64; 2]| {
         evaluations += 1;
-        cost_of(plant, &cfg.sim, x[0], x[1])
+        evaluator.cost(x[0], x[1])
     };
     let mut fit: Vec<f64> = prey.iter().map(&mut eval).collect();
     let (mut top, mut top_fit) = (prey[0], f64::INFINITY);
