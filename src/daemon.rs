@@ -92,12 +92,37 @@ pub fn utc_stamp(t: SystemTime) -> String {
     )
 }
 
+/// The error with the file's name instead of its whole path (STATUSTEXT has
+/// 50 characters).
+fn short_reason(msg: &str, path: &std::path::Path) -> String {
+    match path.file_name().and_then(|n| n.to_str()) {
+        Some(name) => msg.replace(&path.display().to_string(), name),
+        None => msg.to_string(),
+    }
+}
+
 /// Starts everything and runs until the process is stopped.
 pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
-    let params = param_file::load(&cfg.params_path)?;
-    tracing::info!("parameters from {}", cfg.params_path.display());
+    // A broken parameter file does not stop the daemon: it runs on defaults,
+    // refuses to arm and to change parameters, and leaves the file as it is.
+    let (params, problem) = match param_file::load(&cfg.params_path) {
+        Ok(p) => {
+            tracing::info!("parameters from {}", cfg.params_path.display());
+            (p, None)
+        }
+        Err(e) => {
+            tracing::error!("{e}; running on defaults, arming refused, the file is kept as it is");
+            (
+                crate::params::ParamStore::default(),
+                Some(short_reason(&e.to_string(), &cfg.params_path)),
+            )
+        }
+    };
     let sys_id = params.value("SYSID_THISMAV") as u8;
-    let vehicle = Vehicle::new(params);
+    let mut vehicle = Vehicle::new(params);
+    if let Some(p) = problem {
+        vehicle.set_params_problem(p);
+    }
     let tlog = match &cfg.log_dir {
         Some(dir) => {
             std::fs::create_dir_all(dir).map_err(|e| DaemonError::LogDir {

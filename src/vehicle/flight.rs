@@ -144,6 +144,16 @@ impl Vehicle {
         if arm == self.armed {
             return MavResult::MAV_RESULT_ACCEPTED;
         }
+        if arm {
+            if let Some(why) = self.params_problem.clone() {
+                self.status_text(
+                    MavSeverity::MAV_SEVERITY_CRITICAL,
+                    "PreArm: parameter file is broken:",
+                );
+                self.status_text(MavSeverity::MAV_SEVERITY_CRITICAL, &why);
+                return MavResult::MAV_RESULT_FAILED;
+            }
+        }
         let needs_attitude = self.params.value("ARMING_CHECK") != 0.0 || self.mode.holds_heading();
         if arm && !force && needs_attitude && !self.attitude_fresh(now_us) {
             self.status_text(

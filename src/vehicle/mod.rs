@@ -102,6 +102,9 @@ pub struct Vehicle {
     pending_sets: Vec<PendingSet>,
     /// Frames from ground stations that could not be decoded.
     pub rejected_frames: u64,
+    /// Why the parameters are not the user's (a broken file): arming and
+    /// PARAM_SET are refused while this is set.
+    params_problem: Option<String>,
 }
 
 impl Vehicle {
@@ -132,7 +135,17 @@ impl Vehicle {
             persist_seq: 0,
             pending_sets: Vec::new(),
             rejected_frames: 0,
+            params_problem: None,
         }
+    }
+
+    /// Marks the parameters as defaults the user did not choose.
+    pub fn set_params_problem(&mut self, why: String) {
+        self.params_problem = Some(why);
+    }
+
+    pub fn params_problem(&self) -> Option<&str> {
+        self.params_problem.as_deref()
     }
 
     pub fn sys_id(&self) -> u8 {

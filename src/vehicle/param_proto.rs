@@ -84,6 +84,16 @@ impl Vehicle {
             );
             return;
         };
+        if let Some(why) = self.params_problem.clone() {
+            // Writing would overwrite the user's broken file with defaults.
+            self.status_text(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                "Param file broken, not saving:",
+            );
+            self.status_text(MavSeverity::MAV_SEVERITY_WARNING, &why);
+            self.send_param(index);
+            return;
+        }
         let old = self.params.get_index(index).map_or(0.0, |(_, v)| v);
         match self.params.set(&name, s.param_value) {
             Ok((_, false)) => self.send_param(index),
