@@ -24,6 +24,8 @@ pub enum ClientError {
     Io { url: String, err: std::io::Error },
     #[error("no HEARTBEAT from an autopilot on {0} within 10 s")]
     NoVehicle(String),
+    #[error("no COMMAND_ACK for {0} within 2 s")]
+    NoAck(String),
     #[error("{name}: no PARAM_VALUE echo within 3 s")]
     NoEcho { name: String },
     #[error("{name}: the vehicle kept {got} (asked for {wanted}){why}")]
@@ -51,11 +53,55 @@ pub struct Client {
     split: Splitter,
     /// The vehicle's system id, from its heartbeat.
     pub sys_id: u8,
+    /// Every STATUSTEXT the autopilot sent while this client was reading.
+    pub statustexts: Vec<String>,
+}
+
+/// Keeps the text of an autopilot STATUSTEXT.
+fn note_text(f: &Frame, out: &mut Vec<String>) {
+    if f.msg_id() == 253 && f.comp_id() == 1 {
+        if let Ok(MavMessage::STATUSTEXT(t)) = f.decode() {
+            if let Ok(text) = t.text.to_str() {
+                out.push(text.to_string());
+            }
+        }
+    }
 }
 
 impl Client {
     /// Connects and waits for the autopilot's heartbeat.
     pub fn connect(url: &str) -> Result<Client, ClientError> {
+        let mut c = Client::open(url)?;
+        c.wait_vehicle(Duration::from_secs(10))?;
+        Ok(c)
+    }
+
+    /// The local port of a UDP client (to tell a daemon where to send).
+    pub fn local_port(&self) -> Option<u16> {
+        match &self.link {
+            Link::Udp { sock, .. } => sock.local_addr().ok().map(|a| a.port()),
+            Link::Tcp(s) => s.local_addr().ok().map(|a| a.port()),
+        }
+    }
+
+    /// Says hello (a GCS heartbeat, so a daemon's `udpin:` learns us) and
+    /// waits for the autopilot's heartbeat.
+    pub fn wait_vehicle(&mut self, timeout: Duration) -> Result<(), ClientError> {
+        self.send(&MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            mavtype: MavType::MAV_TYPE_GCS,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+            mavlink_version: 3,
+            ..Default::default()
+        }))?;
+        let hb = self
+            .wait(timeout, |f| f.msg_id() == 0 && f.comp_id() == 1)?
+            .ok_or_else(|| ClientError::NoVehicle(self.url.clone()))?;
+        self.sys_id = hb.sys_id();
+        Ok(())
+    }
+
+    /// Opens the link without waiting for anything.
+    pub fn open(url: &str) -> Result<Client, ClientError> {
         let io = |e| ClientError::Io {
             url: url.to_string(),
             err: e,
@@ -82,30 +128,18 @@ impl Client {
             }
             _ => return Err(ClientError::Url(url.into())),
         };
-        let mut c = Client {
+        Ok(Client {
             url: url.to_string(),
             link,
             enc: Encoder::new(255, 190),
             split: Splitter::new(),
             sys_id: 1,
-        };
-        // A GCS heartbeat first: a daemon's udpin learns us from it.
-        c.send(&MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-            mavtype: MavType::MAV_TYPE_GCS,
-            autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
-            mavlink_version: 3,
-            ..Default::default()
-        }))?;
-        let hb = c
-            .wait(Duration::from_secs(10), |f| {
-                f.msg_id() == 0 && f.comp_id() == 1
-            })?
-            .ok_or_else(|| ClientError::NoVehicle(url.to_string()))?;
-        c.sys_id = hb.sys_id();
-        Ok(c)
+            statustexts: Vec::new(),
+        })
     }
 
-    fn send(&mut self, m: &MavMessage) -> Result<(), ClientError> {
+    /// Sends a message (to nobody yet on a `udpin:` that has not heard the vehicle).
+    pub fn send(&mut self, m: &MavMessage) -> Result<(), ClientError> {
         let f = self.enc.encode(m);
         let r = match &mut self.link {
             Link::Tcp(s) => s.write_all(f.bytes()),
@@ -121,8 +155,51 @@ impl Client {
         })
     }
 
+    /// Reads and discards what has arrived (keeping STATUSTEXTs): a client
+    /// that stops reading lets forwarded traffic fill the socket's buffer
+    /// until the kernel drops the next reply.
+    pub fn drain(&mut self) {
+        let mut buf = [0u8; 65536];
+        loop {
+            let n = match &mut self.link {
+                Link::Tcp(s) => {
+                    let _ = s.set_nonblocking(true);
+                    let r = s.read(&mut buf).ok();
+                    let _ = s.set_nonblocking(false);
+                    r
+                }
+                Link::Udp { sock, peer } => {
+                    let _ = sock.set_nonblocking(true);
+                    let r = sock.recv_from(&mut buf).ok().map(|(n, from)| {
+                        peer.get_or_insert(from);
+                        n
+                    });
+                    let _ = sock.set_nonblocking(false);
+                    r
+                }
+            };
+            let Some(n) = n.filter(|n| *n > 0) else {
+                return;
+            };
+            let texts = &mut self.statustexts;
+            self.split.push(&buf[..n], |f| note_text(&f, texts));
+        }
+    }
+
+    /// Sends a COMMAND_LONG to the autopilot and returns its ack's result.
+    pub fn command(&mut self, cmd: MavCmd, p: [f32; 4]) -> Result<u8, ClientError> {
+        self.drain();
+        self.send(&crate::vehicle::commands::command_long(self.sys_id, cmd, p))?;
+        let id = (cmd as u16).to_le_bytes();
+        self.wait(Duration::from_secs(2), |f| {
+            f.msg_id() == 77 && f.payload().get(..2) == Some(&id[..])
+        })?
+        .map(|f| f.payload().get(2).copied().unwrap_or(0))
+        .ok_or_else(|| ClientError::NoAck(format!("{cmd:?}")))
+    }
+
     /// Reads until `pred` accepts a frame or `timeout` passes.
-    fn wait(
+    pub fn wait(
         &mut self,
         timeout: Duration,
         mut pred: impl FnMut(&Frame) -> bool,
@@ -150,7 +227,9 @@ impl Client {
                 continue;
             };
             let mut hit = None;
+            let texts = &mut self.statustexts;
             self.split.push(&buf[..n], |f| {
+                note_text(&f, texts);
                 if hit.is_none() && pred(&f) {
                     hit = Some(f);
                 }

@@ -28,6 +28,24 @@ fn real_main() -> anyhow::Result<()> {
         )
         .with_writer(std::io::stderr)
         .init();
+    // Tools that print and exit die quietly on a closed pipe (`| head`), as
+    // Unix tools do; the daemon and a board process keep ignoring SIGPIPE so
+    // a vanished TCP peer is an error, not the end of the process.
+    let prints_and_exits = match &cli.cmd {
+        Cmd::Run(_) => false,
+        Cmd::Sitl(a) => a.scenario.is_some(),
+        _ => true,
+    };
+    if prints_and_exits {
+        // SAFETY: setting a signal's disposition to the default before any
+        // other thread exists.
+        unsafe {
+            let _ = nix::sys::signal::signal(
+                nix::sys::signal::Signal::SIGPIPE,
+                nix::sys::signal::SigHandler::SigDfl,
+            );
+        }
+    }
     match cli.cmd {
         Cmd::Run(a) => commands::run(a),
         Cmd::Sitl(a) => commands::sitl(a),

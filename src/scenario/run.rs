@@ -9,7 +9,6 @@
 //! CPU allows (`speed` None) or at most `speed` times real time.
 
 use std::io::{Read, Write};
-use std::net::UdpSocket;
 use std::os::fd::{AsFd, AsRawFd};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -21,11 +20,11 @@ use nix::poll::{poll, PollFd, PollFlags, PollTimeout};
 use super::report::{self, Report, Sample};
 use super::{Action, Scenario};
 use crate::daemon::{self, BoardSpec, RunConfig};
-use crate::mav::{Encoder, Frame, Splitter};
+use crate::gcs_client::Client;
+use crate::mav::Splitter;
 use crate::params::{file as param_file, ParamStore};
 use crate::sitl::board::{BoardConfig, SitlBoard};
 use crate::sitl::pty::open_pty;
-use crate::vehicle::commands::command_long;
 
 /// Why a run could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -34,6 +33,8 @@ pub enum RunError {
     Setup(String),
     #[error("the daemon did not answer: {0}")]
     NoAnswer(String),
+    #[error(transparent)]
+    Client(#[from] crate::gcs_client::ClientError),
 }
 
 /// What a run leaves behind.
@@ -51,89 +52,10 @@ fn setup<E: std::fmt::Display>(what: &str) -> impl Fn(E) -> RunError + '_ {
     move |e| RunError::Setup(format!("{what}: {e}"))
 }
 
-/// The ground station's side.
-struct Gcs {
-    sock: UdpSocket,
-    enc: Encoder,
-    split: Splitter,
-    peer: Option<std::net::SocketAddr>,
-    /// Failsafe STATUSTEXTs seen.
-    failsafes: Vec<String>,
-}
-
-/// Keeps the text of a failsafe STATUSTEXT from the vehicle.
-fn note_failsafe(f: &Frame, out: &mut Vec<String>) {
-    if f.msg_id() == 253 && f.comp_id() == 1 {
-        if let Ok(MavMessage::STATUSTEXT(t)) = f.decode() {
-            if let Ok(text) = t.text.to_str() {
-                let l = text.to_ascii_lowercase();
-                if l.contains("failsafe") || l.contains("lost") || l.contains("silent") {
-                    out.push(text.to_string());
-                }
-            }
-        }
-    }
-}
-
-impl Gcs {
-    /// Reads for up to `timeout`; returns the first frame `pred` accepts.
-    fn wait(&mut self, timeout: Duration, mut pred: impl FnMut(&Frame) -> bool) -> Option<Frame> {
-        let end = Instant::now() + timeout;
-        let mut buf = [0u8; 65536];
-        while Instant::now() < end {
-            let left = end
-                .saturating_duration_since(Instant::now())
-                .max(Duration::from_millis(1));
-            let _ = self.sock.set_read_timeout(Some(left));
-            if let Ok((n, from)) = self.sock.recv_from(&mut buf) {
-                self.peer = Some(from);
-                let mut hit = None;
-                let fs = &mut self.failsafes;
-                self.split.push(&buf[..n], |f| {
-                    note_failsafe(&f, fs);
-                    if hit.is_none() && pred(&f) {
-                        hit = Some(f);
-                    }
-                });
-                if hit.is_some() {
-                    return hit;
-                }
-            }
-        }
-        None
-    }
-
-    /// Discards what has arrived: the daemon forwards every board sample to
-    /// the ground station, and in lock-step they would fill the socket's
-    /// buffer until the kernel dropped the next COMMAND_ACK.
-    fn drain(&mut self) {
-        let mut buf = [0u8; 2048];
-        if self.sock.set_nonblocking(true).is_ok() {
-            while let Ok(n) = self.sock.recv(&mut buf) {
-                let fs = &mut self.failsafes;
-                self.split.push(&buf[..n], |f| note_failsafe(&f, fs));
-            }
-            let _ = self.sock.set_nonblocking(false);
-        }
-    }
-
-    fn send(&mut self, m: &MavMessage) {
-        if let Some(p) = self.peer {
-            let f = self.enc.encode(m);
-            let _ = self.sock.send_to(f.bytes(), p);
-        }
-    }
-
-    fn command(&mut self, cmd: MavCmd, p: [f32; 4]) -> Result<u8, RunError> {
-        self.drain();
-        self.send(&command_long(1, cmd, p));
-        let id = cmd as u16;
-        self.wait(Duration::from_secs(2), |f| {
-            f.msg_id() == 77 && f.payload().get(..2) == Some(&id.to_le_bytes()[..])
-        })
-        .map(|f| f.payload().get(2).copied().unwrap_or(0))
-        .ok_or_else(|| RunError::NoAnswer(format!("no COMMAND_ACK for {cmd:?}")))
-    }
+/// Whether a vehicle STATUSTEXT reports a failsafe.
+fn is_failsafe(text: &str) -> bool {
+    let l = text.to_ascii_lowercase();
+    l.contains("failsafe") || l.contains("lost") || l.contains("silent")
 }
 
 /// The board's side: the simulated board on the pty master, in lock-step.
@@ -218,8 +140,11 @@ pub fn run(scn: &Scenario, dir: &Path, speed: Option<f64>) -> Result<RunOutput, 
     params.set("YAW_KI", scn.ki).map_err(setup("gains"))?;
     param_file::save(&params, &params_path).map_err(setup("parameters"))?;
     let pty = open_pty().map_err(setup("pseudo-terminal"))?;
-    let sock = UdpSocket::bind("127.0.0.1:0").map_err(setup("udp"))?;
-    let port = sock.local_addr().map_err(setup("udp"))?.port();
+    // The ground station listens; the daemon sends to it (udpout).
+    let mut gcs = Client::open("udpin:127.0.0.1:0").map_err(setup("udp"))?;
+    let port = gcs
+        .local_port()
+        .ok_or_else(|| RunError::Setup("udp: no local port".into()))?;
     let cfg = RunConfig {
         gcs: vec![format!("udpout:127.0.0.1:{port}")
             .parse()
@@ -272,17 +197,8 @@ pub fn run(scn: &Scenario, dir: &Path, speed: Option<f64>) -> Result<RunOutput, 
         split: Splitter::new(),
     };
     let _keep = pty;
-    let mut gcs = Gcs {
-        sock,
-        enc: Encoder::new(255, 190),
-        split: Splitter::new(),
-        peer: None,
-        failsafes: Vec::new(),
-    };
-    gcs.wait(Duration::from_secs(10), |f| {
-        f.msg_id() == 0 && f.comp_id() == 1
-    })
-    .ok_or_else(|| RunError::NoAnswer("no HEARTBEAT from the vehicle".into()))?;
+    gcs.wait_vehicle(Duration::from_secs(10))
+        .map_err(|e| RunError::NoAnswer(e.to_string()))?;
     // Five seconds of answered samples for the estimator to align, then arm.
     let mut armed = false;
     let mut answered = 0u32;
@@ -342,7 +258,7 @@ pub fn run(scn: &Scenario, dir: &Path, speed: Option<f64>) -> Result<RunOutput, 
         }
         if k % 5 == 0 {
             gcs.drain();
-            gcs.send(&MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
+            let _ = gcs.send(&MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
                 target: 1,
                 r: (stick * 1000.0) as i16,
                 z: 500,
@@ -377,7 +293,11 @@ pub fn run(scn: &Scenario, dir: &Path, speed: Option<f64>) -> Result<RunOutput, 
         scn,
         &samples,
         &steps,
-        std::mem::take(&mut gcs.failsafes),
+        gcs.statustexts
+            .iter()
+            .filter(|t| is_failsafe(t))
+            .cloned()
+            .collect(),
         wall,
     );
     std::fs::write(dir.join("run.csv"), report::csv(&samples)).map_err(setup("csv"))?;
