@@ -18,21 +18,24 @@ fn rovpilot(args: &[&str], dir: &Path) -> std::process::Output {
         .expect("run rovpilot")
 }
 
+/// `rovpilot sitl --scenario FILE --out OUT` with more flags.
+fn scenario(file: &Path, out: &Path, flags: &[&str], dir: &Path) -> std::process::Output {
+    let (file, out) = (file.display().to_string(), out.display().to_string());
+    let mut args = vec![
+        "--log-level",
+        "warn",
+        "sitl",
+        "--scenario",
+        &file,
+        "--out",
+        &out,
+    ];
+    args.extend_from_slice(flags);
+    rovpilot(&args, dir)
+}
+
 fn scenario_json(file: &Path, out: &Path) -> Value {
-    let o = rovpilot(
-        &[
-            "--log-level",
-            "warn",
-            "sitl",
-            "--scenario",
-            &file.display().to_string(),
-            "--report",
-            "--json",
-            "--out",
-            &out.display().to_string(),
-        ],
-        out.parent().unwrap(),
-    );
+    let o = scenario(file, out, &["--report", "--json"], out.parent().unwrap());
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     serde_json::from_slice(&o.stdout).expect("one JSON object")
 }
@@ -86,19 +89,11 @@ fn checks_fail_by_name_and_write_junit() {
     )
     .unwrap();
     let junit = dir.join("report.xml");
-    let o = rovpilot(
-        &[
-            "--log-level",
-            "warn",
-            "sitl",
-            "--scenario",
-            &file.display().to_string(),
-            "--check",
-            "--junit",
-            &junit.display().to_string(),
-            "--out",
-            &dir.join("out").display().to_string(),
-        ],
+    let junit_s = junit.display().to_string();
+    let o = scenario(
+        &file,
+        &dir.join("out"),
+        &["--check", "--junit", &junit_s],
         &dir,
     );
     assert!(!o.status.success());

@@ -154,42 +154,17 @@ pub fn analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     };
     let m = simulate_step(&plant, &cfg, a.step, a.dt, a.horizon)?.metrics();
     let tf = plant.transfer_function();
-    let (kp, ki) = (a.kp as f64, a.ki as f64);
-    let cl = rovpilot::tune::closed_loop(&tf, kp, ki);
-    let poles: Vec<(f64, f64)> = rovpilot::tune::poly::roots(&cl.den)
-        .iter()
-        .map(|c| (c.re, c.im))
-        .collect();
-    let lm = rovpilot::tune::margins::margins(&rovpilot::tune::loop_gain(&tf, kp, ki));
-    let cm = rovpilot::tune::margins::margins(&cl);
+    let an = rovpilot::tune::analyze(&tf, a.kp as f64, a.ki as f64);
     if a.json {
+        // One flat object: the step figures and the loop analysis.
         let mut v = serde_json::to_value(m)?;
-        if let Some(o) = v.as_object_mut() {
-            o.insert("poles".into(), serde_json::json!(poles));
-            o.insert(
-                "gain_margin_db".into(),
-                serde_json::json!(lm.gain_margin_db),
-            );
-            o.insert(
-                "phase_margin_deg".into(),
-                serde_json::json!(lm.phase_margin_deg),
-            );
-            o.insert(
-                "cl_gain_margin_db".into(),
-                serde_json::json!(cm.gain_margin_db),
-            );
-            o.insert(
-                "cl_phase_margin_deg".into(),
-                serde_json::json!(cm.phase_margin_deg),
-            );
-            o.insert(
-                "closed_loop".into(),
-                serde_json::json!({"num": cl.num, "den": cl.den}),
-            );
+        if let (Some(o), serde_json::Value::Object(extra)) =
+            (v.as_object_mut(), serde_json::to_value(&an)?)
+        {
+            o.extend(extra);
         }
         println!("{v}");
     } else {
-        let tf = plant.transfer_function();
         println!(
             "plant {:?}: linear part num {:?} den {:?}; kp {} ki {}; step {} rad",
             plant.model, tf.num, tf.den, a.kp, a.ki, a.step
@@ -204,16 +179,16 @@ pub fn analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
         println!("  ITAE {:.4}  ISE {:.4}  IAE {:.4}", m.itae, m.ise, m.iae);
         let fmt_gm = |g: Option<f64>| g.map_or("infinite".to_string(), |g| format!("{g:.2} dB"));
         let fmt_pm = |p: Option<f64>| p.map_or("none".to_string(), |p| format!("{p:.1} deg"));
-        println!("  closed-loop poles {:?}", poles);
+        println!("  closed-loop poles {:?}", an.poles);
         println!(
             "  loop gain C(s)G(s): gain margin {}, phase margin {}",
-            fmt_gm(lm.gain_margin_db),
-            fmt_pm(lm.phase_margin_deg)
+            fmt_gm(an.gain_margin_db),
+            fmt_pm(an.phase_margin_deg)
         );
         println!(
             "  closed loop read as a loop gain (the paper's table 7): gain margin {}, phase margin {}",
-            fmt_gm(cm.gain_margin_db),
-            fmt_pm(cm.phase_margin_deg)
+            fmt_gm(an.cl_gain_margin_db),
+            fmt_pm(an.cl_phase_margin_deg)
         );
     }
     Ok(())

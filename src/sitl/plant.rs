@@ -23,7 +23,7 @@ pub enum PlantError {
 }
 
 /// A continuous transfer function, coefficients highest power of s first.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct TransferFunction {
     pub num: Vec<f64>,
     pub den: Vec<f64>,

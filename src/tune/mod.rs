@@ -31,6 +31,38 @@ pub fn loop_gain(plant: &TransferFunction, kp: f64, ki: f64) -> TransferFunction
     }
 }
 
+/// The linear analysis of PI gains on a plant, as `rovpilot analyze` reports
+/// it (JSON field names are its contract).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct LoopAnalysis {
+    /// Closed-loop poles (re, im).
+    pub poles: Vec<(f64, f64)>,
+    /// Gain margin of the loop gain C(s)G(s), dB (`null`: infinite).
+    pub gain_margin_db: Option<f64>,
+    /// Phase margin of the loop gain, degrees.
+    pub phase_margin_deg: Option<f64>,
+    /// Margins of the closed loop read as a loop gain (the paper's table 7).
+    pub cl_gain_margin_db: Option<f64>,
+    pub cl_phase_margin_deg: Option<f64>,
+    /// The closed-loop transfer function (equation 25).
+    pub closed_loop: TransferFunction,
+}
+
+/// Poles and both kinds of margins of `kp`, `ki` on `plant`.
+pub fn analyze(plant: &TransferFunction, kp: f64, ki: f64) -> LoopAnalysis {
+    let cl = closed_loop(plant, kp, ki);
+    let lm = margins::margins(&loop_gain(plant, kp, ki));
+    let cm = margins::margins(&cl);
+    LoopAnalysis {
+        poles: poly::roots(&cl.den).iter().map(|c| (c.re, c.im)).collect(),
+        gain_margin_db: lm.gain_margin_db,
+        phase_margin_deg: lm.phase_margin_deg,
+        cl_gain_margin_db: cm.gain_margin_db,
+        cl_phase_margin_deg: cm.phase_margin_deg,
+        closed_loop: cl,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
