@@ -2,14 +2,17 @@
 //! - the plant alone (equation 18, exact ZOH step);
 //! - the simulated board (plant, MPU-9250 model, frames encoded);
 //! - a closed-loop heading-hold scenario in lock-step through the whole
-//!   daemon (board link over a pseudo-terminal, every sample and thruster
-//!   command encoded, sent, routed and decoded as MAVLink).
+//!   daemon (board link over a pseudo-terminal, then over a Unix socket;
+//!   every sample and thruster command encoded, sent, routed and decoded as
+//!   MAVLink), and with the board in the daemon's process
+//!   (`run --sitl --speed max`: frames encoded and routed through the hub).
 //!
 //! `cargo bench --bench sitl_speed`
 
 use std::time::Instant;
 
-use rovpilot::scenario::{run, Scenario};
+use rovpilot::scenario::run::{self, BoardLink, RunOptions};
+use rovpilot::scenario::Scenario;
 use rovpilot::sitl::board::{BoardConfig, SitlBoard};
 use rovpilot::sitl::models::PlantSpec;
 
@@ -39,14 +42,22 @@ fn main() {
     let board_x = n as f64 * dt / wall_b;
 
     let scn = Scenario::parse(
-        "plant tf\nduration 120\nat 0.5 mode GUIDED\nat 1 step 0.5\nat 30 step -0.5\nat 60 step 1.0\nat 90 step -1.0\n",
+        "plant tf\nduration 600\nat 0.5 mode GUIDED\nat 1 step 0.5\nat 30 step -0.5\nat 60 step 1.0\nat 90 step -1.0\n",
         "bench.scn",
     )
     .unwrap();
-    let dir = std::env::temp_dir().join(format!("rovpilot-sitl-bench-{}", std::process::id()));
-    let out = run::run(&scn, &dir, None).unwrap();
-    let daemon_x = out.report.sim_seconds / out.report.wall_seconds;
-    let _ = std::fs::remove_dir_all(&dir);
+    let through = |link: BoardLink| {
+        let dir = std::env::temp_dir().join(format!(
+            "rovpilot-sitl-bench-{}-{link:?}",
+            std::process::id()
+        ));
+        let out = run::run(&scn, &dir, RunOptions { speed: None, link }).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        (out.report.sim_seconds, out.report.wall_seconds)
+    };
+    let (pty_sim, pty_wall) = through(BoardLink::Pty);
+    let (unix_sim, unix_wall) = through(BoardLink::Unix);
+    let (hub_sim, hub_wall) = in_process_lock_step();
 
     println!();
     println!("| what | simulated s per wall s (50 Hz samples) |");
@@ -54,7 +65,54 @@ fn main() {
     println!("| plant alone (eq 18, exact ZOH) | {plant_x:.0} |");
     println!("| simulated board (plant + IMU model + frames) | {board_x:.0} |");
     println!(
-        "| closed loop through the daemon, lock-step over a pty ({:.0} s in {:.2} s) | {daemon_x:.0} |",
-        out.report.sim_seconds, out.report.wall_seconds
+        "| closed loop through the daemon, lock-step, board over a pty ({pty_sim:.0} s in {pty_wall:.2} s) | {:.0} |",
+        pty_sim / pty_wall
     );
+    println!(
+        "| closed loop through the daemon, lock-step, board over a Unix socket ({unix_sim:.0} s in {unix_wall:.2} s) | {:.0} |",
+        unix_sim / unix_wall
+    );
+    println!(
+        "| `run --sitl --speed max`: in-process board, lock-step through the hub ({hub_sim:.0} s in {hub_wall:.2} s) | {:.0} |",
+        hub_sim / hub_wall
+    );
+}
+
+/// `rovpilot run --sitl --speed max` for three seconds: simulated time from
+/// the SCALED_IMU samples in its `.tlog`, wall time from the records' stamps.
+fn in_process_lock_step() -> (f64, f64) {
+    let dir = std::env::temp_dir().join(format!("rovpilot-sitl-bench-hub-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rovpilot"))
+        .args(["--log-level", "warn", "run", "--sitl", "--speed", "max"])
+        .args([
+            "--gcs",
+            "udpout:127.0.0.1:9",
+            "--params",
+            "p.parm",
+            "--log",
+            "logs",
+        ])
+        .current_dir(&dir)
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(3));
+    let _ = child.kill();
+    let _ = child.wait();
+    let tlog = std::fs::read_dir(dir.join("logs"))
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .find(|p| p.extension().is_some_and(|x| x == "tlog"))
+        .unwrap();
+    let stamps: Vec<u64> = rovpilot::tlog::read(&tlog)
+        .unwrap()
+        .into_iter()
+        .filter(|(_, f)| f.msg_id() == 26)
+        .map(|(t, _)| t)
+        .collect();
+    let _ = std::fs::remove_dir_all(&dir);
+    let wall = (stamps[stamps.len() - 1] - stamps[0]) as f64 * 1e-6;
+    ((stamps.len() - 1) as f64 * 0.02, wall)
 }

@@ -34,8 +34,8 @@ pub enum DaemonError {
 /// Where the vehicle's board is.
 #[derive(Debug, Clone)]
 pub enum BoardSpec {
-    /// The built-in simulated board, in-process.
-    Sitl(Box<BoardConfig>),
+    /// The built-in simulated board, in-process, at a pace.
+    Sitl(Box<BoardConfig>, crate::sitl::Pace),
     /// A real (or separately simulated) board behind an endpoint.
     Endpoint(EndpointSpec),
     /// No board (a router only).
@@ -156,13 +156,13 @@ pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
         tracing::info!("ground stations on {spec}");
     }
     match &cfg.board {
-        BoardSpec::Sitl(bc) => {
+        BoardSpec::Sitl(bc, pace) => {
             // The built-in board belongs to this vehicle's system.
             let board = SitlBoard::new(BoardConfig {
                 sys_id,
                 ..(**bc).clone()
             })?;
-            tokio::spawn(crate::sitl::run_in_process(board, tx.clone()));
+            tokio::spawn(crate::sitl::run_in_process(board, tx.clone(), *pace));
             tracing::info!("built-in SITL board running");
         }
         BoardSpec::Endpoint(spec) => {

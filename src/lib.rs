@@ -21,10 +21,10 @@
 //!
 //! Asynchronous I/O (tokio):
 //! - [`link`]: the messages between endpoints and the hub, and link counters.
-//! - [`endpoint`]: serial, UDP and TCP transports from URLs; reconnection.
+//! - [`endpoint`]: serial, UDP, TCP and Unix-socket transports from URLs; reconnection.
 //! - [`hub`]: the task every frame passes through: record, route, vehicle.
 //! - [`sitl`]: runs a simulated board in-process, on a pseudo-terminal or
-//!   behind any endpoint.
+//!   behind any endpoint, at N times real time or in lock-step.
 //! - [`daemon`]: `rovpilot run`, everything started in order.
 //! - [`gcs_client`]: a small blocking ground-station client for the tools
 //!   (`tune --apply`).

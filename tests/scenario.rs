@@ -1,7 +1,8 @@
 //! Scenario runs in lock-step through the whole daemon (board link over a
 //! pseudo-terminal, control in the daemon): the paper's 0.5 rad step with the
 //! GA and root-locus gains on the tf and armax plants. Every rerun gives the
-//! same figures, and they agree with the offline simulation within 2 %.
+//! same figures (over a Unix socket too), and they agree with the offline
+//! simulation within 2 %.
 
 mod common;
 
@@ -34,8 +35,13 @@ fn scenario(file: &Path, out: &Path, flags: &[&str], dir: &Path) -> std::process
     rovpilot(&args, dir)
 }
 
-fn scenario_json(file: &Path, out: &Path) -> Value {
-    let o = scenario(file, out, &["--report", "--json"], out.parent().unwrap());
+fn scenario_json(file: &Path, out: &Path, link: &str) -> Value {
+    let o = scenario(
+        file,
+        out,
+        &["--report", "--json", "--link", link],
+        out.parent().unwrap(),
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     serde_json::from_slice(&o.stdout).expect("one JSON object")
 }
@@ -53,9 +59,12 @@ fn paper_steps_are_deterministic_and_match_the_offline_simulation() {
         for plant in ["tf", "armax"] {
             let file = dir.join(format!("{name}-{plant}.scn"));
             std::fs::write(&file, text.replace("plant tf", &format!("plant {plant}"))).unwrap();
-            let a = scenario_json(&file, &dir.join(format!("{name}-{plant}-a")));
-            let b = scenario_json(&file, &dir.join(format!("{name}-{plant}-b")));
+            let a = scenario_json(&file, &dir.join(format!("{name}-{plant}-a")), "pty");
+            let b = scenario_json(&file, &dir.join(format!("{name}-{plant}-b")), "pty");
             assert_eq!(a["steps"], b["steps"], "{name} {plant}: reruns differ");
+            // The transport does not change a lock-step run either.
+            let c = scenario_json(&file, &dir.join(format!("{name}-{plant}-c")), "unix");
+            assert_eq!(a["steps"], c["steps"], "{name} {plant}: unix run differs");
             assert!(dir.join(format!("{name}-{plant}-a/run.csv")).exists());
             let o = rovpilot(
                 &[

@@ -10,6 +10,7 @@ use clap::{Args, Parser, Subcommand};
 use rovpilot::endpoint::EndpointSpec;
 use rovpilot::sitl::board::BoardConfig;
 use rovpilot::sitl::models::{Model, Physical, PlantSpec};
+use rovpilot::sitl::Pace;
 
 /// Default home of the parameter file, relative to the working directory.
 pub const DEFAULT_PARAMS: &str = "params/rovpilot.parm";
@@ -183,6 +184,10 @@ pub struct SimArgs {
         allow_hyphen_values = true
     )]
     pub disturbance_pwm: f64,
+    /// N times real time, or `max`: lock-step, each sample as soon as the
+    /// daemon has answered the last (default: 1, or max with --scenario).
+    #[arg(long, value_name = "N|max", value_parser = clap::value_parser!(Pace), allow_hyphen_values = true)]
+    pub speed: Option<Pace>,
 }
 
 impl SimArgs {
@@ -311,14 +316,12 @@ pub enum CostArg {
 #[derive(Args)]
 pub struct SitlArgs {
     /// `pty` (prints the device), `pty:PATH` (also symlinks PATH to it), or an endpoint URL.
+    /// With --scenario: the board link, `pty` or `unix` (a Unix socket, no tty layer).
     #[arg(long, value_name = "LINK", default_value = "pty")]
     pub link: String,
     /// Play a scenario file through the whole daemon (in this process) instead.
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
-    /// With --scenario: `max` (lock-step, as fast as possible) or N times real time.
-    #[arg(long, default_value = "max")]
-    pub speed: String,
     /// With --scenario: print each step's figures.
     #[arg(long)]
     pub report: bool,

@@ -12,6 +12,7 @@ use rovpilot::daemon::{self, BoardSpec, RunConfig};
 use rovpilot::endpoint::EndpointSpec;
 use rovpilot::params::file as param_file;
 use rovpilot::sitl::board::SitlBoard;
+use rovpilot::sitl::Pace;
 
 /// One thread runs every task: the daemon's work per frame is small, and
 /// keeping the hub, the endpoints and the control loop on one thread avoids
@@ -26,7 +27,10 @@ fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
 
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
     let board = match (a.sitl, a.board.as_deref()) {
-        (true, _) | (false, Some("sitl")) => BoardSpec::Sitl(Box::new(a.sim.board_config()?)),
+        (true, _) | (false, Some("sitl")) => BoardSpec::Sitl(
+            Box::new(a.sim.board_config()?),
+            a.sim.speed.unwrap_or(Pace::Times(1.0)),
+        ),
         (false, Some(url)) => {
             BoardSpec::Endpoint(url.parse().with_context(|| "--board".to_string())?)
         }
@@ -55,12 +59,9 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
 fn scenario(a: &SitlArgs, file: &std::path::Path) -> anyhow::Result<()> {
     use rovpilot::scenario::{run, Scenario};
     let scn = Scenario::load(file)?;
-    let speed = match a.speed.as_str() {
-        "max" => None,
-        s => match s.parse::<f64>() {
-            Ok(v) if v.is_finite() && v > 0.0 => Some(v),
-            _ => bail!("--speed {s}: expected max or a positive number"),
-        },
+    let speed = match a.sim.speed {
+        None | Some(Pace::LockStep) => None,
+        Some(Pace::Times(x)) => Some(x),
     };
     let name = file
         .file_stem()
@@ -70,7 +71,12 @@ fn scenario(a: &SitlArgs, file: &std::path::Path) -> anyhow::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("logs").join(format!("scenario-{name}")));
-    let out = run::run(&scn, &dir, speed)?;
+    let link = match a.link.as_str() {
+        "pty" => run::BoardLink::Pty,
+        "unix" => run::BoardLink::Unix,
+        l => bail!("--link {l}: with --scenario, expected pty or unix"),
+    };
+    let out = run::run(&scn, &dir, run::RunOptions { speed, link })?;
     if a.report || !a.check {
         if a.json {
             println!("{}", serde_json::to_string(&out.report)?);
@@ -105,17 +111,24 @@ pub fn sitl(a: SitlArgs) -> anyhow::Result<()> {
         return scenario(&a, &file);
     }
     let board = SitlBoard::new(a.sim.board_config()?)?;
+    let pace = a.sim.speed.unwrap_or(Pace::Times(1.0));
+    if pace == Pace::LockStep {
+        bail!(
+            "--speed max (lock-step) needs the daemon in the same process: \
+             use `run --sitl --speed max` or `sitl --scenario`; here give N times real time"
+        );
+    }
     runtime()?.block_on(async {
         if a.link == "pty" || a.link.starts_with("pty:") {
             let path = a.link.strip_prefix("pty:").map(PathBuf::from);
             tokio::select! {
-                r = rovpilot::sitl::run_pty(board, path) => r.map_err(anyhow::Error::from),
+                r = rovpilot::sitl::run_pty(board, path, pace) => r.map_err(anyhow::Error::from),
                 _ = tokio::signal::ctrl_c() => Ok(()),
             }
         } else {
             let spec: EndpointSpec = a.link.parse().context("--link")?;
             tokio::select! {
-                r = rovpilot::sitl::run_over_endpoint(board, spec) => r.map_err(anyhow::Error::from),
+                r = rovpilot::sitl::run_over_endpoint(board, spec, pace) => r.map_err(anyhow::Error::from),
                 _ = tokio::signal::ctrl_c() => Ok(()),
             }
         }

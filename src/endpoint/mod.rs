@@ -8,6 +8,7 @@
 //! | `udpout:127.0.0.1:14550` | a UDP client sending to one address (QGroundControl listens there) |
 //! | `tcpin:127.0.0.1:5760` | a TCP server; every client is a link |
 //! | `tcpout:HOST:PORT` | a TCP client; reconnects when the connection drops |
+//! | `unix:PATH` | a client of a Unix-domain stream socket; reconnects |
 //!
 //! Each driver turns its transport into links: it announces a link to the hub
 //! with [`HubEvent::LinkUp`], feeds it the frames it reads, writes the frames
@@ -17,6 +18,7 @@ mod serial;
 mod stream;
 mod tcp;
 mod udp;
+mod unix;
 
 use std::net::SocketAddr;
 use std::str::FromStr;
@@ -29,7 +31,7 @@ pub use stream::run_stream;
 /// Why an endpoint URL was refused.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum EndpointError {
-    #[error("`{0}`: expected serial:PATH[:BAUD], udpin:ADDR:PORT, udpout:ADDR:PORT, tcpin:ADDR:PORT or tcpout:HOST:PORT")]
+    #[error("`{0}`: expected serial:PATH[:BAUD], udpin:ADDR:PORT, udpout:ADDR:PORT, tcpin:ADDR:PORT, tcpout:HOST:PORT or unix:PATH")]
     Scheme(String),
     #[error("`{url}`: {what}")]
     Address { url: String, what: String },
@@ -54,6 +56,9 @@ pub enum EndpointSpec {
     },
     TcpOut {
         host: String,
+    },
+    Unix {
+        path: String,
     },
 }
 
@@ -113,6 +118,13 @@ impl FromStr for EndpointSpec {
                     host: rest.to_string(),
                 })
             }
+            "unix" if !rest.is_empty() => Ok(EndpointSpec::Unix {
+                path: rest.to_string(),
+            }),
+            "unix" => Err(EndpointError::Address {
+                url: url.to_string(),
+                what: "no socket path".into(),
+            }),
             _ => Err(EndpointError::Scheme(url.to_string())),
         }
     }
@@ -126,6 +138,7 @@ impl std::fmt::Display for EndpointSpec {
             EndpointSpec::UdpOut { addr } => write!(f, "udpout:{addr}"),
             EndpointSpec::TcpIn { addr } => write!(f, "tcpin:{addr}"),
             EndpointSpec::TcpOut { host } => write!(f, "tcpout:{host}"),
+            EndpointSpec::Unix { path } => write!(f, "unix:{path}"),
         }
     }
 }
@@ -156,6 +169,9 @@ pub async fn spawn(spec: EndpointSpec, role: Role, hub: HubTx) -> std::io::Resul
         }
         EndpointSpec::TcpOut { host } => {
             tokio::spawn(tcp::run_client(host, role, hub));
+        }
+        EndpointSpec::Unix { path } => {
+            tokio::spawn(unix::run_client(path, role, hub));
         }
     }
     Ok(())
@@ -199,6 +215,12 @@ mod tests {
                 .to_string(),
             "udpout:127.0.0.1:14550"
         );
+        assert_eq!(
+            "unix:/tmp/board.sock".parse::<EndpointSpec>().unwrap(),
+            EndpointSpec::Unix {
+                path: "/tmp/board.sock".into()
+            }
+        );
     }
 
     #[test]
@@ -210,6 +232,7 @@ mod tests {
             "udpin:1.2.3.4:99999",
             "tcpout::5",
             "serial:",
+            "unix:",
         ] {
             assert!(bad.parse::<EndpointSpec>().is_err(), "{bad}");
         }

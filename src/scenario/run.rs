@@ -1,8 +1,10 @@
 //! Plays a scenario through the whole daemon in lock-step.
 //!
 //! The daemon runs in this process with its board endpoint on a real
-//! pseudo-terminal and a UDP ground-station endpoint; this module plays the
-//! simulated board on the pty's master side and the ground station on UDP.
+//! pseudo-terminal (or, with [`BoardLink::Unix`], a Unix-domain socket: the
+//! same byte stream without the kernel's tty layer) and a UDP ground-station
+//! endpoint; this module plays the simulated board on the other end of the
+//! board link and the ground station on UDP.
 //! After each IMU sample it waits for the daemon's thruster command before the
 //! plant advances, so simulated time only moves when the daemon has answered,
 //! a run depends only on the scenario and its seed, and it goes as fast as the
@@ -10,6 +12,7 @@
 
 use std::io::{Read, Write};
 use std::os::fd::{AsFd, AsRawFd};
+use std::os::unix::net::{UnixListener, UnixStream};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -37,6 +40,26 @@ pub enum RunError {
     Client(#[from] crate::gcs_client::ClientError),
 }
 
+/// The byte stream between the simulated board and the daemon.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BoardLink {
+    /// A pseudo-terminal the daemon opens as a serial port (`serial:`), as
+    /// a USB serial board would be.
+    #[default]
+    Pty,
+    /// A Unix-domain stream socket the daemon connects to (`unix:`): the same
+    /// framing, splitter and queues, without the tty layer's latency.
+    Unix,
+}
+
+/// How a scenario is played.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RunOptions {
+    /// At most this many times real time; None is lock-step as fast as possible.
+    pub speed: Option<f64>,
+    pub link: BoardLink,
+}
+
 /// What a run leaves behind.
 pub struct RunOutput {
     pub report: Report,
@@ -45,7 +68,7 @@ pub struct RunOutput {
     pub dir: PathBuf,
     /// The terminal stays open while the output lives, so the daemon does
     /// not see its board vanish before the report is out.
-    _link: (crate::sitl::pty::Pty, Board),
+    _link: (Option<crate::sitl::pty::Pty>, Board),
 }
 
 fn setup<E: std::fmt::Display>(what: &str) -> impl Fn(E) -> RunError + '_ {
@@ -58,7 +81,8 @@ fn is_failsafe(text: &str) -> bool {
     l.contains("failsafe") || l.contains("lost") || l.contains("silent")
 }
 
-/// The board's side: the simulated board on the pty master, in lock-step.
+/// The board's side: the simulated board on the far end of the board link
+/// (the pty master, or the accepted socket), in lock-step.
 struct Board {
     sim: SitlBoard,
     master: std::fs::File,
@@ -130,30 +154,102 @@ impl Board {
     }
 }
 
-/// Runs `scn` with its output under `dir`; `speed` None is lock-step as fast
-/// as possible.
-pub fn run(scn: &Scenario, dir: &Path, speed: Option<f64>) -> Result<RunOutput, RunError> {
+/// A listening Unix socket at a fresh short path (socket paths are limited to
+/// about 100 bytes, so not under the run's folder).
+fn unix_listener() -> std::io::Result<(UnixListener, PathBuf)> {
+    static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let path = std::env::temp_dir().join(format!("rovpilot-{}-{n}.sock", std::process::id()));
+    let _ = std::fs::remove_file(&path);
+    let l = UnixListener::bind(&path)?;
+    l.set_nonblocking(true)?;
+    Ok((l, path))
+}
+
+/// Waits for the daemon to connect.
+fn accept_within(l: &UnixListener, limit: Duration) -> std::io::Result<UnixStream> {
+    let end = Instant::now() + limit;
+    loop {
+        match l.accept() {
+            Ok((s, _)) => return Ok(s),
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock && Instant::now() < end => {
+                let mut fds = [PollFd::new(l.as_fd(), PollFlags::POLLIN)];
+                let _ = poll(&mut fds, PollTimeout::from(100u16));
+            }
+            Err(e) => return Err(e),
+        }
+    }
+}
+
+/// Runs `scn` with its output under `dir`.
+///
+/// Over a Unix socket the run happens on a thread of its own pinned, with the
+/// daemon it starts, to one CPU: lock-step is a strict ping-pong between the
+/// two, and on one core each hand-over is a context switch instead of a
+/// wake-up sent to another CPU (six times faster on this machine). The
+/// caller's thread is left as it was.
+pub fn run(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, RunError> {
+    if opts.link != BoardLink::Unix {
+        return run_here(scn, dir, opts);
+    }
+    let (scn, dir) = (scn.clone(), dir.to_path_buf());
+    std::thread::spawn(move || {
+        pin_to_current_cpu();
+        run_here(&scn, &dir, opts)
+    })
+    .join()
+    .unwrap_or_else(|_| Err(RunError::Setup("the scenario thread panicked".into())))
+}
+
+/// Restricts this thread (and the threads it starts) to the CPU it is on.
+fn pin_to_current_cpu() {
+    use nix::sched::{sched_getaffinity, sched_getcpu, sched_setaffinity, CpuSet};
+    use nix::unistd::Pid;
+    let (Ok(cpu), Ok(allowed)) = (sched_getcpu(), sched_getaffinity(Pid::from_raw(0))) else {
+        return;
+    };
+    if !allowed.is_set(cpu).unwrap_or(false) {
+        return;
+    }
+    let mut one = CpuSet::new();
+    if one.set(cpu).is_ok() {
+        let _ = sched_setaffinity(Pid::from_raw(0), &one);
+    }
+}
+
+fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, RunError> {
+    let speed = opts.speed;
     std::fs::create_dir_all(dir).map_err(setup(&dir.display().to_string()))?;
     let params_path = dir.join("params.parm");
     let mut params = ParamStore::default();
     params.set("YAW_KP", scn.kp).map_err(setup("gains"))?;
     params.set("YAW_KI", scn.ki).map_err(setup("gains"))?;
     param_file::save(&params, &params_path).map_err(setup("parameters"))?;
-    let pty = open_pty().map_err(setup("pseudo-terminal"))?;
     // The ground station listens; the daemon sends to it (udpout).
     let mut gcs = Client::open("udpin:127.0.0.1:0").map_err(setup("udp"))?;
     let port = gcs
         .local_port()
         .ok_or_else(|| RunError::Setup("udp: no local port".into()))?;
+    enum Far {
+        Pty(crate::sitl::pty::Pty),
+        Unix(UnixListener, PathBuf),
+    }
+    let far = match opts.link {
+        BoardLink::Pty => Far::Pty(open_pty().map_err(setup("pseudo-terminal"))?),
+        BoardLink::Unix => {
+            let (l, path) = unix_listener().map_err(setup("unix socket"))?;
+            Far::Unix(l, path)
+        }
+    };
+    let board_url = match &far {
+        Far::Pty(p) => format!("serial:{}:115200", p.slave_path.display()),
+        Far::Unix(_, path) => format!("unix:{}", path.display()),
+    };
     let cfg = RunConfig {
         gcs: vec![format!("udpout:127.0.0.1:{port}")
             .parse()
             .map_err(setup("endpoint"))?],
-        board: BoardSpec::Endpoint(
-            format!("serial:{}:115200", pty.slave_path.display())
-                .parse()
-                .map_err(setup("endpoint"))?,
-        ),
+        board: BoardSpec::Endpoint(board_url.parse().map_err(setup("endpoint"))?),
         params_path,
         log_dir: Some(dir.to_path_buf()),
         status_path: None,
@@ -169,13 +265,22 @@ pub fn run(scn: &Scenario, dir: &Path, speed: Option<f64>) -> Result<RunOutput, 
             }
         }
     });
-    let fd = pty.master.as_raw_fd();
-    let fl = fcntl(fd, FcntlArg::F_GETFL).map_err(setup("pty"))?;
+    let (master, pty) = match far {
+        Far::Pty(pty) => (pty.master.try_clone().map_err(setup("pty"))?, Some(pty)),
+        Far::Unix(l, path) => {
+            let sock = accept_within(&l, Duration::from_secs(10));
+            let _ = std::fs::remove_file(&path);
+            let sock = sock.map_err(setup("unix socket"))?;
+            (std::fs::File::from(std::os::fd::OwnedFd::from(sock)), None)
+        }
+    };
+    let fd = master.as_raw_fd();
+    let fl = fcntl(fd, FcntlArg::F_GETFL).map_err(setup("board link"))?;
     fcntl(
         fd,
         FcntlArg::F_SETFL(OFlag::from_bits_truncate(fl) | OFlag::O_NONBLOCK),
     )
-    .map_err(setup("pty"))?;
+    .map_err(setup("board link"))?;
     let mut bc = BoardConfig {
         plant: scn.plant.clone(),
         seed: scn.seed,
@@ -193,7 +298,7 @@ pub fn run(scn: &Scenario, dir: &Path, speed: Option<f64>) -> Result<RunOutput, 
     let sim = SitlBoard::new(bc).map_err(setup("plant"))?;
     let mut board = Board {
         sim,
-        master: pty.master.try_clone().map_err(setup("pty"))?,
+        master,
         split: Splitter::new(),
     };
     let _keep = pty;

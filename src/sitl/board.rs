@@ -146,6 +146,12 @@ impl SitlBoard {
     }
 
     /// Takes a frame from the topside.
+    /// Whether a thruster command has arrived since the last sample went out
+    /// (the daemon has answered it).
+    pub fn answered(&self) -> bool {
+        self.last_cmd_us == Some(self.t_us)
+    }
+
     pub fn handle(&mut self, frame: &Frame) {
         if let Ok(MavMessage::RC_CHANNELS_OVERRIDE(o)) = frame.decode() {
             // Only commands addressed to the board itself: a ground station's

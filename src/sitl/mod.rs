@@ -22,26 +22,83 @@ use board::SitlBoard;
 
 pub use pty::run_pty;
 
-/// Runs `board` in real time: every sample period it steps the plant and
-/// sends what the board sends through `send`; frames from `inbox` are applied
-/// as they arrive. Ends when the inbox closes.
-pub async fn run_realtime(
+/// How fast a simulated board runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Pace {
+    /// This many times real time (1 is real time).
+    Times(f64),
+    /// Lock-step: the next sample goes out as soon as the daemon has answered
+    /// the last one with a thruster command (or after [`LOCKSTEP_FALLBACK`]
+    /// without an answer, so a lost frame does not stop the run). Answers
+    /// carry no sample number, so this needs a link that neither loses nor
+    /// buffers old samples: the daemon's own hub (`run --sitl`), or the
+    /// scenario runner, which owns both ends.
+    LockStep,
+}
+
+impl std::str::FromStr for Pace {
+    type Err = String;
+
+    /// `max` or a positive number of times real time.
+    fn from_str(s: &str) -> Result<Pace, String> {
+        match s {
+            "max" => Ok(Pace::LockStep),
+            _ => match s.parse::<f64>() {
+                Ok(v) if v.is_finite() && v > 0.0 && v <= 1e6 => Ok(Pace::Times(v)),
+                _ => Err(format!(
+                    "`{s}`: expected max or a number of times real time (0 < N <= 1e6)"
+                )),
+            },
+        }
+    }
+}
+
+/// How long a lock-step board waits for an answer before it steps anyway.
+pub const LOCKSTEP_FALLBACK: Duration = Duration::from_millis(500);
+
+/// Runs `board` at `pace`: it steps the plant and sends what the board sends
+/// through `send`; frames from `inbox` are applied as they arrive. Ends when
+/// the inbox closes.
+pub async fn run_paced(
     mut board: SitlBoard,
     mut inbox: mpsc::Receiver<Frame>,
     mut send: impl FnMut(Frame),
+    pace: Pace,
 ) {
-    let mut tick = tokio::time::interval(Duration::from_micros(board.period_us()));
+    let period = Duration::from_micros(board.period_us());
+    let tick_every = match pace {
+        Pace::Times(x) => period.div_f64(x).max(Duration::from_micros(1)),
+        Pace::LockStep => LOCKSTEP_FALLBACK,
+    };
+    // Lock-step: a sample is out and its answer not yet in. Only the first
+    // answer after a sample moves time on (the daemon's keep-alive commands
+    // must not).
+    let mut awaiting = false;
+    let mut tick = tokio::time::interval(tick_every);
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Burst);
     loop {
         tokio::select! {
             f = inbox.recv() => match f {
-                Some(f) => board.handle(&f),
+                Some(f) => {
+                    board.handle(&f);
+                    if pace == Pace::LockStep && awaiting && board.answered() {
+                        // Answered: the next sample at once (not through the
+                        // timer, whose resolution is a millisecond), and the
+                        // fallback period counted from now.
+                        for f in board.step() {
+                            send(f);
+                        }
+                        tick.reset();
+                        awaiting = true;
+                    }
+                }
                 None => return,
             },
             _ = tick.tick() => {
                 for f in board.step() {
                     send(f);
                 }
+                awaiting = true;
             }
         }
     }
@@ -49,7 +106,7 @@ pub async fn run_realtime(
 
 /// Runs `board` as a link of the daemon's own hub (`rovpilot run --sitl`).
 /// Frames are encoded and decoded as MAVLink on the way, as on a wire.
-pub async fn run_in_process(board: SitlBoard, hub: HubTx) {
+pub async fn run_in_process(board: SitlBoard, hub: HubTx, pace: Pace) {
     let id = new_link_id();
     let counters = Arc::new(LinkCounters::default());
     let (tx, rx) = mpsc::channel(LINK_QUEUE);
@@ -75,16 +132,21 @@ pub async fn run_in_process(board: SitlBoard, hub: HubTx) {
             }
         }
     });
-    run_realtime(board, in_rx, move |frame| {
-        counters
-            .frames_in
-            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        if hub.try_send(HubEvent::Frame { id, frame }).is_err() {
+    run_paced(
+        board,
+        in_rx,
+        move |frame| {
             counters
-                .drops
+                .frames_in
                 .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        }
-    })
+            if hub.try_send(HubEvent::Frame { id, frame }).is_err() {
+                counters
+                    .drops
+                    .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            }
+        },
+        pace,
+    )
     .await;
 }
 
@@ -96,6 +158,7 @@ type Peers = Vec<(crate::link::LinkId, LinkTx, Arc<LinkCounters>)>;
 pub async fn run_over_endpoint(
     board: SitlBoard,
     spec: crate::endpoint::EndpointSpec,
+    pace: Pace,
 ) -> std::io::Result<()> {
     let (ev_tx, mut ev_rx) = mpsc::channel(crate::hub::HUB_QUEUE);
     crate::endpoint::spawn(spec, Role::Gcs, ev_tx).await?;
@@ -126,13 +189,18 @@ pub async fn run_over_endpoint(
             }
         }
     });
-    run_realtime(board, in_rx, move |frame| {
-        if let Ok(p) = peers.lock() {
-            for (_, tx, counters) in p.iter() {
-                tx.send(&frame, counters);
+    run_paced(
+        board,
+        in_rx,
+        move |frame| {
+            if let Ok(p) = peers.lock() {
+                for (_, tx, counters) in p.iter() {
+                    tx.send(&frame, counters);
+                }
             }
-        }
-    })
+        },
+        pace,
+    )
     .await;
     Ok(())
 }

@@ -79,7 +79,11 @@ pub fn symlink_replace(target: &Path, link: &Path) -> Result<(), PtyError> {
 
 /// Runs `board` on a new pseudo-terminal; prints the slave's path (and makes
 /// `link` point at it, when given). Runs until the process ends.
-pub async fn run_pty(board: SitlBoard, link: Option<PathBuf>) -> Result<(), PtyError> {
+pub async fn run_pty(
+    board: SitlBoard,
+    link: Option<PathBuf>,
+    pace: super::Pace,
+) -> Result<(), PtyError> {
     let pty = open_pty()?;
     if let Some(l) = &link {
         symlink_replace(&pty.slave_path, l)?;
@@ -129,9 +133,14 @@ pub async fn run_pty(board: SitlBoard, link: Option<PathBuf>) -> Result<(), PtyE
             }
         }
     });
-    super::run_realtime(board, in_rx, move |f| {
-        let _ = out_tx.try_send(f);
-    })
+    super::run_paced(
+        board,
+        in_rx,
+        move |f| {
+            let _ = out_tx.try_send(f);
+        },
+        pace,
+    )
     .await;
     Ok(())
 }
