@@ -65,6 +65,17 @@ fn paper_steps_are_deterministic_and_match_the_offline_simulation() {
             // The transport does not change a lock-step run either.
             let c = scenario_json(&file, &dir.join(format!("{name}-{plant}-c")), "unix");
             assert_eq!(a["steps"], c["steps"], "{name} {plant}: unix run differs");
+            // A board that sends ATTITUDE instead of SCALED_IMU.
+            let att = dir.join(format!("{name}-{plant}-att.scn"));
+            std::fs::write(
+                &att,
+                format!(
+                    "{}\nboard_sends attitude\n",
+                    std::fs::read_to_string(&file).unwrap()
+                ),
+            )
+            .unwrap();
+            let d = scenario_json(&att, &dir.join(format!("{name}-{plant}-d")), "unix");
             assert!(dir.join(format!("{name}-{plant}-a/run.csv")).exists());
             let o = rovpilot(
                 &[
@@ -73,13 +84,15 @@ fn paper_steps_are_deterministic_and_match_the_offline_simulation() {
                 &dir,
             );
             let sim: Value = serde_json::from_slice(&o.stdout).unwrap();
-            let step = &a["steps"][0];
-            for k in ["tp_s", "ts2_s", "ts5_s", "overshoot_pct"] {
-                let (got, want) = (step[k].as_f64().unwrap(), sim[k].as_f64().unwrap());
-                assert!(
-                    (got - want).abs() <= 0.02 * want.abs(),
-                    "{name} on {plant}: {k} {got} vs offline {want}"
-                );
+            for (run, what) in [(&a, "imu"), (&d, "attitude")] {
+                let step = &run["steps"][0];
+                for k in ["tp_s", "ts2_s", "ts5_s", "overshoot_pct"] {
+                    let (got, want) = (step[k].as_f64().unwrap(), sim[k].as_f64().unwrap());
+                    assert!(
+                        (got - want).abs() <= 0.02 * want.abs(),
+                        "{name} on {plant} ({what}): {k} {got} vs offline {want}"
+                    );
+                }
             }
             let sim_s = a["sim_seconds"].as_f64().unwrap();
             let wall_s = a["wall_seconds"].as_f64().unwrap();

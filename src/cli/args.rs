@@ -8,7 +8,7 @@ use anyhow::{bail, Context};
 use clap::{Args, Parser, Subcommand};
 
 use rovpilot::endpoint::EndpointSpec;
-use rovpilot::sitl::board::BoardConfig;
+use rovpilot::sitl::board::{BoardConfig, SensorOutput};
 use rovpilot::sitl::models::{Model, Physical, PlantSpec};
 use rovpilot::sitl::Pace;
 
@@ -188,6 +188,9 @@ pub struct SimArgs {
     /// daemon has answered the last (default: 1, or max with --scenario).
     #[arg(long, value_name = "N|max", value_parser = clap::value_parser!(Pace), allow_hyphen_values = true)]
     pub speed: Option<Pace>,
+    /// What the simulated board sends: SCALED_IMU (imu) or ATTITUDE (attitude).
+    #[arg(long, value_name = "imu|attitude", default_value = "imu", value_parser = clap::value_parser!(SensorOutput))]
+    pub board_sends: SensorOutput,
 }
 
 impl SimArgs {
@@ -213,6 +216,7 @@ impl SimArgs {
             gyro_bias_rad_s: self.gyro_bias,
             gyro_bias_walk: self.gyro_bias_walk,
             sys_id: self.sysid,
+            sensor: self.board_sends,
             ..BoardConfig::default()
         })
     }

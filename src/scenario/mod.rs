@@ -16,6 +16,7 @@
 //! inertia_scale 1.0        # also: tether PWM/RAD, dead_zone PWM, noise RAD, thruster_lag on|off
 //! sensor_noise on          # off: an ideal IMU
 //! magnetometer on          # off: gyro-only heading, as the paper's board
+//! board_sends imu          # attitude: the board sends ATTITUDE, not SCALED_IMU
 //! at 1 mode GUIDED         # MANUAL | STABILIZE | GUIDED | SURFACE
 //! at 2 step 0.5            # heading step, rad, from the current target (CONDITION_YAW, rate 0)
 //! at 12 disturbance 40     # constant disturbance torque from now on, as PWM
@@ -29,6 +30,7 @@ pub mod run;
 
 use std::path::Path;
 
+use crate::sitl::board::SensorOutput;
 use crate::sitl::models::{Model, PlantSpec};
 
 /// Why a scenario file was refused.
@@ -84,6 +86,8 @@ pub struct Scenario {
     /// Whether the simulated IMU has a magnetometer (off: gyro-only heading,
     /// as the paper's board).
     pub magnetometer: bool,
+    /// What the simulated board sends.
+    pub sensor: SensorOutput,
     /// `check no_failsafe`: the run fails if any failsafe trips.
     pub no_failsafe: bool,
 }
@@ -130,6 +134,7 @@ impl Scenario {
             checks: Vec::new(),
             sensor_noise: true,
             magnetometer: true,
+            sensor: SensorOutput::Imu,
             no_failsafe: false,
         };
         for (i, raw) in text.lines().enumerate() {
@@ -213,6 +218,10 @@ impl Scenario {
                     } else {
                         s.magnetometer = v;
                     }
+                }
+                "board_sends" => {
+                    arity(2)?;
+                    s.sensor = w[1].parse().map_err(|e| err(format!("board_sends {e}")))?;
                 }
                 "thruster_lag" => {
                     arity(2)?;

@@ -287,6 +287,7 @@ fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, R
         initial_yaw_rad: scn.initial_heading_deg.to_radians(),
         ..BoardConfig::default()
     };
+    bc.sensor = scn.sensor;
     if !scn.magnetometer {
         bc.earth_field_mgauss = [0.0; 3];
     }

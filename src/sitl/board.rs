@@ -20,6 +20,30 @@ use crate::mixer::{Outputs, NEUTRAL, NEUTRAL_PWM};
 /// MAVLink component id the board uses (MAV_COMP_ID_PERIPHERAL).
 pub const BOARD_COMP_ID: u8 = 158;
 
+/// What the board reports its motion with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SensorOutput {
+    /// SCALED_IMU from the MPU-9250 model: the daemon's estimator makes the
+    /// attitude (the default, as the paper's board).
+    #[default]
+    Imu,
+    /// ATTITUDE, for a board that runs its own filter: the plant's heading
+    /// (wrapped to +-pi) and its yaw rate with the gyro's noise and bias.
+    Attitude,
+}
+
+impl std::str::FromStr for SensorOutput {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "imu" => Ok(SensorOutput::Imu),
+            "attitude" => Ok(SensorOutput::Attitude),
+            _ => Err(format!("`{s}`: expected imu or attitude")),
+        }
+    }
+}
+
 /// Settings of the simulated board.
 #[derive(Debug, Clone)]
 pub struct BoardConfig {
@@ -50,6 +74,8 @@ pub struct BoardConfig {
     /// A constant disturbance torque, as the differential PWM that would
     /// produce it (added to the plant's input).
     pub disturbance_pwm: f64,
+    /// SCALED_IMU or ATTITUDE.
+    pub sensor: SensorOutput,
 }
 
 impl Default for BoardConfig {
@@ -68,6 +94,7 @@ impl Default for BoardConfig {
             initial_yaw_rad: 0.0,
             sys_id: 1,
             disturbance_pwm: 0.0,
+            sensor: SensorOutput::Imu,
         }
     }
 }
@@ -145,13 +172,13 @@ impl SitlBoard {
         (1e6 / self.config.imu_rate_hz).round() as u64
     }
 
-    /// Takes a frame from the topside.
     /// Whether a thruster command has arrived since the last sample went out
     /// (the daemon has answered it).
     pub fn answered(&self) -> bool {
         self.last_cmd_us == Some(self.t_us)
     }
 
+    /// Takes a frame from the topside.
     pub fn handle(&mut self, frame: &Frame) {
         if let Ok(MavMessage::RC_CHANNELS_OVERRIDE(o)) = frame.decode() {
             // Only commands addressed to the board itself: a ground station's
@@ -194,7 +221,16 @@ impl SitlBoard {
             })));
         }
         let imu = self.imu(u);
-        out.push(self.enc.encode(&MavMessage::SCALED_IMU(imu)));
+        let msg = match self.config.sensor {
+            SensorOutput::Imu => MavMessage::SCALED_IMU(imu),
+            SensorOutput::Attitude => MavMessage::ATTITUDE(ATTITUDE_DATA {
+                time_boot_ms: imu.time_boot_ms,
+                yaw: wrap_pi(self.yaw_rad()) as f32,
+                yawspeed: imu.zgyro as f32 * 1e-3,
+                ..Default::default()
+            }),
+        };
+        out.push(self.enc.encode(&msg));
         out
     }
 
@@ -242,9 +278,45 @@ impl SitlBoard {
     }
 }
 
+/// An angle in (-pi, pi].
+fn wrap_pi(a: f64) -> f64 {
+    let w = a.rem_euclid(std::f64::consts::TAU);
+    if w > std::f64::consts::PI {
+        w - std::f64::consts::TAU
+    } else {
+        w
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn attitude_board_reports_the_wrapped_heading() {
+        let mut b = SitlBoard::new(BoardConfig {
+            sensor: SensorOutput::Attitude,
+            initial_yaw_rad: 3.0,
+            gyro_noise_rad_s: 0.0,
+            ..BoardConfig::default()
+        })
+        .unwrap();
+        b.handle(&override_frame(1700, 1300));
+        let mut last = None;
+        for _ in 0..200 {
+            for f in b.step() {
+                b.handle(&override_frame(1700, 1300));
+                if let Ok(MavMessage::ATTITUDE(a)) = f.decode() {
+                    last = Some(a);
+                }
+            }
+        }
+        let a = last.expect("ATTITUDE frames");
+        let truth = wrap_pi(b.yaw_rad());
+        assert!(b.yaw_rad() > std::f64::consts::PI, "the turn crossed pi");
+        assert!((a.yaw as f64 - truth).abs() < 1e-6, "{} vs {truth}", a.yaw);
+        assert!(a.yawspeed.abs() > 0.01);
+    }
 
     fn override_frame(p: u16, s: u16) -> Frame {
         Encoder::new(1, 1).encode(&MavMessage::RC_CHANNELS_OVERRIDE(
