@@ -170,11 +170,10 @@ pub fn run(plant: &PlantSpec, cfg: &GaConfig, seed: u64) -> GaResult {
         })
         .collect();
     let mut evaluations = 0;
+    let evaluator = Evaluator::new(plant, cfg);
     let mut eval = |pop: &[(f64, f64)]| -> Vec<f64> {
         evaluations += pop.len();
-        pop.iter()
-            .map(|&(kp, ki)| cost_of(plant, cfg, kp, ki))
-            .collect()
+        pop.iter().map(|&(kp, ki)| evaluator.cost(kp, ki)).collect()
     };
     let mut costs = eval(&pop);
     // Adaptive-feasible mutation: a step size that shrinks while the best
