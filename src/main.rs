@@ -7,7 +7,7 @@ mod cli;
 use clap::Parser;
 
 use cli::args::{Cli, Cmd};
-use cli::commands;
+use cli::{commands, design};
 
 fn main() -> std::process::ExitCode {
     match real_main() {
@@ -49,8 +49,8 @@ fn real_main() -> anyhow::Result<()> {
     match cli.cmd {
         Cmd::Run(a) => commands::run(a),
         Cmd::Sitl(a) => commands::sitl(a),
-        Cmd::Analyze(a) => commands::analyze(a),
-        Cmd::Tune(a) => commands::tune(a),
+        Cmd::Analyze(a) => design::analyze(a),
+        Cmd::Tune(a) => design::tune(a),
         Cmd::Params { cmd } => commands::params(cmd),
     }
 }

@@ -36,7 +36,10 @@ pub enum Cmd {
     Run(RunArgs),
     /// Run the simulated board as its own process, on a pseudo-terminal or an endpoint.
     Sitl(SitlArgs),
-    /// Simulate a heading step through a plant with given PI gains and print its figures.
+    /// Simulate a heading step through a plant with given PI gains and print its
+    /// figures, margins, inertia sweep and disturbance rejection; `analyze compare`
+    /// puts several controllers side by side (the paper's table 6).
+    #[command(args_conflicts_with_subcommands = true)]
     Analyze(AnalyzeArgs),
     /// Design a controller for a plant: root locus (section 6), GA (section 8), MPA (section 10) or LQR (Annex A).
     Tune(TuneArgs),
@@ -222,8 +225,32 @@ impl SimArgs {
     }
 }
 
+#[derive(Subcommand)]
+pub enum AnalyzeCmd {
+    /// Several controllers side by side in the layout of the paper's table 6
+    /// (default: its root locus 230/90, LQR, GA 260/70 and MPA 300/82).
+    Compare(CompareArgs),
+}
+
+#[derive(Args)]
+pub struct CompareArgs {
+    #[command(flatten)]
+    pub plant: PlantArgs,
+    /// A PI controller, NAME=KP/KI (repeatable), e.g. `--pi GA=260/70`.
+    #[arg(long, value_name = "NAME=KP/KI")]
+    pub pi: Vec<String>,
+    /// Add the Annex A LQR with Q = diag(240, 0.1), R = 1/1000.
+    #[arg(long)]
+    pub lqr: bool,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
 #[derive(Args)]
 pub struct AnalyzeArgs {
+    #[command(subcommand)]
+    pub cmd: Option<AnalyzeCmd>,
     #[command(flatten)]
     pub plant: PlantArgs,
     /// Proportional gain, PWM/rad.
@@ -247,6 +274,14 @@ pub struct AnalyzeArgs {
     /// Integrator limit (YAW_IMAX).
     #[arg(long, default_value_t = 200.0)]
     pub imax: f32,
+    /// Disturbance-rejection test: a constant torque of this many PWM while holding heading.
+    #[arg(
+        long,
+        value_name = "PWM",
+        default_value_t = 20.0,
+        allow_hyphen_values = true
+    )]
+    pub disturbance_test: f64,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,

@@ -37,6 +37,20 @@ pub fn simulate_step(
     dt_s: f64,
     duration_s: f64,
 ) -> Result<StepResponse, PlantError> {
+    simulate(plant, cfg, step_rad, 0.0, dt_s, duration_s)
+}
+
+/// [`simulate_step`] with a constant disturbance torque, as the differential
+/// PWM that would produce it, added to the plant's input from t = 0 (a step
+/// of 0 rad with a disturbance is the disturbance-rejection test).
+pub fn simulate(
+    plant: &PlantSpec,
+    cfg: &PiConfig,
+    step_rad: f64,
+    disturbance_pwm: f64,
+    dt_s: f64,
+    duration_s: f64,
+) -> Result<StepResponse, PlantError> {
     let mut p = plant.build(dt_s, 1)?;
     let mut pi = YawPi::new();
     let n = (duration_s / dt_s).round() as usize;
@@ -52,7 +66,7 @@ pub fn simulate_step(
         r.target_rad.push(step_rad);
         r.yaw_rad.push(y);
         r.u_pwm.push(u as f64);
-        p.step(u as f64);
+        p.step(u as f64 + disturbance_pwm);
     }
     Ok(r)
 }

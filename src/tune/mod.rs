@@ -1,7 +1,9 @@
 //! Controller design and analysis, pure maths: polynomial and frequency
 //! response tools ([`poly`]), stability margins ([`margins`]), the LQR of the
-//! paper's Annex A with its own Riccati solver ([`lqr`]), and the closed-loop
-//! transfer function of the PI loop (equation 25).
+//! paper's Annex A with its own Riccati solver ([`lqr`]), the root locus,
+//! GA and MPA tuners ([`root_locus`], [`ga`], [`mpa`]), robustness and
+//! comparisons ([`robust`]), and the closed-loop transfer function of the PI
+//! loop (equation 25).
 //!
 //! In: plant transfer functions and gains. Out: poles, margins, gains. No I/O.
 
@@ -10,6 +12,7 @@ pub mod lqr;
 pub mod margins;
 pub mod mpa;
 pub mod poly;
+pub mod robust;
 pub mod root_locus;
 
 use crate::sitl::plant::TransferFunction;

@@ -1,0 +1,456 @@
+//! The design subcommands (binary only): `analyze` (a controller's figures
+//! on a plant, its inertia sweep and disturbance rejection), `analyze
+//! compare` (the paper's table 6 layout) and `tune` (root locus, GA, MPA,
+//! LQR, optionally applied to a running vehicle).
+
+use anyhow::{bail, Context};
+
+use super::args::{AnalyzeArgs, AnalyzeCmd, CompareArgs, CostArg, TuneArgs, TuneMethod};
+
+pub fn analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
+    use rovpilot::control::{sim::simulate_step, PiConfig};
+    use rovpilot::tune::robust::{self, SimSettings, PAPER_INERTIA_SCALES};
+    if let Some(AnalyzeCmd::Compare(c)) = a.cmd {
+        return compare(c);
+    }
+    let plant = a.plant.spec()?;
+    if !a.disturbance_test.is_finite() {
+        bail!("--disturbance-test must be a finite number of PWM");
+    }
+    for (name, v) in [
+        ("--kp", a.kp),
+        ("--ki", a.ki),
+        ("--limit", a.limit),
+        ("--imax", a.imax),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            bail!("{name} must be a finite number >= 0, got {v}");
+        }
+    }
+    if !(a.dt.is_finite()
+        && a.dt > 0.0
+        && a.horizon.is_finite()
+        && a.horizon > a.dt
+        && a.horizon / a.dt <= 1e7)
+    {
+        bail!("--dt and --horizon must be positive with horizon/dt at most 1e7");
+    }
+    if !(a.step.is_finite() && a.step != 0.0) {
+        bail!("--step must be a non-zero number of radians");
+    }
+    let cfg = PiConfig {
+        kp: a.kp,
+        ki: a.ki,
+        imax_pwm: a.imax,
+        limit_pwm: a.limit,
+    };
+    let m = simulate_step(&plant, &cfg, a.step, a.dt, a.horizon)?.metrics();
+    let tf = plant.transfer_function();
+    let an = rovpilot::tune::analyze(&tf, a.kp as f64, a.ki as f64);
+    let sim = SimSettings {
+        step_rad: a.step,
+        dt_s: a.dt,
+        horizon_s: a.horizon,
+    };
+    let sweep = robust::inertia_sweep(&plant, &cfg, &sim, &PAPER_INERTIA_SCALES)?;
+    let rej = robust::disturbance_rejection(&plant, &cfg, &sim, a.disturbance_test)?;
+    if a.json {
+        // One flat object: the step figures and the loop analysis, then the
+        // robustness studies.
+        let mut v = serde_json::to_value(m)?;
+        if let (Some(o), serde_json::Value::Object(extra)) =
+            (v.as_object_mut(), serde_json::to_value(&an)?)
+        {
+            o.extend(extra);
+            o.insert("inertia_sweep".into(), serde_json::to_value(&sweep)?);
+            o.insert("disturbance".into(), serde_json::to_value(rej)?);
+        }
+        println!("{v}");
+    } else {
+        println!(
+            "plant {:?}: linear part num {:?} den {:?}; kp {} ki {}; step {} rad",
+            plant.model, tf.num, tf.den, a.kp, a.ki, a.step
+        );
+        println!("  peak time        {:.3} s", m.tp_s);
+        println!("  settling (2 %)   {:.3} s", m.ts2_s);
+        println!("  settling (5 %)   {:.3} s", m.ts5_s);
+        println!("  overshoot        {:.2} %", m.overshoot_pct);
+        println!("  rise (10-90 %)   {:.3} s", m.rise_s);
+        println!("  steady error     {:.2e} rad", m.ss_error);
+        println!("  peak effort      {:.1} PWM", m.peak_effort_pwm);
+        println!("  ITAE {:.4}  ISE {:.4}  IAE {:.4}", m.itae, m.ise, m.iae);
+        let fmt_gm = |g: Option<f64>| g.map_or("infinite".to_string(), |g| format!("{g:.2} dB"));
+        let fmt_pm = |p: Option<f64>| p.map_or("none".to_string(), |p| format!("{p:.1} deg"));
+        println!("  closed-loop poles {:?}", an.poles);
+        println!(
+            "  loop gain C(s)G(s): gain margin {}, phase margin {}",
+            fmt_gm(an.gain_margin_db),
+            fmt_pm(an.phase_margin_deg)
+        );
+        println!(
+            "  closed loop read as a loop gain (the paper's table 7): gain margin {}, phase margin {}",
+            fmt_gm(an.cl_gain_margin_db),
+            fmt_pm(an.cl_phase_margin_deg)
+        );
+        println!("  inertia sweep (the paper's figures 15 and 21):");
+        for p in &sweep {
+            println!(
+                "    x{:.1}: peak time {:.2} s, settling (2 %) {:.2} s, overshoot {:.1} %, peak effort {:.0} PWM",
+                p.inertia_scale,
+                p.metrics.tp_s,
+                p.metrics.ts2_s,
+                p.metrics.overshoot_pct,
+                p.metrics.peak_effort_pwm
+            );
+        }
+        println!(
+            "  disturbance of {} PWM holding heading: peak error {:.4} rad at {:.2} s, back within 5 % of it after {}, final error {:.1e} rad",
+            rej.disturbance_pwm,
+            rej.peak_deviation_rad,
+            rej.t_peak_s,
+            rej.recovery5_s.map_or("never (horizon too short)".to_string(), |t| format!("{t:.2} s")),
+            rej.final_error_rad
+        );
+    }
+    Ok(())
+}
+
+/// `NAME=KP/KI`.
+fn parse_pi(s: &str) -> anyhow::Result<rovpilot::tune::robust::Controller> {
+    let bad = || anyhow::anyhow!("--pi {s}: expected NAME=KP/KI, e.g. GA=260/70");
+    let (name, gains) = s.split_once('=').ok_or_else(bad)?;
+    let (kp, ki) = gains.split_once('/').ok_or_else(bad)?;
+    let (kp, ki): (f64, f64) = (kp.trim().parse()?, ki.trim().parse()?);
+    if name.is_empty() || !(kp.is_finite() && ki.is_finite() && kp >= 0.0 && ki >= 0.0) {
+        return Err(bad());
+    }
+    Ok(rovpilot::tune::robust::Controller::Pi {
+        name: name.to_string(),
+        kp,
+        ki,
+    })
+}
+
+fn compare(c: CompareArgs) -> anyhow::Result<()> {
+    use rovpilot::tune::robust::{self, Controller, SimSettings};
+    let plant = c.plant.spec()?;
+    let mut list: Vec<Controller> = c.pi.iter().map(|s| parse_pi(s)).collect::<Result<_, _>>()?;
+    if c.lqr {
+        list.push(
+            Controller::paper()
+                .into_iter()
+                .find(|x| matches!(x, Controller::Lqr { .. }))
+                .context("the paper's LQR")?,
+        );
+    }
+    let mut note = None;
+    if list.is_empty() {
+        list = Controller::paper();
+        // The paper's LQR needs a plant without zeros: leave it out, saying
+        // why, for one that has them (ARMAX).
+        if let Err(robust::CompareError::Lqr { err, .. }) =
+            robust::compare(&plant, &list[1..2], &SimSettings::default(), 400.0)
+        {
+            list.remove(1);
+            note = Some(format!("LQR left out: {err}"));
+        }
+    }
+    let cols = robust::compare(&plant, &list, &SimSettings::default(), 400.0)?;
+    if c.json {
+        println!(
+            "{}",
+            serde_json::json!({ "plant": format!("{:?}", plant.model), "controllers": cols })
+        );
+        return Ok(());
+    }
+    let opt = |v: Option<f64>, unit: &str, inf: &str| {
+        v.map_or(inf.to_string(), |x| format!("{x:.1}{unit}"))
+    };
+    let mut rows: Vec<(String, Vec<String>)> = vec![
+        ("".into(), cols.iter().map(|c| c.name.clone()).collect()),
+        (
+            "Gains".into(),
+            cols.iter()
+                .map(|c| match (c.gains.get("kp"), c.gains.get("k")) {
+                    (Some(kp), _) => format!("{kp}/{}", c.gains["ki"]),
+                    (_, Some(k)) => format!(
+                        "K=[{:.0} {:.0}] N={:.0}",
+                        k[0].as_f64().unwrap_or(f64::NAN),
+                        k[1].as_f64().unwrap_or(f64::NAN),
+                        c.gains["n_bar"].as_f64().unwrap_or(f64::NAN)
+                    ),
+                    _ => "?".into(),
+                })
+                .collect(),
+        ),
+    ];
+    let m = |f: fn(&robust::Column) -> String| cols.iter().map(f).collect::<Vec<_>>();
+    rows.push(("T_p".into(), m(|c| format!("{:.2} s", c.metrics.tp_s))));
+    rows.push((
+        "T_s (2 %)".into(),
+        m(|c| format!("{:.2} s", c.metrics.ts2_s)),
+    ));
+    rows.push((
+        "Percentage Overshoot".into(),
+        m(|c| format!("{:.1}%", c.metrics.overshoot_pct)),
+    ));
+    rows.push((
+        "Peak effort".into(),
+        m(|c| format!("{:.0} PWM", c.metrics.peak_effort_pwm)),
+    ));
+    rows.push(("ITAE".into(), m(|c| format!("{:.4}", c.metrics.itae))));
+    rows.push((
+        "GM / PM, loop gain".into(),
+        cols.iter()
+            .map(|c| match c.phase_margin_deg {
+                Some(_) => format!(
+                    "{} / {}",
+                    opt(c.gain_margin_db, " dB", "Inf"),
+                    opt(c.phase_margin_deg, "°", "none")
+                ),
+                None => "-".into(),
+            })
+            .collect(),
+    ));
+    rows.push((
+        "GM / PM, table 7 reading".into(),
+        cols.iter()
+            .map(|c| match c.cl_phase_margin_deg.or(c.cl_gain_margin_db) {
+                Some(_) => format!(
+                    "{} / {}",
+                    opt(c.cl_gain_margin_db, " dB", "Inf"),
+                    opt(c.cl_phase_margin_deg, "°", "none")
+                ),
+                None if c.phase_margin_deg.is_some() => "Inf / none".into(),
+                None => "-".into(),
+            })
+            .collect(),
+    ));
+    rows.push((
+        "Overshoot at 0.5x / 1.5x inertia".into(),
+        cols.iter()
+            .map(
+                |c| match (c.overshoot_inertia_half_pct, c.overshoot_inertia_1_5_pct) {
+                    (Some(a), Some(b)) => format!("{a:.1}% / {b:.1}%"),
+                    _ => "-".into(),
+                },
+            )
+            .collect(),
+    ));
+    let w0 = rows.iter().map(|r| r.0.chars().count()).max().unwrap_or(0);
+    let widths: Vec<usize> = (0..cols.len())
+        .map(|i| {
+            rows.iter()
+                .map(|r| r.1[i].chars().count())
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    println!(
+        "Performance comparison on {:?}, 0.5 rad step, 50 Hz (the paper's table 6 layout)",
+        plant.model
+    );
+    for (label, cells) in &rows {
+        let mut line = format!("{label:<w0$}");
+        for (cell, w) in cells.iter().zip(&widths) {
+            line.push_str(&format!("  {cell:>w$}"));
+        }
+        println!("{}", line.trim_end());
+    }
+    if let Some(n) = note {
+        println!("{n}");
+    }
+    Ok(())
+}
+
+pub fn tune(a: TuneArgs) -> anyhow::Result<()> {
+    use rovpilot::sitl::models::PlantSpec;
+    use rovpilot::tune::lqr;
+    for (name, v) in [("--q-yaw", a.q_yaw), ("--q-rate", a.q_rate), ("--r", a.r)] {
+        if !(v.is_finite() && v > 0.0) {
+            bail!("{name} must be a positive number, got {v}");
+        }
+    }
+    match a.method {
+        TuneMethod::RootLocus => {
+            use rovpilot::tune::root_locus;
+            if !(a.overshoot > 0.0
+                && a.overshoot < 100.0
+                && a.settling > 0.0
+                && a.settling.is_finite())
+            {
+                bail!("--overshoot must be within 0..100 % and --settling positive");
+            }
+            if a.kp_set.is_empty() || a.kp_set.iter().any(|k| !(k.is_finite() && *k >= 0.0)) {
+                bail!("--kp-set needs finite gains >= 0");
+            }
+            let zeta = root_locus::zeta_for_overshoot(a.overshoot);
+            let wn = match a.wn {
+                Some(w) if w.is_finite() && w > 0.0 => w,
+                Some(w) => bail!("--wn must be positive, got {w}"),
+                None => root_locus::wn_for_settling(zeta, a.settling),
+            };
+            let plant = PlantSpec {
+                model: a.plant.clone(),
+                ..PlantSpec::default()
+            }
+            .transfer_function();
+            let c = root_locus::design(&plant, zeta, wn, &a.kp_set, 1000.0);
+            let best = c.first().context("no candidate")?;
+            if a.json {
+                println!(
+                    "{}",
+                    serde_json::json!({
+                        "method": "root-locus", "kp": best.kp, "ki": best.ki, "cost": best.distance,
+                        "zeta": zeta, "wn": wn, "predicted_overshoot_pct": best.predicted_overshoot_pct,
+                        "candidates": c,
+                    })
+                );
+            } else {
+                println!(
+                    "root locus on {:?}: desired zeta {zeta:.3}, wn {wn:.3} rad/s",
+                    a.plant
+                );
+                for x in &c {
+                    println!(
+                        "  kp {:>7.1}: ki {:>7.2}, nearest pole {:.4} away (zeta {:.3}, wn {:.3}, overshoot {:.1} %)",
+                        x.kp, x.ki, x.distance, x.zeta, x.wn, x.predicted_overshoot_pct
+                    );
+                }
+                println!("chosen: kp {:.1}, ki {:.2}", best.kp, best.ki);
+            }
+            apply(&a, best.kp, best.ki)?;
+        }
+        TuneMethod::Ga | TuneMethod::Mpa => {
+            use rovpilot::tune::{ga, mpa};
+            if !(a.horizon.is_finite() && (1.0..=600.0).contains(&a.horizon)) {
+                bail!("--horizon must be within 1..600 s");
+            }
+            let plant = PlantSpec {
+                model: a.plant.clone(),
+                ..PlantSpec::default()
+            };
+            let cfg = ga::GaConfig {
+                cost: match a.cost {
+                    CostArg::Itae => ga::Cost::Itae,
+                    CostArg::Ise => ga::Cost::Ise,
+                    CostArg::Iae => ga::Cost::Iae,
+                },
+                horizon_s: a.horizon,
+                ..ga::GaConfig::default()
+            };
+            let is_ga = matches!(a.method, TuneMethod::Ga);
+            let name = if is_ga { "ga" } else { "mpa" };
+            let t0 = std::time::Instant::now();
+            // (kp, ki, cost, evaluations) of each seed's run.
+            let runs: Vec<(f64, f64, f64, usize)> = (0..a.runs as u64)
+                .map(|k| {
+                    if is_ga {
+                        let r = ga::run(&plant, &cfg, a.seed + k);
+                        (r.kp, r.ki, r.cost, r.evaluations)
+                    } else {
+                        let m = mpa::MpaConfig {
+                            sim: cfg.clone(),
+                            ..mpa::MpaConfig::default()
+                        };
+                        let r = mpa::run(&plant, &m, a.seed + k);
+                        (r.kp, r.ki, r.cost, r.evaluations)
+                    }
+                })
+                .collect();
+            let wall = t0.elapsed().as_secs_f64();
+            let best = runs
+                .iter()
+                .min_by(|x, y| x.2.total_cmp(&y.2))
+                .context("no run")?;
+            if a.json {
+                let list: Vec<_> = runs
+                    .iter()
+                    .enumerate()
+                    .map(|(k, r)| serde_json::json!({"seed": a.seed + k as u64, "kp": r.0, "ki": r.1, "cost": r.2, "evaluations": r.3}))
+                    .collect();
+                println!(
+                    "{}",
+                    serde_json::json!({
+                        "method": name, "kp": best.0, "ki": best.1, "cost": best.2,
+                        "cost_function": cfg.cost, "runs": list, "wall_seconds": wall,
+                    })
+                );
+            } else {
+                println!(
+                    "{} on {:?}, cost {:?} over {} s:",
+                    name.to_uppercase(),
+                    a.plant,
+                    cfg.cost,
+                    cfg.horizon_s
+                );
+                for (k, r) in runs.iter().enumerate() {
+                    println!(
+                        "  seed {:>4}: kp {:>7.2}, ki {:>7.2}, cost {:.5} ({} evaluations)",
+                        a.seed + k as u64,
+                        r.0,
+                        r.1,
+                        r.2,
+                        r.3
+                    );
+                }
+                println!("best: kp {:.2}, ki {:.2} ({:.2} s)", best.0, best.1, wall);
+            }
+            apply(&a, best.0, best.1)?;
+        }
+        TuneMethod::Lqr => {
+            if a.apply.is_some() {
+                bail!("--apply sets YAW_KP and YAW_KI; an LQR design has no PI gains to apply");
+            }
+            let plant = PlantSpec {
+                model: a.plant.clone(),
+                ..PlantSpec::default()
+            }
+            .transfer_function();
+            let d = lqr::design(&plant, a.q_yaw, a.q_rate, a.r)
+                .with_context(|| format!("LQR on {:?}", a.plant))?;
+            let m = lqr::step_metrics(&d, &plant, 0.5, 0.02, 30.0)?;
+            if a.json {
+                let mut v = serde_json::to_value(&d)?;
+                if let Some(o) = v.as_object_mut() {
+                    o.insert("method".into(), serde_json::json!("lqr"));
+                    o.insert("cost".into(), serde_json::json!(m.itae));
+                    o.insert("step".into(), serde_json::to_value(m)?);
+                }
+                println!("{v}");
+            } else {
+                println!(
+                    "LQR on {:?}, Q = diag({}, {}), R = {}",
+                    a.plant, a.q_yaw, a.q_rate, a.r
+                );
+                println!("  K = [{:.2} {:.2}], N = {:.2}", d.k[0], d.k[1], d.n_bar);
+                println!(
+                    "  Riccati residual {:.1e}, the two solvers agree to {:.1e}",
+                    d.residual, d.solver_gap
+                );
+                println!("  closed-loop poles {:?}", d.poles);
+                println!(
+                    "  0.5 rad step: tp {:.2} s, ts2 {:.2} s, overshoot {:.2} %, peak effort {:.0} PWM, ITAE {:.4}",
+                    m.tp_s, m.ts2_s, m.overshoot_pct, m.peak_effort_pwm, m.itae
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `--apply URL`: sets YAW_KP and YAW_KI on the vehicle and checks the echoes.
+fn apply(a: &TuneArgs, kp: f64, ki: f64) -> anyhow::Result<()> {
+    let Some(url) = &a.apply else {
+        return Ok(());
+    };
+    let mut c = rovpilot::gcs_client::Client::connect(url)?;
+    // The parameters hold single-precision values; round to what they can keep.
+    let kp = c.set_param("YAW_KP", kp as f32)?;
+    let ki = c.set_param("YAW_KI", ki as f32)?;
+    eprintln!(
+        "applied to system {} on {url}: YAW_KP {kp}, YAW_KI {ki} (echo confirmed)",
+        c.sys_id
+    );
+    Ok(())
+}

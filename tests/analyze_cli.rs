@@ -1,0 +1,88 @@
+//! `rovpilot analyze` as a script sees it: the JSON contract with the
+//! inertia sweep and disturbance rejection, and `analyze compare`.
+
+use std::process::Command;
+
+use serde_json::Value;
+
+fn rovpilot(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_rovpilot"))
+        .args(args)
+        .output()
+        .expect("run rovpilot")
+}
+
+fn json(args: &[&str]) -> Value {
+    let o = rovpilot(args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).expect("one JSON object")
+}
+
+#[test]
+fn analyze_json_has_the_contract_and_the_robustness_studies() {
+    let v = json(&[
+        "analyze", "--plant", "tf", "--kp", "260", "--ki", "70", "--json",
+    ]);
+    for k in [
+        "tp_s",
+        "ts2_s",
+        "ts5_s",
+        "overshoot_pct",
+        "rise_s",
+        "ss_error",
+        "peak_effort_pwm",
+        "itae",
+        "ise",
+        "iae",
+        "gain_margin_db",
+        "phase_margin_deg",
+        "poles",
+    ] {
+        assert!(v.get(k).is_some(), "no {k}");
+    }
+    let sweep = v["inertia_sweep"].as_array().unwrap();
+    let scales: Vec<f64> = sweep
+        .iter()
+        .map(|p| p["inertia_scale"].as_f64().unwrap())
+        .collect();
+    assert_eq!(scales, [0.5, 1.0, 1.5]);
+    assert_eq!(sweep[1]["overshoot_pct"], v["overshoot_pct"]);
+    let d = &v["disturbance"];
+    assert_eq!(d["disturbance_pwm"].as_f64(), Some(20.0));
+    assert!(d["peak_deviation_rad"].as_f64().unwrap() > 0.0);
+    assert!(d["final_error_rad"].as_f64().unwrap() < 1e-3);
+}
+
+#[test]
+fn compare_lists_the_paper_controllers_in_order() {
+    let v = json(&["analyze", "compare", "--json"]);
+    let names: Vec<&str> = v["controllers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["Root-locus", "LQR", "GA", "MPA"]);
+    let v = json(&[
+        "analyze",
+        "compare",
+        "--pi",
+        "A=300/76.9",
+        "--pi",
+        "B=100/10",
+        "--json",
+    ]);
+    let c = v["controllers"].as_array().unwrap();
+    assert_eq!(c.len(), 2);
+    assert!(c[0]["itae"].as_f64().unwrap() < c[1]["itae"].as_f64().unwrap());
+    // ARMAX has a zero: the LQR of Annex A is left out, with the reason.
+    let o = rovpilot(&["analyze", "compare", "--plant", "armax"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && text.contains("LQR left out"),
+        "{text}"
+    );
+    let o = rovpilot(&["analyze", "compare", "--pi", "GA=260"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("expected NAME=KP/KI"));
+}
