@@ -5,6 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup-venv.sh
+scripts/setup-fonts.sh
 cargo fmt --all -- --check
 cargo clippy --all-targets -- -D warnings
 cargo test

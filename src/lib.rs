@@ -17,7 +17,11 @@
 //!   exactly, inside a simulated board with an MPU-9250 model.
 //! - [`tlog`]: `.tlog` recording and reading.
 //! - [`tune`]: closed-loop transfer functions, poles, stability margins, LQR
-//!   with its own Riccati solver.
+//!   with its own Riccati solver, root locus, GA, MPA, robustness studies.
+//!
+//! Files out:
+//! - [`plot`]: the paper's figures (steps, Bode, GA gains, root-locus
+//!   contour, inertia sweep) as SVG or PNG.
 //!
 //! Asynchronous I/O (tokio):
 //! - [`link`]: the messages between endpoints and the hub, and link counters.
@@ -41,6 +45,7 @@ pub mod link;
 pub mod mav;
 pub mod mixer;
 pub mod params;
+pub mod plot;
 pub mod router;
 pub mod scenario;
 pub mod sitl;

@@ -7,7 +7,7 @@ mod cli;
 use clap::Parser;
 
 use cli::args::{Cli, Cmd};
-use cli::{commands, design};
+use cli::{commands, design, plots};
 
 fn main() -> std::process::ExitCode {
     match real_main() {
@@ -51,6 +51,7 @@ fn real_main() -> anyhow::Result<()> {
         Cmd::Sitl(a) => commands::sitl(a),
         Cmd::Analyze(a) => design::analyze(a),
         Cmd::Tune(a) => design::tune(a),
+        Cmd::Plot(a) => plots::plot(a),
         Cmd::Params { cmd } => commands::params(cmd),
     }
 }

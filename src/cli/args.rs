@@ -43,6 +43,9 @@ pub enum Cmd {
     Analyze(AnalyzeArgs),
     /// Design a controller for a plant: root locus (section 6), GA (section 8), MPA (section 10) or LQR (Annex A).
     Tune(TuneArgs),
+    /// Draw the paper's figures as SVG or PNG: step responses, Bode plots,
+    /// GA gains per cost, the root-locus contour, the inertia sweep.
+    Plot(PlotArgs),
     /// Read or write the parameter file offline.
     Params {
         #[command(subcommand)]
@@ -399,4 +402,62 @@ pub enum ParamsCmd {
         #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
         params: PathBuf,
     },
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FigureArg {
+    /// Step responses with control effort (figures 13, 17, 22).
+    Steps,
+    /// Bode plots of the loop gain and the closed loop, margins marked (figures 14, 20).
+    Bode,
+    /// The first controller with the inertia at 0.5, 1 and 1.5 times (figures 15, 21).
+    Inertia,
+    /// The multi-parameter root-locus contour (figure 12).
+    RootLocus,
+    /// PI gains of repeated GA runs for each cost function (figure 19).
+    GaScatter,
+    /// Every figure, into the folder --out.
+    All,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FormatArg {
+    Svg,
+    Png,
+    Both,
+}
+
+#[derive(Args)]
+pub struct PlotArgs {
+    /// Which figure.
+    #[arg(value_enum)]
+    pub figure: FigureArg,
+    #[command(flatten)]
+    pub plant: PlantArgs,
+    /// A PI controller, NAME=KP/KI (repeatable; default: the paper's RL, GA and MPA).
+    #[arg(long, value_name = "NAME=KP/KI")]
+    pub pi: Vec<String>,
+    /// Add the Annex A LQR to the step responses (on by default with the paper's set).
+    #[arg(long)]
+    pub lqr: bool,
+    /// File to write (.svg or .png); with `all`, a folder. Default: plots/FIGURE.svg.
+    #[arg(long, short, value_name = "PATH")]
+    pub out: Option<PathBuf>,
+    /// File format when --out is a folder or not given.
+    #[arg(long, value_enum, default_value = "svg")]
+    pub format: FormatArg,
+    /// GA scatter: runs per cost function.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub runs: u32,
+    /// GA scatter: seed of the first run.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Root locus: the proportional gains of the contour.
+    #[arg(long, value_delimiter = ',', default_value = "200,230,250")]
+    pub kp_set: Vec<f64>,
+    /// Root locus: the desired damping and natural frequency (the paper's 0.45, 1.75).
+    #[arg(long, default_value_t = 0.453)]
+    pub zeta: f64,
+    #[arg(long, default_value_t = 1.75)]
+    pub wn: f64,
 }

@@ -116,7 +116,7 @@ pub fn analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
 }
 
 /// `NAME=KP/KI`.
-fn parse_pi(s: &str) -> anyhow::Result<rovpilot::tune::robust::Controller> {
+pub fn parse_pi(s: &str) -> anyhow::Result<rovpilot::tune::robust::Controller> {
     let bad = || anyhow::anyhow!("--pi {s}: expected NAME=KP/KI, e.g. GA=260/70");
     let (name, gains) = s.split_once('=').ok_or_else(bad)?;
     let (kp, ki) = gains.split_once('/').ok_or_else(bad)?;
@@ -342,6 +342,15 @@ pub fn tune(a: TuneArgs) -> anyhow::Result<()> {
             let is_ga = matches!(a.method, TuneMethod::Ga);
             let name = if is_ga { "ga" } else { "mpa" };
             let t0 = std::time::Instant::now();
+            // On a terminal only (indicatif hides it otherwise): a bar of the runs.
+            let bar = indicatif::ProgressBar::new(a.runs as u64);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(&format!(
+                    "{} runs {{bar:30}} {{pos}}/{{len}} {{elapsed}} (eta {{eta}})",
+                    name.to_uppercase()
+                ))
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
             // (kp, ki, cost, evaluations) of each seed's run.
             let runs: Vec<(f64, f64, f64, usize)> = (0..a.runs as u64)
                 .map(|k| {
@@ -357,7 +366,9 @@ pub fn tune(a: TuneArgs) -> anyhow::Result<()> {
                         (r.kp, r.ki, r.cost, r.evaluations)
                     }
                 })
+                .inspect(|_| bar.inc(1))
                 .collect();
+            bar.finish_and_clear();
             let wall = t0.elapsed().as_secs_f64();
             let best = runs
                 .iter()

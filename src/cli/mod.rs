@@ -4,3 +4,4 @@
 pub mod args;
 pub mod commands;
 pub mod design;
+pub mod plots;

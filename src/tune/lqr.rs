@@ -214,8 +214,7 @@ pub fn design(
     })
 }
 
-/// Step figures of an LQR design on its plant: `u = N r - K x`, simulated
-/// exactly (the closed loop is linear) with the effort from the states.
+/// Step figures of an LQR design on its plant (see [`step_response`]).
 pub fn step_metrics(
     d: &LqrDesign,
     plant: &TransferFunction,
@@ -223,6 +222,19 @@ pub fn step_metrics(
     dt_s: f64,
     horizon_s: f64,
 ) -> Result<crate::control::StepMetrics, crate::sitl::plant::PlantError> {
+    Ok(step_response(d, plant, step_rad, dt_s, horizon_s)?.metrics())
+}
+
+/// The step response of an LQR design on its plant: `u = N r - K x`,
+/// simulated exactly (the closed loop is linear) with the effort from the
+/// states.
+pub fn step_response(
+    d: &LqrDesign,
+    plant: &TransferFunction,
+    step_rad: f64,
+    dt_s: f64,
+    horizon_s: f64,
+) -> Result<crate::control::sim::StepResponse, crate::sitl::plant::PlantError> {
     use crate::sitl::plant::{DiscretePlant, StateSpace};
     let (b0, a1, a0) = (
         plant.num[0] / plant.den[0],
@@ -236,21 +248,17 @@ pub fn step_metrics(
     };
     let mut p = DiscretePlant::new(StateSpace::from_tf(&cl)?, dt_s)?;
     let n = (horizon_s / dt_s).round() as usize;
-    let (mut t, mut y, mut u) = (
-        Vec::with_capacity(n + 1),
-        Vec::with_capacity(n + 1),
-        Vec::with_capacity(n + 1),
-    );
+    let mut r = crate::control::sim::StepResponse::default();
     for k in 0..=n {
         let (yaw, rate) = (p.output(), p.output_rate(step_rad));
-        t.push(k as f64 * dt_s);
-        y.push(yaw);
-        u.push(d.n_bar * step_rad - d.k[0] * yaw - d.k[1] * rate);
+        r.t_s.push(k as f64 * dt_s);
+        r.target_rad.push(step_rad);
+        r.yaw_rad.push(yaw);
+        r.u_pwm
+            .push(d.n_bar * step_rad - d.k[0] * yaw - d.k[1] * rate);
         p.step(step_rad);
     }
-    Ok(crate::control::metrics::step_metrics(
-        &t, &y, &u, 0.0, 0.0, step_rad,
-    ))
+    Ok(r)
 }
 
 #[cfg(test)]
