@@ -41,6 +41,7 @@ pub mod endpoint;
 pub mod estimator;
 pub mod gcs_client;
 pub mod hub;
+pub mod ident;
 pub mod link;
 pub mod mav;
 pub mod mixer;

@@ -234,7 +234,11 @@ impl PlantSpec {
             )?),
         };
         let noise = (matches!(self.model, Model::Armax) && self.noise_sd_rad > 0.0).then(|| {
-            let den = TransferFunction::paper_armax().den;
+            // The noise shares the plant's A(q) (the ARMAX structure), with the
+            // tether and inertia folded in; eq 20's own for other orders.
+            let den = Some(self.transfer_function().den)
+                .filter(|d| d.len() == 3)
+                .unwrap_or_else(|| TransferFunction::paper_armax().den);
             // A(q) from the continuous poles mapped by z = exp(s dt).
             let (a1, a0) = (den[1] / den[0], den[2] / den[0]);
             let disc = (a1 * a1 - 4.0 * a0).max(0.0).sqrt();

@@ -1,0 +1,216 @@
+//! Input and output of an experiment, on a uniform time grid: from a `.tlog`
+//! (rovpilot's or MAVProxy's) or a CSV.
+//!
+//! - Input (differential PWM, half the difference of the rear thrusters'
+//!   pulses): the thruster commands to the board (RC_CHANNELS_OVERRIDE to
+//!   component 158), or else SERVO_OUTPUT_RAW.
+//! - Output (yaw, rad, unwrapped): ATTITUDE, or else the SCALED_IMU gyro's
+//!   yaw rate integrated.
+//!
+//! Times are the log's own stamps, so the experiment must run in real time.
+//! The input is held between commands, the output interpolated linearly.
+
+use mavlink::dialects::ardupilotmega::MavMessage;
+
+use super::IdentError;
+use crate::mav::Frame;
+use crate::sitl::board::BOARD_COMP_ID;
+
+/// A uniformly sampled experiment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Record {
+    pub dt_s: f64,
+    /// Differential PWM applied over each sample period.
+    pub u_pwm: Vec<f64>,
+    /// Yaw, unwrapped, relative to the first sample.
+    pub yaw_rad: Vec<f64>,
+}
+
+fn unwrap_from(prev: Option<f64>, a: f64) -> f64 {
+    match prev {
+        Some(p) => a + std::f64::consts::TAU * ((p - a) / std::f64::consts::TAU).round(),
+        None => a,
+    }
+}
+
+/// Puts (time, value) events on a grid of `dt_s` over the span both cover.
+pub fn resample(u: &[(f64, f64)], y: &[(f64, f64)], dt_s: f64) -> Result<Record, IdentError> {
+    if u.is_empty() || y.len() < 2 {
+        return Err(IdentError::NoData(
+            "needs thruster commands and at least two attitude samples".into(),
+        ));
+    }
+    let t0 = u[0].0.max(y[0].0);
+    let t1 = u[u.len() - 1].0.min(y[y.len() - 1].0);
+    if t1 <= t0 + 10.0 * dt_s {
+        return Err(IdentError::NoData(
+            "input and output hardly overlap in time".into(),
+        ));
+    }
+    let n = ((t1 - t0) / dt_s).floor() as usize;
+    let (mut iu, mut iy) = (0usize, 0usize);
+    let mut rec = Record {
+        dt_s,
+        u_pwm: Vec::with_capacity(n),
+        yaw_rad: Vec::with_capacity(n),
+    };
+    for k in 0..n {
+        let t = t0 + k as f64 * dt_s;
+        while iu + 1 < u.len() && u[iu + 1].0 <= t {
+            iu += 1;
+        }
+        while iy + 2 < y.len() && y[iy + 1].0 <= t {
+            iy += 1;
+        }
+        let (ta, ya) = y[iy];
+        let (tb, yb) = y[iy + 1];
+        let w = if tb > ta {
+            ((t - ta) / (tb - ta)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        rec.u_pwm.push(u[iu].1);
+        rec.yaw_rad.push(ya + w * (yb - ya));
+    }
+    let y0 = rec.yaw_rad[0];
+    rec.yaw_rad.iter_mut().for_each(|y| *y -= y0);
+    Ok(rec)
+}
+
+/// The experiment in a `.tlog` (frames with their stamps, µs).
+pub fn from_tlog(frames: &[(u64, Frame)], dt_s: f64) -> Result<Record, IdentError> {
+    let (mut board_cmd, mut servo, mut att, mut gyro) = (vec![], vec![], vec![], vec![]);
+    let mut yaw_prev = None;
+    for (t_us, f) in frames {
+        let t = *t_us as f64 * 1e-6;
+        match f.decode() {
+            Ok(MavMessage::RC_CHANNELS_OVERRIDE(o))
+                if o.target_component == BOARD_COMP_ID
+                    && [o.chan1_raw, o.chan2_raw]
+                        .iter()
+                        .all(|c| *c != 0 && *c != u16::MAX) =>
+            {
+                board_cmd.push((t, (o.chan1_raw as f64 - o.chan2_raw as f64) / 2.0));
+            }
+            Ok(MavMessage::SERVO_OUTPUT_RAW(s)) => {
+                servo.push((t, (s.servo1_raw as f64 - s.servo2_raw as f64) / 2.0));
+            }
+            Ok(MavMessage::ATTITUDE(a)) if a.yaw.is_finite() => {
+                let y = unwrap_from(yaw_prev, a.yaw as f64);
+                yaw_prev = Some(y);
+                att.push((t, y));
+            }
+            Ok(MavMessage::SCALED_IMU(m)) => gyro.push((t, m.zgyro as f64 * 1e-3)),
+            _ => {}
+        }
+    }
+    let input = if board_cmd.is_empty() {
+        servo
+    } else {
+        board_cmd
+    };
+    let output = if att.len() >= 2 {
+        att
+    } else {
+        // Integrate the gyro's yaw rate (trapezoidal).
+        let mut y = Vec::with_capacity(gyro.len());
+        let mut acc = 0.0;
+        for (i, &(t, r)) in gyro.iter().enumerate() {
+            if i > 0 {
+                let (tp, rp) = gyro[i - 1];
+                acc += 0.5 * (r + rp) * (t - tp);
+            }
+            y.push((t, acc));
+        }
+        y
+    };
+    if input.is_empty() {
+        return Err(IdentError::NoData(
+            "no thruster commands (RC_CHANNELS_OVERRIDE to the board, or SERVO_OUTPUT_RAW)".into(),
+        ));
+    }
+    if output.len() < 2 {
+        return Err(IdentError::NoData("no ATTITUDE or SCALED_IMU".into()));
+    }
+    resample(&input, &output, dt_s)
+}
+
+/// A CSV with a header naming `t_s`, `u_pwm` and `yaw_rad` columns (others
+/// ignored; `run.csv` of a scenario qualifies). Errors name the line.
+pub fn from_csv(text: &str, path: &str, dt_s: f64) -> Result<Record, IdentError> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
+    let (_, header) = lines.next().ok_or_else(|| IdentError::Csv {
+        path: path.into(),
+        line: 1,
+        what: "empty file".into(),
+    })?;
+    let cols: Vec<&str> = header.split(',').map(|c| c.trim()).collect();
+    let find = |name: &str| {
+        cols.iter()
+            .position(|c| *c == name)
+            .ok_or_else(|| IdentError::Csv {
+                path: path.into(),
+                line: 1,
+                what: format!("no `{name}` column (the header must name t_s, u_pwm and yaw_rad)"),
+            })
+    };
+    let (it, iu, iy) = (find("t_s")?, find("u_pwm")?, find("yaw_rad")?);
+    let (mut u, mut y) = (Vec::new(), Vec::new());
+    let mut prev = None;
+    for (i, line) in lines {
+        let f: Vec<&str> = line.split(',').map(|c| c.trim()).collect();
+        let get = |j: usize| -> Result<f64, IdentError> {
+            f.get(j)
+                .and_then(|v| v.parse::<f64>().ok())
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| IdentError::Csv {
+                    path: path.into(),
+                    line: i + 1,
+                    what: format!("column {} is not a number", j + 1),
+                })
+        };
+        let (t, uv, yv) = (get(it)?, get(iu)?, get(iy)?);
+        if u.last().is_some_and(|(tp, _)| t <= *tp) {
+            return Err(IdentError::Csv {
+                path: path.into(),
+                line: i + 1,
+                what: "times must increase".into(),
+            });
+        }
+        let yv = unwrap_from(prev, yv);
+        prev = Some(yv);
+        u.push((t, uv));
+        y.push((t, yv));
+    }
+    resample(&u, &y, dt_s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resampling_holds_the_input_and_interpolates_the_output() {
+        let u = [(0.0, 10.0), (0.05, -10.0), (0.2, 0.0)];
+        let y = [(0.0, 0.0), (0.1, -1.0), (0.3, -1.0)];
+        let r = resample(&u, &y, 0.01).unwrap();
+        assert_eq!(r.u_pwm.len(), 20);
+        assert_eq!(r.u_pwm[4], 10.0);
+        assert_eq!(r.u_pwm[5], -10.0);
+        assert!((r.yaw_rad[5] + 0.5).abs() < 1e-12, "{}", r.yaw_rad[5]);
+        assert!((r.yaw_rad[15] + 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn csv_errors_name_the_line() {
+        let e = from_csv("t_s,u_pwm,yaw_rad\n0,1,0\n0.02,x,0\n", "a.csv", 0.02).unwrap_err();
+        assert_eq!(e.to_string(), "a.csv:3: column 2 is not a number");
+        let e = from_csv("time,u\n", "b.csv", 0.02).unwrap_err();
+        assert!(e.to_string().starts_with("b.csv:1: no `t_s` column"));
+        let e = from_csv("t_s,u_pwm,yaw_rad\n0,1,0\n0,1,0\n", "c.csv", 0.02).unwrap_err();
+        assert!(e.to_string().contains("c.csv:3: times must increase"));
+    }
+}
