@@ -150,8 +150,10 @@ impl Estimator {
         let cp = pitch.cos().max(1e-3);
         let yaw_rate = (q * roll.sin() + r * roll.cos()) / cp;
         let mag_yaw = mag_heading(s.mag, roll, pitch);
-        // Trapezoidal integration of the rate between the two samples.
-        let predict = |(y, r0): (f32, f32)| y + 0.5 * (r0 + yaw_rate) * dt;
+        // The gyro reports the rate averaged over the sample period (the
+        // MPU-9250's low-pass filter): rate times period is the turn since
+        // the last sample.
+        let predict = |(y, _r0): (f32, f32)| y + yaw_rate * dt;
         let yaw = match (yaw_gyro, mag_yaw) {
             (None, Some(m)) => m,
             (None, None) => 0.0,

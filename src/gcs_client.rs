@@ -1,6 +1,8 @@
 //! A small blocking ground-station client for rovpilot's own tools (`tune
-//! --apply`): connects to a running vehicle by URL, waits for its heartbeat,
-//! and sets parameters, confirming each by its PARAM_VALUE echo.
+//! --apply`, `experiment`, the scenario runner): connects to a running
+//! vehicle by URL, waits for its heartbeat, reads and sets parameters
+//! (confirming each set by its PARAM_VALUE echo), sends commands, and can
+//! record what it hears to a `.tlog`, as MAVProxy does.
 //!
 //! URLs: `tcp:HOST:PORT` / `tcpout:HOST:PORT` (the daemon's `tcpin:`,
 //! 127.0.0.1:5760 by default), `udpin:ADDR:PORT` (listen where the daemon's
@@ -55,6 +57,15 @@ pub struct Client {
     pub sys_id: u8,
     /// Every STATUSTEXT the autopilot sent while this client was reading.
     pub statustexts: Vec<String>,
+    /// Where every frame heard is recorded, if anywhere.
+    tlog: Option<crate::tlog::TlogWriter>,
+}
+
+fn unix_us() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_micros() as u64)
+        .unwrap_or(0)
 }
 
 /// Keeps the text of an autopilot STATUSTEXT.
@@ -135,6 +146,7 @@ impl Client {
             split: Splitter::new(),
             sys_id: 1,
             statustexts: Vec::new(),
+            tlog: None,
         })
     }
 
@@ -155,10 +167,28 @@ impl Client {
         })
     }
 
-    /// Reads and discards what has arrived (keeping STATUSTEXTs): a client
-    /// that stops reading lets forwarded traffic fill the socket's buffer
-    /// until the kernel drops the next reply.
-    pub fn drain(&mut self) {
+    /// Records every frame heard from now on to `tlog`.
+    pub fn record_to(&mut self, tlog: crate::tlog::TlogWriter) {
+        self.tlog = Some(tlog);
+    }
+
+    /// Flushes the recording, if any.
+    pub fn flush(&mut self) {
+        if let Some(t) = self.tlog.as_mut() {
+            let _ = t.flush();
+        }
+    }
+
+    /// Notes texts and records one frame heard.
+    fn heard(&mut self, f: &Frame) {
+        note_text(f, &mut self.statustexts);
+        if let Some(t) = self.tlog.as_mut() {
+            let _ = t.write(unix_us(), f);
+        }
+    }
+
+    /// Reads what has arrived without waiting, handing each frame to `on`.
+    pub fn poll(&mut self, mut on: impl FnMut(&Frame)) {
         let mut buf = [0u8; 65536];
         loop {
             let n = match &mut self.link {
@@ -181,8 +211,40 @@ impl Client {
             let Some(n) = n.filter(|n| *n > 0) else {
                 return;
             };
-            let texts = &mut self.statustexts;
-            self.split.push(&buf[..n], |f| note_text(&f, texts));
+            let mut frames = Vec::new();
+            self.split.push(&buf[..n], |f| frames.push(f));
+            for f in &frames {
+                self.heard(f);
+                on(f);
+            }
+        }
+    }
+
+    /// Reads and discards what has arrived (keeping STATUSTEXTs): a client
+    /// that stops reading lets forwarded traffic fill the socket's buffer
+    /// until the kernel drops the next reply.
+    pub fn drain(&mut self) {
+        self.poll(|_| {});
+    }
+
+    /// Reads a parameter by name.
+    pub fn get_param(&mut self, name: &str) -> Result<f32, ClientError> {
+        self.send(&MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
+            target_system: self.sys_id,
+            target_component: 1,
+            param_id: name.into(),
+            param_index: -1,
+        }))?;
+        match self
+            .wait(Duration::from_secs(3), |f| {
+                matches!(f.decode(), Ok(MavMessage::PARAM_VALUE(p)) if p.param_id.to_str() == Ok(name))
+            })?
+            .map(|f| f.decode())
+        {
+            Some(Ok(MavMessage::PARAM_VALUE(p))) => Ok(p.param_value),
+            _ => Err(ClientError::NoEcho {
+                name: name.to_string(),
+            }),
         }
     }
 
@@ -226,14 +288,15 @@ impl Client {
             let Some(n) = n.filter(|n| *n > 0) else {
                 continue;
             };
+            let mut frames = Vec::new();
+            self.split.push(&buf[..n], |f| frames.push(f));
             let mut hit = None;
-            let texts = &mut self.statustexts;
-            self.split.push(&buf[..n], |f| {
-                note_text(&f, texts);
+            for f in frames {
+                self.heard(&f);
                 if hit.is_none() && pred(&f) {
                     hit = Some(f);
                 }
-            });
+            }
             if hit.is_some() {
                 return Ok(hit);
             }

@@ -7,7 +7,7 @@ mod cli;
 use clap::Parser;
 
 use cli::args::{Cli, Cmd};
-use cli::{commands, design, plots};
+use cli::{commands, design, ident, plots};
 
 fn main() -> std::process::ExitCode {
     match real_main() {
@@ -52,6 +52,8 @@ fn real_main() -> anyhow::Result<()> {
         Cmd::Analyze(a) => design::analyze(a),
         Cmd::Tune(a) => design::tune(a),
         Cmd::Plot(a) => plots::plot(a),
+        Cmd::Experiment(a) => ident::experiment(a),
+        Cmd::Identify(a) => ident::identify(a),
         Cmd::Params { cmd } => commands::params(cmd),
     }
 }

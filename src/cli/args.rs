@@ -8,6 +8,7 @@ use anyhow::{bail, Context};
 use clap::{Args, Parser, Subcommand};
 
 use rovpilot::endpoint::EndpointSpec;
+use rovpilot::ident::signal::Signal;
 use rovpilot::sitl::board::{BoardConfig, SensorOutput};
 use rovpilot::sitl::models::{Model, Physical, PlantSpec};
 use rovpilot::sitl::Pace;
@@ -46,6 +47,11 @@ pub enum Cmd {
     /// Draw the paper's figures as SVG or PNG: step responses, Bode plots,
     /// GA gains per cost, the root-locus contour, the inertia sweep.
     Plot(PlotArgs),
+    /// Run an identification experiment through a running vehicle (MANUAL,
+    /// doublet or PRBS of differential PWM), as a ground station on URL.
+    Experiment(ExperimentArgs),
+    /// Fit a yaw model (tf, ARX, ARMAX) to a .tlog or CSV, and validate it.
+    Identify(IdentifyArgs),
     /// Read or write the parameter file offline.
     Params {
         #[command(subcommand)]
@@ -83,8 +89,8 @@ pub struct RunArgs {
 /// The plant model and its effects (for the simulated board and `analyze`).
 #[derive(Args, Clone)]
 pub struct PlantArgs {
-    /// Plant: first-principles (eq 11), tf (eq 18), armax (eq 20), or tf:NUM/DEN.
-    #[arg(long, value_name = "MODEL", default_value = "tf")]
+    /// Plant: first-principles (eq 11), tf (eq 18), armax (eq 20), tf:NUM/DEN, or a file holding one (identify --out).
+    #[arg(long, value_name = "MODEL", default_value = "tf", value_parser = parse_model)]
     pub plant: Model,
     /// Thruster lag of equation 14: on or off (default: on for first-principles only).
     #[arg(long, value_name = "on|off")]
@@ -166,6 +172,9 @@ pub struct SimArgs {
         allow_hyphen_values = true
     )]
     pub gyro_bias: f64,
+    /// Standard deviation of the gyro's white noise, rad/s.
+    #[arg(long, value_name = "RAD/S", default_value_t = 0.002)]
+    pub gyro_noise: f64,
     /// Random walk of the gyro bias, rad/s per sqrt(s).
     #[arg(long, value_name = "X", default_value_t = 0.0)]
     pub gyro_bias_walk: f64,
@@ -201,6 +210,12 @@ pub struct SimArgs {
 
 impl SimArgs {
     pub fn board_config(&self) -> anyhow::Result<BoardConfig> {
+        if !(self.gyro_noise.is_finite() && self.gyro_noise >= 0.0) {
+            bail!(
+                "--gyro-noise must be a finite number >= 0, got {}",
+                self.gyro_noise
+            );
+        }
         if !(self.imu_rate.is_finite() && (1.0..=1000.0).contains(&self.imu_rate)) {
             bail!(
                 "--imu-rate must be between 1 and 1000 Hz, got {}",
@@ -221,6 +236,7 @@ impl SimArgs {
             plant: self.plant.spec()?,
             gyro_bias_rad_s: self.gyro_bias,
             gyro_bias_walk: self.gyro_bias_walk,
+            gyro_noise_rad_s: self.gyro_noise,
             sys_id: self.sysid,
             sensor: self.board_sends,
             ..BoardConfig::default()
@@ -308,7 +324,7 @@ pub struct TuneArgs {
     #[arg(long, value_delimiter = ',', default_value = "200,230,250")]
     pub kp_set: Vec<f64>,
     /// Plant (LQR: a second-order `b0 / (s^2 + a1 s + a0)`, such as tf).
-    #[arg(long, default_value = "tf")]
+    #[arg(long, default_value = "tf", value_parser = parse_model)]
     pub plant: Model,
     /// GA and MPA: the cost to minimise (equations 29 to 31).
     #[arg(long, value_enum, default_value = "itae")]
@@ -460,4 +476,100 @@ pub struct PlotArgs {
     pub zeta: f64,
     #[arg(long, default_value_t = 1.75)]
     pub wn: f64,
+}
+
+#[derive(Args)]
+pub struct ExperimentArgs {
+    /// Where the vehicle is: tcp:127.0.0.1:5760, udpin:0.0.0.0:14550 or udpout:HOST:PORT.
+    #[arg(long, value_name = "URL", default_value = "tcp:127.0.0.1:5760")]
+    pub connect: String,
+    /// doublet (a square wave) or prbs (a seeded pseudo-random binary sequence).
+    #[arg(long, default_value = "doublet", value_parser = clap::value_parser!(Signal))]
+    pub signal: Signal,
+    /// Differential PWM amplitude.
+    #[arg(long, value_name = "PWM", default_value_t = 60.0)]
+    pub amplitude: f64,
+    /// Doublet: the square wave's period; PRBS: the time between sign draws, s.
+    #[arg(long, value_name = "S", default_value_t = 8.0)]
+    pub period: f64,
+    /// How long the signal runs, s.
+    #[arg(long, value_name = "S", default_value_t = 120.0)]
+    pub duration: f64,
+    /// PRBS seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Arm the vehicle if it is disarmed (without it, a disarmed vehicle is refused).
+    #[arg(long)]
+    pub arm: bool,
+    /// Also record what this client hears (ATTITUDE, SERVO_OUTPUT_RAW at 50 Hz) to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub tlog: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum IdentModel {
+    Tf,
+    Arx,
+    Armax,
+}
+
+#[derive(Args)]
+pub struct IdentifyArgs {
+    /// A .tlog (rovpilot's or MAVProxy's) or a CSV with t_s, u_pwm and yaw_rad columns.
+    pub log: PathBuf,
+    /// Model structure.
+    #[arg(long, value_enum, default_value = "armax")]
+    pub model: IdentModel,
+    /// Poles.
+    #[arg(long, default_value_t = 2)]
+    pub na: usize,
+    /// Input coefficients (tf: zeros + 1). Default: 1 for tf, 2 for ARX/ARMAX.
+    #[arg(long)]
+    pub nb: Option<usize>,
+    /// Noise coefficients (ARMAX).
+    #[arg(long, default_value_t = 1)]
+    pub nc: usize,
+    /// Input delay, samples.
+    #[arg(long, default_value_t = 1)]
+    pub nk: usize,
+    /// Sample period of the resampled data, s.
+    #[arg(long, default_value_t = 0.02)]
+    pub dt: f64,
+    /// Share of the record, at its end, kept for validation.
+    #[arg(long, default_value_t = 1.0 / 3.0)]
+    pub validation: f64,
+    /// Only the data from this many seconds into the record...
+    #[arg(long, value_name = "S")]
+    pub from: Option<f64>,
+    /// ...up to this many seconds.
+    #[arg(long, value_name = "S")]
+    pub to: Option<f64>,
+    /// Write the model, as `--plant` takes it, to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// A model name, `tf:NUM/DEN`, or a file holding one on its first line that
+/// is not a `#` comment (as `rovpilot identify --out` writes).
+pub fn parse_model(s: &str) -> Result<Model, String> {
+    let err = match s.parse::<Model>() {
+        Ok(m) => return Ok(m),
+        Err(e) => e,
+    };
+    let p = std::path::Path::new(s);
+    if !p.is_file() {
+        return Err(format!("{err}, or a file holding one"));
+    }
+    let text = std::fs::read_to_string(p).map_err(|e| format!("{s}: {e}"))?;
+    let (i, line) = text
+        .lines()
+        .enumerate()
+        .find(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
+        .ok_or_else(|| format!("{s}: no model in the file"))?;
+    line.trim()
+        .parse::<Model>()
+        .map_err(|e| format!("{s}:{}: {e}", i + 1))
 }

@@ -4,4 +4,5 @@
 pub mod args;
 pub mod commands;
 pub mod design;
+pub mod ident;
 pub mod plots;

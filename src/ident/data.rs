@@ -1,14 +1,18 @@
 //! Input and output of an experiment, on a uniform time grid: from a `.tlog`
 //! (rovpilot's or MAVProxy's) or a CSV.
 //!
-//! - Input (differential PWM, half the difference of the rear thrusters'
-//!   pulses): the thruster commands to the board (RC_CHANNELS_OVERRIDE to
-//!   component 158), or else SERVO_OUTPUT_RAW.
-//! - Output (yaw, rad, unwrapped): ATTITUDE, or else the SCALED_IMU gyro's
-//!   yaw rate integrated.
+//! From a daemon's own `.tlog`, which holds the board's link, everything is
+//! on the board's clock, so a SITL run at any `--speed` identifies the same:
+//! - input (differential PWM, half the difference of the rear thrusters'
+//!   pulses): the thruster command the daemon sent after each IMU sample
+//!   (RC_CHANNELS_OVERRIDE to component 158), held until the next sample;
+//! - output: the board gyro's yaw rate (SCALED_IMU from component 158, the
+//!   rate over each sample period) summed over the sample times.
 //!
-//! Times are the log's own stamps, so the experiment must run in real time.
-//! The input is held between commands, the output interpolated linearly.
+//! Otherwise (a ground station's log, MAVProxy's), the log's own stamps:
+//! input from SERVO_OUTPUT_RAW (or board commands), output from ATTITUDE
+//! (or else the SCALED_IMU gyro integrated); such an experiment must run in
+//! real time. The input is held between commands, the output interpolated.
 
 use mavlink::dialects::ardupilotmega::MavMessage;
 
@@ -77,8 +81,55 @@ pub fn resample(u: &[(f64, f64)], y: &[(f64, f64)], dt_s: f64) -> Result<Record,
     Ok(rec)
 }
 
+/// Time-stamped values.
+type Events = Vec<(f64, f64)>;
+
+/// Input and output on the board's clock, if the log holds the board link.
+fn board_clock(frames: &[(u64, Frame)]) -> Option<(Events, Events)> {
+    let (mut u, mut y) = (Vec::new(), Vec::new());
+    let mut cmd: Option<f64> = None;
+    let mut last: Option<(f64, f64)> = None; // (time, yaw) of the last sample
+    let mut pending = false; // a sample waits for the command that follows it
+    for (_, f) in frames {
+        match f.decode() {
+            Ok(MavMessage::RC_CHANNELS_OVERRIDE(o))
+                if o.target_component == BOARD_COMP_ID
+                    && [o.chan1_raw, o.chan2_raw]
+                        .iter()
+                        .all(|c| *c != 0 && *c != u16::MAX) =>
+            {
+                cmd = Some((o.chan1_raw as f64 - o.chan2_raw as f64) / 2.0);
+            }
+            Ok(MavMessage::SCALED_IMU(m)) if f.comp_id() == BOARD_COMP_ID => {
+                let t = m.time_boot_ms as f64 * 1e-3;
+                // The command in force from the previous sample to this one.
+                if pending {
+                    if let (Some(c), Some((tp, _))) = (cmd, last) {
+                        u.push((tp, c));
+                    }
+                }
+                let yaw = match last {
+                    Some((tp, yp)) if t > tp => yp + m.zgyro as f64 * 1e-3 * (t - tp),
+                    Some((tp, yp)) if t == tp => yp,
+                    // The board restarted: a new record would begin here.
+                    Some(_) => return None,
+                    None => 0.0,
+                };
+                y.push((t, yaw));
+                last = Some((t, yaw));
+                pending = true;
+            }
+            _ => {}
+        }
+    }
+    (u.len() >= 2 && y.len() >= 2).then_some((u, y))
+}
+
 /// The experiment in a `.tlog` (frames with their stamps, µs).
 pub fn from_tlog(frames: &[(u64, Frame)], dt_s: f64) -> Result<Record, IdentError> {
+    if let Some((u, y)) = board_clock(frames) {
+        return resample(&u, &y, dt_s);
+    }
     let (mut board_cmd, mut servo, mut att, mut gyro) = (vec![], vec![], vec![], vec![]);
     let mut yaw_prev = None;
     for (t_us, f) in frames {
@@ -112,13 +163,12 @@ pub fn from_tlog(frames: &[(u64, Frame)], dt_s: f64) -> Result<Record, IdentErro
     let output = if att.len() >= 2 {
         att
     } else {
-        // Integrate the gyro's yaw rate (trapezoidal).
+        // Sum the gyro's yaw rate (each the mean over its sample period).
         let mut y = Vec::with_capacity(gyro.len());
         let mut acc = 0.0;
         for (i, &(t, r)) in gyro.iter().enumerate() {
             if i > 0 {
-                let (tp, rp) = gyro[i - 1];
-                acc += 0.5 * (r + rp) * (t - tp);
+                acc += r * (t - gyro[i - 1].0);
             }
             y.push((t, acc));
         }

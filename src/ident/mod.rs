@@ -11,6 +11,7 @@
 pub mod convert;
 pub mod data;
 pub mod fit;
+pub mod signal;
 pub mod validate;
 
 use crate::sitl::plant::TransferFunction;

@@ -115,6 +115,8 @@ pub struct SitlBoard {
     pulses: Outputs,
     /// Time the next HEARTBEAT is due.
     next_hb_us: u64,
+    /// Yaw rate over the last sample period (what the gyro reports).
+    mean_rate_rad_s: f64,
 }
 
 impl SitlBoard {
@@ -142,6 +144,7 @@ impl SitlBoard {
             last_cmd_us: None,
             pulses: NEUTRAL,
             next_hb_us: 0,
+            mean_rate_rad_s: 0.0,
         })
     }
 
@@ -207,7 +210,12 @@ impl SitlBoard {
             self.pulses = NEUTRAL;
         }
         let u = self.differential_pwm() + self.config.disturbance_pwm;
+        let before = self.plant.yaw_rad();
         self.plant.step(u);
+        // The gyro reports the rate averaged over the sample period (the
+        // MPU-9250's low-pass filter), so its samples sum to the turn made,
+        // the coloured disturbance's included.
+        self.mean_rate_rad_s = (self.plant.yaw_rad() - before) * self.config.imu_rate_hz;
         self.t_us += self.period_us();
         let mut out = Vec::with_capacity(2);
         if self.t_us >= self.next_hb_us {
@@ -244,8 +252,8 @@ impl SitlBoard {
         }
     }
 
-    fn imu(&mut self, u: f64) -> SCALED_IMU_DATA {
-        let r = self.plant.yaw_rate_rad_s(u);
+    fn imu(&mut self, _u: f64) -> SCALED_IMU_DATA {
+        let r = self.mean_rate_rad_s;
         let walk = self.config.gyro_bias_walk * (1.0 / self.config.imu_rate_hz).sqrt();
         for i in 0..3 {
             let w = self.noise(walk);
