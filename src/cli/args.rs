@@ -547,6 +547,9 @@ pub struct IdentifyArgs {
     /// Write the model, as `--plant` takes it, to FILE.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
+    /// Also write the resampled input and output (t_s,u_pwm,yaw_rad) to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,

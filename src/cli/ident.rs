@@ -204,6 +204,13 @@ pub fn identify(a: IdentifyArgs) -> anyhow::Result<()> {
         .iter()
         .map(|y| y - rec.yaw_rad[i0])
         .collect();
+    if let Some(p) = &a.csv {
+        let mut text = String::from("t_s,u_pwm,yaw_rad\n");
+        for (k, (u, y)) in rec.u_pwm.iter().zip(&rec.yaw_rad).enumerate() {
+            text.push_str(&format!("{:.3},{u},{y}\n", k as f64 * a.dt));
+        }
+        std::fs::write(p, text).with_context(|| p.display().to_string())?;
+    }
     let kind = match a.model {
         IdentModel::Tf => Kind::Tf,
         IdentModel::Arx => Kind::Arx,

@@ -125,12 +125,35 @@ fn board_clock(frames: &[(u64, Frame)]) -> Option<(Events, Events)> {
     (u.len() >= 2 && y.len() >= 2).then_some((u, y))
 }
 
+/// (log stamp, sender's own time, value) as (time, value) on the sender's
+/// clock moved onto the log's: by the smallest stamp-minus-own-time, the
+/// frame that travelled fastest. Removes the link's jitter; falls back to
+/// the stamps when the sender's clock jumps.
+fn on_own_clock(v: &[(f64, f64, f64)]) -> Events {
+    let offset = v
+        .iter()
+        .map(|(t, own, _)| t - own)
+        .fold(f64::INFINITY, f64::min);
+    let monotonic = v.windows(2).all(|w| w[1].1 >= w[0].1);
+    v.iter()
+        .map(|&(t, own, x)| {
+            if monotonic && offset.is_finite() {
+                (own + offset, x)
+            } else {
+                (t, x)
+            }
+        })
+        .collect()
+}
+
 /// The experiment in a `.tlog` (frames with their stamps, µs).
 pub fn from_tlog(frames: &[(u64, Frame)], dt_s: f64) -> Result<Record, IdentError> {
     if let Some((u, y)) = board_clock(frames) {
         return resample(&u, &y, dt_s);
     }
-    let (mut board_cmd, mut servo, mut att, mut gyro) = (vec![], vec![], vec![], vec![]);
+    let (mut board_cmd, mut servo, mut att) = (vec![], vec![], vec![]);
+    // Gyro samples (log stamp, own time s, rate): the board's, and any.
+    let (mut board_gyro, mut gyro) = (vec![], vec![]);
     let mut yaw_prev = None;
     for (t_us, f) in frames {
         let t = *t_us as f64 * 1e-6;
@@ -144,35 +167,64 @@ pub fn from_tlog(frames: &[(u64, Frame)], dt_s: f64) -> Result<Record, IdentErro
                 board_cmd.push((t, (o.chan1_raw as f64 - o.chan2_raw as f64) / 2.0));
             }
             Ok(MavMessage::SERVO_OUTPUT_RAW(s)) => {
-                servo.push((t, (s.servo1_raw as f64 - s.servo2_raw as f64) / 2.0));
+                servo.push((
+                    t,
+                    s.time_usec as f64 * 1e-6,
+                    (s.servo1_raw as f64 - s.servo2_raw as f64) / 2.0,
+                ));
             }
             Ok(MavMessage::ATTITUDE(a)) if a.yaw.is_finite() => {
                 let y = unwrap_from(yaw_prev, a.yaw as f64);
                 yaw_prev = Some(y);
                 att.push((t, y));
             }
-            Ok(MavMessage::SCALED_IMU(m)) => gyro.push((t, m.zgyro as f64 * 1e-3)),
+            Ok(MavMessage::SCALED_IMU(m)) => {
+                let g = (t, m.time_boot_ms as f64 * 1e-3, m.zgyro as f64 * 1e-3);
+                if f.comp_id() == BOARD_COMP_ID {
+                    board_gyro.push(g);
+                }
+                gyro.push(g);
+            }
             _ => {}
         }
     }
     let input = if board_cmd.is_empty() {
-        servo
+        on_own_clock(&servo)
     } else {
         board_cmd
     };
-    let output = if att.len() >= 2 {
-        att
-    } else {
-        // Sum the gyro's yaw rate (each the mean over its sample period).
-        let mut y = Vec::with_capacity(gyro.len());
+    // The board's gyro (the plant's own motion, before the daemon's
+    // estimator), else ATTITUDE, else any gyro: each rate is the mean over
+    // its sample period, summed over the sender's own sample times and
+    // placed at the log's stamps.
+    let sum = |g: &[(f64, f64, f64)]| {
+        let mut y = Vec::with_capacity(g.len());
         let mut acc = 0.0;
-        for (i, &(t, r)) in gyro.iter().enumerate() {
+        for (i, &(t, own, r)) in g.iter().enumerate() {
             if i > 0 {
-                acc += r * (t - gyro[i - 1].0);
+                let dt = own - g[i - 1].1;
+                acc += r * if dt > 0.0 && dt < 1.0 {
+                    dt
+                } else {
+                    t - g[i - 1].0
+                };
             }
             y.push((t, acc));
         }
         y
+    };
+    let output = if board_gyro.len() >= 2 {
+        on_own_clock(
+            &sum(&board_gyro)
+                .iter()
+                .zip(&board_gyro)
+                .map(|(y, g)| (y.0, g.1, y.1))
+                .collect::<Vec<_>>(),
+        )
+    } else if att.len() >= 2 {
+        att
+    } else {
+        sum(&gyro)
     };
     if input.is_empty() {
         return Err(IdentError::NoData(
@@ -182,7 +234,50 @@ pub fn from_tlog(frames: &[(u64, Frame)], dt_s: f64) -> Result<Record, IdentErro
     if output.len() < 2 {
         return Err(IdentError::NoData("no ATTITUDE or SCALED_IMU".into()));
     }
-    resample(&input, &output, dt_s)
+    let rec = resample(&input, &output, dt_s)?;
+    Ok(align_input(rec))
+}
+
+/// Samples the input may be moved by when aligning a ground station's log.
+const MAX_SHIFT: isize = 10;
+
+/// A ground station hears the thruster outputs and the gyro on two streams,
+/// each stamped when sent: their relative timing is off by up to a few
+/// samples. Moves the input by the shift (within +-10 samples) whose ARX(2,2)
+/// fit leaves the smallest one-step error, as a delay estimate would.
+fn align_input(rec: Record) -> Record {
+    let n = rec.u_pwm.len() as isize;
+    if n < 20 * MAX_SHIFT {
+        return rec;
+    }
+    let shifted = |s: isize| -> (Vec<f64>, Vec<f64>) {
+        let lo = MAX_SHIFT;
+        let hi = n - MAX_SHIFT;
+        let u = (lo..hi).map(|k| rec.u_pwm[(k + s) as usize]).collect();
+        let y = (lo..hi).map(|k| rec.yaw_rad[k as usize]).collect();
+        (u, y)
+    };
+    let sse = |s: isize| {
+        let (u, y) = shifted(s);
+        super::fit::arx(&u, &y, 2, 2, 1)
+            .map(|m| {
+                super::fit::prediction_errors(&m, &u, &y)
+                    .iter()
+                    .map(|e| e * e)
+                    .sum::<f64>()
+            })
+            .unwrap_or(f64::INFINITY)
+    };
+    let best = (-MAX_SHIFT..=MAX_SHIFT)
+        .min_by(|a, b| sse(*a).total_cmp(&sse(*b)))
+        .unwrap_or(0);
+    let (u, y) = shifted(best);
+    let y0 = y[0];
+    Record {
+        dt_s: rec.dt_s,
+        u_pwm: u,
+        yaw_rad: y.iter().map(|v| v - y0).collect(),
+    }
 }
 
 /// A CSV with a header naming `t_s`, `u_pwm` and `yaw_rad` columns (others
