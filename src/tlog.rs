@@ -81,18 +81,24 @@ pub fn read(path: &Path) -> Result<Vec<(u64, Frame)>, TlogError> {
 /// Parses tlog bytes; see [`read`].
 pub fn parse(bytes: &[u8]) -> Vec<(u64, Frame)> {
     let mut out = Vec::new();
+    for_each(bytes, |t, f| out.push((t, f)));
+    out
+}
+
+/// Hands each frame of tlog bytes, with its timestamp, to `f` in order,
+/// without keeping them (see [`read`] for damaged records).
+pub fn for_each(bytes: &[u8], mut f: impl FnMut(u64, Frame)) {
     let mut pos = 0usize;
     while pos + 8 < bytes.len() {
         let ts = u64::from_be_bytes(bytes[pos..pos + 8].try_into().unwrap_or([0; 8]));
         match Splitter::frame_at(&bytes[pos + 8..]) {
-            Some(f) => {
-                pos += 8 + f.bytes().len();
-                out.push((ts, f));
+            Some(fr) => {
+                pos += 8 + fr.bytes().len();
+                f(ts, fr);
             }
             None => pos += 1,
         }
     }
-    out
 }
 
 #[cfg(test)]

@@ -181,8 +181,7 @@ pub fn identify(a: IdentifyArgs) -> anyhow::Result<()> {
         let text = std::fs::read_to_string(&a.log).with_context(|| path.clone())?;
         data::from_csv(&text, &path, a.dt)?
     } else {
-        let frames = rovpilot::tlog::read(&a.log)?;
-        data::from_tlog(&frames, a.dt).with_context(|| path.clone())?
+        data::from_tlog_file(&a.log, a.dt).with_context(|| path.clone())?
     };
     let n = rec.u_pwm.len();
     let at = |t: Option<f64>, default: usize| -> anyhow::Result<usize> {

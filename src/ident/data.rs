@@ -84,13 +84,34 @@ pub fn resample(u: &[(f64, f64)], y: &[(f64, f64)], dt_s: f64) -> Result<Record,
 /// Time-stamped values.
 type Events = Vec<(f64, f64)>;
 
-/// Input and output on the board's clock, if the log holds the board link.
-fn board_clock(frames: &[(u64, Frame)]) -> Option<(Events, Events)> {
-    let (mut u, mut y) = (Vec::new(), Vec::new());
-    let mut cmd: Option<f64> = None;
-    let mut last: Option<(f64, f64)> = None; // (time, yaw) of the last sample
-    let mut pending = false; // a sample waits for the command that follows it
-    for (_, f) in frames {
+/// (log stamp, the sender's own time, value).
+type Stamped = Vec<(f64, f64, f64)>;
+
+/// What a `.tlog` holds for identification, gathered in one pass.
+#[derive(Default)]
+struct Collector {
+    // The board's clock: a command in force between board samples.
+    bc_u: Events,
+    bc_y: Events,
+    bc_cmd: Option<f64>,
+    bc_last: Option<(f64, f64)>,
+    bc_pending: bool,
+    bc_broken: bool,
+    // The log's stamps.
+    board_cmd: Events,
+    servo: Stamped,
+    att: Events,
+    yaw_prev: Option<f64>,
+    board_gyro: Stamped,
+    gyro: Stamped,
+}
+
+impl Collector {
+    fn push(&mut self, t_us: u64, f: &Frame) {
+        if !matches!(f.msg_id(), 70 | 36 | 30 | 26) {
+            return;
+        }
+        let t = t_us as f64 * 1e-6;
         match f.decode() {
             Ok(MavMessage::RC_CHANNELS_OVERRIDE(o))
                 if o.target_component == BOARD_COMP_ID
@@ -98,31 +119,103 @@ fn board_clock(frames: &[(u64, Frame)]) -> Option<(Events, Events)> {
                         .iter()
                         .all(|c| *c != 0 && *c != u16::MAX) =>
             {
-                cmd = Some((o.chan1_raw as f64 - o.chan2_raw as f64) / 2.0);
+                let u = (o.chan1_raw as f64 - o.chan2_raw as f64) / 2.0;
+                self.bc_cmd = Some(u);
+                self.board_cmd.push((t, u));
             }
-            Ok(MavMessage::SCALED_IMU(m)) if f.comp_id() == BOARD_COMP_ID => {
-                let t = m.time_boot_ms as f64 * 1e-3;
-                // The command in force from the previous sample to this one.
-                if pending {
-                    if let (Some(c), Some((tp, _))) = (cmd, last) {
-                        u.push((tp, c));
-                    }
+            Ok(MavMessage::SERVO_OUTPUT_RAW(s)) => {
+                let u = (s.servo1_raw as f64 - s.servo2_raw as f64) / 2.0;
+                self.servo.push((t, s.time_usec as f64 * 1e-6, u));
+            }
+            Ok(MavMessage::ATTITUDE(a)) if a.yaw.is_finite() => {
+                let y = unwrap_from(self.yaw_prev, a.yaw as f64);
+                self.yaw_prev = Some(y);
+                self.att.push((t, y));
+            }
+            Ok(MavMessage::SCALED_IMU(m)) => {
+                let own = m.time_boot_ms as f64 * 1e-3;
+                let rate = m.zgyro as f64 * 1e-3;
+                self.gyro.push((t, own, rate));
+                if f.comp_id() == BOARD_COMP_ID {
+                    self.board_gyro.push((t, own, rate));
+                    self.board_sample(own, rate);
                 }
-                let yaw = match last {
-                    Some((tp, yp)) if t > tp => yp + m.zgyro as f64 * 1e-3 * (t - tp),
-                    Some((tp, yp)) if t == tp => yp,
-                    // The board restarted: a new record would begin here.
-                    Some(_) => return None,
-                    None => 0.0,
-                };
-                y.push((t, yaw));
-                last = Some((t, yaw));
-                pending = true;
             }
             _ => {}
         }
     }
-    (u.len() >= 2 && y.len() >= 2).then_some((u, y))
+
+    /// A board sample: the command in force since the previous one, and the
+    /// turn the gyro reports.
+    fn board_sample(&mut self, t: f64, rate: f64) {
+        if self.bc_pending {
+            if let (Some(c), Some((tp, _))) = (self.bc_cmd, self.bc_last) {
+                self.bc_u.push((tp, c));
+            }
+        }
+        let yaw = match self.bc_last {
+            Some((tp, yp)) if t > tp => yp + rate * (t - tp),
+            Some((tp, yp)) if t == tp => yp,
+            // The board restarted: its clock no longer orders the record.
+            Some(_) => {
+                self.bc_broken = true;
+                return;
+            }
+            None => 0.0,
+        };
+        self.bc_y.push((t, yaw));
+        self.bc_last = Some((t, yaw));
+        self.bc_pending = true;
+    }
+
+    fn finish(self, dt_s: f64) -> Result<Record, IdentError> {
+        if !self.bc_broken && self.bc_u.len() >= 2 && self.bc_y.len() >= 2 {
+            return resample(&self.bc_u, &self.bc_y, dt_s);
+        }
+        let input = if self.board_cmd.is_empty() {
+            on_own_clock(&self.servo)
+        } else {
+            self.board_cmd
+        };
+        // The board's gyro (the plant's own motion, before the daemon's
+        // estimator), else ATTITUDE, else any gyro: each rate is the mean
+        // over its sample period, summed over the sender's own sample times.
+        let output = if self.board_gyro.len() >= 2 {
+            on_own_clock(&summed(&self.board_gyro))
+        } else if self.att.len() >= 2 {
+            self.att
+        } else {
+            summed(&self.gyro).iter().map(|&(t, _, y)| (t, y)).collect()
+        };
+        if input.is_empty() {
+            return Err(IdentError::NoData(
+                "no thruster commands (RC_CHANNELS_OVERRIDE to the board, or SERVO_OUTPUT_RAW)"
+                    .into(),
+            ));
+        }
+        if output.len() < 2 {
+            return Err(IdentError::NoData("no ATTITUDE or SCALED_IMU".into()));
+        }
+        Ok(align_input(resample(&input, &output, dt_s)?))
+    }
+}
+
+/// Gyro rates summed to a heading, keeping each sample's stamps.
+fn summed(g: &[(f64, f64, f64)]) -> Stamped {
+    let mut out = Vec::with_capacity(g.len());
+    let mut acc = 0.0;
+    for (i, &(t, own, r)) in g.iter().enumerate() {
+        if i > 0 {
+            let dt = own - g[i - 1].1;
+            acc += r * if dt > 0.0 && dt < 1.0 {
+                dt
+            } else {
+                t - g[i - 1].0
+            };
+        }
+        out.push((t, own, acc));
+    }
+    out
 }
 
 /// (log stamp, sender's own time, value) as (time, value) on the sender's
@@ -146,96 +239,23 @@ fn on_own_clock(v: &[(f64, f64, f64)]) -> Events {
         .collect()
 }
 
-/// The experiment in a `.tlog` (frames with their stamps, µs).
+/// The experiment in a `.tlog`'s frames (with their stamps, µs).
 pub fn from_tlog(frames: &[(u64, Frame)], dt_s: f64) -> Result<Record, IdentError> {
-    if let Some((u, y)) = board_clock(frames) {
-        return resample(&u, &y, dt_s);
+    let mut c = Collector::default();
+    for (t, f) in frames {
+        c.push(*t, f);
     }
-    let (mut board_cmd, mut servo, mut att) = (vec![], vec![], vec![]);
-    // Gyro samples (log stamp, own time s, rate): the board's, and any.
-    let (mut board_gyro, mut gyro) = (vec![], vec![]);
-    let mut yaw_prev = None;
-    for (t_us, f) in frames {
-        let t = *t_us as f64 * 1e-6;
-        match f.decode() {
-            Ok(MavMessage::RC_CHANNELS_OVERRIDE(o))
-                if o.target_component == BOARD_COMP_ID
-                    && [o.chan1_raw, o.chan2_raw]
-                        .iter()
-                        .all(|c| *c != 0 && *c != u16::MAX) =>
-            {
-                board_cmd.push((t, (o.chan1_raw as f64 - o.chan2_raw as f64) / 2.0));
-            }
-            Ok(MavMessage::SERVO_OUTPUT_RAW(s)) => {
-                servo.push((
-                    t,
-                    s.time_usec as f64 * 1e-6,
-                    (s.servo1_raw as f64 - s.servo2_raw as f64) / 2.0,
-                ));
-            }
-            Ok(MavMessage::ATTITUDE(a)) if a.yaw.is_finite() => {
-                let y = unwrap_from(yaw_prev, a.yaw as f64);
-                yaw_prev = Some(y);
-                att.push((t, y));
-            }
-            Ok(MavMessage::SCALED_IMU(m)) => {
-                let g = (t, m.time_boot_ms as f64 * 1e-3, m.zgyro as f64 * 1e-3);
-                if f.comp_id() == BOARD_COMP_ID {
-                    board_gyro.push(g);
-                }
-                gyro.push(g);
-            }
-            _ => {}
-        }
-    }
-    let input = if board_cmd.is_empty() {
-        on_own_clock(&servo)
-    } else {
-        board_cmd
-    };
-    // The board's gyro (the plant's own motion, before the daemon's
-    // estimator), else ATTITUDE, else any gyro: each rate is the mean over
-    // its sample period, summed over the sender's own sample times and
-    // placed at the log's stamps.
-    let sum = |g: &[(f64, f64, f64)]| {
-        let mut y = Vec::with_capacity(g.len());
-        let mut acc = 0.0;
-        for (i, &(t, own, r)) in g.iter().enumerate() {
-            if i > 0 {
-                let dt = own - g[i - 1].1;
-                acc += r * if dt > 0.0 && dt < 1.0 {
-                    dt
-                } else {
-                    t - g[i - 1].0
-                };
-            }
-            y.push((t, acc));
-        }
-        y
-    };
-    let output = if board_gyro.len() >= 2 {
-        on_own_clock(
-            &sum(&board_gyro)
-                .iter()
-                .zip(&board_gyro)
-                .map(|(y, g)| (y.0, g.1, y.1))
-                .collect::<Vec<_>>(),
-        )
-    } else if att.len() >= 2 {
-        att
-    } else {
-        sum(&gyro)
-    };
-    if input.is_empty() {
-        return Err(IdentError::NoData(
-            "no thruster commands (RC_CHANNELS_OVERRIDE to the board, or SERVO_OUTPUT_RAW)".into(),
-        ));
-    }
-    if output.len() < 2 {
-        return Err(IdentError::NoData("no ATTITUDE or SCALED_IMU".into()));
-    }
-    let rec = resample(&input, &output, dt_s)?;
-    Ok(align_input(rec))
+    c.finish(dt_s)
+}
+
+/// The experiment in a `.tlog` file, read frame by frame (an hour of data
+/// never sits in memory as frames).
+pub fn from_tlog_file(path: &std::path::Path, dt_s: f64) -> Result<Record, IdentError> {
+    let bytes =
+        std::fs::read(path).map_err(|e| IdentError::NoData(format!("{}: {e}", path.display())))?;
+    let mut c = Collector::default();
+    crate::tlog::for_each(&bytes, |t, f| c.push(t, &f));
+    c.finish(dt_s)
 }
 
 /// Samples the input may be moved by when aligning a ground station's log.
