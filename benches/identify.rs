@@ -16,7 +16,7 @@ use rovpilot::ident::{self, data, Kind, Options};
 use rovpilot::mav::Encoder;
 use rovpilot::sitl::board::{BoardConfig, SitlBoard, BOARD_COMP_ID};
 use rovpilot::sitl::models::{Model, PlantSpec};
-use rovpilot::tlog::{self, TlogWriter};
+use rovpilot::tlog::TlogWriter;
 
 fn write_hour(path: &std::path::Path) {
     let mut board = SitlBoard::new(BoardConfig {

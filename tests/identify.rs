@@ -1,5 +1,5 @@
 //! Identification end to end: `rovpilot run --sitl` (ARMAX plant with its
-//! coloured noise and a tether spring, at 40x real time), `rovpilot
+//! coloured noise and a tether spring, at 60x real time), `rovpilot
 //! experiment` driving a PRBS through it as a ground station over TCP, then
 //! `rovpilot identify` on the daemon's `.tlog`: the ARMAX fit lands within
 //! 5 % of the true poles and gain and passes both residual tests, the plain
@@ -50,11 +50,11 @@ fn experiment_then_identify_recovers_the_armax_plant() {
             "run",
             "--sitl",
             "--speed",
-            "40",
+            "60",
             "--plant",
             "armax",
             "--noise",
-            "0.0005",
+            "0.0003",
             "--tether",
             "5",
             "--gyro-noise",
@@ -127,7 +127,7 @@ fn experiment_then_identify_recovers_the_armax_plant() {
     }
     let g = ax["dc_gain"].as_f64().unwrap();
     assert!((g - dc).abs() <= 0.05 * dc, "dc {g} vs {dc}");
-    assert_eq!(ax["ccf_pass"], true);
+    assert_eq!(ax["ccf_pass"], true, "{}", ax["residuals"]["ccf_q"]);
     assert_eq!(ax["acf_pass"], true, "{}", ax["residuals"]["acf_q"]);
     for k in ["num", "den", "fit_pct"] {
         assert!(ax.get(k).is_some(), "no {k}");

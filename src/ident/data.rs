@@ -1,15 +1,17 @@
 //! Input and output of an experiment, on a uniform time grid: from a `.tlog`
 //! (rovpilot's or MAVProxy's) or a CSV.
 //!
-//! From a daemon's own `.tlog`, which holds the board's link, everything is
-//! on the board's clock, so a SITL run at any `--speed` identifies the same:
+//! Where the log holds the board's own frames (the daemon's `.tlog`, or a
+//! ground station's, since the daemon forwards them), everything is on the
+//! board's clock, so a SITL run at any `--speed` identifies the same:
 //! - input (differential PWM, half the difference of the rear thrusters'
-//!   pulses): the thruster command the daemon sent after each IMU sample
-//!   (RC_CHANNELS_OVERRIDE to component 158), held until the next sample;
+//!   pulses): what the board reports it applied over each sample period
+//!   (SERVO_OUTPUT_RAW from component 158), or else the command the daemon
+//!   sent after each sample (RC_CHANNELS_OVERRIDE to component 158);
 //! - output: the board gyro's yaw rate (SCALED_IMU from component 158, the
 //!   rate over each sample period) summed over the sample times.
 //!
-//! Otherwise (a ground station's log, MAVProxy's), the log's own stamps:
+//! Otherwise (an ArduSub vehicle's log), the log's own stamps:
 //! input from SERVO_OUTPUT_RAW (or board commands), output from ATTITUDE
 //! (or else the SCALED_IMU gyro integrated); such an experiment must run in
 //! real time. The input is held between commands, the output interpolated.
@@ -60,10 +62,13 @@ pub fn resample(u: &[(f64, f64)], y: &[(f64, f64)], dt_s: f64) -> Result<Record,
     };
     for k in 0..n {
         let t = t0 + k as f64 * dt_s;
-        while iu + 1 < u.len() && u[iu + 1].0 <= t {
+        // Events that fall on a grid point belong to it, rounding aside
+        // (a board's samples are exactly on the grid).
+        let tol = 1e-6 * dt_s;
+        while iu + 1 < u.len() && u[iu + 1].0 <= t + tol {
             iu += 1;
         }
-        while iy + 2 < y.len() && y[iy + 1].0 <= t {
+        while iy + 2 < y.len() && y[iy + 1].0 <= t + tol {
             iy += 1;
         }
         let (ta, ya) = y[iy];
@@ -97,6 +102,10 @@ struct Collector {
     bc_last: Option<(f64, f64)>,
     bc_pending: bool,
     bc_broken: bool,
+    // The board's own report of the pulses it applied (SERVO_OUTPUT_RAW
+    // from component 158, just before its sample).
+    bs_u: Events,
+    bs_pending: Option<f64>,
     // The log's stamps.
     board_cmd: Events,
     servo: Stamped,
@@ -125,7 +134,11 @@ impl Collector {
             }
             Ok(MavMessage::SERVO_OUTPUT_RAW(s)) => {
                 let u = (s.servo1_raw as f64 - s.servo2_raw as f64) / 2.0;
-                self.servo.push((t, s.time_usec as f64 * 1e-6, u));
+                if f.comp_id() == BOARD_COMP_ID {
+                    self.bs_pending = Some(u);
+                } else {
+                    self.servo.push((t, s.time_usec as f64 * 1e-6, u));
+                }
             }
             Ok(MavMessage::ATTITUDE(a)) if a.yaw.is_finite() => {
                 let y = unwrap_from(self.yaw_prev, a.yaw as f64);
@@ -148,6 +161,9 @@ impl Collector {
     /// A board sample: the command in force since the previous one, and the
     /// turn the gyro reports.
     fn board_sample(&mut self, t: f64, rate: f64) {
+        if let (Some(u), Some((tp, _))) = (self.bs_pending.take(), self.bc_last) {
+            self.bs_u.push((tp, u));
+        }
         if self.bc_pending {
             if let (Some(c), Some((tp, _))) = (self.bc_cmd, self.bc_last) {
                 self.bc_u.push((tp, c));
@@ -169,8 +185,14 @@ impl Collector {
     }
 
     fn finish(self, dt_s: f64) -> Result<Record, IdentError> {
-        if !self.bc_broken && self.bc_u.len() >= 2 && self.bc_y.len() >= 2 {
-            return resample(&self.bc_u, &self.bc_y, dt_s);
+        if !self.bc_broken && self.bc_y.len() >= 2 {
+            // What the board says it applied, else the daemon's commands.
+            if self.bs_u.len() >= 2 {
+                return resample(&self.bs_u, &self.bc_y, dt_s);
+            }
+            if self.bc_u.len() >= 2 {
+                return resample(&self.bc_u, &self.bc_y, dt_s);
+            }
         }
         let input = if self.board_cmd.is_empty() {
             on_own_clock(&self.servo)

@@ -184,8 +184,12 @@ pub fn identify(rec: &Record, kind: Kind, o: &Options) -> Result<Identified, Ide
             (tf, m, sim, resid)
         }
     };
+    // The residual tests check the model structure, on the data it was fitted
+    // to (Ljung, System Identification, 16.6; past the first samples, where
+    // the filters start from rest); the fit checks it on data it has not seen.
+    let warm = (50 * (o.na + o.nb + o.nc)).min(n_est / 10);
+    let residuals = validate::whiteness(&u[warm..n_est], &resid[warm..n_est]);
     let val = n_est..n;
-    let residuals = validate::whiteness(&u[val.clone()], &resid[val.clone()]);
     let poles = crate::tune::poly::roots(&tf.den)
         .iter()
         .map(|c| (c.re, c.im))

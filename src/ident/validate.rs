@@ -87,12 +87,55 @@ pub fn chi2_99(k: usize) -> f64 {
     k * (1.0 - h + 2.326_348 * h.sqrt()).powi(3)
 }
 
-/// Both tests on residuals `e` of input `u`.
+/// Order of the autoregression the input is prewhitened with.
+const PREWHITEN_ORDER: usize = 10;
+
+/// `A(q)` of an AR model of `x` (least squares), [1, a1, .., ap].
+fn ar_fit(x: &[f64], p: usize) -> Vec<f64> {
+    use nalgebra::{DMatrix, DVector};
+    let mut ata = DMatrix::<f64>::zeros(p, p);
+    let mut atb = DVector::<f64>::zeros(p);
+    for k in p..x.len() {
+        for i in 0..p {
+            atb[i] -= x[k - 1 - i] * x[k];
+            for j in 0..p {
+                ata[(i, j)] += x[k - 1 - i] * x[k - 1 - j];
+            }
+        }
+    }
+    let mut a = vec![1.0];
+    match ata.cholesky() {
+        Some(c) => a.extend(c.solve(&atb).iter()),
+        None => a.extend(std::iter::repeat_n(0.0, p)),
+    }
+    a
+}
+
+/// `A(q) x`.
+fn fir(a: &[f64], x: &[f64]) -> Vec<f64> {
+    (0..x.len())
+        .map(|k| {
+            a.iter()
+                .enumerate()
+                .filter(|(j, _)| *j <= k)
+                .map(|(j, c)| c * x[k - j])
+                .sum()
+        })
+        .collect()
+}
+
+/// Both tests on residuals `e` of input `u`. The cross-correlation is taken
+/// after prewhitening: `u` and `e` both filtered by the `A(q)` that makes `u`
+/// white (an AR(10) fit), so that the correlations at different lags are
+/// independent under the null hypothesis, as the portmanteau test assumes; a
+/// slowly varying input (a doublet, a PRBS with long bits) otherwise makes
+/// one chance correlation show at every lag at once.
 pub fn whiteness(u: &[f64], e: &[f64]) -> Whiteness {
     let n = e.len().max(1) as f64;
     let band = 2.576 / n.sqrt();
     let a = acf(e, MAX_LAG);
-    let c = ccf(u, e, MAX_LAG);
+    let w = ar_fit(&centred(u), PREWHITEN_ORDER);
+    let c = ccf(&fir(&w, &centred(u)), &fir(&w, &centred(e)), MAX_LAG);
     let q = |v: &[f64]| n * v.iter().map(|r| r * r).sum::<f64>();
     let max = |v: &[f64]| v.iter().fold(0.0f64, |m, r| m.max(r.abs()));
     let (acf_q, ccf_q) = (q(&a), q(&c));

@@ -217,7 +217,7 @@ impl SitlBoard {
         // the coloured disturbance's included.
         self.mean_rate_rad_s = (self.plant.yaw_rad() - before) * self.config.imu_rate_hz;
         self.t_us += self.period_us();
-        let mut out = Vec::with_capacity(2);
+        let mut out = Vec::with_capacity(3);
         if self.t_us >= self.next_hb_us {
             self.next_hb_us = self.t_us + 1_000_000;
             out.push(self.enc.encode(&MavMessage::HEARTBEAT(HEARTBEAT_DATA {
@@ -228,6 +228,19 @@ impl SitlBoard {
                 ..Default::default()
             })));
         }
+        // What the thrusters were given over the period just ended, on the
+        // board's clock: the input side of an identification, exactly.
+        let [p1, p2, p3] = self.pulses;
+        out.push(
+            self.enc
+                .encode(&MavMessage::SERVO_OUTPUT_RAW(SERVO_OUTPUT_RAW_DATA {
+                    time_usec: self.t_us as u32,
+                    servo1_raw: p1,
+                    servo2_raw: p2,
+                    servo3_raw: p3,
+                    ..Default::default()
+                })),
+        );
         let imu = self.imu(u);
         let msg = match self.config.sensor {
             SensorOutput::Imu => MavMessage::SCALED_IMU(imu),

@@ -59,47 +59,71 @@ pub const LOCKSTEP_FALLBACK: Duration = Duration::from_millis(500);
 /// Runs `board` at `pace`: it steps the plant and sends what the board sends
 /// through `send`; frames from `inbox` are applied as they arrive. Ends when
 /// the inbox closes.
+///
+/// With `ordered`, a sample is never sent before the last one was answered
+/// (up to [`LOCKSTEP_FALLBACK`]): at `Times(N)` with N > 1 a tick that comes
+/// early waits for the answer, so however fast simulated time runs, each
+/// command acts on the step after the sample it answers, as on the real
+/// board at 1x. Only for the daemon's own hub, where nothing is buffered.
 pub async fn run_paced(
     mut board: SitlBoard,
     mut inbox: mpsc::Receiver<Frame>,
     mut send: impl FnMut(Frame),
     pace: Pace,
+    ordered: bool,
 ) {
     let period = Duration::from_micros(board.period_us());
-    let tick_every = match pace {
-        Pace::Times(x) => period.div_f64(x).max(Duration::from_micros(1)),
-        Pace::LockStep => LOCKSTEP_FALLBACK,
+    let (tick_every, wait) = match pace {
+        Pace::Times(x) => (
+            period.div_f64(x).max(Duration::from_micros(1)),
+            ordered && x > 1.0,
+        ),
+        Pace::LockStep => (LOCKSTEP_FALLBACK, true),
     };
-    // Lock-step: a sample is out and its answer not yet in. Only the first
-    // answer after a sample moves time on (the daemon's keep-alive commands
-    // must not).
+    // A sample is out and its answer not yet in. Only the first answer after
+    // a sample counts (the daemon's keep-alive commands must not).
     let mut awaiting = false;
+    // A paced tick came while the answer was outstanding.
+    let mut due = false;
+    let mut sent_at = tokio::time::Instant::now();
     let mut tick = tokio::time::interval(tick_every);
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Burst);
     loop {
-        tokio::select! {
+        let step_now = tokio::select! {
             f = inbox.recv() => match f {
                 Some(f) => {
                     board.handle(&f);
-                    if pace == Pace::LockStep && awaiting && board.answered() {
-                        // Answered: the next sample at once (not through the
-                        // timer, whose resolution is a millisecond), and the
-                        // fallback period counted from now.
-                        for f in board.step() {
-                            send(f);
-                        }
-                        tick.reset();
-                        awaiting = true;
+                    if awaiting && board.answered() {
+                        awaiting = false;
+                        // Lock-step: the next sample at once (not through the
+                        // timer, whose resolution is a millisecond); paced: if
+                        // its tick has already come.
+                        pace == Pace::LockStep || std::mem::take(&mut due)
+                    } else {
+                        false
                     }
                 }
                 None => return,
             },
             _ = tick.tick() => {
-                for f in board.step() {
-                    send(f);
+                if wait && awaiting && sent_at.elapsed() < LOCKSTEP_FALLBACK {
+                    due = true;
+                    false
+                } else {
+                    true
                 }
-                awaiting = true;
             }
+        };
+        if step_now {
+            for f in board.step() {
+                send(f);
+            }
+            if pace == Pace::LockStep {
+                tick.reset();
+            }
+            awaiting = true;
+            due = false;
+            sent_at = tokio::time::Instant::now();
         }
     }
 }
@@ -146,6 +170,7 @@ pub async fn run_in_process(board: SitlBoard, hub: HubTx, pace: Pace) {
             }
         },
         pace,
+        true,
     )
     .await;
 }
@@ -200,6 +225,7 @@ pub async fn run_over_endpoint(
             }
         },
         pace,
+        false,
     )
     .await;
     Ok(())

@@ -140,6 +140,7 @@ pub async fn run_pty(
             let _ = out_tx.try_send(f);
         },
         pace,
+        false,
     )
     .await;
     Ok(())
