@@ -1,13 +1,10 @@
 """A `.tlog` recorded by MAVProxy during `rovpilot experiment` is accepted by
 `rovpilot identify`: the experiment runs in real time on equation 18 (the
 `tf` SITL plant) while MAVProxy listens and logs, and the transfer function
-identified from MAVProxy's log lands near the true one. A ground station's
-log carries the thruster outputs only on the SERVO_OUTPUT_RAW stream, stamped
-when sent, beside the board's gyro on another stream; `identify` aligns the
-two by a delay search, and the result is within tens of percent (the daemon's
-own log, with every command on the board's clock, gives a few percent:
-tests/identify.rs). This checks that such a log is taken and gives the
-plant's structure and rough size, not the daemon-log accuracy."""
+identified from MAVProxy's log lands near the true one. The daemon forwards the board's
+own frames (its SCALED_IMU and its report of the pulses applied), so
+MAVProxy's log has input and output on the board's clock, like the daemon's
+own log: the identified poles and gain land within a few percent of eq 18."""
 import json
 import socket
 import subprocess
@@ -48,6 +45,6 @@ def test_mavproxy_tlog_identifies_the_plant(tmp_path):
     poles = sorted(p[0] for p in r["poles"])
     # Equation 18: poles -1.8106 and -0.2694, DC gain 0.02978 rad/PWM.
     for got, want in zip(poles, [-1.8106, -0.2694]):
-        assert abs(got - want) <= 0.35 * abs(want), (poles, r)
-    assert abs(r["dc_gain"] - 0.02978) <= 0.25 * 0.02978, r
-    assert r["fit_pct"] > 80, r
+        assert abs(got - want) <= 0.10 * abs(want), (poles, r)
+    assert abs(r["dc_gain"] - 0.02978) <= 0.03 * 0.02978, r
+    assert r["fit_pct"] > 95, r
