@@ -7,7 +7,7 @@ mod cli;
 use clap::Parser;
 
 use cli::args::{Cli, Cmd};
-use cli::{commands, design, ident, plots};
+use cli::{autotune, commands, design, ident, plots};
 
 fn main() -> std::process::ExitCode {
     match real_main() {
@@ -54,6 +54,7 @@ fn real_main() -> anyhow::Result<()> {
         Cmd::Plot(a) => plots::plot(a),
         Cmd::Experiment(a) => ident::experiment(a),
         Cmd::Identify(a) => ident::identify(a),
+        Cmd::Autotune(a) => autotune::autotune(a),
         Cmd::Params { cmd } => commands::params(cmd),
     }
 }

@@ -52,6 +52,10 @@ pub enum Cmd {
     Experiment(ExperimentArgs),
     /// Fit a yaw model (tf, ARX, ARMAX) to a .tlog or CSV, and validate it.
     Identify(IdentifyArgs),
+    /// Experiment, identify (ARMAX), tune (GA with margin and robustness
+    /// constraints), verify in SITL, then set the gains on the vehicle once
+    /// confirmed; `--restore FILE` puts the previous gains back.
+    Autotune(AutotuneArgs),
     /// Read or write the parameter file offline.
     Params {
         #[command(subcommand)]
@@ -478,7 +482,7 @@ pub struct PlotArgs {
     pub wn: f64,
 }
 
-#[derive(Args)]
+#[derive(Args, Clone)]
 pub struct ExperimentArgs {
     /// Where the vehicle is: tcp:127.0.0.1:5760, udpin:0.0.0.0:14550 or udpout:HOST:PORT.
     #[arg(long, value_name = "URL", default_value = "tcp:127.0.0.1:5760")]
@@ -575,4 +579,37 @@ pub fn parse_model(s: &str) -> Result<Model, String> {
     line.trim()
         .parse::<Model>()
         .map_err(|e| format!("{s}:{}: {e}", i + 1))
+}
+
+#[derive(Args)]
+pub struct AutotuneArgs {
+    #[command(flatten)]
+    pub experiment: ExperimentArgs,
+    /// Folder for the report, the experiment's log, the plots and restore.parm.
+    #[arg(long, value_name = "DIR", default_value = "autotune")]
+    pub report: PathBuf,
+    /// Set the gains without asking.
+    #[arg(long)]
+    pub yes: bool,
+    /// Instead: set the gains saved in FILE (a restore.parm) on the vehicle.
+    #[arg(long, value_name = "FILE")]
+    pub restore: Option<PathBuf>,
+    /// Requirements (the paper's): largest peak time, s...
+    #[arg(long, default_value_t = 3.0)]
+    pub max_peak_time: f64,
+    /// ...largest overshoot, percent...
+    #[arg(long, default_value_t = 20.0)]
+    pub max_overshoot: f64,
+    /// ...largest 2 % settling time, s.
+    #[arg(long, default_value_t = 5.0)]
+    pub max_settling: f64,
+    /// Robustness constraints: smallest phase margin of the loop, degrees...
+    #[arg(long, default_value_t = 40.0)]
+    pub min_phase_margin: f64,
+    /// ...and largest overshoot with 1.5 times the inertia, percent.
+    #[arg(long, default_value_t = 35.0)]
+    pub max_overshoot_heavy: f64,
+    /// GA seed.
+    #[arg(long, default_value_t = 1)]
+    pub ga_seed: u64,
 }

@@ -2,6 +2,7 @@
 //! [`commands`] (what each subcommand does). Not part of the library.
 
 pub mod args;
+pub mod autotune;
 pub mod commands;
 pub mod design;
 pub mod ident;

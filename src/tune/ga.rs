@@ -150,6 +150,17 @@ fn clamp(x: (f64, f64), cfg: &GaConfig) -> (f64, f64) {
 
 /// Runs the GA.
 pub fn run(plant: &PlantSpec, cfg: &GaConfig, seed: u64) -> GaResult {
+    run_constrained(plant, cfg, seed, &|_, _| 0.0)
+}
+
+/// Runs the GA with `penalty(kp, ki)` added to every cost: constraints as
+/// penalties (0 where they hold), as MATLAB's `ga` treats nonlinear ones.
+pub fn run_constrained(
+    plant: &PlantSpec,
+    cfg: &GaConfig,
+    seed: u64,
+    penalty: &dyn Fn(f64, f64) -> f64,
+) -> GaResult {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (kl, kh) = cfg.kp_bounds;
     let (il, ih) = cfg.ki_bounds;
@@ -173,7 +184,9 @@ pub fn run(plant: &PlantSpec, cfg: &GaConfig, seed: u64) -> GaResult {
     let evaluator = Evaluator::new(plant, cfg);
     let mut eval = |pop: &[(f64, f64)]| -> Vec<f64> {
         evaluations += pop.len();
-        pop.iter().map(|&(kp, ki)| evaluator.cost(kp, ki)).collect()
+        pop.iter()
+            .map(|&(kp, ki)| evaluator.cost(kp, ki) + penalty(kp, ki))
+            .collect()
     };
     let mut costs = eval(&pop);
     // Adaptive-feasible mutation: a step size that shrinks while the best
