@@ -18,6 +18,9 @@
 //! - [`tlog`]: `.tlog` recording and reading.
 //! - [`tune`]: closed-loop transfer functions, poles, stability margins, LQR
 //!   with its own Riccati solver, root locus, GA, MPA, robustness studies.
+//! - [`ident`]: system identification: excitation signals, input/output from
+//!   `.tlog`s and CSVs, ARX, ARMAX and continuous transfer-function fits,
+//!   their conversion to continuous time, fit and residual tests.
 //!
 //! Files out:
 //! - [`plot`]: the paper's figures (steps, Bode, GA gains, root-locus

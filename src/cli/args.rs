@@ -8,10 +8,11 @@ use anyhow::{bail, Context};
 use clap::{Args, Parser, Subcommand};
 
 use rovpilot::endpoint::EndpointSpec;
-use rovpilot::ident::signal::Signal;
 use rovpilot::sitl::board::{BoardConfig, SensorOutput};
 use rovpilot::sitl::models::{Model, Physical, PlantSpec};
 use rovpilot::sitl::Pace;
+
+pub use super::args_ident::{AutotuneArgs, ExperimentArgs, IdentModel, IdentifyArgs};
 
 /// Default home of the parameter file, relative to the working directory.
 pub const DEFAULT_PARAMS: &str = "params/rovpilot.parm";
@@ -482,83 +483,6 @@ pub struct PlotArgs {
     pub wn: f64,
 }
 
-#[derive(Args, Clone)]
-pub struct ExperimentArgs {
-    /// Where the vehicle is: tcp:127.0.0.1:5760, udpin:0.0.0.0:14550 or udpout:HOST:PORT.
-    #[arg(long, value_name = "URL", default_value = "tcp:127.0.0.1:5760")]
-    pub connect: String,
-    /// doublet (a square wave) or prbs (a seeded pseudo-random binary sequence).
-    #[arg(long, default_value = "doublet", value_parser = clap::value_parser!(Signal))]
-    pub signal: Signal,
-    /// Differential PWM amplitude.
-    #[arg(long, value_name = "PWM", default_value_t = 60.0)]
-    pub amplitude: f64,
-    /// Doublet: the square wave's period; PRBS: the time between sign draws, s.
-    #[arg(long, value_name = "S", default_value_t = 8.0)]
-    pub period: f64,
-    /// How long the signal runs, s.
-    #[arg(long, value_name = "S", default_value_t = 120.0)]
-    pub duration: f64,
-    /// PRBS seed.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Arm the vehicle if it is disarmed (without it, a disarmed vehicle is refused).
-    #[arg(long)]
-    pub arm: bool,
-    /// Also record what this client hears (ATTITUDE, SERVO_OUTPUT_RAW at 50 Hz) to FILE.
-    #[arg(long, value_name = "FILE")]
-    pub tlog: Option<PathBuf>,
-}
-
-#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum IdentModel {
-    Tf,
-    Arx,
-    Armax,
-}
-
-#[derive(Args)]
-pub struct IdentifyArgs {
-    /// A .tlog (rovpilot's or MAVProxy's) or a CSV with t_s, u_pwm and yaw_rad columns.
-    pub log: PathBuf,
-    /// Model structure.
-    #[arg(long, value_enum, default_value = "armax")]
-    pub model: IdentModel,
-    /// Poles.
-    #[arg(long, default_value_t = 2)]
-    pub na: usize,
-    /// Input coefficients (tf: zeros + 1). Default: 1 for tf, 2 for ARX/ARMAX.
-    #[arg(long)]
-    pub nb: Option<usize>,
-    /// Noise coefficients (ARMAX).
-    #[arg(long, default_value_t = 1)]
-    pub nc: usize,
-    /// Input delay, samples.
-    #[arg(long, default_value_t = 1)]
-    pub nk: usize,
-    /// Sample period of the resampled data, s.
-    #[arg(long, default_value_t = 0.02)]
-    pub dt: f64,
-    /// Share of the record, at its end, kept for validation.
-    #[arg(long, default_value_t = 1.0 / 3.0)]
-    pub validation: f64,
-    /// Only the data from this many seconds into the record...
-    #[arg(long, value_name = "S")]
-    pub from: Option<f64>,
-    /// ...up to this many seconds.
-    #[arg(long, value_name = "S")]
-    pub to: Option<f64>,
-    /// Write the model, as `--plant` takes it, to FILE.
-    #[arg(long, value_name = "FILE")]
-    pub out: Option<PathBuf>,
-    /// Also write the resampled input and output (t_s,u_pwm,yaw_rad) to FILE.
-    #[arg(long, value_name = "FILE")]
-    pub csv: Option<PathBuf>,
-    /// Print one JSON object.
-    #[arg(long)]
-    pub json: bool,
-}
-
 /// A model name, `tf:NUM/DEN`, or a file holding one on its first line that
 /// is not a `#` comment (as `rovpilot identify --out` writes).
 pub fn parse_model(s: &str) -> Result<Model, String> {
@@ -579,37 +503,4 @@ pub fn parse_model(s: &str) -> Result<Model, String> {
     line.trim()
         .parse::<Model>()
         .map_err(|e| format!("{s}:{}: {e}", i + 1))
-}
-
-#[derive(Args)]
-pub struct AutotuneArgs {
-    #[command(flatten)]
-    pub experiment: ExperimentArgs,
-    /// Folder for the report, the experiment's log, the plots and restore.parm.
-    #[arg(long, value_name = "DIR", default_value = "autotune")]
-    pub report: PathBuf,
-    /// Set the gains without asking.
-    #[arg(long)]
-    pub yes: bool,
-    /// Instead: set the gains saved in FILE (a restore.parm) on the vehicle.
-    #[arg(long, value_name = "FILE")]
-    pub restore: Option<PathBuf>,
-    /// Requirements (the paper's): largest peak time, s...
-    #[arg(long, default_value_t = 3.0)]
-    pub max_peak_time: f64,
-    /// ...largest overshoot, percent...
-    #[arg(long, default_value_t = 20.0)]
-    pub max_overshoot: f64,
-    /// ...largest 2 % settling time, s.
-    #[arg(long, default_value_t = 5.0)]
-    pub max_settling: f64,
-    /// Robustness constraints: smallest phase margin of the loop, degrees...
-    #[arg(long, default_value_t = 40.0)]
-    pub min_phase_margin: f64,
-    /// ...and largest overshoot with 1.5 times the inertia, percent.
-    #[arg(long, default_value_t = 35.0)]
-    pub max_overshoot_heavy: f64,
-    /// GA seed.
-    #[arg(long, default_value_t = 1)]
-    pub ga_seed: u64,
 }

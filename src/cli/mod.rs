@@ -1,7 +1,10 @@
-//! The binary's command line: [`args`] (what can be typed) and
-//! [`commands`] (what each subcommand does). Not part of the library.
+//! The binary's command line: [`args`] (what can be typed) and what each
+//! subcommand does: [`commands`] (run, sitl, scenarios, params), [`design`]
+//! (analyze, compare, tune), [`plots`], [`ident`] (experiment, identify),
+//! [`autotune`]. Not part of the library.
 
 pub mod args;
+pub mod args_ident;
 pub mod autotune;
 pub mod commands;
 pub mod design;
