@@ -8,18 +8,11 @@
 
 mod common;
 
-use std::process::Command;
 use std::time::Duration;
 
 use serde_json::Value;
 
-fn rovpilot(args: &[&str], dir: &std::path::Path) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_rovpilot"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run rovpilot")
-}
+use common::rovpilot;
 
 fn identify(dir: &std::path::Path, tlog: &str, model: &str) -> Value {
     let o = rovpilot(
@@ -98,12 +91,7 @@ fn experiment_then_identify_recovers_the_armax_plant() {
     std::thread::sleep(Duration::from_millis(1500));
     assert!(d.alive());
     drop(d);
-    let tlog = std::fs::read_dir(dir.join("logs"))
-        .unwrap()
-        .filter_map(|e| e.ok())
-        .map(|e| e.path())
-        .find(|p| p.extension().is_some_and(|x| x == "tlog"))
-        .unwrap();
+    let tlog = common::find_tlog(&dir.join("logs"));
     let tlog = tlog.to_str().unwrap();
 
     // Truth: equation 20 with the tether spring folded in.

@@ -4,15 +4,7 @@
 
 mod common;
 
-use std::process::Command;
-
-fn rovpilot(args: &[&str], dir: &std::path::Path) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_rovpilot"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run rovpilot")
-}
+use common::rovpilot;
 
 #[test]
 fn all_figures_in_both_formats() {

@@ -7,17 +7,10 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 
 use serde_json::Value;
 
-fn rovpilot(args: &[&str], dir: &Path) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_rovpilot"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run rovpilot")
-}
+use common::rovpilot;
 
 /// `rovpilot sitl --scenario FILE --out OUT` with more flags.
 fn scenario(file: &Path, out: &Path, flags: &[&str], dir: &Path) -> std::process::Output {

@@ -11,12 +11,7 @@ use common::{free_udp_port, temp_dir, Daemon};
 /// Frames of the board (SCALED_IMU) and of the vehicle's thruster commands
 /// (RC_CHANNELS_OVERRIDE), in the order the `.tlog` recorded them.
 fn imu_and_commands(dir: &std::path::Path) -> Vec<u32> {
-    let tlog = std::fs::read_dir(dir.join("logs"))
-        .unwrap()
-        .filter_map(|e| e.ok())
-        .find(|e| e.path().extension().is_some_and(|x| x == "tlog"))
-        .expect("a .tlog")
-        .path();
+    let tlog = common::find_tlog(&dir.join("logs"));
     rovpilot::tlog::read(&tlog)
         .unwrap()
         .into_iter()

@@ -154,3 +154,22 @@ pub fn eventually(timeout: Duration, mut f: impl FnMut() -> bool) -> bool {
     }
     false
 }
+
+/// Runs the `rovpilot` binary in `dir` and waits for it.
+pub fn rovpilot(args: &[&str], dir: &Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_rovpilot"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run rovpilot")
+}
+
+/// The first `.tlog` in `dir`.
+pub fn find_tlog(dir: &Path) -> PathBuf {
+    std::fs::read_dir(dir)
+        .expect("the log folder")
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .find(|p| p.extension().is_some_and(|x| x == "tlog"))
+        .expect("a .tlog")
+}
