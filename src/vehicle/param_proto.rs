@@ -46,6 +46,15 @@ impl Vehicle {
         }
     }
 
+    /// PARAM_VALUE of `index` carrying `value` (a value known to be on disk,
+    /// which a later set may already have replaced in memory).
+    fn send_param_as(&mut self, index: usize, value: f32) {
+        if let Some(MavMessage::PARAM_VALUE(mut p)) = self.param_value(index) {
+            p.param_value = value;
+            self.send(&MavMessage::PARAM_VALUE(p));
+        }
+    }
+
     pub(super) fn send_all_params(&mut self) {
         for i in 0..self.params.len() {
             self.send_param(i);
@@ -139,8 +148,8 @@ impl Vehicle {
                 &format!("Param save failed: {e}"),
             );
         }
-        for p in done {
-            if result.is_err() {
+        if result.is_err() {
+            for p in &done {
                 let current = self.params.get_index(p.index).map(|(_, v)| v);
                 if current == Some(p.new) {
                     if let Some((def, _)) = self.params.get_index(p.index) {
@@ -148,7 +157,25 @@ impl Vehicle {
                     }
                 }
             }
-            self.send_param(p.index);
+            for p in done {
+                self.send_param(p.index);
+            }
+            return;
+        }
+        // The write holds every set up to `seq`: echo, per parameter, the
+        // last of them, which is what is on disk now. A set that arrived
+        // while the file was being written is still in memory only; it is
+        // echoed when its own write lands, so an echo never claims a value
+        // a power cut could lose.
+        let mut last: Vec<(usize, f32)> = Vec::new();
+        for p in &done {
+            match last.iter_mut().find(|(i, _)| *i == p.index) {
+                Some(e) => e.1 = p.new,
+                None => last.push((p.index, p.new)),
+            }
+        }
+        for (index, value) in last {
+            self.send_param_as(index, value);
         }
     }
 

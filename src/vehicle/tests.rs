@@ -259,6 +259,41 @@ fn failed_write_restores_the_old_value() {
 }
 
 #[test]
+fn an_echo_carries_the_value_on_disk_not_a_newer_one_in_memory() {
+    // Two sets of one parameter; the first write lands while the second is
+    // still in memory only: the echo says what is on disk (found by the
+    // SIGKILL storm of tests/power_loss.rs).
+    let mut b = Bench::new();
+    let set = |v: f32| {
+        MavMessage::PARAM_SET(PARAM_SET_DATA {
+            target_system: 1,
+            target_component: 1,
+            param_id: "JS_GAIN_DEFAULT".into(),
+            param_value: v,
+            param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+        })
+    };
+    b.send_gcs(set(0.6));
+    let first = b.v.take_persist().next_back().unwrap().seq;
+    b.send_gcs(set(0.7));
+    let second = b.v.take_persist().next_back().unwrap().seq;
+    b.drain();
+    b.v.persisted(first, Ok(()));
+    let echoes: Vec<f32> = b
+        .drain()
+        .iter()
+        .filter_map(|m| match m {
+            MavMessage::PARAM_VALUE(p) => Some(p.param_value),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(echoes, [0.6]);
+    b.v.persisted(second, Ok(()));
+    assert!(b.drain().iter().any(|m| matches!(m,
+        MavMessage::PARAM_VALUE(p) if p.param_value == 0.7)));
+}
+
+#[test]
 fn refused_param_values_echo_the_old_value_with_a_reason() {
     let mut b = Bench::new();
     for bad in [f32::NAN, f32::INFINITY, 5.0] {
