@@ -7,7 +7,6 @@ mod common;
 
 use std::io::Write;
 use std::process::{Command, Stdio};
-use std::time::Duration;
 
 use serde_json::Value;
 
@@ -50,9 +49,7 @@ fn autotune_meets_the_requirements_sets_on_confirmation_and_restores() {
         ],
         &dir,
     );
-    assert!(common::eventually(Duration::from_secs(10), || {
-        std::net::TcpStream::connect(("127.0.0.1", port)).is_ok()
-    }));
+    assert!(common::wait_tcp(port));
     let url = format!("tcp:127.0.0.1:{port}");
     let args = |report: &str| {
         vec![

@@ -62,9 +62,7 @@ fn experiment_then_identify_recovers_the_armax_plant() {
         &dir,
     );
     let url = format!("tcp:127.0.0.1:{port}");
-    assert!(common::eventually(Duration::from_secs(10), || {
-        std::net::TcpStream::connect(("127.0.0.1", port)).is_ok()
-    }));
+    assert!(common::wait_tcp(port));
     // Without --arm a disarmed vehicle is refused, with the reason.
     let o = rovpilot(&["experiment", "--connect", &url, "--duration", "1"], &dir);
     assert!(!o.status.success());

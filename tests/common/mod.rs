@@ -173,3 +173,10 @@ pub fn find_tlog(dir: &Path) -> PathBuf {
         .find(|p| p.extension().is_some_and(|x| x == "tlog"))
         .expect("a .tlog")
 }
+
+/// Waits (up to 10 s) until a daemon accepts TCP connections on `port`.
+pub fn wait_tcp(port: u16) -> bool {
+    eventually(Duration::from_secs(10), || {
+        TcpStream::connect(("127.0.0.1", port)).is_ok()
+    })
+}
