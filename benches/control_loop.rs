@@ -273,6 +273,11 @@ fn through_hub(n: usize) -> Vec<f64> {
                 tlog: None,
                 status_path: None,
                 stats_interval: Duration::from_secs(3600),
+                signer: rovpilot::signing::Signer::new(None, 0),
+                signing_files: rovpilot::hub::SigningFiles {
+                    key: dir.join("signing.key"),
+                    reservation: dir.join("signing.timestamp"),
+                },
             },
             tx.clone(),
         );
@@ -285,7 +290,7 @@ fn through_hub(n: usize) -> Vec<f64> {
             tx.send(HubEvent::LinkUp {
                 id,
                 name: "bench".into(),
-                role,
+                cfg: role.into(),
                 tx: LinkTx::Queue(q),
                 counters: Arc::new(LinkCounters::default()),
             })

@@ -7,10 +7,12 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use tokio::sync::mpsc;
 
-use crate::endpoint::{self, EndpointSpec};
-use crate::hub::{Hub, HubConfig, HUB_QUEUE};
+use crate::endpoint::{self, Endpoint};
+use crate::hub::{Hub, HubConfig, SigningFiles, HUB_QUEUE};
 use crate::link::Role;
 use crate::params::file::{self as param_file, ParamFileError};
+use crate::signing::keyfile::{self, KeyFileError};
+use crate::signing::Signer;
 use crate::sitl::board::{BoardConfig, SitlBoard};
 use crate::sitl::plant::PlantError;
 use crate::tlog::{TlogError, TlogWriter};
@@ -29,6 +31,8 @@ pub enum DaemonError {
     Endpoint { spec: String, err: std::io::Error },
     #[error("sitl: {0}")]
     Plant(#[from] PlantError),
+    #[error("signing: {0}")]
+    Signing(#[from] KeyFileError),
 }
 
 /// Where the vehicle's board is.
@@ -37,7 +41,7 @@ pub enum BoardSpec {
     /// The built-in simulated board, in-process, at a pace.
     Sitl(Box<BoardConfig>, crate::sitl::Pace),
     /// A real (or separately simulated) board behind an endpoint.
-    Endpoint(EndpointSpec),
+    Endpoint(Endpoint),
     /// No board (a router only).
     None,
 }
@@ -46,7 +50,7 @@ pub enum BoardSpec {
 #[derive(Debug, Clone)]
 pub struct RunConfig {
     /// Ground-station endpoints.
-    pub gcs: Vec<EndpointSpec>,
+    pub gcs: Vec<Endpoint>,
     pub board: BoardSpec,
     /// The `.parm` file parameters live in.
     pub params_path: PathBuf,
@@ -56,11 +60,30 @@ pub struct RunConfig {
     pub status_path: Option<PathBuf>,
     /// How often link counters are logged.
     pub stats_interval: Duration,
+    /// The MAVLink 2 signing key file; `None` is `signing.key` beside the
+    /// parameter file, used if it exists (and written by SETUP_SIGNING).
+    pub signing_key: Option<PathBuf>,
+}
+
+impl RunConfig {
+    /// The signing key file and, beside it, the timestamp reservation.
+    pub fn signing_files(&self) -> SigningFiles {
+        let key = self.signing_key.clone().unwrap_or_else(|| {
+            self.params_path
+                .parent()
+                .unwrap_or(std::path::Path::new("."))
+                .join("signing.key")
+        });
+        SigningFiles {
+            reservation: key.with_extension("timestamp"),
+            key,
+        }
+    }
 }
 
 /// Endpoints used when no `--gcs` is given: QGroundControl's UDP port and a
 /// local TCP server.
-pub fn default_gcs() -> Vec<EndpointSpec> {
+pub fn default_gcs() -> Vec<Endpoint> {
     ["udpout:127.0.0.1:14550", "tcpin:127.0.0.1:5760"]
         .iter()
         .filter_map(|s| s.parse().ok())
@@ -101,6 +124,23 @@ fn short_reason(msg: &str, path: &std::path::Path) -> String {
     }
 }
 
+/// Warns of ground-station endpoints reachable from other machines while
+/// nothing is signed.
+fn warn_if_open(gcs: &[Endpoint]) {
+    use crate::endpoint::EndpointSpec as S;
+    for ep in gcs {
+        let addr = match &ep.spec {
+            S::UdpIn { addr, .. } | S::TcpIn { addr } => addr.ip(),
+            _ => continue,
+        };
+        if !addr.is_loopback() {
+            tracing::warn!(
+                "{ep} accepts commands from the network without signing; set a key (--signing-key or SETUP_SIGNING) and sign=required"
+            );
+        }
+    }
+}
+
 /// Starts everything and runs until the process is stopped.
 pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
     // A broken parameter file does not stop the daemon: it runs on defaults,
@@ -135,6 +175,20 @@ pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
         }
         None => None,
     };
+    let files = cfg.signing_files();
+    let key = keyfile::load_key(&files.key)?;
+    if key.is_none() && cfg.signing_key.is_some() {
+        return Err(KeyFileError::Io {
+            path: files.key.clone(),
+            err: std::io::ErrorKind::NotFound.into(),
+        }
+        .into());
+    }
+    let signer = Signer::new(key, keyfile::load_reservation(&files.reservation)?);
+    match key {
+        Some(_) => tracing::info!("MAVLink 2 signing key from {}", files.key.display()),
+        None => warn_if_open(&cfg.gcs),
+    }
     let (tx, rx) = mpsc::channel(HUB_QUEUE);
     let hub = Hub::new(
         vehicle,
@@ -143,6 +197,8 @@ pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
             tlog,
             status_path: cfg.status_path.clone(),
             stats_interval: cfg.stats_interval,
+            signer,
+            signing_files: files,
         },
         tx.clone(),
     );

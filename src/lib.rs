@@ -52,6 +52,7 @@ pub mod params;
 pub mod plot;
 pub mod router;
 pub mod scenario;
+pub mod signing;
 pub mod sitl;
 pub mod tlog;
 pub mod tune;

@@ -14,6 +14,7 @@ use tokio::sync::mpsc;
 
 use crate::mav::{Frame, SplitStats};
 pub use crate::router::LinkId;
+use crate::signing::SignPolicy;
 
 /// Frames a link may have queued for sending before new ones are dropped.
 pub const LINK_QUEUE: usize = 1024;
@@ -39,6 +40,12 @@ pub struct LinkCounters {
     pub garbage_bytes: AtomicU64,
     /// Frames dropped because the link's queue was full or it was down.
     pub drops: AtomicU64,
+    /// Unsigned frames refused on a link that requires signing.
+    pub unsigned: AtomicU64,
+    /// Frames refused for a signature that is not ours.
+    pub bad_signature: AtomicU64,
+    /// Signed frames refused as replays (not newer than their stream).
+    pub replays: AtomicU64,
 }
 
 impl LinkCounters {
@@ -60,7 +67,7 @@ impl LinkCounters {
         self.bytes_out.fetch_add(bytes as u64, Ordering::Relaxed);
     }
 
-    pub fn snapshot(&self) -> [u64; 7] {
+    pub fn snapshot(&self) -> [u64; 10] {
         [
             &self.frames_in,
             &self.bytes_in,
@@ -69,13 +76,16 @@ impl LinkCounters {
             &self.crc_errors,
             &self.garbage_bytes,
             &self.drops,
+            &self.unsigned,
+            &self.bad_signature,
+            &self.replays,
         ]
         .map(|c| c.load(Ordering::Relaxed))
     }
 }
 
 /// Names of the fields of [`LinkCounters::snapshot`], in order.
-pub const COUNTER_NAMES: [&str; 7] = [
+pub const COUNTER_NAMES: [&str; 10] = [
     "frames_in",
     "bytes_in",
     "frames_out",
@@ -83,6 +93,9 @@ pub const COUNTER_NAMES: [&str; 7] = [
     "crc_errors",
     "garbage_bytes",
     "drops",
+    "unsigned",
+    "bad_signature",
+    "replays",
 ];
 
 /// Whether a link talks to ground stations or to the vehicle's board.
@@ -90,6 +103,49 @@ pub const COUNTER_NAMES: [&str; 7] = [
 pub enum Role {
     Gcs,
     Board,
+}
+
+/// What the user said of an endpoint's links on its URL
+/// (`tcpin:127.0.0.1:5760,sign=required,trusted`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LinkOpts {
+    /// The signing policy; `None` is the default for the role (see
+    /// [`LinkOpts::policy`]).
+    pub sign: Option<SignPolicy>,
+    /// SETUP_SIGNING is taken from this link (a local console, say).
+    pub trusted: bool,
+}
+
+impl LinkOpts {
+    /// The policy in force on a link of `role` while a key `is_set` or not.
+    /// Unless the URL says otherwise: a board link is a private wire (off);
+    /// ground-station links require signatures once there is a key, except
+    /// trusted ones, which also take unsigned frames (optional).
+    pub fn policy(&self, role: Role, key_set: bool) -> SignPolicy {
+        match (self.sign, role) {
+            (Some(p), _) => p,
+            (None, Role::Board) => SignPolicy::Off,
+            (None, Role::Gcs) if !key_set => SignPolicy::Off,
+            (None, Role::Gcs) if self.trusted => SignPolicy::Optional,
+            (None, Role::Gcs) => SignPolicy::Required,
+        }
+    }
+}
+
+/// A link's role with the user's options for it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LinkConfig {
+    pub role: Role,
+    pub opts: LinkOpts,
+}
+
+impl From<Role> for LinkConfig {
+    fn from(role: Role) -> LinkConfig {
+        LinkConfig {
+            role,
+            opts: LinkOpts::default(),
+        }
+    }
 }
 
 /// How frames reach a link.
@@ -135,7 +191,7 @@ pub enum HubEvent {
     LinkUp {
         id: LinkId,
         name: String,
-        role: Role,
+        cfg: LinkConfig,
         tx: LinkTx,
         counters: Arc<LinkCounters>,
     },

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Context};
 use clap::{Args, Parser, Subcommand};
 
-use rovpilot::endpoint::EndpointSpec;
+use rovpilot::endpoint::Endpoint;
 use rovpilot::sitl::board::{BoardConfig, SensorOutput};
 use rovpilot::sitl::models::{Model, Physical, PlantSpec};
 use rovpilot::sitl::Pace;
@@ -67,8 +67,14 @@ pub enum Cmd {
 #[derive(Args)]
 pub struct RunArgs {
     /// Ground-station endpoint (repeatable). Default: udpout:127.0.0.1:14550 and tcpin:127.0.0.1:5760.
+    /// Options after commas: sign=off|optional|required, trusted (takes SETUP_SIGNING),
+    /// as in tcpin:127.0.0.1:5760,sign=required.
     #[arg(long = "gcs", value_name = "URL")]
-    pub gcs: Vec<EndpointSpec>,
+    pub gcs: Vec<Endpoint>,
+    /// MAVLink 2 signing key file: 64 hex digits or a passphrase (its SHA-256 is the key,
+    /// as in MAVProxy and QGroundControl). Default: signing.key beside --params, if present.
+    #[arg(long, value_name = "FILE")]
+    pub signing_key: Option<PathBuf>,
     /// Board endpoint (serial:/dev/ttyUSB0:115200, udpin:..., ...), or `sitl` for the built-in one.
     #[arg(long, value_name = "URL", conflicts_with = "sitl")]
     pub board: Option<String>,

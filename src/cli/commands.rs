@@ -47,6 +47,7 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
         log_dir: a.log,
         status_path: a.status,
         stats_interval: Duration::from_secs(a.stats_interval.max(1)),
+        signing_key: a.signing_key,
     };
     runtime()?.block_on(async {
         tokio::select! {

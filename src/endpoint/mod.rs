@@ -10,6 +10,13 @@
 //! | `tcpout:HOST:PORT` | a TCP client; reconnects when the connection drops |
 //! | `unix:PATH` | a client of a Unix-domain stream socket; reconnects |
 //!
+//! `udpin:PORT` and `tcpin:PORT` listen on loopback (127.0.0.1): a ground
+//! station elsewhere on the network must be named with its address.
+//! Options follow the URL after commas: `sign=off|optional|required` (the
+//! MAVLink 2 signing policy of its links, see [`crate::signing`]) and
+//! `trusted` (SETUP_SIGNING is accepted from it), as in
+//! `tcpin:127.0.0.1:5760,sign=required`.
+//!
 //! Each driver turns its transport into links: it announces a link to the hub
 //! with [`HubEvent::LinkUp`], feeds it the frames it reads, writes the frames
 //! the hub queues for it, and says [`HubEvent::LinkDown`] when the peer is gone.
@@ -24,7 +31,8 @@ use std::net::SocketAddr;
 use std::str::FromStr;
 use std::time::Duration;
 
-use crate::link::{HubTx, Role};
+use crate::link::{HubTx, LinkConfig, LinkOpts, Role};
+use crate::signing::SignPolicy;
 
 pub use stream::run_stream;
 
@@ -35,6 +43,59 @@ pub enum EndpointError {
     Scheme(String),
     #[error("`{url}`: {what}")]
     Address { url: String, what: String },
+    #[error("`{url}`: unknown option `{opt}`; expected sign=off|optional|required or trusted")]
+    Option { url: String, opt: String },
+}
+
+/// An endpoint URL with the options for its links.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Endpoint {
+    pub spec: EndpointSpec,
+    pub opts: LinkOpts,
+}
+
+impl FromStr for Endpoint {
+    type Err = EndpointError;
+
+    fn from_str(url: &str) -> Result<Self, Self::Err> {
+        let mut parts = url.split(',');
+        let spec: EndpointSpec = parts.next().unwrap_or("").parse()?;
+        let mut opts = LinkOpts::default();
+        for opt in parts {
+            let bad = || EndpointError::Option {
+                url: url.to_string(),
+                opt: opt.to_string(),
+            };
+            match opt.split_once('=') {
+                Some(("sign", p)) => opts.sign = Some(p.parse::<SignPolicy>().map_err(|_| bad())?),
+                None if opt == "trusted" => opts.trusted = true,
+                _ => return Err(bad()),
+            }
+        }
+        Ok(Endpoint { spec, opts })
+    }
+}
+
+impl From<EndpointSpec> for Endpoint {
+    fn from(spec: EndpointSpec) -> Endpoint {
+        Endpoint {
+            spec,
+            opts: LinkOpts::default(),
+        }
+    }
+}
+
+impl std::fmt::Display for Endpoint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.spec)?;
+        if let Some(p) = self.opts.sign {
+            write!(f, ",sign={p}")?;
+        }
+        if self.opts.trusted {
+            write!(f, ",trusted")?;
+        }
+        Ok(())
+    }
 }
 
 /// A parsed endpoint URL.
@@ -73,6 +134,12 @@ impl FromStr for EndpointSpec {
             .split_once(':')
             .ok_or_else(|| EndpointError::Scheme(url.to_string()))?;
         let sock = |s: &str| -> Result<SocketAddr, EndpointError> {
+            // A bare port listens on loopback only.
+            if let Ok(port) = s.parse::<u16>() {
+                if matches!(scheme, "udpin" | "udp" | "tcpin") {
+                    return Ok(SocketAddr::from(([127, 0, 0, 1], port)));
+                }
+            }
             s.parse().map_err(|_| EndpointError::Address {
                 url: url.to_string(),
                 what: format!("`{s}` is not an IP address and port"),
@@ -145,8 +212,12 @@ impl std::fmt::Display for EndpointSpec {
 
 /// Binds or opens an endpoint and runs it in the background. Listening
 /// sockets are bound before this returns, so a bad address is reported at once.
-pub async fn spawn(spec: EndpointSpec, role: Role, hub: HubTx) -> std::io::Result<()> {
-    match spec {
+pub async fn spawn(ep: Endpoint, role: Role, hub: HubTx) -> std::io::Result<()> {
+    let role = LinkConfig {
+        role,
+        opts: ep.opts,
+    };
+    match ep.spec {
         EndpointSpec::Serial { path, baud } => {
             tokio::spawn(serial::run(path, baud, role, hub));
         }
@@ -238,5 +309,56 @@ mod tests {
         }
         let e = "udpout:localhost:1".parse::<EndpointSpec>().unwrap_err();
         assert!(e.to_string().contains("not an IP address"));
+    }
+
+    #[test]
+    fn a_bare_port_listens_on_loopback_only() {
+        assert_eq!(
+            "tcpin:5760".parse::<EndpointSpec>().unwrap().to_string(),
+            "tcpin:127.0.0.1:5760"
+        );
+        assert_eq!(
+            "udpin:14550".parse::<EndpointSpec>().unwrap().to_string(),
+            "udpin:127.0.0.1:14550"
+        );
+        assert!("udpout:14550".parse::<EndpointSpec>().is_err());
+    }
+
+    #[test]
+    fn options_follow_the_url() {
+        let e: Endpoint = "tcpin:127.0.0.1:5760,sign=required,trusted"
+            .parse()
+            .unwrap();
+        assert_eq!(e.opts.sign, Some(SignPolicy::Required));
+        assert!(e.opts.trusted);
+        assert_eq!(e.to_string(), "tcpin:127.0.0.1:5760,sign=required,trusted");
+        let plain: Endpoint = "serial:/dev/ttyUSB0:57600".parse().unwrap();
+        assert_eq!(plain.opts, LinkOpts::default());
+        for bad in [
+            "tcpin:5760,sign=maybe",
+            "tcpin:5760,signed",
+            "udpin:1,trusted=yes",
+        ] {
+            let e = bad.parse::<Endpoint>().unwrap_err().to_string();
+            assert!(e.contains("option"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn default_policies_fit_a_topside_computer() {
+        let plain = LinkOpts::default();
+        let trusted = LinkOpts {
+            trusted: true,
+            ..plain
+        };
+        assert_eq!(plain.policy(Role::Gcs, false), SignPolicy::Off);
+        assert_eq!(plain.policy(Role::Gcs, true), SignPolicy::Required);
+        assert_eq!(trusted.policy(Role::Gcs, true), SignPolicy::Optional);
+        assert_eq!(plain.policy(Role::Board, true), SignPolicy::Off);
+        let said = LinkOpts {
+            sign: Some(SignPolicy::Optional),
+            ..plain
+        };
+        assert_eq!(said.policy(Role::Gcs, true), SignPolicy::Optional);
     }
 }

@@ -7,16 +7,16 @@ use std::time::Duration;
 use tokio_serial::SerialPortBuilderExt;
 
 use super::run_stream;
-use crate::link::{HubTx, Role};
+use crate::link::{HubTx, LinkConfig};
 
-pub async fn run(path: String, baud: u32, role: Role, hub: HubTx) {
+pub async fn run(path: String, baud: u32, cfg: LinkConfig, hub: HubTx) {
     let mut warned = false;
     while !hub.is_closed() {
         match tokio_serial::new(&path, baud).open_native_async() {
             Ok(port) => {
                 warned = false;
                 tracing::info!("serial {path} open at {baud} baud");
-                let r = run_stream(port, format!("serial:{path}"), role, &hub).await;
+                let r = run_stream(port, format!("serial:{path}"), cfg, &hub).await;
                 tracing::warn!("serial {path} closed ({r:?}); reopening when it returns");
             }
             Err(e) => {

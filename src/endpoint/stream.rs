@@ -6,11 +6,16 @@ use std::sync::Arc;
 use tokio::io::{AsyncRead, AsyncReadExt, AsyncWrite, AsyncWriteExt};
 use tokio::sync::mpsc;
 
-use crate::link::{new_link_id, HubEvent, HubTx, LinkCounters, LinkTx, Role, LINK_QUEUE};
+use crate::link::{new_link_id, HubEvent, HubTx, LinkConfig, LinkCounters, LinkTx, LINK_QUEUE};
 use crate::mav::Splitter;
 
 /// Runs a link until the stream ends or fails; the hub is told it went down.
-pub async fn run_stream<S>(stream: S, name: String, role: Role, hub: &HubTx) -> std::io::Result<()>
+pub async fn run_stream<S>(
+    stream: S,
+    name: String,
+    cfg: LinkConfig,
+    hub: &HubTx,
+) -> std::io::Result<()>
 where
     S: AsyncRead + AsyncWrite + Send,
 {
@@ -21,7 +26,7 @@ where
         .send(HubEvent::LinkUp {
             id,
             name,
-            role,
+            cfg,
             tx: LinkTx::Queue(tx),
             counters: counters.clone(),
         })

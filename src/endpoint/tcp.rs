@@ -6,9 +6,9 @@ use std::time::Duration;
 use tokio::net::{TcpListener, TcpStream};
 
 use super::run_stream;
-use crate::link::{HubTx, Role};
+use crate::link::{HubTx, LinkConfig};
 
-pub async fn run_server(listener: TcpListener, role: Role, hub: HubTx) {
+pub async fn run_server(listener: TcpListener, cfg: LinkConfig, hub: HubTx) {
     loop {
         match listener.accept().await {
             Ok((sock, peer)) => {
@@ -16,7 +16,7 @@ pub async fn run_server(listener: TcpListener, role: Role, hub: HubTx) {
                 let hub = hub.clone();
                 tokio::spawn(async move {
                     tracing::info!("tcp client {peer} connected");
-                    let r = run_stream(sock, format!("tcp:{peer}"), role, &hub).await;
+                    let r = run_stream(sock, format!("tcp:{peer}"), cfg, &hub).await;
                     tracing::info!("tcp client {peer} left ({r:?})");
                 });
             }
@@ -31,7 +31,7 @@ pub async fn run_server(listener: TcpListener, role: Role, hub: HubTx) {
     }
 }
 
-pub async fn run_client(host: String, role: Role, hub: HubTx) {
+pub async fn run_client(host: String, cfg: LinkConfig, hub: HubTx) {
     let mut warned = false;
     while !hub.is_closed() {
         match TcpStream::connect(&host).await {
@@ -39,7 +39,7 @@ pub async fn run_client(host: String, role: Role, hub: HubTx) {
                 warned = false;
                 let _ = sock.set_nodelay(true);
                 tracing::info!("tcpout {host} connected");
-                let r = run_stream(sock, format!("tcpout:{host}"), role, &hub).await;
+                let r = run_stream(sock, format!("tcpout:{host}"), cfg, &hub).await;
                 tracing::info!("tcpout {host} disconnected ({r:?}); reconnecting");
             }
             Err(e) => {

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use tokio::net::UdpSocket;
 
-use crate::link::{new_link_id, HubEvent, HubTx, LinkCounters, LinkId, LinkTx, Role};
+use crate::link::{new_link_id, HubEvent, HubTx, LinkConfig, LinkCounters, LinkId, LinkTx};
 use crate::mav::{Frame, Splitter};
 
 /// One remote address of a UDP server.
@@ -30,7 +30,7 @@ async fn forward(hub: &HubTx, id: LinkId, frames: &mut Vec<Frame>) -> bool {
     true
 }
 
-pub async fn run_server(sock: UdpSocket, peer_timeout: Duration, role: Role, hub: HubTx) {
+pub async fn run_server(sock: UdpSocket, peer_timeout: Duration, cfg: LinkConfig, hub: HubTx) {
     let sock = Arc::new(sock);
     let local = sock.local_addr().map(|a| a.to_string()).unwrap_or_default();
     let mut peers: HashMap<SocketAddr, Peer> = HashMap::new();
@@ -53,7 +53,7 @@ pub async fn run_server(sock: UdpSocket, peer_timeout: Duration, role: Role, hub
                         let up = HubEvent::LinkUp {
                             id,
                             name: format!("udpin:{local}<-{from}"),
-                            role,
+                            cfg,
                             tx: LinkTx::Udp { sock: sock.clone(), to: from },
                             counters: counters.clone(),
                         };
@@ -94,14 +94,14 @@ pub async fn run_server(sock: UdpSocket, peer_timeout: Duration, role: Role, hub
     }
 }
 
-pub async fn run_client(sock: UdpSocket, to: SocketAddr, role: Role, hub: HubTx) {
+pub async fn run_client(sock: UdpSocket, to: SocketAddr, cfg: LinkConfig, hub: HubTx) {
     let sock = Arc::new(sock);
     let id = new_link_id();
     let counters = Arc::new(LinkCounters::default());
     let up = HubEvent::LinkUp {
         id,
         name: format!("udpout:{to}"),
-        role,
+        cfg,
         tx: LinkTx::Udp {
             sock: sock.clone(),
             to,

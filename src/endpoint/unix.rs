@@ -7,16 +7,16 @@ use std::time::Duration;
 use tokio::net::UnixStream;
 
 use super::run_stream;
-use crate::link::{HubTx, Role};
+use crate::link::{HubTx, LinkConfig};
 
-pub async fn run_client(path: String, role: Role, hub: HubTx) {
+pub async fn run_client(path: String, cfg: LinkConfig, hub: HubTx) {
     let mut warned = false;
     while !hub.is_closed() {
         match UnixStream::connect(&path).await {
             Ok(sock) => {
                 warned = false;
                 tracing::info!("unix {path} connected");
-                let r = run_stream(sock, format!("unix:{path}"), role, &hub).await;
+                let r = run_stream(sock, format!("unix:{path}"), cfg, &hub).await;
                 tracing::info!("unix {path} disconnected ({r:?}); reconnecting");
             }
             Err(e) => {

@@ -2,13 +2,15 @@
 //!
 //! Owns the frame type the whole daemon passes around ([`Frame`]), the streaming
 //! splitter that finds frame boundaries in a byte stream ([`Splitter`]), the
-//! per-message table of CRC seeds and target offsets ([`msg_table`]), and the
-//! encoder that turns a rust-mavlink message into a frame ([`Encoder`]).
+//! per-message table of CRC seeds and target offsets ([`msg_table`]), the
+//! encoder that turns a rust-mavlink message into a frame ([`Encoder`]), and
+//! MAVLink 2 signatures read, checked and added on those bytes ([`sign`]).
 //! Bytes flow in from endpoints and out to endpoints unchanged; only the
 //! vehicle decodes payloads, through [`Frame::decode`].
 
 mod frame;
 pub mod msg_table;
+pub mod sign;
 mod splitter;
 
 pub use frame::{crc_x25, info, Encoder, Frame, FrameError, Version, MAX_FRAME_LEN};

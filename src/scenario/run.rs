@@ -254,6 +254,7 @@ fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, R
         log_dir: Some(dir.to_path_buf()),
         status_path: None,
         stats_interval: Duration::from_secs(3600),
+        signing_key: None,
     };
     std::thread::spawn(move || {
         if let Ok(rt) = tokio::runtime::Builder::new_current_thread()

@@ -137,7 +137,7 @@ pub async fn run_in_process(board: SitlBoard, hub: HubTx, pace: Pace) {
     let up = HubEvent::LinkUp {
         id,
         name: "sitl (in-process)".into(),
-        role: Role::Board,
+        cfg: Role::Board.into(),
         tx: LinkTx::Queue(tx),
         counters: counters.clone(),
     };
@@ -186,7 +186,7 @@ pub async fn run_over_endpoint(
     pace: Pace,
 ) -> std::io::Result<()> {
     let (ev_tx, mut ev_rx) = mpsc::channel(crate::hub::HUB_QUEUE);
-    crate::endpoint::spawn(spec, Role::Gcs, ev_tx).await?;
+    crate::endpoint::spawn(spec.into(), Role::Gcs, ev_tx).await?;
     let peers: Arc<Mutex<Peers>> = Arc::default();
     let (in_tx, in_rx) = mpsc::channel(LINK_QUEUE);
     let relay_peers = peers.clone();

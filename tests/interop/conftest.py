@@ -22,8 +22,9 @@ def free_port(kind=socket.SOCK_DGRAM):
 class Daemon:
     """`rovpilot run --sitl` sending to a client's UDP port, with a TCP server too."""
 
-    def __init__(self, workdir: Path, extra=()):
+    def __init__(self, workdir: Path, extra=(), udp_opts="", tcp_opts=""):
         self.dir = workdir
+        self.udp_opts, self.tcp_opts = udp_opts, tcp_opts
         self.gcs_port = free_port()
         self.tcp_port = free_port(socket.SOCK_STREAM)
         self.params = workdir / "params" / "rovpilot.parm"
@@ -33,8 +34,8 @@ class Daemon:
 
     def start(self):
         args = [BIN, "run", "--sitl",
-                "--gcs", f"udpout:127.0.0.1:{self.gcs_port}",
-                "--gcs", f"tcpin:127.0.0.1:{self.tcp_port}",
+                "--gcs", f"udpout:127.0.0.1:{self.gcs_port}{self.udp_opts}",
+                "--gcs", f"tcpin:127.0.0.1:{self.tcp_port}{self.tcp_opts}",
                 "--params", str(self.params), *self.extra]
         self.log = open(self.dir / "daemon.log", "a")
         self.proc = subprocess.Popen(args, cwd=self.dir, stdout=self.log, stderr=self.log)

@@ -6,7 +6,12 @@
 //! counting when a queue is full, so a slow peer never stalls the others),
 //! hands the vehicle what is addressed to it, and routes what the vehicle sends
 //! back. Parameter writes go to a thread of their own so an fsync never delays
-//! a control cycle.
+//! a control cycle. Before anything else a frame passes the link's signing
+//! policy ([`signing`]); frames out to signing links are signed.
+
+mod signing;
+
+pub use signing::SigningFiles;
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -14,10 +19,11 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use tokio::sync::mpsc;
 
-use crate::link::{HubEvent, LinkCounters, LinkId, LinkTx, Role, COUNTER_NAMES};
+use crate::link::{HubEvent, LinkCounters, LinkId, LinkOpts, LinkTx, Role, COUNTER_NAMES};
 use crate::mav::Frame;
 use crate::params::file as param_file;
 use crate::router::{Router, VEHICLE_LINK};
+use crate::signing::Signer;
 use crate::tlog::TlogWriter;
 use crate::vehicle::{PersistRequest, Vehicle, AUTOPILOT_COMP_ID};
 
@@ -30,9 +36,17 @@ struct LinkEntry {
     /// Human-readable name (endpoint URL and peer).
     name: String,
     role: Role,
+    opts: LinkOpts,
     /// Where its frames go.
     tx: LinkTx,
     counters: Arc<LinkCounters>,
+}
+
+impl LinkEntry {
+    /// The MAVLink signing link id of this link.
+    fn sign_link_id(&self) -> u8 {
+        (self.id % 256) as u8
+    }
 }
 
 /// Hub settings.
@@ -45,6 +59,9 @@ pub struct HubConfig {
     pub status_path: Option<PathBuf>,
     /// How often counters are logged.
     pub stats_interval: Duration,
+    /// The signing key and timestamp, and where they are kept.
+    pub signer: Signer,
+    pub signing_files: SigningFiles,
 }
 
 pub struct Hub {
@@ -60,6 +77,7 @@ pub struct Hub {
     start: Instant,
     /// Scratch list of destinations.
     dests: Vec<LinkId>,
+    signing: signing::Signing,
     /// Frames routed since start.
     pub routed: u64,
 }
@@ -75,7 +93,9 @@ impl Hub {
             .expect("spawning the parameter writer thread");
         let mut router = Router::new();
         router.add_local((vehicle.sys_id(), AUTOPILOT_COMP_ID), VEHICLE_LINK);
+        let signing = signing::Signing::new(config.signer.clone(), config.signing_files.clone());
         Hub {
+            signing,
             router,
             vehicle,
             links: Vec::new(),
@@ -112,6 +132,7 @@ impl Hub {
                         self.on_event(ev);
                     }
                     self.flush_vehicle();
+                    self.signing.reserve();
                 }
                 _ = &mut next_tick => {
                     let now = self.now_us();
@@ -139,7 +160,7 @@ impl Hub {
             HubEvent::LinkUp {
                 id,
                 name,
-                role,
+                cfg,
                 tx,
                 counters,
             } => {
@@ -147,7 +168,8 @@ impl Hub {
                 self.links.push(LinkEntry {
                     id,
                     name,
-                    role,
+                    role: cfg.role,
+                    opts: cfg.opts,
                     tx,
                     counters,
                 });
@@ -182,12 +204,29 @@ impl Hub {
     }
 
     fn on_frame(&mut self, from: LinkId, frame: Frame) {
+        let key_set = self.signing.key_set();
+        let Some(link) = self.links.iter().find(|l| l.id == from) else {
+            return;
+        };
+        let policy = link.opts.policy(link.role, key_set);
+        if !self
+            .signing
+            .admit(policy, &frame, &link.counters, &link.name)
+        {
+            return;
+        }
+        let from_board = link.role == Role::Board;
+        if frame.msg_id() == signing::SETUP_SIGNING_ID
+            && [0, self.vehicle.sys_id()].contains(&frame.target().0)
+        {
+            // Never routed: the key must not reach other links.
+            let (trusted, name) = (link.opts.trusted, link.name.clone());
+            let (severity, text) = self.signing.setup(&frame, trusted, &name);
+            self.vehicle.status_text(severity, &text);
+            return;
+        }
         self.record(&frame);
         self.router.learn(from, &frame);
-        let from_board = self
-            .links
-            .iter()
-            .any(|l| l.id == from && l.role == Role::Board);
         let to_vehicle = self.route(from, &frame);
         if to_vehicle || from_board {
             let now = self.now_us();
@@ -203,13 +242,21 @@ impl Hub {
         self.router
             .for_each_destination(from, frame, &self.link_ids, |l| dests.push(l));
         let mut to_vehicle = false;
+        let key_set = self.signing.key_set();
         for &d in &dests {
             if d == VEHICLE_LINK {
                 to_vehicle = true;
                 continue;
             }
             if let Some(l) = self.links.iter().find(|l| l.id == d) {
-                l.tx.send(frame, &l.counters);
+                let policy = l.opts.policy(l.role, key_set);
+                match key_set
+                    .then(|| self.signing.outgoing(policy, frame, l.sign_link_id()))
+                    .flatten()
+                {
+                    Some(signed) => l.tx.send(&signed, &l.counters),
+                    None => l.tx.send(frame, &l.counters),
+                }
             }
         }
         self.routed += 1;
@@ -266,12 +313,13 @@ impl Hub {
             s.push('}');
         }
         s.push_str(&format!(
-            "],\"routed\":{},\"unroutable\":{},\"spoofed\":{},\"mode\":\"{}\",\"armed\":{}}}\n",
+            "],\"routed\":{},\"unroutable\":{},\"spoofed\":{},\"mode\":\"{}\",\"armed\":{},\"signing\":{}}}\n",
             self.routed,
             self.router.unroutable,
             self.router.spoofed,
             self.vehicle.mode().name(),
-            self.vehicle.armed()
+            self.vehicle.armed(),
+            self.signing.key_set()
         ));
         s
     }
