@@ -4,7 +4,8 @@
 //!
 //! Pure, synchronous code (no I/O; tested and benchmarked without sockets):
 //! - [`mav`]: MAVLink frames as wire bytes: the splitter that finds them in a
-//!   stream, target lookup for routing, the encoder for our own messages.
+//!   stream, target lookup for routing, the encoder for our own messages,
+//!   MAVLink 2 signatures.
 //! - [`router`]: MAVLink's routing rules: which links a frame goes to.
 //! - [`params`]: the typed parameter table, the live store and its `.parm` file.
 //! - [`estimator`]: attitude from the board's IMU (the paper's complementary filter).
@@ -21,6 +22,9 @@
 //! - [`ident`]: system identification: excitation signals, input/output from
 //!   `.tlog`s and CSVs, ARX, ARMAX and continuous transfer-function fits,
 //!   their conversion to continuous time, fit and residual tests.
+//! - [`signing`]: MAVLink 2 signing policy: verdicts on incoming frames,
+//!   replay windows, timestamps that only grow, key and reservation files.
+//! - [`fuzzing`]: the fuzz targets' bodies, with the property each checks.
 //!
 //! Files out:
 //! - [`plot`]: the paper's figures (steps, Bode, GA gains, root-locus
@@ -29,7 +33,8 @@
 //! Asynchronous I/O (tokio):
 //! - [`link`]: the messages between endpoints and the hub, and link counters.
 //! - [`endpoint`]: serial, UDP, TCP and Unix-socket transports from URLs; reconnection.
-//! - [`hub`]: the task every frame passes through: record, route, vehicle.
+//! - [`hub`]: the task every frame passes through: signing gate, record,
+//!   route, vehicle.
 //! - [`sitl`]: runs a simulated board in-process, on a pseudo-terminal or
 //!   behind any endpoint, at N times real time or in lock-step.
 //! - [`daemon`]: `rovpilot run`, everything started in order.
@@ -42,6 +47,7 @@ pub mod control;
 pub mod daemon;
 pub mod endpoint;
 pub mod estimator;
+pub mod fuzzing;
 pub mod gcs_client;
 pub mod hub;
 pub mod ident;

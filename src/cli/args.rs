@@ -501,12 +501,5 @@ pub fn parse_model(s: &str) -> Result<Model, String> {
         return Err(format!("{err}, or a file holding one"));
     }
     let text = std::fs::read_to_string(p).map_err(|e| format!("{s}: {e}"))?;
-    let (i, line) = text
-        .lines()
-        .enumerate()
-        .find(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
-        .ok_or_else(|| format!("{s}: no model in the file"))?;
-    line.trim()
-        .parse::<Model>()
-        .map_err(|e| format!("{s}:{}: {e}", i + 1))
+    Model::from_file_text(&text, s)
 }

@@ -35,6 +35,7 @@ use crate::link::{HubTx, LinkConfig, LinkOpts, Role};
 use crate::signing::SignPolicy;
 
 pub use stream::run_stream;
+pub use udp::MAX_UDP_PEERS;
 
 /// Why an endpoint URL was refused.
 #[derive(Debug, thiserror::Error, PartialEq)]

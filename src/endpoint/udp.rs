@@ -1,7 +1,10 @@
 //! UDP endpoints. The server (`udpin`) makes a link of every address that
 //! sends to it and forgets it after a silence; the client (`udpout`) is one
 //! link to a fixed address and accepts replies from it. Frames go out from
-//! the hub straight onto the socket ([`LinkTx::Udp`]).
+//! the hub straight onto the socket ([`LinkTx::Udp`]). A server keeps at
+//! most [`MAX_UDP_PEERS`] peers: datagrams from further addresses are
+//! dropped (and logged) until a peer goes silent, so a flood from many
+//! source ports cannot grow the daemon's memory or its routing table.
 
 use std::collections::hash_map::{Entry, HashMap};
 use std::net::SocketAddr;
@@ -12,6 +15,9 @@ use tokio::net::UdpSocket;
 
 use crate::link::{new_link_id, HubEvent, HubTx, LinkConfig, LinkCounters, LinkId, LinkTx};
 use crate::mav::{Frame, Splitter};
+
+/// Peers a UDP server keeps at once.
+pub const MAX_UDP_PEERS: usize = 64;
 
 /// One remote address of a UDP server.
 struct Peer {
@@ -37,6 +43,7 @@ pub async fn run_server(sock: UdpSocket, peer_timeout: Duration, cfg: LinkConfig
     let mut buf = vec![0u8; 65536];
     let mut frames = Vec::new();
     let mut sweep = tokio::time::interval(Duration::from_secs(1));
+    let mut refused: u64 = 0;
     loop {
         tokio::select! {
             r = sock.recv_from(&mut buf) => {
@@ -45,8 +52,16 @@ pub async fn run_server(sock: UdpSocket, peer_timeout: Duration, cfg: LinkConfig
                     // ICMP errors from a peer that went away; carry on.
                     Err(_) => continue,
                 };
+                let full = peers.len() >= MAX_UDP_PEERS;
                 let p = match peers.entry(from) {
                     Entry::Occupied(o) => o.into_mut(),
+                    Entry::Vacant(_) if full => {
+                        if refused == 0 {
+                            tracing::warn!("udpin {local}: {MAX_UDP_PEERS} peers already; datagrams from {from} and other new peers dropped");
+                        }
+                        refused += 1;
+                        continue;
+                    }
                     Entry::Vacant(v) => {
                         let id = new_link_id();
                         let counters = Arc::new(LinkCounters::default());
@@ -80,6 +95,10 @@ pub async fn run_server(sock: UdpSocket, peer_timeout: Duration, cfg: LinkConfig
                     .filter(|(_, p)| now.duration_since(p.last_seen) > peer_timeout)
                     .map(|(a, _)| *a)
                     .collect();
+                if refused > 0 && !gone.is_empty() {
+                    tracing::info!("udpin {local}: {refused} datagrams from new peers were dropped while full");
+                    refused = 0;
+                }
                 for a in gone {
                     if let Some(p) = peers.remove(&a) {
                         tracing::info!("udp peer {a} silent for {peer_timeout:?}; forgotten");

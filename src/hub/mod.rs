@@ -2,7 +2,8 @@
 //!
 //! In: [`HubEvent`]s from endpoints (links up and down, frames) and from the
 //! parameter writer. It records every frame to the `.tlog`, lets the
-//! [`Router`] pick destinations, queues frames on those links (dropping and
+//! [`Router`] pick destinations (broadcasts other than heartbeats skip board
+//! links), queues frames on those links (dropping and
 //! counting when a queue is full, so a slow peer never stalls the others),
 //! hands the vehicle what is addressed to it, and routes what the vehicle sends
 //! back. Parameter writes go to a thread of their own so an fsync never delays
@@ -26,6 +27,9 @@ use crate::router::{Router, VEHICLE_LINK};
 use crate::signing::Signer;
 use crate::tlog::TlogWriter;
 use crate::vehicle::{PersistRequest, Vehicle, AUTOPILOT_COMP_ID};
+
+/// HEARTBEAT's message id.
+const HEARTBEAT_ID: u32 = 0;
 
 /// Capacity of the hub's event queue.
 pub const HUB_QUEUE: usize = 4096;
@@ -243,12 +247,20 @@ impl Hub {
             .for_each_destination(from, frame, &self.link_ids, |l| dests.push(l));
         let mut to_vehicle = false;
         let key_set = self.signing.key_set();
+        let chatter = frame.target().0 == 0 && frame.msg_id() != HEARTBEAT_ID;
         for &d in &dests {
             if d == VEHICLE_LINK {
                 to_vehicle = true;
                 continue;
             }
             if let Some(l) = self.links.iter().find(|l| l.id == d) {
+                // The board's link is a narrow serial line that carries the
+                // control path: it gets what is addressed to it and the
+                // vehicle's heartbeat, not every broadcast (PARAM_VALUE
+                // storms, telemetry meant for ground stations).
+                if chatter && l.role == Role::Board {
+                    continue;
+                }
                 let policy = l.opts.policy(l.role, key_set);
                 match key_set
                     .then(|| self.signing.outgoing(policy, frame, l.sign_link_id()))

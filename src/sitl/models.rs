@@ -67,6 +67,22 @@ pub enum Model {
     Custom(TransferFunction),
 }
 
+impl Model {
+    /// The model in a file's text: the first line that is neither blank nor a
+    /// `#` comment (as `rovpilot identify --out` writes). Errors name
+    /// `file` and the line.
+    pub fn from_file_text(text: &str, file: &str) -> Result<Model, String> {
+        let (i, line) = text
+            .lines()
+            .enumerate()
+            .find(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
+            .ok_or_else(|| format!("{file}: no model in the file"))?;
+        line.trim()
+            .parse::<Model>()
+            .map_err(|e| format!("{file}:{}: {e}", i + 1))
+    }
+}
+
 impl std::str::FromStr for Model {
     type Err = String;
     /// `first-principles`, `tf`, `armax`, or `tf:NUM/DEN` with comma-separated
