@@ -17,13 +17,18 @@ if [ ${#targets[@]} -eq 0 ]; then
 fi
 cargo +nightly fuzz build -O "${targets[@]/#/}" >/dev/null 2>&1 || cargo +nightly fuzz build -O
 printf '%-16s %8s %12s %10s %8s\n' target seconds executions exec/s corpus
+failed=0
 for t in "${targets[@]}"; do
   log="fuzz/${t}.log"
-  cargo +nightly fuzz run -O "$t" -- -max_total_time="$secs" -rss_limit_mb=2048 -print_final_stats=1 >"$log" 2>&1 || {
-    echo "$t: FAILED, see $log and fuzz/artifacts/$t/"; exit 1; }
+  if ! cargo +nightly fuzz run -O "$t" -- -max_total_time="$secs" -rss_limit_mb=2048 -print_final_stats=1 >"$log" 2>&1; then
+    echo "$t: FAILED, see $log and fuzz/artifacts/$t/"
+    failed=1
+    continue
+  fi
   execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
   rate=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
   n=$(ls "fuzz/corpus/$t" | wc -l)
   printf '%-16s %8s %12s %10s %8s\n' "$t" "$secs" "$execs" "$rate" "$n"
   rm -f "$log"
 done
+exit $failed

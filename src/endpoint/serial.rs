@@ -1,6 +1,6 @@
 //! Serial endpoint: opens the port, runs it as one link, and when the port
 //! fails or vanishes (a USB adapter unplugged, a pseudo-terminal closed) tries
-//! to open it again every half second until it is back.
+//! to open it again every quarter second until it is back.
 
 use std::time::Duration;
 
@@ -26,6 +26,6 @@ pub async fn run(path: String, baud: u32, cfg: LinkConfig, hub: HubTx) {
                 }
             }
         }
-        tokio::time::sleep(Duration::from_millis(500)).await;
+        tokio::time::sleep(Duration::from_millis(250)).await;
     }
 }

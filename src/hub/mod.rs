@@ -325,13 +325,15 @@ impl Hub {
             s.push('}');
         }
         s.push_str(&format!(
-            "],\"routed\":{},\"unroutable\":{},\"spoofed\":{},\"mode\":\"{}\",\"armed\":{},\"signing\":{}}}\n",
+            "],\"routed\":{},\"unroutable\":{},\"spoofed\":{},\"mode\":\"{}\",\"armed\":{},\"signing\":{},\"tasks\":{}}}\n",
             self.routed,
             self.router.unroutable,
             self.router.spoofed,
             self.vehicle.mode().name(),
             self.vehicle.armed(),
-            self.signing.key_set()
+            self.signing.key_set(),
+            // Live tokio tasks: a leak shows as growth here.
+            tokio::runtime::Handle::try_current().map_or(0, |h| h.metrics().num_alive_tasks())
         ));
         s
     }

@@ -372,7 +372,11 @@ pub fn from_csv(text: &str, path: &str, dt_s: f64) -> Result<Record, IdentError>
         u.push((t, uv));
         y.push((t, yv));
     }
-    resample(&u, &y, dt_s)
+    // Too little data is an error of this file, and says so.
+    resample(&u, &y, dt_s).map_err(|e| match e {
+        IdentError::NoData(what) => IdentError::NoData(format!("{path}: {what}")),
+        other => other,
+    })
 }
 
 #[cfg(test)]
@@ -395,6 +399,8 @@ mod tests {
     fn csv_errors_name_the_line() {
         let e = from_csv("t_s,u_pwm,yaw_rad\n0,1,0\n0.02,x,0\n", "a.csv", 0.02).unwrap_err();
         assert_eq!(e.to_string(), "a.csv:3: column 2 is not a number");
+        let e = from_csv("t_s,u_pwm,yaw_rad\n0,1,0\n", "one-row.csv", 0.02).unwrap_err();
+        assert!(e.to_string().contains("one-row.csv: "), "{e}");
         let e = from_csv("time,u\n", "b.csv", 0.02).unwrap_err();
         assert!(e.to_string().starts_with("b.csv:1: no `t_s` column"));
         let e = from_csv("t_s,u_pwm,yaw_rad\n0,1,0\n0,1,0\n", "c.csv", 0.02).unwrap_err();
