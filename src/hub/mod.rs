@@ -81,6 +81,8 @@ pub struct Hub {
     start: Instant,
     /// Scratch list of destinations.
     dests: Vec<LinkId>,
+    /// Scratch list of events put after the board's.
+    deferred: Vec<HubEvent>,
     signing: signing::Signing,
     /// Frames routed since start.
     pub routed: u64,
@@ -108,6 +110,7 @@ impl Hub {
             persist_tx,
             start: Instant::now(),
             dests: Vec::new(),
+            deferred: Vec::new(),
             routed: 0,
         }
     }
@@ -132,10 +135,7 @@ impl Hub {
                     if n == 0 {
                         break;
                     }
-                    for ev in batch.drain(..) {
-                        self.on_event(ev);
-                    }
-                    self.flush_vehicle();
+                    self.on_batch(&mut batch);
                     self.signing.reserve();
                 }
                 _ = &mut next_tick => {
@@ -157,6 +157,34 @@ impl Hub {
             }
         }
         self.log_stats();
+    }
+
+    /// Handles a batch of events with the board's frames first, so that a
+    /// flood from ground stations does not delay a control cycle: links
+    /// coming up and the board's frames, then the vehicle's answers go out,
+    /// then ground-station frames, then links going down (so that nothing a
+    /// link sent just before it closed is lost). Order within a link is kept.
+    fn on_batch(&mut self, batch: &mut Vec<HubEvent>) {
+        let is_board = |hub: &Hub, id: LinkId| {
+            hub.links
+                .iter()
+                .any(|l| l.id == id && l.role == Role::Board)
+        };
+        let mut later = std::mem::take(&mut self.deferred);
+        let mut downs = Vec::new();
+        for ev in batch.drain(..) {
+            match ev {
+                HubEvent::Frame { id, .. } if !is_board(self, id) => later.push(ev),
+                HubEvent::LinkDown { .. } => downs.push(ev),
+                ev => self.on_event(ev),
+            }
+        }
+        self.flush_vehicle();
+        for ev in later.drain(..).chain(downs) {
+            self.on_event(ev);
+        }
+        self.flush_vehicle();
+        self.deferred = later;
     }
 
     fn on_event(&mut self, ev: HubEvent) {

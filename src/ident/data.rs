@@ -39,6 +39,9 @@ fn unwrap_from(prev: Option<f64>, a: f64) -> f64 {
     }
 }
 
+/// The longest record identification takes: a week at 50 Hz.
+pub const MAX_SAMPLES: usize = 30_000_000;
+
 /// Puts (time, value) events on a grid of `dt_s` over the span both cover.
 pub fn resample(u: &[(f64, f64)], y: &[(f64, f64)], dt_s: f64) -> Result<Record, IdentError> {
     if u.is_empty() || y.len() < 2 {
@@ -53,7 +56,14 @@ pub fn resample(u: &[(f64, f64)], y: &[(f64, f64)], dt_s: f64) -> Result<Record,
             "input and output hardly overlap in time".into(),
         ));
     }
-    let n = ((t1 - t0) / dt_s).floor() as usize;
+    let span = (t1 - t0) / dt_s;
+    if span.is_nan() || span >= MAX_SAMPLES as f64 {
+        return Err(IdentError::NoData(format!(
+            "the record spans {:.3e} s: over {MAX_SAMPLES} samples of {dt_s} s (times in ms instead of s?)",
+            t1 - t0
+        )));
+    }
+    let n = span.floor() as usize;
     let (mut iu, mut iy) = (0usize, 0usize);
     let mut rec = Record {
         dt_s,
@@ -401,6 +411,8 @@ mod tests {
         assert_eq!(e.to_string(), "a.csv:3: column 2 is not a number");
         let e = from_csv("t_s,u_pwm,yaw_rad\n0,1,0\n", "one-row.csv", 0.02).unwrap_err();
         assert!(e.to_string().contains("one-row.csv: "), "{e}");
+        let e = from_csv("t_s,u_pwm,yaw_rad\n0,1,0\n1e15,1,0\n", "long.csv", 0.02).unwrap_err();
+        assert!(e.to_string().contains("long.csv: the record spans"), "{e}");
         let e = from_csv("time,u\n", "b.csv", 0.02).unwrap_err();
         assert!(e.to_string().starts_with("b.csv:1: no `t_s` column"));
         let e = from_csv("t_s,u_pwm,yaw_rad\n0,1,0\n0,1,0\n", "c.csv", 0.02).unwrap_err();
