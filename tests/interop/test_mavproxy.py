@@ -118,3 +118,46 @@ def test_mavproxy_session(daemon, tmp_path):
         mp.expect(r"COMPONENT_ARM_DISARM: ACCEPTED")
     finally:
         mp.close()
+
+
+def test_mavproxy_signing_module_sets_the_key_and_keeps_control(tmp_path):
+    """The README's recipe: MAVProxy on a link marked trusted runs `signing
+    setup PASSPHRASE`; rovpilot stores sha256(PASSPHRASE) as its key, signs
+    what it sends, and from then on takes only signed frames from links that
+    are not trusted."""
+    import hashlib
+
+    from conftest import Daemon
+    from pymavlink import mavutil
+
+    d = Daemon(tmp_path, udp_opts=",trusted")
+    mp = MavProxy(d.gcs_port, tmp_path)
+    try:
+        mp.expect(r"Detected vehicle 1:1")
+        mp.expect(r"Received (\d+) parameters")
+        mp.cmd("module load signing")
+        mp.expect(r"Loaded module signing")
+        mp.cmd("signing setup rovpilot-passphrase")
+        mp.expect(r"Signing key set")
+        key_file = d.params.parent / "signing.key"
+        end = time.time() + 5
+        while time.time() < end and not key_file.exists():
+            time.sleep(0.05)
+        want = hashlib.sha256(b"rovpilot-passphrase").hexdigest()
+        assert key_file.read_text().strip() == want
+        # MAVProxy, now signing, still sets parameters.
+        mp.cmd("param set YAW_KP 275")
+        time.sleep(1.0)
+        assert abs(param_value(mp, "YAW_KP") - 275) < 1e-3
+        # A ground station without the key on the (untrusted) TCP link is ignored.
+        m = mavutil.mavlink_connection(f"tcp:127.0.0.1:{d.tcp_port}", source_system=250)
+        m.mav.heartbeat_send(6, 8, 0, 0, 0)
+        for _ in range(3):
+            m.mav.param_set_send(1, 1, b"YAW_KP", 111.0, 9)
+            time.sleep(0.2)
+        m.close()
+        time.sleep(0.5)
+        assert abs(param_value(mp, "YAW_KP") - 275) < 1e-3
+    finally:
+        mp.close()
+        d.stop()
