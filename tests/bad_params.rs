@@ -91,3 +91,38 @@ fn broken_params_file_blocks_arming_and_is_never_overwritten() {
     assert_eq!(std::fs::read_to_string(dir.join("bad.parm")).unwrap(), text);
     assert!(d.alive());
 }
+
+#[test]
+fn a_broken_or_missing_signing_key_stops_the_daemon_with_its_name() {
+    // Running unsigned because a key file was unreadable would open the
+    // vehicle to anyone; the daemon refuses to start instead.
+    let dir = common::temp_dir("bad-key");
+    std::fs::create_dir_all(dir.join("params")).unwrap();
+    std::fs::write(dir.join("params/signing.key"), "\n").unwrap();
+    let out = common::rovpilot(
+        &["run", "--sitl", "--params", "params/rovpilot.parm"],
+        &dir,
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("signing.key:1"), "{err}");
+    assert_eq!(std::fs::read_to_string(dir.join("params/signing.key")).unwrap(), "\n");
+
+    let out = common::rovpilot(
+        &["run", "--sitl", "--params", "p.parm", "--signing-key", "nope.key"],
+        &dir,
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("nope.key"), "{err}");
+
+    std::fs::write(dir.join("params/signing.timestamp"), "later\n").unwrap();
+    std::fs::write(dir.join("params/signing.key"), "passphrase\n").unwrap();
+    let out = common::rovpilot(
+        &["run", "--sitl", "--params", "params/rovpilot.parm"],
+        &dir,
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("signing.timestamp:1"), "{err}");
+}
