@@ -99,17 +99,24 @@ fn a_broken_or_missing_signing_key_stops_the_daemon_with_its_name() {
     let dir = common::temp_dir("bad-key");
     std::fs::create_dir_all(dir.join("params")).unwrap();
     std::fs::write(dir.join("params/signing.key"), "\n").unwrap();
-    let out = common::rovpilot(
-        &["run", "--sitl", "--params", "params/rovpilot.parm"],
-        &dir,
-    );
+    let out = common::rovpilot(&["run", "--sitl", "--params", "params/rovpilot.parm"], &dir);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
     assert!(err.contains("signing.key:1"), "{err}");
-    assert_eq!(std::fs::read_to_string(dir.join("params/signing.key")).unwrap(), "\n");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("params/signing.key")).unwrap(),
+        "\n"
+    );
 
     let out = common::rovpilot(
-        &["run", "--sitl", "--params", "p.parm", "--signing-key", "nope.key"],
+        &[
+            "run",
+            "--sitl",
+            "--params",
+            "p.parm",
+            "--signing-key",
+            "nope.key",
+        ],
         &dir,
     );
     let err = String::from_utf8_lossy(&out.stderr);
@@ -118,10 +125,7 @@ fn a_broken_or_missing_signing_key_stops_the_daemon_with_its_name() {
 
     std::fs::write(dir.join("params/signing.timestamp"), "later\n").unwrap();
     std::fs::write(dir.join("params/signing.key"), "passphrase\n").unwrap();
-    let out = common::rovpilot(
-        &["run", "--sitl", "--params", "params/rovpilot.parm"],
-        &dir,
-    );
+    let out = common::rovpilot(&["run", "--sitl", "--params", "params/rovpilot.parm"], &dir);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
     assert!(err.contains("signing.timestamp:1"), "{err}");

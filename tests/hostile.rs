@@ -133,4 +133,17 @@ fn garbage_and_impossible_values_are_refused_and_the_daemon_keeps_answering() {
         .command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0])
         .unwrap();
     assert_eq!(r, 0, "arming after the storm of nonsense");
+    // The refusals are counted in the status file.
+    let top = |field: &str| -> u64 {
+        let text = std::fs::read_to_string(dir.join("status.json")).unwrap_or_default();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+        v[field].as_u64().unwrap_or(0)
+    };
+    assert!(
+        common::eventually(Duration::from_secs(3), || top("refused_commands") >= 2
+            && top("rejected_frames") >= 1),
+        "refused {} rejected {}",
+        top("refused_commands"),
+        top("rejected_frames")
+    );
 }

@@ -353,7 +353,7 @@ impl Hub {
             s.push('}');
         }
         s.push_str(&format!(
-            "],\"routed\":{},\"unroutable\":{},\"spoofed\":{},\"mode\":\"{}\",\"armed\":{},\"signing\":{},\"tasks\":{}}}\n",
+            "],\"routed\":{},\"unroutable\":{},\"spoofed\":{},\"mode\":\"{}\",\"armed\":{},\"signing\":{},\"tasks\":{},\"rejected_frames\":{},\"refused_commands\":{}}}\n",
             self.routed,
             self.router.unroutable,
             self.router.spoofed,
@@ -361,7 +361,9 @@ impl Hub {
             self.vehicle.armed(),
             self.signing.key_set(),
             // Live tokio tasks: a leak shows as growth here.
-            tokio::runtime::Handle::try_current().map_or(0, |h| h.metrics().num_alive_tasks())
+            tokio::runtime::Handle::try_current().map_or(0, |h| h.metrics().num_alive_tasks()),
+            self.vehicle.rejected_frames,
+            self.vehicle.refused_commands
         ));
         s
     }

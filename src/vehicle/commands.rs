@@ -244,6 +244,12 @@ impl Vehicle {
 
     /// COMMAND_ACK laid out by hand, so any command number can be acknowledged.
     fn send_ack(&mut self, command: u16, result: MavResult, to: (u8, u8)) {
+        if !matches!(
+            result,
+            MavResult::MAV_RESULT_ACCEPTED | MavResult::MAV_RESULT_IN_PROGRESS
+        ) {
+            self.refused_commands += 1;
+        }
         let mut p = [0u8; 10];
         p[0..2].copy_from_slice(&command.to_le_bytes());
         p[2] = result as u8;

@@ -100,8 +100,11 @@ pub struct Vehicle {
     persist_seq: u64,
     /// PARAM_SETs waiting for their write before they are echoed.
     pending_sets: Vec<PendingSet>,
-    /// Frames from ground stations that could not be decoded.
+    /// Frames from ground stations that could not be decoded, or carried
+    /// impossible values (a NaN attitude target).
     pub rejected_frames: u64,
+    /// Commands answered with anything but ACCEPTED or IN_PROGRESS.
+    pub refused_commands: u64,
     /// Why the parameters are not the user's (a broken file): arming and
     /// PARAM_SET are refused while this is set.
     params_problem: Option<String>,
@@ -135,6 +138,7 @@ impl Vehicle {
             persist_seq: 0,
             pending_sets: Vec::new(),
             rejected_frames: 0,
+            refused_commands: 0,
             params_problem: None,
         }
     }
