@@ -20,7 +20,7 @@ printf '%-16s %8s %12s %10s %8s\n' target seconds executions exec/s corpus
 failed=0
 for t in "${targets[@]}"; do
   log="fuzz/${t}.log"
-  if ! cargo +nightly fuzz run -O "$t" -- -max_total_time="$secs" -rss_limit_mb=2048 -print_final_stats=1 >"$log" 2>&1; then
+  if ! cargo +nightly fuzz run -O "$t" -- -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 >"$log" 2>&1; then
     echo "$t: FAILED, see $log and fuzz/artifacts/$t/"
     failed=1
     continue

@@ -29,9 +29,10 @@ pub enum DaemonError {
     LogDir { dir: PathBuf, err: std::io::Error },
     #[error("endpoint {spec}: {err}")]
     Endpoint { spec: String, err: std::io::Error },
-    #[error("sitl: {0}")]
+    // The source is printed after the context by `{:#}`.
+    #[error("sitl")]
     Plant(#[from] PlantError),
-    #[error("signing: {0}")]
+    #[error("signing")]
     Signing(#[from] KeyFileError),
 }
 

@@ -262,7 +262,13 @@ fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, R
             .build()
         {
             if let Err(e) = rt.block_on(daemon::run(cfg)) {
-                tracing::error!("scenario daemon: {e}");
+                let mut why = e.to_string();
+                let mut src = std::error::Error::source(&e);
+                while let Some(s) = src {
+                    why = format!("{why}: {s}");
+                    src = s.source();
+                }
+                tracing::error!("scenario daemon: {why}");
             }
         }
     });

@@ -20,6 +20,8 @@ pub enum PlantError {
     NotFinite,
     #[error("the step must be positive and finite, got {0} s")]
     BadStep(f64),
+    #[error("the model is too fast for a {dt_s} s step (|A dt| reaches {norm:.3e}; at most 1e6)")]
+    TooStiff { dt_s: f64, norm: f64 },
 }
 
 /// A continuous transfer function, coefficients highest power of s first.
@@ -129,6 +131,12 @@ impl DiscretePlant {
         let mut m = DMatrix::zeros(n + 1, n + 1);
         m.view_mut((0, 0), (n, n)).copy_from(&(&ss.a * dt_s));
         m.view_mut((0, n), (n, 1)).copy_from(&(&ss.b * dt_s));
+        // nalgebra's exp() does not return for an enormous norm: a model
+        // with poles at 1e49 rad/s is a typo, not a plant.
+        let norm = m.amax();
+        if !(norm.is_finite() && norm <= 1e6) {
+            return Err(PlantError::TooStiff { dt_s, norm });
+        }
         let e = m.exp();
         let ad = e.view((0, 0), (n, n)).into_owned();
         let bd = e.view((0, n), (n, 1)).column(0).into_owned();
