@@ -28,6 +28,7 @@ use nix::poll::{poll, PollFd, PollFlags, PollTimeout};
 use rovpilot::mav::{Encoder, Splitter};
 use rovpilot::sitl::board::{BoardConfig, SitlBoard};
 use rovpilot::sitl::pty::{open_pty, Pty};
+use rovpilot::vehicle::commands::command_long;
 
 /// How long each load runs.
 const RUN: Duration = Duration::from_secs(5);
@@ -112,16 +113,9 @@ fn said(sock: &std::net::UdpSocket) -> Vec<String> {
 }
 
 fn command(enc: &mut Encoder, cmd: MavCmd, p1: f32, p2: f32) -> Vec<u8> {
-    enc.encode(&MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-        target_system: 1,
-        target_component: 1,
-        command: cmd,
-        param1: p1,
-        param2: p2,
-        ..Default::default()
-    }))
-    .bytes()
-    .to_vec()
+    enc.encode(&command_long(1, cmd, [p1, p2, 0.0, 0.0]))
+        .bytes()
+        .to_vec()
 }
 
 /// The flood: one frame per datagram, paced to `fps`, until `stop`.

@@ -226,39 +226,25 @@ fn a_udp_flood_from_one_port_and_from_many_is_absorbed() {
     // as fast as one thread can send them.
     let mut enc = Encoder::new(252, 190);
     let mut burst = Vec::new();
-    burst.extend_from_slice(
-        frame(
-            &mut enc,
-            &MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-                mavtype: MavType::MAV_TYPE_GCS,
-                ..Default::default()
-            }),
-        )
-        .bytes(),
-    );
-    burst.extend_from_slice(
-        frame(
-            &mut enc,
-            &MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
-                target_system: 1,
-                target_component: 1,
-                param_index: 3,
-                ..Default::default()
-            }),
-        )
-        .bytes(),
-    );
-    burst.extend_from_slice(
-        frame(
-            &mut enc,
-            &MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
-                target: 1,
-                z: 500,
-                ..Default::default()
-            }),
-        )
-        .bytes(),
-    );
+    for m in [
+        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            mavtype: MavType::MAV_TYPE_GCS,
+            ..Default::default()
+        }),
+        MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
+            target_system: 1,
+            target_component: 1,
+            param_index: 3,
+            ..Default::default()
+        }),
+        MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
+            target: 1,
+            z: 500,
+            ..Default::default()
+        }),
+    ] {
+        burst.extend_from_slice(frame(&mut enc, &m).bytes());
+    }
     burst.extend_from_slice(b"\xfd\x09\x00garbage\xfe\x00");
     let flood = std::thread::spawn(move || {
         let s = UdpSocket::bind("127.0.0.1:0").unwrap();

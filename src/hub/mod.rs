@@ -290,10 +290,7 @@ impl Hub {
                     continue;
                 }
                 let policy = l.opts.policy(l.role, key_set);
-                match key_set
-                    .then(|| self.signing.outgoing(policy, frame, l.sign_link_id()))
-                    .flatten()
-                {
+                match self.signing.outgoing(policy, frame, l.sign_link_id()) {
                     Some(signed) => l.tx.send(&signed, &l.counters),
                     None => l.tx.send(frame, &l.counters),
                 }

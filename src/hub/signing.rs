@@ -87,7 +87,7 @@ impl Signing {
 
     /// `frame` signed for a link, when that link signs and there is a key.
     pub fn outgoing(&mut self, policy: SignPolicy, frame: &Frame, link_id: u8) -> Option<Frame> {
-        if policy == SignPolicy::Off {
+        if policy == SignPolicy::Off || !self.key_set() {
             return None;
         }
         self.signer.sign(frame, link_id, now_ticks())

@@ -10,6 +10,8 @@ import time
 from pymavlink import mavutil
 
 from conftest import Daemon
+from test_pymavlink import read_param as param
+from test_pymavlink import wait_vehicle_heartbeat as heartbeat
 
 KEY = bytes(range(1, 33))
 WRONG = bytes(32 - i for i in range(32))
@@ -60,25 +62,6 @@ def tcp_client(d, key=None, source_system=250):
         # The daemon speaks first on TCP only once it has heard us.
         m.mav.heartbeat_send(MAV.MAV_TYPE_GCS, MAV.MAV_AUTOPILOT_INVALID, 0, 0, 0)
     return with_key(m, key)
-
-
-def heartbeat(m, timeout=10):
-    end = time.time() + timeout
-    while time.time() < end:
-        hb = m.recv_match(type="HEARTBEAT", blocking=True, timeout=1)
-        if hb and hb.get_srcComponent() == 1 and hb.type == MAV.MAV_TYPE_SUBMARINE:
-            return hb
-    raise AssertionError("no HEARTBEAT from the autopilot")
-
-
-def param(m, name, timeout=5):
-    m.mav.param_request_read_send(1, 1, name.encode(), -1)
-    end = time.time() + timeout
-    while time.time() < end:
-        p = m.recv_match(type="PARAM_VALUE", blocking=True, timeout=1)
-        if p and p.param_id == name:
-            return p.param_value
-    raise AssertionError(f"no PARAM_VALUE for {name}")
 
 
 def set_param(m, name, value, timeout=5):
