@@ -14,8 +14,8 @@ use std::time::Instant;
 use mavlink::dialects::ardupilotmega::*;
 use rovpilot::ident::{self, data, Kind, Options};
 use rovpilot::mav::Encoder;
+use rovpilot::model::plants::{Model, PlantSpec};
 use rovpilot::sitl::board::{BoardConfig, SitlBoard, BOARD_COMP_ID};
-use rovpilot::sitl::models::{Model, PlantSpec};
 use rovpilot::tlog::TlogWriter;
 
 fn write_hour(path: &std::path::Path) {
@@ -115,7 +115,7 @@ fn main() {
     println!();
     println!(
         "one hour at 50 Hz ({size_mb:.1} MB .tlog); truth: poles {:?}, DC gain {:.5}",
-        rovpilot::tune::poly::roots(&truth.den)
+        rovpilot::model::poly::roots(&truth.den)
             .iter()
             .map(|c| c.re)
             .collect::<Vec<_>>(),

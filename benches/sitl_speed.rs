@@ -11,10 +11,10 @@
 
 use std::time::Instant;
 
+use rovpilot::model::plants::PlantSpec;
 use rovpilot::scenario::run::{self, BoardLink, RunOptions};
 use rovpilot::scenario::Scenario;
 use rovpilot::sitl::board::{BoardConfig, SitlBoard};
-use rovpilot::sitl::models::PlantSpec;
 
 fn main() {
     let dt = 0.02;

@@ -9,7 +9,7 @@
 use std::process::Command;
 use std::time::Instant;
 
-use rovpilot::sitl::models::{Model, PlantSpec};
+use rovpilot::model::plants::{Model, PlantSpec};
 use rovpilot::tune::{ga, mpa};
 
 fn median(mut v: Vec<f64>) -> f64 {

@@ -8,13 +8,14 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 use tokio::sync::mpsc;
 
 use crate::endpoint::{self, Endpoint};
-use crate::hub::{Hub, HubConfig, SigningFiles, HUB_QUEUE};
+use crate::hub::{Hub, HubConfig, SigningFiles};
 use crate::link::Role;
+use crate::link::HUB_QUEUE;
+use crate::model::lti::PlantError;
 use crate::params::file::{self as param_file, ParamFileError};
 use crate::signing::keyfile::{self, KeyFileError};
 use crate::signing::Signer;
 use crate::sitl::board::{BoardConfig, SitlBoard};
-use crate::sitl::plant::PlantError;
 use crate::tlog::{TlogError, TlogWriter};
 use crate::vehicle::Vehicle;
 

@@ -12,21 +12,7 @@
 //! used here, puts `alpha` on the gyro path and `1 - alpha` on the
 //! accelerometer, so `tc` is the filter's time constant.
 
-use std::f32::consts::PI;
-
-/// Wraps an angle to (-pi, pi].
-pub fn wrap_pi(a: f32) -> f32 {
-    if !a.is_finite() {
-        return a;
-    }
-    let mut x = a % (2.0 * PI);
-    if x <= -PI {
-        x += 2.0 * PI;
-    } else if x > PI {
-        x -= 2.0 * PI;
-    }
-    x
-}
+pub use crate::model::angle::wrap_pi;
 
 /// One IMU sample in SI units.
 #[derive(Debug, Clone, Copy, Default)]
@@ -203,6 +189,7 @@ pub fn mag_heading(mag: [f32; 3], roll: f32, pitch: f32) -> Option<f32> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f32::consts::PI;
 
     fn level(time_us: u64, r: f32, mag: [f32; 3]) -> ImuSample {
         ImuSample {
@@ -217,7 +204,7 @@ mod tests {
     fn wrap_pi_range() {
         assert!((wrap_pi(3.0 * PI) - PI).abs() < 1e-5);
         assert!((wrap_pi(-PI) - PI).abs() < 1e-5);
-        assert!((wrap_pi(0.5) - 0.5).abs() < 1e-7);
+        assert!((wrap_pi(0.5_f32) - 0.5).abs() < 1e-7);
         assert!((wrap_pi(-7.0) - (-7.0 + 2.0 * PI)).abs() < 1e-5);
     }
 

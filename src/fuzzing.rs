@@ -160,9 +160,9 @@ pub fn scenario(data: &[u8]) {
 /// file; an accepted model builds a plant or says why not.
 pub fn model(data: &[u8]) {
     if let Ok(text) = std::str::from_utf8(data) {
-        match crate::sitl::models::Model::from_file_text(text, "fuzz.model") {
+        match crate::model::plants::Model::from_file_text(text, "fuzz.model") {
             Ok(m) => {
-                let spec = crate::sitl::models::PlantSpec {
+                let spec = crate::model::plants::PlantSpec {
                     model: m,
                     ..Default::default()
                 };

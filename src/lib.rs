@@ -54,6 +54,7 @@ pub mod ident;
 pub mod link;
 pub mod mav;
 pub mod mixer;
+pub mod model;
 pub mod params;
 pub mod plot;
 pub mod router;

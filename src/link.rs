@@ -16,6 +16,9 @@ use crate::mav::{Frame, SplitStats};
 pub use crate::router::LinkId;
 use crate::signing::SignPolicy;
 
+/// Capacity of the hub's event queue.
+pub const HUB_QUEUE: usize = 4096;
+
 /// Frames a link may have queued for sending before new ones are dropped.
 pub const LINK_QUEUE: usize = 1024;
 

@@ -8,8 +8,8 @@ use anyhow::{bail, Context};
 use clap::{Args, Parser, Subcommand};
 
 use rovpilot::endpoint::Endpoint;
+use rovpilot::model::plants::{Model, Physical, PlantSpec};
 use rovpilot::sitl::board::{BoardConfig, SensorOutput};
-use rovpilot::sitl::models::{Model, Physical, PlantSpec};
 use rovpilot::sitl::Pace;
 
 pub use super::args_ident::{AutotuneArgs, ExperimentArgs, IdentModel, IdentifyArgs};

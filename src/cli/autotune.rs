@@ -15,9 +15,9 @@ use rovpilot::control::sim::simulate_step;
 use rovpilot::control::PiConfig;
 use rovpilot::gcs_client::Client;
 use rovpilot::ident::{self, data, Kind, Options};
+use rovpilot::model::lti::TransferFunction;
+use rovpilot::model::plants::{Model, PlantSpec};
 use rovpilot::plot::{figures, render};
-use rovpilot::sitl::models::{Model, PlantSpec};
-use rovpilot::sitl::plant::TransferFunction;
 use rovpilot::tune::ga::{self, GaConfig};
 use rovpilot::tune::robust::{Controller, SimSettings};
 

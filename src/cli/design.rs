@@ -264,7 +264,7 @@ fn compare(c: CompareArgs) -> anyhow::Result<()> {
 }
 
 pub fn tune(a: TuneArgs) -> anyhow::Result<()> {
-    use rovpilot::sitl::models::PlantSpec;
+    use rovpilot::model::plants::PlantSpec;
     use rovpilot::tune::lqr;
     for (name, v) in [("--q-yaw", a.q_yaw), ("--q-rate", a.q_rate), ("--r", a.r)] {
         if !(v.is_finite() && v > 0.0) {

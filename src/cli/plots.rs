@@ -8,8 +8,8 @@ use anyhow::{bail, Context};
 
 use super::args::{FigureArg, FormatArg, PlotArgs};
 use super::design::parse_pi;
+use rovpilot::model::plants::{Model, PlantSpec};
 use rovpilot::plot::{figures, render, Panel};
-use rovpilot::sitl::models::{Model, PlantSpec};
 use rovpilot::tune::ga::{self, Cost, GaConfig};
 use rovpilot::tune::robust::{Controller, SimSettings, PAPER_INERTIA_SCALES};
 

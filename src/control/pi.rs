@@ -8,7 +8,7 @@
 //! frozen (anti-windup). `reset` clears it; `preload` sets it for a bumpless
 //! entry from another mode.
 
-use crate::estimator::wrap_pi;
+use crate::model::wrap_pi;
 
 /// Gains and limits.
 #[derive(Debug, Clone, Copy, PartialEq)]

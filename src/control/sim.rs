@@ -5,8 +5,8 @@
 
 use super::metrics::{step_metrics, StepMetrics};
 use super::pi::{PiConfig, YawPi};
-use crate::sitl::models::PlantSpec;
-use crate::sitl::plant::PlantError;
+use crate::model::lti::PlantError;
+use crate::model::plants::PlantSpec;
 
 /// A simulated run's time series.
 #[derive(Debug, Clone, Default)]
@@ -74,8 +74,8 @@ pub fn simulate(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sitl::models::Model;
-    use crate::sitl::plant::TransferFunction;
+    use crate::model::lti::TransferFunction;
+    use crate::model::plants::Model;
 
     #[test]
     fn first_order_plant_matches_the_discrete_pi_by_hand() {

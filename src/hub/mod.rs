@@ -31,9 +31,6 @@ use crate::vehicle::{PersistRequest, Vehicle, AUTOPILOT_COMP_ID};
 /// HEARTBEAT's message id.
 const HEARTBEAT_ID: u32 = 0;
 
-/// Capacity of the hub's event queue.
-pub const HUB_QUEUE: usize = 4096;
-
 /// One link as the hub knows it.
 struct LinkEntry {
     id: LinkId,

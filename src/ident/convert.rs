@@ -11,7 +11,7 @@
 use nalgebra::{Complex, DMatrix};
 
 use super::IdentError;
-use crate::sitl::plant::TransferFunction;
+use crate::model::lti::TransferFunction;
 
 type C64 = Complex<f64>;
 
@@ -103,7 +103,7 @@ pub fn d2c(a: &[f64], b: &[f64], dt_s: f64) -> Result<TransferFunction, IdentErr
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sitl::plant::{DiscretePlant, StateSpace};
+    use crate::model::lti::{DiscretePlant, StateSpace};
 
     /// The ZOH discretisation of `tf` as (a, b), from the step responses of
     /// the exact discrete plant (Markov parameters, then a Hankel solve).

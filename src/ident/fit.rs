@@ -10,7 +10,7 @@
 use nalgebra::{Complex, DMatrix, DVector};
 
 use super::IdentError;
-use crate::sitl::plant::{DiscretePlant, StateSpace, TransferFunction};
+use crate::model::lti::{DiscretePlant, StateSpace, TransferFunction};
 
 /// A discrete model `A(q) y = B(q) q^-nk u + C(q) e`.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,7 +26,7 @@ pub struct Discrete {
 
 /// Roots of `a` read as a polynomial in z, highest power first.
 pub fn roots_z(a: &[f64]) -> Vec<Complex<f64>> {
-    crate::tune::poly::roots(a)
+    crate::model::poly::roots(a)
 }
 
 fn at(v: &[f64], k: isize) -> f64 {
@@ -336,8 +336,11 @@ pub fn continuous_tf(
             den,
         }
     };
-    let hurwitz =
-        |tf: &TransferFunction| crate::tune::poly::roots(&tf.den).iter().all(|r| r.re < 0.0);
+    let hurwitz = |tf: &TransferFunction| {
+        crate::model::poly::roots(&tf.den)
+            .iter()
+            .all(|r| r.re < 0.0)
+    };
     let residual = |th: &[f64]| -> Option<Vec<f64>> {
         let tf = build(th);
         if !hurwitz(&tf) {

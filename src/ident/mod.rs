@@ -14,7 +14,7 @@ pub mod fit;
 pub mod signal;
 pub mod validate;
 
-use crate::sitl::plant::TransferFunction;
+use crate::model::lti::TransferFunction;
 use data::Record;
 
 /// Why a model could not be identified.
@@ -158,7 +158,9 @@ pub fn identify(rec: &Record, kind: Kind, o: &Options) -> Result<Identified, Ide
             .find_map(|m| {
                 let tf = convert::d2c(&m.a, &m.b, dt).ok()?;
                 let tf = monic(tf);
-                let stable = crate::tune::poly::roots(&tf.den).iter().all(|r| r.re < 0.0);
+                let stable = crate::model::poly::roots(&tf.den)
+                    .iter()
+                    .all(|r| r.re < 0.0);
                 stable.then_some((m, tf))
             })
             .ok_or(IdentError::Unstable)?;
@@ -190,7 +192,7 @@ pub fn identify(rec: &Record, kind: Kind, o: &Options) -> Result<Identified, Ide
     let warm = (50 * (o.na + o.nb + o.nc)).min(n_est / 10);
     let residuals = validate::whiteness(&u[warm..n_est], &resid[warm..n_est]);
     let val = n_est..n;
-    let poles = crate::tune::poly::roots(&tf.den)
+    let poles = crate::model::poly::roots(&tf.den)
         .iter()
         .map(|c| (c.re, c.im))
         .collect();

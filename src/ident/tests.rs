@@ -2,7 +2,7 @@
 //! with a seeded doublet / PRBS input and (coloured) noise.
 
 use super::*;
-use crate::sitl::models::{Model, PlantSpec};
+use crate::model::plants::{Model, PlantSpec};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -39,7 +39,7 @@ fn close(got: f64, want: f64, rel: f64) -> bool {
 }
 
 fn poles_close(id: &Identified, truth: &TransferFunction, rel: f64) -> bool {
-    let t: Vec<_> = crate::tune::poly::roots(&truth.den);
+    let t: Vec<_> = crate::model::poly::roots(&truth.den);
     id.poles.len() == t.len()
         && id
             .poles

@@ -9,10 +9,11 @@ use super::chart::{Panel, Series, Style};
 use super::PlotError;
 use crate::control::sim::{simulate_step, StepResponse};
 use crate::control::PiConfig;
-use crate::sitl::models::PlantSpec;
+use crate::model::plants::PlantSpec;
+use crate::model::poly;
 use crate::tune::ga::{Cost, GaResult};
 use crate::tune::robust::{Controller, SimSettings};
-use crate::tune::{closed_loop, loop_gain, lqr, margins, poly, root_locus};
+use crate::tune::{closed_loop, loop_gain, lqr, margins, root_locus};
 
 fn pi_config(kp: f64, ki: f64, limit_pwm: f32) -> PiConfig {
     PiConfig {
@@ -139,10 +140,7 @@ pub fn inertia_sweep(
 }
 
 /// Magnitude (dB) and unwrapped phase (deg) of `l` at `ws` (rad/s).
-fn frequency_response(
-    l: &crate::sitl::plant::TransferFunction,
-    ws: &[f64],
-) -> (Vec<f64>, Vec<f64>) {
+fn frequency_response(l: &crate::model::lti::TransferFunction, ws: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let (mut mag, mut ph) = (Vec::new(), Vec::new());
     let mut prev: Option<f64> = None;
     for &w in ws {

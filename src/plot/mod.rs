@@ -20,7 +20,7 @@ pub enum PlotError {
     #[error("drawing: {0}")]
     Draw(String),
     #[error(transparent)]
-    Plant(#[from] crate::sitl::plant::PlantError),
+    Plant(#[from] crate::model::lti::PlantError),
     #[error("{0}")]
     Design(String),
 }

@@ -30,8 +30,8 @@ pub mod run;
 
 use std::path::Path;
 
+use crate::model::plants::{Model, PlantSpec};
 use crate::sitl::board::SensorOutput;
-use crate::sitl::models::{Model, PlantSpec};
 
 /// Why a scenario file was refused.
 #[derive(Debug, thiserror::Error)]

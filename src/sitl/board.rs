@@ -12,10 +12,11 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use super::models::{Plant, PlantSpec};
-use super::plant::PlantError;
 use crate::mav::{Encoder, Frame};
 use crate::mixer::{Outputs, NEUTRAL, NEUTRAL_PWM};
+use crate::model::lti::PlantError;
+use crate::model::plants::{Plant, PlantSpec};
+use crate::model::wrap_pi;
 
 /// MAVLink component id the board uses (MAV_COMP_ID_PERIPHERAL).
 pub const BOARD_COMP_ID: u8 = 158;
@@ -296,16 +297,6 @@ impl SitlBoard {
             zmag: mag(bd, nz),
             temperature: 2500,
         }
-    }
-}
-
-/// An angle in (-pi, pi].
-fn wrap_pi(a: f64) -> f64 {
-    let w = a.rem_euclid(std::f64::consts::TAU);
-    if w > std::f64::consts::PI {
-        w - std::f64::consts::TAU
-    } else {
-        w
     }
 }
 

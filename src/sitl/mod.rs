@@ -1,14 +1,13 @@
 //! The built-in simulated vehicle (SITL): a board and its plant in software,
 //! speaking the board link exactly as hardware would.
 //!
-//! [`plant`] and [`board`] are pure maths; this module runs a board in real
+//! [`board`] is pure: sensor models and the simulated board around a plant
+//! from [`crate::model`]; this module runs a board in real
 //! time over one of three transports: in-process as a link of the daemon's hub
 //! (`rovpilot run --sitl`), over a pseudo-terminal the daemon opens as a serial
 //! port, or over any endpoint URL (`rovpilot sitl --link ...`).
 
 pub mod board;
-pub mod models;
-pub mod plant;
 pub mod pty;
 
 use std::sync::{Arc, Mutex};
@@ -185,7 +184,7 @@ pub async fn run_over_endpoint(
     spec: crate::endpoint::EndpointSpec,
     pace: Pace,
 ) -> std::io::Result<()> {
-    let (ev_tx, mut ev_rx) = mpsc::channel(crate::hub::HUB_QUEUE);
+    let (ev_tx, mut ev_rx) = mpsc::channel(crate::link::HUB_QUEUE);
     crate::endpoint::spawn(spec.into(), Role::Gcs, ev_tx).await?;
     let peers: Arc<Mutex<Peers>> = Arc::default();
     let (in_tx, in_rx) = mpsc::channel(LINK_QUEUE);

@@ -15,7 +15,7 @@ use rand_chacha::ChaCha8Rng;
 #[cfg(test)]
 use crate::control::sim::simulate_step;
 use crate::control::{PiConfig, YawPi};
-use crate::sitl::models::{Plant, PlantSpec};
+use crate::model::plants::{Plant, PlantSpec};
 
 /// Which integral of the error is minimised.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]

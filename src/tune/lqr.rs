@@ -13,7 +13,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::sitl::plant::TransferFunction;
+use crate::model::lti::TransferFunction;
 
 /// Why the Riccati equation could not be solved.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -221,7 +221,7 @@ pub fn step_metrics(
     step_rad: f64,
     dt_s: f64,
     horizon_s: f64,
-) -> Result<crate::control::StepMetrics, crate::sitl::plant::PlantError> {
+) -> Result<crate::control::StepMetrics, crate::model::lti::PlantError> {
     Ok(step_response(d, plant, step_rad, dt_s, horizon_s)?.metrics())
 }
 
@@ -234,8 +234,8 @@ pub fn step_response(
     step_rad: f64,
     dt_s: f64,
     horizon_s: f64,
-) -> Result<crate::control::sim::StepResponse, crate::sitl::plant::PlantError> {
-    use crate::sitl::plant::{DiscretePlant, StateSpace};
+) -> Result<crate::control::sim::StepResponse, crate::model::lti::PlantError> {
+    use crate::model::lti::{DiscretePlant, StateSpace};
     let (b0, a1, a0) = (
         plant.num[0] / plant.den[0],
         plant.den[1] / plant.den[0],

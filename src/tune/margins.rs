@@ -3,8 +3,8 @@
 
 use nalgebra::Complex;
 
-use super::poly;
-use crate::sitl::plant::TransferFunction;
+use crate::model::lti::TransferFunction;
+use crate::model::poly;
 
 /// Stability margins.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -11,11 +11,11 @@ pub mod ga;
 pub mod lqr;
 pub mod margins;
 pub mod mpa;
-pub mod poly;
 pub mod robust;
 pub mod root_locus;
 
-use crate::sitl::plant::TransferFunction;
+use crate::model::lti::TransferFunction;
+use crate::model::poly;
 
 /// The PI loop closed around `plant` (equation 25 for equation 18):
 /// `(b(s) (kp s + ki)) / (s a(s) + b(s) (kp s + ki))`.

@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal, StandardNormal};
 
 use super::ga::{Evaluator, GaConfig};
-use crate::sitl::models::PlantSpec;
+use crate::model::plants::PlantSpec;
 
 /// MPA settings (table 5).
 #[derive(Debug, Clone)]

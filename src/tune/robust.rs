@@ -8,8 +8,8 @@
 use crate::control::metrics::StepMetrics;
 use crate::control::sim::{simulate, simulate_step};
 use crate::control::PiConfig;
-use crate::sitl::models::PlantSpec;
-use crate::sitl::plant::PlantError;
+use crate::model::lti::PlantError;
+use crate::model::plants::PlantSpec;
 
 use super::lqr;
 

@@ -10,8 +10,9 @@
 
 use nalgebra::Complex;
 
-use super::{closed_loop, poly};
-use crate::sitl::plant::TransferFunction;
+use super::closed_loop;
+use crate::model::lti::TransferFunction;
+use crate::model::poly;
 
 /// Equation 22: damping ratio for a percentage overshoot.
 pub fn zeta_for_overshoot(os_pct: f64) -> f64 {

@@ -10,8 +10,8 @@ use mavlink::dialects::ardupilotmega::*;
 use super::modes::Mode;
 use super::Vehicle;
 use crate::control::pi::{PiConfig, YawPi};
-use crate::estimator::wrap_pi;
 use crate::mixer::{self, Demand, NEUTRAL};
+use crate::model::wrap_pi;
 
 /// After the yaw stick returns to centre, the heading is latched this much later.
 pub const RELATCH_DELAY_US: u64 = 250_000;

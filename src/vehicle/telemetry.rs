@@ -7,7 +7,7 @@
 use mavlink::dialects::ardupilotmega::*;
 
 use super::Vehicle;
-use crate::estimator::wrap_pi;
+use crate::model::wrap_pi;
 
 /// A message the vehicle can stream.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -7,8 +7,8 @@ use super::*;
 use crate::control::metrics::step_metrics;
 use crate::control::sim::simulate_step;
 use crate::mav::Encoder;
+use crate::model::plants::PlantSpec;
 use crate::sitl::board::{BoardConfig, SitlBoard};
-use crate::sitl::models::PlantSpec;
 
 /// A vehicle wired to a simulated board, frame for frame.
 struct Loop {
@@ -232,8 +232,8 @@ fn stabilize_latches_heading_follows_the_stick_and_relatches_after_release() {
     }
     // Held where it settled after the release, not dragged back to the start.
     let held = l.v.hold.target_rad as f64;
-    assert!((crate::estimator::wrap_pi((held - start) as f32)).abs() > 0.3);
-    assert!((crate::estimator::wrap_pi((l.yaw() - held) as f32)).abs() < 0.03);
+    assert!((crate::model::wrap_pi((held - start) as f32)).abs() > 0.3);
+    assert!((crate::model::wrap_pi((l.yaw() - held) as f32)).abs() < 0.03);
 }
 
 #[test]

@@ -28,7 +28,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use super::plant::{DiscretePlant, PlantError, StateSpace, TransferFunction};
+use super::lti::{DiscretePlant, PlantError, StateSpace, TransferFunction};
 
 /// Physical parameters of the first-principles model (table 1, section 3).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -159,16 +159,6 @@ impl Default for PlantSpec {
     }
 }
 
-fn poly_mul(a: &[f64], b: &[f64]) -> Vec<f64> {
-    let mut r = vec![0.0; a.len() + b.len() - 1];
-    for (i, x) in a.iter().enumerate() {
-        for (j, y) in b.iter().enumerate() {
-            r[i + j] += x * y;
-        }
-    }
-    r
-}
-
 impl PlantSpec {
     pub fn lag_on(&self) -> bool {
         self.thruster_lag
@@ -202,7 +192,7 @@ impl PlantSpec {
         let gain = *num.last().unwrap_or(&0.0);
         den[n - 1] += gain * self.tether_pwm_per_rad;
         let (num, den) = if self.lag_on() {
-            (num, poly_mul(&den, &[p.tau_s, 1.0]))
+            (num, super::poly::mul(&den, &[p.tau_s, 1.0]))
         } else {
             (num, den)
         };
@@ -426,5 +416,5 @@ impl Plant {
 }
 
 #[cfg(test)]
-#[path = "models_tests.rs"]
+#[path = "plants_tests.rs"]
 mod tests;
