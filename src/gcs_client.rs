@@ -7,7 +7,8 @@
 //! URLs: `tcp:HOST:PORT` / `tcpout:HOST:PORT` (the daemon's `tcpin:`,
 //! 127.0.0.1:5760 by default), `udpin:ADDR:PORT` (listen where the daemon's
 //! `udpout:` sends, 14550 by default), `udpout:ADDR:PORT` (send to a daemon's
-//! `udpin:`).
+//! `udpin:`). They are parsed by the daemon's own [`EndpointSpec`], so a URL
+//! means the same to the tools as to `rovpilot run`.
 
 use std::io::{Read, Write};
 use std::net::{TcpStream, UdpSocket};
@@ -15,6 +16,7 @@ use std::time::{Duration, Instant};
 
 use mavlink::dialects::ardupilotmega::*;
 
+use crate::endpoint::EndpointSpec;
 use crate::mav::{Encoder, Frame, Splitter};
 
 /// Why talking to the vehicle failed.
@@ -117,24 +119,22 @@ impl Client {
             url: url.to_string(),
             err: e,
         };
-        let (scheme, rest) = url
-            .split_once(':')
-            .ok_or_else(|| ClientError::Url(url.into()))?;
-        let link = match scheme {
-            "tcp" | "tcpout" => Link::Tcp(TcpStream::connect(rest).map_err(io)?),
-            "udpin" => Link::Udp {
-                sock: UdpSocket::bind(rest).map_err(io)?,
+        let spec: EndpointSpec = url.parse().map_err(|_| ClientError::Url(url.into()))?;
+        let link = match spec {
+            EndpointSpec::TcpOut { host } => Link::Tcp(TcpStream::connect(host).map_err(io)?),
+            EndpointSpec::UdpIn { addr, .. } => Link::Udp {
+                sock: UdpSocket::bind(addr).map_err(io)?,
                 peer: None,
             },
-            "udpout" => {
-                let sock = UdpSocket::bind("0.0.0.0:0").map_err(io)?;
-                let peer = std::net::ToSocketAddrs::to_socket_addrs(rest)
-                    .map_err(io)?
-                    .next()
-                    .ok_or_else(|| ClientError::Url(url.into()))?;
+            EndpointSpec::UdpOut { addr } => {
+                let any: std::net::SocketAddr = if addr.is_ipv4() {
+                    ([0, 0, 0, 0], 0).into()
+                } else {
+                    (std::net::Ipv6Addr::UNSPECIFIED, 0).into()
+                };
                 Link::Udp {
-                    sock,
-                    peer: Some(peer),
+                    sock: UdpSocket::bind(any).map_err(io)?,
+                    peer: Some(addr),
                 }
             }
             _ => return Err(ClientError::Url(url.into())),

@@ -81,21 +81,10 @@ fn violation(
 
 fn restore(file: &Path, url: &str) -> anyhow::Result<()> {
     let text = std::fs::read_to_string(file).with_context(|| file.display().to_string())?;
+    let lines = rovpilot::params::file::parse_pairs(&text, file)?;
     let mut c = Client::connect(url)?;
-    for (i, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let mut w = line
-            .split(|ch: char| ch == ',' || ch.is_whitespace())
-            .filter(|x| !x.is_empty());
-        let (Some(name), Some(v)) = (w.next(), w.next()) else {
-            bail!("{}:{}: expected NAME VALUE", file.display(), i + 1);
-        };
-        let v: f32 = v
-            .parse()
-            .with_context(|| format!("{}:{}: `{v}` is not a number", file.display(), i + 1))?;
+    for l in lines {
+        let (name, v) = (l.name, l.value);
         c.set_param(name, v)?;
         println!("{name} = {v} (set and echoed)");
     }
@@ -271,9 +260,9 @@ pub fn autotune(a: AutotuneArgs) -> anyhow::Result<()> {
     let restore_file = dir.join("restore.parm");
     std::fs::write(
         &restore_file,
-        format!(
-            "# gains before rovpilot autotune\nYAW_KP {}\nYAW_KI {}\n",
-            old.0, old.1
+        rovpilot::params::file::render_pairs(
+            "gains before rovpilot autotune",
+            [("YAW_KP", old.0 as f32), ("YAW_KI", old.1 as f32)],
         ),
     )?;
     let mut c = Client::connect(&a.experiment.connect)?;

@@ -20,7 +20,7 @@ use mavlink::dialects::ardupilotmega::MavMessage;
 
 use super::IdentError;
 use crate::mav::Frame;
-use crate::sitl::board::BOARD_COMP_ID;
+use crate::mav::BOARD_COMP_ID;
 
 /// A uniformly sampled experiment.
 #[derive(Debug, Clone, PartialEq)]

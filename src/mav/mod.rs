@@ -15,3 +15,7 @@ mod splitter;
 
 pub use frame::{crc_x25, info, Encoder, Frame, FrameError, Version, MAX_FRAME_LEN};
 pub use splitter::{SplitStats, Splitter};
+
+/// Component id the board speaks from (MAV_COMP_ID_PERIPHERAL): the simulated
+/// board, the firmware, and whoever reads a board's frames from a log.
+pub const BOARD_COMP_ID: u8 = 158;

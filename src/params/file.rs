@@ -30,14 +30,11 @@ pub enum ParamFileError {
     },
 }
 
-/// Parses `.parm` text into `store`. Unknown names are an error, so a typo
-/// never silently leaves a parameter at its default.
-pub fn parse_into(
-    store: &mut ParamStore,
-    text: &str,
-    path: &Path,
-) -> Result<usize, ParamFileError> {
-    let mut n = 0;
+/// Reads `.parm` text as `(name, value)` pairs in file order, naming the
+/// file and line of anything that is not `NAME VALUE`. Names are not checked
+/// against the table: a file for another vehicle reads as it is.
+pub fn parse_pairs<'t>(text: &'t str, path: &Path) -> Result<Vec<ParmLine<'t>>, ParamFileError> {
+    let mut out = Vec::new();
     for (i, raw) in text.lines().enumerate() {
         let line_no = i + 1;
         let line = raw.split('#').next().unwrap_or("").trim();
@@ -59,14 +56,42 @@ pub fn parse_into(
             line: line_no,
             what: format!("`{value}` is not a number"),
         })?;
-        store.set(name, value).map_err(|e| ParamFileError::Value {
-            path: path.to_path_buf(),
+        out.push(ParmLine {
             line: line_no,
-            err: e,
-        })?;
-        n += 1;
+            name,
+            value,
+        });
     }
-    Ok(n)
+    Ok(out)
+}
+
+/// One `NAME VALUE` line of a `.parm` file.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParmLine<'t> {
+    /// 1-based line number, for messages.
+    pub line: usize,
+    pub name: &'t str,
+    pub value: f32,
+}
+
+/// Parses `.parm` text into `store`. Unknown names are an error, so a typo
+/// never silently leaves a parameter at its default.
+pub fn parse_into(
+    store: &mut ParamStore,
+    text: &str,
+    path: &Path,
+) -> Result<usize, ParamFileError> {
+    let lines = parse_pairs(text, path)?;
+    for l in &lines {
+        store
+            .set(l.name, l.value)
+            .map_err(|e| ParamFileError::Value {
+                path: path.to_path_buf(),
+                line: l.line,
+                err: e,
+            })?;
+    }
+    Ok(lines.len())
 }
 
 /// Loads a file over the defaults. A missing file gives the defaults.
@@ -89,10 +114,17 @@ pub fn load(path: &Path) -> Result<ParamStore, ParamFileError> {
 
 /// The file's text for a store: every parameter, in table order.
 pub fn render(store: &ParamStore) -> String {
-    let mut s =
-        String::from("# rovpilot parameters (NAME VALUE), MAVProxy `param load` reads this\n");
-    for (def, v) in store.iter() {
-        s.push_str(&format!("{:<16} {}\n", def.name, fmt_value(v)));
+    render_pairs(
+        "rovpilot parameters (NAME VALUE), MAVProxy `param load` reads this",
+        store.iter().map(|(def, v)| (def.name, v)),
+    )
+}
+
+/// `.parm` text for some `(name, value)` pairs under a `#` comment line.
+pub fn render_pairs<'a>(comment: &str, pairs: impl IntoIterator<Item = (&'a str, f32)>) -> String {
+    let mut s = format!("# {comment}\n");
+    for (name, v) in pairs {
+        s.push_str(&format!("{:<16} {}\n", name, fmt_value(v)));
     }
     s
 }

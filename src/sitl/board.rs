@@ -18,8 +18,7 @@ use crate::model::lti::PlantError;
 use crate::model::plants::{Plant, PlantSpec};
 use crate::model::wrap_pi;
 
-/// MAVLink component id the board uses (MAV_COMP_ID_PERIPHERAL).
-pub const BOARD_COMP_ID: u8 = 158;
+pub use crate::mav::BOARD_COMP_ID;
 
 /// What the board reports its motion with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

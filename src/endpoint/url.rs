@@ -1,0 +1,301 @@
+//! Endpoint URLs (`serial:`, `udpin:`, `udpout:`, `tcpin:`, `tcpout:`,
+//! `unix:`, with `,option` suffixes) parsed into [`Endpoint`]s and printed
+//! back: pure, shared by the daemon's transports and the blocking
+//! ground-station client of the tools ([`crate::gcs_client`]).
+
+use std::net::SocketAddr;
+use std::str::FromStr;
+use std::time::Duration;
+
+use crate::link::LinkOpts;
+use crate::signing::SignPolicy;
+
+/// Why an endpoint URL was refused.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum EndpointError {
+    #[error("`{0}`: expected serial:PATH[:BAUD], udpin:ADDR:PORT, udpout:ADDR:PORT, tcpin:ADDR:PORT, tcpout:HOST:PORT or unix:PATH")]
+    Scheme(String),
+    #[error("`{url}`: {what}")]
+    Address { url: String, what: String },
+    #[error("`{url}`: unknown option `{opt}`; expected sign=off|optional|required or trusted")]
+    Option { url: String, opt: String },
+}
+
+/// An endpoint URL with the options for its links.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Endpoint {
+    pub spec: EndpointSpec,
+    pub opts: LinkOpts,
+}
+
+impl FromStr for Endpoint {
+    type Err = EndpointError;
+
+    fn from_str(url: &str) -> Result<Self, Self::Err> {
+        let mut parts = url.split(',');
+        let spec: EndpointSpec = parts.next().unwrap_or("").parse()?;
+        let mut opts = LinkOpts::default();
+        for opt in parts {
+            let bad = || EndpointError::Option {
+                url: url.to_string(),
+                opt: opt.to_string(),
+            };
+            match opt.split_once('=') {
+                Some(("sign", p)) => opts.sign = Some(p.parse::<SignPolicy>().map_err(|_| bad())?),
+                None if opt == "trusted" => opts.trusted = true,
+                _ => return Err(bad()),
+            }
+        }
+        Ok(Endpoint { spec, opts })
+    }
+}
+
+impl From<EndpointSpec> for Endpoint {
+    fn from(spec: EndpointSpec) -> Endpoint {
+        Endpoint {
+            spec,
+            opts: LinkOpts::default(),
+        }
+    }
+}
+
+impl std::fmt::Display for Endpoint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.spec)?;
+        if let Some(p) = self.opts.sign {
+            write!(f, ",sign={p}")?;
+        }
+        if self.opts.trusted {
+            write!(f, ",trusted")?;
+        }
+        Ok(())
+    }
+}
+
+/// A parsed endpoint URL.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EndpointSpec {
+    Serial {
+        path: String,
+        baud: u32,
+    },
+    UdpIn {
+        addr: SocketAddr,
+        peer_timeout: Duration,
+    },
+    UdpOut {
+        addr: SocketAddr,
+    },
+    TcpIn {
+        addr: SocketAddr,
+    },
+    TcpOut {
+        host: String,
+    },
+    Unix {
+        path: String,
+    },
+}
+
+/// How long a UDP server remembers a peer that has gone silent.
+pub const UDP_PEER_TIMEOUT: Duration = Duration::from_secs(30);
+
+impl FromStr for EndpointSpec {
+    type Err = EndpointError;
+
+    fn from_str(url: &str) -> Result<Self, Self::Err> {
+        let (scheme, rest) = url
+            .split_once(':')
+            .ok_or_else(|| EndpointError::Scheme(url.to_string()))?;
+        let sock = |s: &str| -> Result<SocketAddr, EndpointError> {
+            // A bare port listens on loopback only.
+            if let Ok(port) = s.parse::<u16>() {
+                if matches!(scheme, "udpin" | "udp" | "tcpin") {
+                    return Ok(SocketAddr::from(([127, 0, 0, 1], port)));
+                }
+            }
+            s.parse().map_err(|_| EndpointError::Address {
+                url: url.to_string(),
+                what: format!("`{s}` is not an IP address and port"),
+            })
+        };
+        match scheme {
+            "serial" => {
+                let (path, baud) = match rest.rsplit_once(':') {
+                    Some((p, b)) if !p.is_empty() && b.chars().all(|c| c.is_ascii_digit()) => {
+                        let baud = b.parse().map_err(|_| EndpointError::Address {
+                            url: url.to_string(),
+                            what: format!("`{b}` is not a baud rate"),
+                        })?;
+                        (p.to_string(), baud)
+                    }
+                    _ => (rest.to_string(), 115_200),
+                };
+                if path.is_empty() {
+                    return Err(EndpointError::Address {
+                        url: url.to_string(),
+                        what: "no device path".into(),
+                    });
+                }
+                Ok(EndpointSpec::Serial { path, baud })
+            }
+            "udpin" | "udp" => Ok(EndpointSpec::UdpIn {
+                addr: sock(rest)?,
+                peer_timeout: UDP_PEER_TIMEOUT,
+            }),
+            "udpout" => Ok(EndpointSpec::UdpOut { addr: sock(rest)? }),
+            "tcpin" => Ok(EndpointSpec::TcpIn { addr: sock(rest)? }),
+            "tcpout" | "tcp" => {
+                if rest
+                    .rsplit_once(':')
+                    .is_none_or(|(h, p)| h.is_empty() || p.parse::<u16>().is_err())
+                {
+                    return Err(EndpointError::Address {
+                        url: url.to_string(),
+                        what: "expected HOST:PORT".into(),
+                    });
+                }
+                Ok(EndpointSpec::TcpOut {
+                    host: rest.to_string(),
+                })
+            }
+            "unix" if !rest.is_empty() => Ok(EndpointSpec::Unix {
+                path: rest.to_string(),
+            }),
+            "unix" => Err(EndpointError::Address {
+                url: url.to_string(),
+                what: "no socket path".into(),
+            }),
+            _ => Err(EndpointError::Scheme(url.to_string())),
+        }
+    }
+}
+
+impl std::fmt::Display for EndpointSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EndpointSpec::Serial { path, baud } => write!(f, "serial:{path}:{baud}"),
+            EndpointSpec::UdpIn { addr, .. } => write!(f, "udpin:{addr}"),
+            EndpointSpec::UdpOut { addr } => write!(f, "udpout:{addr}"),
+            EndpointSpec::TcpIn { addr } => write!(f, "tcpin:{addr}"),
+            EndpointSpec::TcpOut { host } => write!(f, "tcpout:{host}"),
+            EndpointSpec::Unix { path } => write!(f, "unix:{path}"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::link::Role;
+
+    #[test]
+    fn parses_the_usual_urls() {
+        assert_eq!(
+            "serial:/dev/ttyUSB0:57600".parse::<EndpointSpec>().unwrap(),
+            EndpointSpec::Serial {
+                path: "/dev/ttyUSB0".into(),
+                baud: 57600
+            }
+        );
+        assert_eq!(
+            "serial:/dev/ttyACM0".parse::<EndpointSpec>().unwrap(),
+            EndpointSpec::Serial {
+                path: "/dev/ttyACM0".into(),
+                baud: 115200
+            }
+        );
+        assert!(matches!(
+            "udpin:0.0.0.0:14550".parse::<EndpointSpec>().unwrap(),
+            EndpointSpec::UdpIn { .. }
+        ));
+        assert_eq!(
+            "tcpout:localhost:5760"
+                .parse::<EndpointSpec>()
+                .unwrap()
+                .to_string(),
+            "tcpout:localhost:5760"
+        );
+        assert_eq!(
+            "udpout:127.0.0.1:14550"
+                .parse::<EndpointSpec>()
+                .unwrap()
+                .to_string(),
+            "udpout:127.0.0.1:14550"
+        );
+        assert_eq!(
+            "unix:/tmp/board.sock".parse::<EndpointSpec>().unwrap(),
+            EndpointSpec::Unix {
+                path: "/tmp/board.sock".into()
+            }
+        );
+    }
+
+    #[test]
+    fn refuses_bad_urls_with_a_reason() {
+        for bad in [
+            "",
+            "ftp:x",
+            "udpin:nohost",
+            "udpin:1.2.3.4:99999",
+            "tcpout::5",
+            "serial:",
+            "unix:",
+        ] {
+            assert!(bad.parse::<EndpointSpec>().is_err(), "{bad}");
+        }
+        let e = "udpout:localhost:1".parse::<EndpointSpec>().unwrap_err();
+        assert!(e.to_string().contains("not an IP address"));
+    }
+
+    #[test]
+    fn a_bare_port_listens_on_loopback_only() {
+        assert_eq!(
+            "tcpin:5760".parse::<EndpointSpec>().unwrap().to_string(),
+            "tcpin:127.0.0.1:5760"
+        );
+        assert_eq!(
+            "udpin:14550".parse::<EndpointSpec>().unwrap().to_string(),
+            "udpin:127.0.0.1:14550"
+        );
+        assert!("udpout:14550".parse::<EndpointSpec>().is_err());
+    }
+
+    #[test]
+    fn options_follow_the_url() {
+        let e: Endpoint = "tcpin:127.0.0.1:5760,sign=required,trusted"
+            .parse()
+            .unwrap();
+        assert_eq!(e.opts.sign, Some(SignPolicy::Required));
+        assert!(e.opts.trusted);
+        assert_eq!(e.to_string(), "tcpin:127.0.0.1:5760,sign=required,trusted");
+        let plain: Endpoint = "serial:/dev/ttyUSB0:57600".parse().unwrap();
+        assert_eq!(plain.opts, LinkOpts::default());
+        for bad in [
+            "tcpin:5760,sign=maybe",
+            "tcpin:5760,signed",
+            "udpin:1,trusted=yes",
+        ] {
+            let e = bad.parse::<Endpoint>().unwrap_err().to_string();
+            assert!(e.contains("option"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn default_policies_fit_a_topside_computer() {
+        let plain = LinkOpts::default();
+        let trusted = LinkOpts {
+            trusted: true,
+            ..plain
+        };
+        assert_eq!(plain.policy(Role::Gcs, false), SignPolicy::Off);
+        assert_eq!(plain.policy(Role::Gcs, true), SignPolicy::Required);
+        assert_eq!(trusted.policy(Role::Gcs, true), SignPolicy::Optional);
+        assert_eq!(plain.policy(Role::Board, true), SignPolicy::Off);
+        let said = LinkOpts {
+            sign: Some(SignPolicy::Optional),
+            ..plain
+        };
+        assert_eq!(said.policy(Role::Gcs, true), SignPolicy::Optional);
+    }
+}
