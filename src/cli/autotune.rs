@@ -263,6 +263,7 @@ pub fn autotune(a: AutotuneArgs) -> anyhow::Result<()> {
         rovpilot::params::file::render_pairs(
             "gains before rovpilot autotune",
             [("YAW_KP", old.0 as f32), ("YAW_KI", old.1 as f32)],
+            0,
         ),
     )?;
     let mut c = Client::connect(&a.experiment.connect)?;

@@ -117,14 +117,20 @@ pub fn render(store: &ParamStore) -> String {
     render_pairs(
         "rovpilot parameters (NAME VALUE), MAVProxy `param load` reads this",
         store.iter().map(|(def, v)| (def.name, v)),
+        16,
     )
 }
 
-/// `.parm` text for some `(name, value)` pairs under a `#` comment line.
-pub fn render_pairs<'a>(comment: &str, pairs: impl IntoIterator<Item = (&'a str, f32)>) -> String {
+/// `.parm` text for some `(name, value)` pairs under a `#` comment line,
+/// names padded to `name_width` columns (16 lines values up as MAVProxy does).
+pub fn render_pairs<'a>(
+    comment: &str,
+    pairs: impl IntoIterator<Item = (&'a str, f32)>,
+    name_width: usize,
+) -> String {
     let mut s = format!("# {comment}\n");
     for (name, v) in pairs {
-        s.push_str(&format!("{:<16} {}\n", name, fmt_value(v)));
+        s.push_str(&format!("{name:<name_width$} {}\n", fmt_value(v)));
     }
     s
 }
