@@ -2,6 +2,7 @@
 //! parameters, builds the vehicle and the hub, opens the `.tlog`, binds every
 //! endpoint, starts the built-in board when asked, then runs the hub.
 
+use crate::params::Param;
 use std::path::PathBuf;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
@@ -160,7 +161,7 @@ pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
             )
         }
     };
-    let sys_id = params.value("SYSID_THISMAV") as u8;
+    let sys_id = params.value(Param::SYSID_THISMAV) as u8;
     let mut vehicle = Vehicle::new(params);
     if let Some(p) = problem {
         vehicle.set_params_problem(p);

@@ -6,6 +6,7 @@
 //! Each target checks more than "no panic": the property a user relies on.
 
 use crate::mav::{Frame, Splitter};
+use crate::params::Param;
 use crate::params::ParamStore;
 use crate::router::Router;
 use crate::signing::{SignPolicy, Signer, Verdict};
@@ -82,8 +83,8 @@ pub fn endpoint_rx(data: &[u8]) {
 pub fn vehicle(data: &[u8]) {
     let mut v = Vehicle::new(ParamStore::default());
     let (lo, hi) = (
-        v.params().value("MOT_PWM_MIN") as u16,
-        v.params().value("MOT_PWM_MAX") as u16,
+        v.params().value(Param::MOT_PWM_MIN) as u16,
+        v.params().value(Param::MOT_PWM_MAX) as u16,
     );
     let mut now_us = 0;
     for (i, f) in split_all(data).iter().enumerate() {

@@ -121,7 +121,7 @@ fn acknowledged_sets_survive_sigkill_200_times() {
         let store = rovpilot::params::file::load(&params)
             .unwrap_or_else(|e| panic!("round {round}: the file does not load: {e}"));
         for (i, name) in NAMES.iter().enumerate() {
-            let on_disk = store.value(name);
+            let on_disk = store.get(name).expect("a parameter of the table");
             if acked[i] > f32::MIN {
                 total_acked += 1;
                 assert!(

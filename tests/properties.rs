@@ -74,13 +74,13 @@ proptest! {
     fn param_set_stores_valid_values_or_nothing(index in 0usize..PARAMS.len(), value in any_f32()) {
         let mut s = ParamStore::default();
         let name = PARAMS[index].name;
-        let before = s.value(name);
+        let before = s.get(name).unwrap();
         match s.set(name, value) {
             Ok(_) => {
-                let v = s.value(name);
+                let v = s.get(name).unwrap();
                 prop_assert!(v.is_finite() && v >= PARAMS[index].min && v <= PARAMS[index].max);
             }
-            Err(_) => prop_assert_eq!(s.value(name), before),
+            Err(_) => prop_assert_eq!(s.get(name).unwrap(), before),
         }
     }
 

@@ -4,11 +4,13 @@
 //! Values come in from PARAM_SET frames, `.parm` files and `rovpilot params
 //! import`; they go out as PARAM_VALUE frames and to the file. Every value is
 //! checked against its definition's type and range before it is stored.
+//! The daemon's own code reads values by [`Param`] handle (an array index);
+//! names are looked up only for what arrives by name (PARAM_SET, files).
 
 pub mod file;
 pub mod table;
 
-pub use table::{ParamDef, ParamKind, PARAMS};
+pub use table::{Param, ParamDef, ParamKind, PARAMS};
 
 /// Why a parameter was not set.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -67,12 +69,9 @@ impl ParamStore {
         Self::index_of(name).map(|i| self.values[i])
     }
 
-    /// Value by name of a parameter that must exist (names used by the code itself).
-    pub fn value(&self, name: &'static str) -> f32 {
-        match Self::index_of(name) {
-            Some(i) => self.values[i],
-            None => unreachable_param(name),
-        }
+    /// Value of a parameter by its handle: an array index.
+    pub fn value(&self, p: Param) -> f32 {
+        self.values[p as usize]
     }
 
     /// Checks and stores a value; returns the parameter's index and whether it changed.
@@ -91,13 +90,6 @@ impl ParamStore {
     }
 }
 
-#[cold]
-fn unreachable_param(name: &str) -> f32 {
-    // Every name the code reads is in the table; a unit test checks it.
-    debug_assert!(false, "parameter {name} is not in the table");
-    0.0
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -113,6 +105,20 @@ mod tests {
         names.sort();
         names.dedup();
         assert_eq!(names.len(), PARAMS.len(), "duplicate names");
+    }
+
+    #[test]
+    fn handles_index_the_table_by_their_own_names() {
+        let s = ParamStore::default();
+        for (p, name) in [
+            (Param::SYSID_THISMAV, "SYSID_THISMAV"),
+            (Param::YAW_KP, "YAW_KP"),
+            (Param::BRD_TIMEOUT_MS, "BRD_TIMEOUT_MS"),
+        ] {
+            assert_eq!(p.name(), name);
+            assert_eq!(ParamStore::index_of(name), Some(p as usize));
+            assert_eq!(s.value(p), p.def().default);
+        }
     }
 
     #[test]

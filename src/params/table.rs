@@ -16,6 +16,18 @@ pub enum ParamKind {
     Float,
 }
 
+impl Param {
+    /// The parameter's declaration.
+    pub fn def(self) -> &'static ParamDef {
+        &PARAMS[self as usize]
+    }
+
+    /// Its name on the wire.
+    pub fn name(self) -> &'static str {
+        self.def().name
+    }
+}
+
 impl ParamKind {
     pub fn mav_type(self) -> MavParamType {
         match self {
@@ -74,11 +86,22 @@ impl ParamDef {
 }
 
 macro_rules! params {
-    ($( $name:literal, $kind:ident, $default:expr, $min:expr, $max:expr, $units:literal, $desc:literal; )*) => {
-        /// Every parameter, in the order PARAM_VALUE indexes them.
+    ($( $id:ident, $kind:ident, $default:expr, $min:expr, $max:expr, $units:literal, $desc:literal; )*) => {
+        /// A handle on one parameter: its index in [`PARAMS`]. Code reads
+        /// parameters through these, so a misspelt name does not compile and
+        /// a read is an array index, never a string search.
+        #[allow(non_camel_case_types)]
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        #[repr(usize)]
+        pub enum Param {
+            $( $id, )*
+        }
+
+        /// Every parameter, in the order PARAM_VALUE indexes them (the
+        /// order of [`Param`]).
         pub static PARAMS: &[ParamDef] = &[
             $( ParamDef {
-                name: $name,
+                name: stringify!($id),
                 kind: ParamKind::$kind,
                 default: $default,
                 min: $min,
@@ -91,44 +114,44 @@ macro_rules! params {
 }
 
 params! {
-    "SYSID_THISMAV", Int16, 1.0, 1.0, 255.0, "",
+    SYSID_THISMAV, Int16, 1.0, 1.0, 255.0, "",
         "MAVLink system id of this vehicle (applies at the next start)";
-    "MOT_PWM_MIN", Int16, 1100.0, 1000.0, 1500.0, "PWM",
+    MOT_PWM_MIN, Int16, 1100.0, 1000.0, 1500.0, "PWM",
         "Lowest pulse sent to any thruster (full reverse)";
-    "MOT_PWM_MAX", Int16, 1900.0, 1500.0, 2000.0, "PWM",
+    MOT_PWM_MAX, Int16, 1900.0, 1500.0, 2000.0, "PWM",
         "Highest pulse sent to any thruster (full forward)";
-    "MOT_1_DIRECTION", Int8, 1.0, -1.0, 1.0, "",
+    MOT_1_DIRECTION, Int8, 1.0, -1.0, 1.0, "",
         "Port rear thruster direction: 1 normal, -1 reversed (0 is treated as 1)";
-    "MOT_2_DIRECTION", Int8, 1.0, -1.0, 1.0, "",
+    MOT_2_DIRECTION, Int8, 1.0, -1.0, 1.0, "",
         "Starboard rear thruster direction: 1 normal, -1 reversed (0 is treated as 1)";
-    "MOT_3_DIRECTION", Int8, 1.0, -1.0, 1.0, "",
+    MOT_3_DIRECTION, Int8, 1.0, -1.0, 1.0, "",
         "Vertical thruster direction: 1 normal, -1 reversed (0 is treated as 1)";
-    "JS_GAIN_DEFAULT", Float, 0.5, 0.1, 1.0, "",
+    JS_GAIN_DEFAULT, Float, 0.5, 0.1, 1.0, "",
         "Pilot gain: fraction of full thrust that full stick deflection commands";
-    "ARMING_CHECK", Int8, 1.0, 0.0, 1.0, "",
+    ARMING_CHECK, Int8, 1.0, 0.0, 1.0, "",
         "1: refuse to arm without a fresh attitude from the board; 0: arm regardless";
-    "YAW_KP", Float, 260.0, 0.0, 2000.0, "PWM/rad",
+    YAW_KP, Float, 260.0, 0.0, 2000.0, "PWM/rad",
         "Heading hold proportional gain (the paper's GA-tuned kp)";
-    "YAW_KI", Float, 70.0, 0.0, 2000.0, "PWM/rad/s",
+    YAW_KI, Float, 70.0, 0.0, 2000.0, "PWM/rad/s",
         "Heading hold integral gain (the paper's GA-tuned ki)";
-    "YAW_IMAX", Float, 200.0, 0.0, 400.0, "PWM",
+    YAW_IMAX, Float, 200.0, 0.0, 400.0, "PWM",
         "Largest integral term of the heading controller";
-    "YAW_RATE_MAX", Float, 45.0, 1.0, 180.0, "deg/s",
+    YAW_RATE_MAX, Float, 45.0, 1.0, 180.0, "deg/s",
         "STABILIZE: yaw rate commanded by full yaw stick";
-    "YAW_DZ", Float, 0.05, 0.0, 0.5, "",
+    YAW_DZ, Float, 0.05, 0.0, 0.5, "",
         "STABILIZE: yaw stick dead zone, fraction of full deflection";
-    "THR_LIMIT", Float, 400.0, 10.0, 400.0, "PWM",
+    THR_LIMIT, Float, 400.0, 10.0, 400.0, "PWM",
         "Largest differential PWM the heading controller commands";
-    "SURF_PWM", Float, 200.0, 0.0, 400.0, "PWM",
+    SURF_PWM, Float, 200.0, 0.0, 400.0, "PWM",
         "SURFACE: upward thrust of the vertical thruster, offset from neutral";
-    "FS_GCS_ENABLE", Int8, 2.0, 0.0, 4.0, "",
+    FS_GCS_ENABLE, Int8, 2.0, 0.0, 4.0, "",
         "GCS heartbeat loss while armed: 0 off, 1 warn, 2 disarm, 3 hold heading (STABILIZE), 4 surface";
-    "FS_GCS_TIMEOUT", Float, 5.0, 0.1, 120.0, "s",
+    FS_GCS_TIMEOUT, Float, 5.0, 0.1, 120.0, "s",
         "Time without a GCS heartbeat before the GCS failsafe acts";
-    "FS_PILOT_INPUT", Int8, 2.0, 0.0, 2.0, "",
+    FS_PILOT_INPUT, Int8, 2.0, 0.0, 2.0, "",
         "Pilot input loss in MANUAL or STABILIZE: 0 neutral only, 1 warn, 2 disarm";
-    "FS_PILOT_TIMEOUT", Float, 3.0, 0.1, 3.0, "s",
+    FS_PILOT_TIMEOUT, Float, 3.0, 0.1, 3.0, "s",
         "Pilot input older than this is replaced by neutral controls, then FS_PILOT_INPUT acts";
-    "BRD_TIMEOUT_MS", Int16, 500.0, 100.0, 5000.0, "ms",
+    BRD_TIMEOUT_MS, Int16, 500.0, 100.0, 5000.0, "ms",
         "Board silence after which its sensors are unhealthy and heading hold gives way to MANUAL";
 }

@@ -13,6 +13,7 @@
 //! Each failsafe acts once when it trips and says so; a STATUSTEXT tells the
 //! pilot when the cause has cleared.
 
+use crate::params::Param;
 use mavlink::dialects::ardupilotmega::MavSeverity;
 
 use super::modes::Mode;
@@ -69,8 +70,8 @@ impl Vehicle {
     }
 
     fn check_gcs(&mut self, now_us: u64) {
-        let action = self.params.value("FS_GCS_ENABLE") as u8;
-        let timeout_us = (self.params.value("FS_GCS_TIMEOUT") * 1e6) as u64;
+        let action = self.params.value(Param::FS_GCS_ENABLE) as u8;
+        let timeout_us = (self.params.value(Param::FS_GCS_TIMEOUT) * 1e6) as u64;
         let Some(last) = self.last_gcs_heartbeat_us else {
             return;
         };
@@ -108,7 +109,7 @@ impl Vehicle {
     }
 
     fn check_pilot(&mut self, now_us: u64) {
-        let timeout_us = (self.params.value("FS_PILOT_TIMEOUT") * 1e6) as u64;
+        let timeout_us = (self.params.value(Param::FS_PILOT_TIMEOUT) * 1e6) as u64;
         let since = match (self.last_pilot_us, self.armed_at_us) {
             (Some(a), Some(b)) => a.max(b),
             (a, b) => a.or(b).unwrap_or(0),
@@ -117,7 +118,7 @@ impl Vehicle {
             self.armed && self.mode.uses_pilot() && now_us.saturating_sub(since) > timeout_us;
         if lost && !self.fs.pilot {
             self.fs.pilot = true;
-            match self.params.value("FS_PILOT_INPUT") as u8 {
+            match self.params.value(Param::FS_PILOT_INPUT) as u8 {
                 1 => self.status_text(
                     MavSeverity::MAV_SEVERITY_CRITICAL,
                     "Pilot input lost: neutral",

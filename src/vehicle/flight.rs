@@ -5,6 +5,7 @@
 //! (MAV_CMD_CONDITION_YAW, SET_ATTITUDE_TARGET). Out: thruster pulses sent to
 //! the board in the same call as the sample that caused them.
 
+use crate::params::Param;
 use mavlink::dialects::ardupilotmega::*;
 
 use super::modes::Mode;
@@ -47,10 +48,10 @@ impl Vehicle {
     pub(super) fn pi_config(&self) -> PiConfig {
         let p = &self.params;
         PiConfig {
-            kp: p.value("YAW_KP"),
-            ki: p.value("YAW_KI"),
-            imax_pwm: p.value("YAW_IMAX"),
-            limit_pwm: p.value("THR_LIMIT"),
+            kp: p.value(Param::YAW_KP),
+            ki: p.value(Param::YAW_KI),
+            imax_pwm: p.value(Param::YAW_IMAX),
+            limit_pwm: p.value(Param::THR_LIMIT),
         }
     }
 
@@ -84,8 +85,8 @@ impl Vehicle {
         };
         self.hold.last_sample_us = Some(sample_us);
         let pilot = self.pilot_demand(now_us);
-        let dz = self.params.value("YAW_DZ");
-        let rate_max = self.params.value("YAW_RATE_MAX").to_radians();
+        let dz = self.params.value(Param::YAW_DZ);
+        let rate_max = self.params.value(Param::YAW_RATE_MAX).to_radians();
         let stick = if self.pilot_fresh(now_us) {
             self.sticks.yaw
         } else {
@@ -130,7 +131,7 @@ impl Vehicle {
             Mode::Surface => Demand {
                 surge_pwm: 0.0,
                 yaw_pwm,
-                heave_pwm: self.params.value("SURF_PWM"),
+                heave_pwm: self.params.value(Param::SURF_PWM),
             },
             _ => Demand {
                 yaw_pwm,
@@ -154,7 +155,8 @@ impl Vehicle {
                 return MavResult::MAV_RESULT_FAILED;
             }
         }
-        let needs_attitude = self.params.value("ARMING_CHECK") != 0.0 || self.mode.holds_heading();
+        let needs_attitude =
+            self.params.value(Param::ARMING_CHECK) != 0.0 || self.mode.holds_heading();
         if arm && !force && needs_attitude && !self.attitude_fresh(now_us) {
             self.status_text(
                 MavSeverity::MAV_SEVERITY_CRITICAL,

@@ -26,6 +26,7 @@ mod tests;
 #[cfg(test)]
 mod tests_hold;
 
+use crate::params::Param;
 use mavlink::dialects::ardupilotmega::*;
 
 use crate::estimator::{Attitude, Estimator, EstimatorConfig, ImuSample};
@@ -112,7 +113,7 @@ pub struct Vehicle {
 
 impl Vehicle {
     pub fn new(params: ParamStore) -> Vehicle {
-        let sys_id = params.value("SYSID_THISMAV") as u8;
+        let sys_id = params.value(Param::SYSID_THISMAV) as u8;
         Vehicle {
             enc: Encoder::new(sys_id, AUTOPILOT_COMP_ID),
             params,
@@ -212,7 +213,7 @@ impl Vehicle {
     }
 
     fn board_timeout_us(&self) -> u64 {
-        self.params.value("BRD_TIMEOUT_MS") as u64 * 1000
+        self.params.value(Param::BRD_TIMEOUT_MS) as u64 * 1000
     }
 
     /// True when the board's attitude samples are recent enough to act on.
@@ -230,12 +231,12 @@ impl Vehicle {
     fn mixer_limits(&self) -> MixerLimits {
         let p = &self.params;
         MixerLimits {
-            pwm_min: p.value("MOT_PWM_MIN") as u16,
-            pwm_max: p.value("MOT_PWM_MAX") as u16,
+            pwm_min: p.value(Param::MOT_PWM_MIN) as u16,
+            pwm_max: p.value(Param::MOT_PWM_MAX) as u16,
             direction: [
-                p.value("MOT_1_DIRECTION"),
-                p.value("MOT_2_DIRECTION"),
-                p.value("MOT_3_DIRECTION"),
+                p.value(Param::MOT_1_DIRECTION),
+                p.value(Param::MOT_2_DIRECTION),
+                p.value(Param::MOT_3_DIRECTION),
             ],
         }
     }

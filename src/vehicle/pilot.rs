@@ -4,6 +4,7 @@
 //! Both become one normalised stick state; the pilot gain and thruster
 //! authority are applied when the demand is taken.
 
+use crate::params::Param;
 use mavlink::dialects::ardupilotmega::*;
 
 use super::Vehicle;
@@ -49,7 +50,7 @@ impl Vehicle {
 
     /// Whether the pilot's last input is younger than FS_PILOT_TIMEOUT.
     pub(super) fn pilot_fresh(&self, now_us: u64) -> bool {
-        let timeout_us = (self.params.value("FS_PILOT_TIMEOUT") * 1e6) as u64;
+        let timeout_us = (self.params.value(Param::FS_PILOT_TIMEOUT) * 1e6) as u64;
         self.last_pilot_us
             .is_some_and(|t| now_us.saturating_sub(t) <= timeout_us)
     }
@@ -62,7 +63,7 @@ impl Vehicle {
         let lim = self.mixer_limits();
         let span = (lim.pwm_max.saturating_sub(mixer::NEUTRAL_PWM))
             .min(mixer::NEUTRAL_PWM.saturating_sub(lim.pwm_min)) as f32;
-        let k = self.params.value("JS_GAIN_DEFAULT") * span;
+        let k = self.params.value(Param::JS_GAIN_DEFAULT) * span;
         Demand {
             surge_pwm: self.sticks.surge * k,
             yaw_pwm: self.sticks.yaw * k,
