@@ -107,10 +107,7 @@ pub const METRICS: &[&str] = &[
 ];
 
 fn mode_number(name: &str) -> Option<u32> {
-    crate::vehicle::modes::Mode::ALL
-        .iter()
-        .find(|m| m.name().eq_ignore_ascii_case(name))
-        .map(|m| m.number())
+    crate::vehicle::modes::Mode::from_name(name).map(|m| m.number())
 }
 
 impl Scenario {

@@ -192,7 +192,7 @@ impl Vehicle {
 
     /// AVAILABLE_MODES: every mode (`index` 0) or the one at 1-based `index`.
     fn available_modes(&self, index: f32) -> Vec<MavMessage> {
-        let all = Mode::ALL;
+        let all: Vec<Mode> = Mode::all().collect();
         let pick: Vec<usize> = if index >= 1.0 && (index as usize) <= all.len() {
             vec![index as usize - 1]
         } else if index == 0.0 || !index.is_finite() {
@@ -204,7 +204,7 @@ impl Vehicle {
             .map(|i| {
                 let m = all[i];
                 let mut props = MavModeProperty::empty();
-                if matches!(m, Mode::Guided | Mode::Surface) {
+                if m.info().auto {
                     props |= MavModeProperty::MAV_MODE_PROPERTY_AUTO_MODE;
                 }
                 MavMessage::AVAILABLE_MODES(AVAILABLE_MODES_DATA {

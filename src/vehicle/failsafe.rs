@@ -52,7 +52,7 @@ impl Vehicle {
         if !fresh && !self.fs.board && self.last_sample_us.is_some() {
             self.fs.board = true;
             if self.mode.holds_heading() {
-                self.enter_mode(Mode::Manual);
+                self.enter_manual();
                 self.status_text(
                     MavSeverity::MAV_SEVERITY_CRITICAL,
                     "Board silent: heading hold off, MANUAL, neutral",
@@ -93,14 +93,12 @@ impl Vehicle {
             }
             3 | 4 => {
                 let (m, text) = if action == 3 {
-                    (Mode::Stabilize, "GCS failsafe: holding heading")
+                    (Mode::STABILIZE, "GCS failsafe: holding heading")
                 } else {
-                    (Mode::Surface, "GCS failsafe: surfacing")
+                    (Mode::SURFACE, "GCS failsafe: surfacing")
                 };
                 self.status_text(MavSeverity::MAV_SEVERITY_CRITICAL, text);
-                if self.attitude_fresh(now_us) {
-                    self.enter_mode(m);
-                } else {
+                if !self.attitude_fresh(now_us) || self.enter_mode(m).is_err() {
                     self.set_armed(false, true, now_us);
                 }
             }

@@ -7,15 +7,18 @@
 //! other, and parameter snapshots to persist ([`Vehicle::take_persist`]).
 //! No I/O happens here, so every behaviour is testable without sockets.
 //!
-//! Submodules: [`flight`] (the control cycle, arming, modes, heading hold),
+//! Submodules: [`flight`] (the control cycle, arming, mode changes),
+//! [`modes`] (each flight mode as a unit, and their registry), [`heading`]
+//! (the heading controller the heading modes share),
 //! [`failsafe`] (GCS, pilot and board loss), [`commands`] (COMMAND_LONG/INT
 //! and their acks), [`param_proto`]
 //! (the PARAM protocol), [`pilot`] (stick input), [`services`] (mission and FTP answers), [`telemetry`]
-//! (streams and their rates), [`modes`] (ArduSub's mode numbers).
+//! (streams and their rates).
 
 pub mod commands;
 pub mod failsafe;
 pub mod flight;
+pub mod heading;
 pub mod modes;
 pub mod param_proto;
 pub mod pilot;
@@ -33,7 +36,7 @@ use crate::estimator::{Attitude, Estimator, EstimatorConfig, ImuSample};
 use crate::mav::{Encoder, Frame};
 use crate::mixer::{MixerLimits, Outputs, NEUTRAL};
 use crate::params::ParamStore;
-use modes::Mode;
+use modes::{FlightMode, Mode};
 use param_proto::PendingSet;
 use telemetry::Streams;
 
@@ -61,6 +64,8 @@ pub struct Vehicle {
     enc: Encoder,
     /// Current mode.
     mode: Mode,
+    /// The current mode's behaviour (made on entry).
+    active: Box<dyn FlightMode>,
     /// Whether the thrusters may move.
     armed: bool,
     /// Attitude from the board's IMU.
@@ -80,7 +85,7 @@ pub struct Vehicle {
     /// Daemon time of the last arming or disarming.
     armed_at_us: Option<u64>,
     /// Heading hold's target and controller.
-    hold: flight::HeadingHold,
+    hold: heading::HeadingHold,
     /// Failsafe latches.
     fs: failsafe::FailsafeState,
     /// Pulses last sent to the board.
@@ -117,7 +122,8 @@ impl Vehicle {
         Vehicle {
             enc: Encoder::new(sys_id, AUTOPILOT_COMP_ID),
             params,
-            mode: Mode::Manual,
+            mode: Mode::MANUAL,
+            active: Mode::MANUAL.make(),
             armed: false,
             estimator: Estimator::new(EstimatorConfig::default()),
             last_sample_us: None,
@@ -127,7 +133,7 @@ impl Vehicle {
             sticks: pilot::Sticks::default(),
             last_pilot_us: None,
             armed_at_us: None,
-            hold: flight::HeadingHold::default(),
+            hold: heading::HeadingHold::default(),
             fs: failsafe::FailsafeState::default(),
             outputs: NEUTRAL,
             last_output_us: None,
@@ -459,7 +465,7 @@ impl Vehicle {
         if self.mode.holds_heading() {
             base |= MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED;
         }
-        if self.mode == Mode::Guided {
+        if self.mode.info().guided {
             base |= MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED;
         }
         let status = if self.armed {

@@ -144,7 +144,14 @@ fn guided_step_through_the_vehicle_matches_the_offline_simulation() {
     let (t, y, u) = guided_step(&mut l, 30.0);
     // The board applies the command from the sample after the step was set:
     // the loop's response is the offline one delayed by one sample.
-    let sim = simulate_step(&PlantSpec::default(), &l.v.pi_config(), 0.5, 0.02, 30.0).unwrap();
+    let sim = simulate_step(
+        &PlantSpec::default(),
+        &crate::vehicle::heading::pi_config(l.v.params()),
+        0.5,
+        0.02,
+        30.0,
+    )
+    .unwrap();
     let m_sim = sim.metrics();
     let m = step_metrics(&t, &y, &u, 0.02, 0.0, 0.5);
     let close = |a: f64, b: f64| (a - b).abs() <= 0.05 * b.abs().max(1e-9);
@@ -350,7 +357,7 @@ fn board_silence_drops_heading_hold_to_manual_and_recovers() {
         l.v.tick(l.now_us);
         l.pump();
     }
-    assert_eq!(l.v.mode(), Mode::Manual);
+    assert_eq!(l.v.mode(), Mode::MANUAL);
     assert_eq!(l.v.outputs(), crate::mixer::NEUTRAL);
     assert!(l.texts().iter().any(|t| t.contains("Board silent")));
     l.run_s(0.5);

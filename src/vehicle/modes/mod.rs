@@ -1,0 +1,222 @@
+//! Flight modes as units, the way ArduSub's `Mode` classes are: each mode is
+//! one file with its ArduSub number, its capabilities, and `enter` (which may
+//! refuse, with the reason the pilot sees), `run` (one control cycle:
+//! attitude and pilot in, thrust demands out) and `exit`.
+//!
+//! [`REGISTRY`] lists the modes rovpilot flies; HEARTBEAT, AVAILABLE_MODES,
+//! DO_SET_MODE/SET_MODE, the failsafes and the scenario files all read it, so
+//! a new mode is one file plus one line there. Any other ArduSub number is
+//! refused and the vehicle stays where it is.
+//!
+//! What modes share (the heading target, its PI controller, the stick
+//! relatch) is the vehicle's heading controller ([`super::heading`]), as
+//! ArduSub's modes share one attitude controller; a mode owns only what is
+//! its own.
+
+mod guided;
+mod manual;
+mod stabilize;
+mod surface;
+
+use crate::estimator::Attitude;
+use crate::mixer::Demand;
+use crate::params::ParamStore;
+
+use super::heading::HeadingHold;
+
+/// ArduSub's mode table (custom_mode values), all of it, for naming.
+pub const ARDUSUB_MODES: &[(u32, &str)] = &[
+    (0, "STABILIZE"),
+    (1, "ACRO"),
+    (2, "ALT_HOLD"),
+    (3, "AUTO"),
+    (4, "GUIDED"),
+    (7, "CIRCLE"),
+    (9, "SURFACE"),
+    (16, "POSHOLD"),
+    (19, "MANUAL"),
+    (20, "MOTOR_DETECT"),
+    (21, "SURFTRAK"),
+];
+
+/// Every mode rovpilot flies, in AVAILABLE_MODES order.
+pub static REGISTRY: &[&ModeInfo] = &[
+    &manual::INFO,
+    &stabilize::INFO,
+    &guided::INFO,
+    &surface::INFO,
+];
+
+/// What the rest of the vehicle knows of a mode without running it.
+#[derive(Debug)]
+pub struct ModeInfo {
+    /// ArduSub's number (HEARTBEAT.custom_mode).
+    pub number: u32,
+    /// ArduSub's name.
+    pub name: &'static str,
+    /// Closes a loop on the attitude, so it needs a fresh one to be entered
+    /// and to run (ArduSub's `requires_attitude`).
+    pub requires_attitude: bool,
+    /// The pilot's sticks drive it, so the pilot-input failsafe applies.
+    pub uses_pilot: bool,
+    /// Flies without the pilot (AVAILABLE_MODES' AUTO_MODE property).
+    pub auto: bool,
+    /// Takes targets from scripts (HEARTBEAT's GUIDED_ENABLED flag).
+    pub guided: bool,
+    /// A fresh instance, made on every entry.
+    pub make: fn() -> Box<dyn FlightMode>,
+}
+
+/// One flight mode's behaviour.
+pub trait FlightMode: Send {
+    /// Called before the mode becomes current; an `Err` refuses the change
+    /// with the reason the pilot is told, and the old mode stays.
+    fn enter(&mut self, ctx: &mut EnterCtx<'_>) -> Result<(), String>;
+
+    /// One control cycle while armed (with a fresh attitude when the mode
+    /// requires one): the thrust to apply.
+    fn run(&mut self, cycle: &mut Cycle<'_>) -> Demand;
+
+    /// Called when another mode takes over.
+    fn exit(&mut self, _hold: &mut HeadingHold) {}
+}
+
+/// What a mode sees when it is entered.
+pub struct EnterCtx<'a> {
+    /// The mode being left.
+    pub from: Mode,
+    pub armed: bool,
+    /// The latest attitude, if any.
+    pub attitude: Option<Attitude>,
+    /// Differential PWM being applied now (for a bumpless start).
+    pub applied_yaw_pwm: f32,
+    pub params: &'a ParamStore,
+    pub hold: &'a mut HeadingHold,
+}
+
+/// One control cycle's inputs.
+pub struct Cycle<'a> {
+    /// Daemon time, us.
+    pub now_us: u64,
+    /// The attitude the cycle runs on (always `Some` for modes that require one).
+    pub attitude: Option<Attitude>,
+    /// Seconds since the previous sample (0 after a gap or a reset).
+    pub dt_s: f32,
+    /// The pilot's sticks as demands (neutral when the input is stale).
+    pub pilot: Demand,
+    /// The yaw stick, -1..1 (0 when the input is stale).
+    pub yaw_stick: f32,
+    pub params: &'a ParamStore,
+    pub hold: &'a mut HeadingHold,
+}
+
+/// A mode's identity: a handle on its [`ModeInfo`] in the registry.
+#[derive(Debug, Clone, Copy)]
+pub struct Mode(&'static ModeInfo);
+
+impl PartialEq for Mode {
+    fn eq(&self, other: &Mode) -> bool {
+        self.0.number == other.0.number
+    }
+}
+
+impl Eq for Mode {}
+
+impl Mode {
+    pub const MANUAL: Mode = Mode(&manual::INFO);
+    pub const STABILIZE: Mode = Mode(&stabilize::INFO);
+    pub const GUIDED: Mode = Mode(&guided::INFO);
+    pub const SURFACE: Mode = Mode(&surface::INFO);
+
+    /// Every mode rovpilot flies, in AVAILABLE_MODES order.
+    pub fn all() -> impl ExactSizeIterator<Item = Mode> {
+        REGISTRY.iter().map(|i| Mode(i))
+    }
+
+    /// The mode with ArduSub number `n`, if rovpilot flies it.
+    pub fn from_number(n: u32) -> Option<Mode> {
+        Mode::all().find(|m| m.number() == n)
+    }
+
+    /// The mode with this name (any case), if rovpilot flies it.
+    pub fn from_name(name: &str) -> Option<Mode> {
+        Mode::all().find(|m| m.name().eq_ignore_ascii_case(name))
+    }
+
+    pub fn info(self) -> &'static ModeInfo {
+        self.0
+    }
+
+    /// ArduSub's number for the mode (HEARTBEAT.custom_mode).
+    pub fn number(self) -> u32 {
+        self.0.number
+    }
+
+    pub fn name(self) -> &'static str {
+        self.0.name
+    }
+
+    /// Whether the mode closes a loop on the heading (and so needs attitude).
+    pub fn holds_heading(self) -> bool {
+        self.0.requires_attitude
+    }
+
+    /// Whether the pilot's sticks drive the mode (pilot-input failsafe applies).
+    pub fn uses_pilot(self) -> bool {
+        self.0.uses_pilot
+    }
+
+    /// A fresh instance of the mode's behaviour.
+    pub fn make(self) -> Box<dyn FlightMode> {
+        (self.0.make)()
+    }
+}
+
+/// A heading mode's entry: the heading controller takes over bumplessly.
+fn engage_heading(ctx: &mut EnterCtx<'_>) {
+    let cfg = super::heading::pi_config(ctx.params);
+    ctx.hold.engage(
+        ctx.from.holds_heading(),
+        ctx.attitude.map(|a| (a.time_us, a.yaw_rad)),
+        ctx.applied_yaw_pwm,
+        ctx.armed,
+        &cfg,
+    );
+}
+
+/// ArduSub's name for a mode number, implemented or not.
+pub fn name_of(n: u32) -> Option<&'static str> {
+    ARDUSUB_MODES.iter().find(|(k, _)| *k == n).map(|(_, v)| *v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_match_ardusub() {
+        for (m, n, name) in [
+            (Mode::MANUAL, 19, "MANUAL"),
+            (Mode::STABILIZE, 0, "STABILIZE"),
+            (Mode::GUIDED, 4, "GUIDED"),
+            (Mode::SURFACE, 9, "SURFACE"),
+        ] {
+            assert_eq!((m.number(), m.name()), (n, name));
+            assert_eq!(Mode::from_number(n), Some(m));
+        }
+        assert_eq!(Mode::from_number(3), None);
+        assert_eq!(name_of(2), Some("ALT_HOLD"));
+    }
+
+    #[test]
+    fn the_registry_names_each_mode_once_as_ardusub_does() {
+        let mut numbers: Vec<u32> = Mode::all().map(|m| m.number()).collect();
+        for m in Mode::all() {
+            assert_eq!(name_of(m.number()), Some(m.name()));
+            assert_eq!(Mode::from_name(&m.name().to_lowercase()), Some(m));
+        }
+        numbers.sort();
+        numbers.dedup();
+        assert_eq!(numbers.len(), REGISTRY.len());
+    }
+}
