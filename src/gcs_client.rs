@@ -15,6 +15,7 @@ use std::net::{TcpStream, UdpSocket};
 use std::time::{Duration, Instant};
 
 use mavlink::dialects::ardupilotmega::*;
+use mavlink::MessageData;
 
 use crate::endpoint::EndpointSpec;
 use crate::mav::{Encoder, Frame, Splitter};
@@ -72,7 +73,7 @@ fn unix_us() -> u64 {
 
 /// Keeps the text of an autopilot STATUSTEXT.
 fn note_text(f: &Frame, out: &mut Vec<String>) {
-    if f.msg_id() == 253 && f.comp_id() == 1 {
+    if f.msg_id() == STATUSTEXT_DATA::ID && f.comp_id() == 1 {
         if let Ok(MavMessage::STATUSTEXT(t)) = f.decode() {
             if let Ok(text) = t.text.to_str() {
                 out.push(text.to_string());
@@ -107,7 +108,9 @@ impl Client {
             ..Default::default()
         }))?;
         let hb = self
-            .wait(timeout, |f| f.msg_id() == 0 && f.comp_id() == 1)?
+            .wait(timeout, |f| {
+                f.msg_id() == HEARTBEAT_DATA::ID && f.comp_id() == 1
+            })?
             .ok_or_else(|| ClientError::NoVehicle(self.url.clone()))?;
         self.sys_id = hb.sys_id();
         Ok(())
@@ -254,7 +257,7 @@ impl Client {
         self.send(&crate::vehicle::commands::command_long(self.sys_id, cmd, p))?;
         let id = (cmd as u16).to_le_bytes();
         self.wait(Duration::from_secs(2), |f| {
-            f.msg_id() == 77 && f.payload().get(..2) == Some(&id[..])
+            f.msg_id() == COMMAND_ACK_DATA::ID && f.payload().get(..2) == Some(&id[..])
         })?
         .map(|f| f.payload().get(2).copied().unwrap_or(0))
         .ok_or_else(|| ClientError::NoAck(format!("{cmd:?}")))

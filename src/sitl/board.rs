@@ -302,6 +302,7 @@ impl SitlBoard {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use mavlink::MessageData;
 
     #[test]
     fn attitude_board_reports_the_wrapped_heading() {
@@ -374,8 +375,14 @@ mod tests {
     fn sends_heartbeat_and_imu() {
         let mut b = SitlBoard::new(BoardConfig::default()).unwrap();
         let frames: Vec<Frame> = (0..50).flat_map(|_| b.step()).collect();
-        let hb = frames.iter().filter(|f| f.msg_id() == 0).count();
-        let imu = frames.iter().filter(|f| f.msg_id() == 26).count();
+        let hb = frames
+            .iter()
+            .filter(|f| f.msg_id() == HEARTBEAT_DATA::ID)
+            .count();
+        let imu = frames
+            .iter()
+            .filter(|f| f.msg_id() == SCALED_IMU_DATA::ID)
+            .count();
         assert_eq!((hb, imu), (1, 50));
         assert!(frames.iter().all(|f| f.comp_id() == BOARD_COMP_ID));
     }

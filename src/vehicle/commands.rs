@@ -3,15 +3,16 @@
 //! and acknowledged, every one of them.
 
 use mavlink::dialects::ardupilotmega::*;
+use mavlink::MessageData;
 
 use super::modes::Mode;
 use super::telemetry::Stream;
 use super::{Vehicle, VERSION};
 use crate::mav::Frame;
 
-const COMMAND_INT_ID: u32 = 75;
-const COMMAND_LONG_ID: u32 = 76;
-const COMMAND_ACK_ID: u32 = 77;
+const COMMAND_INT_ID: u32 = COMMAND_INT_DATA::ID;
+const COMMAND_LONG_ID: u32 = COMMAND_LONG_DATA::ID;
+const COMMAND_ACK_ID: u32 = COMMAND_ACK_DATA::ID;
 
 /// Command numbers handled here (MAV_CMD_*).
 mod cmd {
@@ -178,11 +179,11 @@ impl Vehicle {
     /// empty when the vehicle does not have that message.
     fn one_shot(&self, id: u32, p2: f32, now_us: u64) -> Vec<MavMessage> {
         match id {
-            148 => vec![self.autopilot_version()],
-            242 => vec![home_position()],
-            0 => vec![self.heartbeat()],
-            435 => self.available_modes(p2),
-            436 => vec![self.current_mode()],
+            AUTOPILOT_VERSION_DATA::ID => vec![self.autopilot_version()],
+            HOME_POSITION_DATA::ID => vec![home_position()],
+            HEARTBEAT_DATA::ID => vec![self.heartbeat()],
+            AVAILABLE_MODES_DATA::ID => self.available_modes(p2),
+            CURRENT_MODE_DATA::ID => vec![self.current_mode()],
             _ => Stream::from_msg_id(id)
                 .and_then(|s| self.build_stream(s, now_us))
                 .into_iter()

@@ -5,6 +5,7 @@
 //! REQUEST_DATA_STREAM (ArduPilot's grouping of messages into streams).
 
 use mavlink::dialects::ardupilotmega::*;
+use mavlink::MessageData;
 
 use super::Vehicle;
 use crate::model::wrap_pi;
@@ -38,14 +39,14 @@ impl Stream {
 
     pub fn msg_id(self) -> u32 {
         match self {
-            Stream::SysStatus => 1,
-            Stream::Attitude => 30,
-            Stream::GlobalPositionInt => 33,
-            Stream::VfrHud => 74,
-            Stream::ServoOutputRaw => 36,
-            Stream::SystemTime => 2,
-            Stream::PidTuning => 194,
-            Stream::HeadingTarget => 251,
+            Stream::SysStatus => SYS_STATUS_DATA::ID,
+            Stream::Attitude => ATTITUDE_DATA::ID,
+            Stream::GlobalPositionInt => GLOBAL_POSITION_INT_DATA::ID,
+            Stream::VfrHud => VFR_HUD_DATA::ID,
+            Stream::ServoOutputRaw => SERVO_OUTPUT_RAW_DATA::ID,
+            Stream::SystemTime => SYSTEM_TIME_DATA::ID,
+            Stream::PidTuning => PID_TUNING_DATA::ID,
+            Stream::HeadingTarget => NAMED_VALUE_FLOAT_DATA::ID,
         }
     }
 
