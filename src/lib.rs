@@ -2,46 +2,61 @@
 //!
 //! # Layout
 //!
-//! Pure, synchronous code (no I/O; tested and benchmarked without sockets):
-//! - [`mav`]: MAVLink frames as wire bytes: the splitter that finds them in a
+//! In layers, bottom up: a module uses only modules of its own layer or
+//! below (`tests/architecture.rs` checks that the maths and the workflow
+//! import nothing of the daemon and no tokio).
+//!
+//! Maths (pure, synchronous; tested and benchmarked without sockets):
+//! - [`model`]: the yaw models: transfer functions and state space with
+//!   exact discretisation, the paper's plant specs, polynomials, angle wrap.
+//! - [`control`]: the paper's PI yaw controller, offline closed-loop step
+//!   simulation, step-response metrics.
+//! - [`estimator`]: attitude from the board's IMU (the paper's complementary filter).
+//! - [`mixer`]: surge/yaw/heave demands to thruster pulses.
+//! - [`tune`]: closed-loop transfer functions, poles, stability margins, and
+//!   the tuners (root locus, GA, MPA, LQR) behind one interface.
+//!
+//! MAVLink on the wire, and the files (synchronous; file I/O only):
+//! - [`mav`]: frames as wire bytes: the splitter that finds them in a
 //!   stream, target lookup for routing, the encoder for our own messages,
 //!   MAVLink 2 signatures.
 //! - [`router`]: MAVLink's routing rules: which links a frame goes to.
-//! - [`params`]: the typed parameter table, the live store and its `.parm` file.
-//! - [`estimator`]: attitude from the board's IMU (the paper's complementary filter).
-//! - [`mixer`]: surge/yaw/heave demands to thruster pulses.
-//! - [`control`]: the paper's PI yaw controller, offline closed-loop step
-//!   simulation, step-response metrics.
-//! - [`vehicle`]: the ArduSub-compatible autopilot component: modes, arming,
-//!   commands, parameters, telemetry, as a state machine fed frames and time.
-//! - [`sitl::plant`], [`sitl::board`]: the paper's yaw model, discretised
-//!   exactly, inside a simulated board with an MPU-9250 model.
+//! - [`params`]: the typed parameter table and its handles, the live store,
+//!   the `.parm` file and the durable writer that persists it.
 //! - [`tlog`]: `.tlog` recording and reading.
-//! - [`tune`]: closed-loop transfer functions, poles, stability margins, LQR
-//!   with its own Riccati solver, root locus, GA, MPA, robustness studies.
+//! - [`signing`]: MAVLink 2 signing policy (verdicts, replay windows,
+//!   timestamps that only grow) and its key and reservation files.
+//!
+//! The engineering workflow (synchronous; reads logs, writes figures):
 //! - [`ident`]: system identification: excitation signals, input/output from
 //!   `.tlog`s and CSVs, ARX, ARMAX and continuous transfer-function fits,
 //!   their conversion to continuous time, fit and residual tests.
-//! - [`signing`]: MAVLink 2 signing policy: verdicts on incoming frames,
-//!   replay windows, timestamps that only grow, key and reservation files.
-//! - [`fuzzing`]: the fuzz targets' bodies, with the property each checks.
-//!
-//! Files out:
 //! - [`plot`]: the paper's figures (steps, Bode, GA gains, root-locus
 //!   contour, inertia sweep) as SVG or PNG.
 //!
-//! Asynchronous I/O (tokio):
+//! The vehicle (a pure state machine fed frames and time):
+//! - [`vehicle`]: the ArduSub-compatible autopilot component: flight modes
+//!   as units with one registry, arming, commands, the parameter protocol,
+//!   telemetry, failsafes.
+//!
+//! The daemon (asynchronous I/O, tokio):
 //! - [`link`]: the messages between endpoints and the hub, and link counters.
-//! - [`endpoint`]: serial, UDP, TCP and Unix-socket transports from URLs; reconnection.
+//! - [`endpoint`]: endpoint URLs (parsed purely), and the serial, UDP, TCP
+//!   and Unix-socket transports they name; reconnection.
+//! - [`sitl`]: the simulated board (pure: sensor models around a plant from
+//!   [`model`]) and its runners: in-process, on a pseudo-terminal, or behind
+//!   any endpoint, at N times real time or in lock-step.
 //! - [`hub`]: the task every frame passes through: signing gate, record,
 //!   route, vehicle.
-//! - [`sitl`]: runs a simulated board in-process, on a pseudo-terminal or
-//!   behind any endpoint, at N times real time or in lock-step.
-//! - [`daemon`]: `rovpilot run`, everything started in order.
-//! - [`gcs_client`]: a small blocking ground-station client for the tools
-//!   (`tune --apply`).
+//! - [`daemon`]: `rovpilot run`, everything started in order and stopped
+//!   cleanly.
+//!
+//! Tools on top (clients of a running daemon):
+//! - [`gcs_client`]: a small blocking ground-station client (`tune --apply`,
+//!   `experiment`, `autotune`).
 //! - [`scenario`]: scenario files (parsed purely), played in lock-step
 //!   through the whole daemon, reported as text, JSON, CSV and JUnit.
+//! - [`fuzzing`]: the fuzz targets' bodies, with the property each checks.
 
 pub mod control;
 pub mod daemon;

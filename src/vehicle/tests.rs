@@ -6,7 +6,7 @@ use mavlink::dialects::ardupilotmega::*;
 
 use super::*;
 use crate::mav::{crc_x25, Encoder, Frame, Splitter};
-use crate::sitl::board::BOARD_COMP_ID;
+use crate::mav::BOARD_COMP_ID;
 
 struct Bench {
     v: Vehicle,
