@@ -46,6 +46,9 @@ pub enum BoardSpec {
     Endpoint(Endpoint),
     /// No board (a router only).
     None,
+    /// A board this process drives itself (the scenario player): the daemon
+    /// sends a sender into its hub here, and the owner brings its own links up.
+    InProcess(mpsc::UnboundedSender<crate::link::HubTx>),
 }
 
 /// Everything `rovpilot run` needs.
@@ -233,6 +236,9 @@ pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
             tracing::info!("board on {spec}");
         }
         BoardSpec::None => tracing::warn!("no board: routing only, no attitude"),
+        BoardSpec::InProcess(to) => {
+            let _ = to.send(tx.clone());
+        }
     }
     drop(tx);
     hub.run(rx).await;
