@@ -384,10 +384,12 @@ pub enum CostArg {
 
 #[derive(Args)]
 pub struct SitlArgs {
-    /// `pty` (prints the device), `pty:PATH` (also symlinks PATH to it), or an endpoint URL.
-    /// With --scenario: the board link, `pty` or `unix` (a Unix socket, no tty layer).
-    #[arg(long, value_name = "LINK", default_value = "pty")]
-    pub link: String,
+    /// `pty` (the default; prints the device), `pty:PATH` (also symlinks PATH to it), or an
+    /// endpoint URL. With --scenario: the board link, `hub` (the default: in-process, the board
+    /// and the ground station as links of the daemon's hub), `pty` (a pseudo-terminal, the
+    /// serial path) or `unix` (a Unix socket, no tty layer); every link gives the same figures.
+    #[arg(long, value_name = "LINK")]
+    pub link: Option<String>,
     /// Play a scenario file through the whole daemon (in this process) instead.
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,

@@ -72,10 +72,9 @@ fn scenario(a: &SitlArgs, file: &std::path::Path) -> anyhow::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("logs").join(format!("scenario-{name}")));
-    let link = match a.link.as_str() {
-        "pty" => run::BoardLink::Pty,
-        "unix" => run::BoardLink::Unix,
-        l => bail!("--link {l}: with --scenario, expected pty or unix"),
+    let link: run::BoardLink = match a.link.as_deref() {
+        None => run::BoardLink::default(),
+        Some(l) => l.parse()?,
     };
     let out = run::run(&scn, &dir, run::RunOptions { speed, link })?;
     if a.report || !a.check {
@@ -119,15 +118,16 @@ pub fn sitl(a: SitlArgs) -> anyhow::Result<()> {
              use `run --sitl --speed max` or `sitl --scenario`; here give N times real time"
         );
     }
+    let link = a.link.as_deref().unwrap_or("pty");
     runtime()?.block_on(async {
-        if a.link == "pty" || a.link.starts_with("pty:") {
-            let path = a.link.strip_prefix("pty:").map(PathBuf::from);
+        if link == "pty" || link.starts_with("pty:") {
+            let path = link.strip_prefix("pty:").map(PathBuf::from);
             tokio::select! {
                 r = rovpilot::sitl::run_pty(board, path, pace) => r.map_err(anyhow::Error::from),
                 _ = tokio::signal::ctrl_c() => Ok(()),
             }
         } else {
-            let spec: EndpointSpec = a.link.parse().context("--link")?;
+            let spec: EndpointSpec = link.parse().context("--link")?;
             tokio::select! {
                 r = rovpilot::sitl::run_over_endpoint(board, spec, pace) => r.map_err(anyhow::Error::from),
                 _ = tokio::signal::ctrl_c() => Ok(()),

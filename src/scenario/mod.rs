@@ -2,8 +2,9 @@
 //!
 //! In: the file's text. Out: a [`Scenario`] (plant, seed, gains, a timeline
 //! of events, pass/fail criteria), or an error naming the file and line.
-//! [`run`] plays a scenario through the whole daemon; [`report`] turns the
-//! recorded run into step figures and verdicts.
+//! [`run`] plays a scenario through the whole daemon, over one of the links
+//! of [`board_link`] (in-process by default, or [`wire`]: a pty or a Unix
+//! socket); [`report`] turns the recorded run into step figures and verdicts.
 //!
 //! Format: one directive per line, `#` starts a comment.
 //!
@@ -25,8 +26,10 @@
 //! check no_failsafe        # fails if any failsafe trips during the run
 //! ```
 
+pub mod board_link;
 pub mod report;
 pub mod run;
+mod wire;
 
 use std::path::Path;
 

@@ -1,33 +1,34 @@
 //! Plays a scenario through the whole daemon in lock-step.
 //!
-//! The daemon runs in this process with its board endpoint on a real
-//! pseudo-terminal (or, with [`BoardLink::Unix`], a Unix-domain socket: the
-//! same byte stream without the kernel's tty layer) and a UDP ground-station
-//! endpoint; this module plays the simulated board on the other end of the
-//! board link and the ground station on UDP.
+//! In: a [`Scenario`], an output folder and [`RunOptions`]. Out: a
+//! [`RunOutput`] (the report, the samples, the folder with the `.tlog`, the
+//! CSV and the parameters used).
+//!
+//! The daemon runs in this process; the player ([`super::board_link`]) plays
+//! the simulated board and a ground station on its links: by default both in
+//! the daemon's own hub, or (`--link pty` / `unix`) the board on a real
+//! pseudo-terminal or a Unix socket and the ground station on UDP.
 //! After each IMU sample it waits for the daemon's thruster command before the
-//! plant advances, so simulated time only moves when the daemon has answered,
-//! a run depends only on the scenario and its seed, and it goes as fast as the
-//! CPU allows (`speed` None) or at most `speed` times real time.
+//! plant advances, and every ground-station input is acknowledged before the
+//! next sample, so simulated time only moves when the daemon has answered,
+//! a run depends only on the scenario and its seed (not on the link), and it
+//! goes as fast as the CPU allows (`speed` None) or at most `speed` times
+//! real time.
 
-use std::io::{Read, Write};
-use std::os::fd::{AsFd, AsRawFd};
-use std::os::unix::net::{UnixListener, UnixStream};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use mavlink::dialects::ardupilotmega::*;
-use nix::fcntl::{fcntl, FcntlArg, OFlag};
-use nix::poll::{poll, PollFd, PollFlags, PollTimeout};
 
+pub use super::board_link::{BoardLink, UnknownLink};
+
+use super::board_link::{HubPlayer, Player};
 use super::report::{self, Report, Sample};
+use super::wire::{pin_to_current_cpu, WirePlayer};
 use super::{Action, Scenario};
-use crate::daemon::{self, BoardSpec, RunConfig};
-use crate::gcs_client::Client;
-use crate::mav::Splitter;
+use crate::daemon::{BoardSpec, RunConfig};
 use crate::params::{file as param_file, ParamStore};
 use crate::sitl::board::{BoardConfig, SitlBoard};
-use crate::sitl::pty::open_pty;
 
 /// Why a run could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -38,18 +39,6 @@ pub enum RunError {
     NoAnswer(String),
     #[error(transparent)]
     Client(#[from] crate::gcs_client::ClientError),
-}
-
-/// The byte stream between the simulated board and the daemon.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum BoardLink {
-    /// A pseudo-terminal the daemon opens as a serial port (`serial:`), as
-    /// a USB serial board would be.
-    #[default]
-    Pty,
-    /// A Unix-domain stream socket the daemon connects to (`unix:`): the same
-    /// framing, splitter and queues, without the tty layer's latency.
-    Unix,
 }
 
 /// How a scenario is played.
@@ -66,9 +55,9 @@ pub struct RunOutput {
     pub samples: Vec<Sample>,
     /// Folder holding the `.tlog`, the CSV and the parameters used.
     pub dir: PathBuf,
-    /// The terminal stays open while the output lives, so the daemon does
-    /// not see its board vanish before the report is out.
-    _link: (Option<crate::sitl::pty::Pty>, Board),
+    /// The links stay open while the output lives, so the daemon does not
+    /// see its board vanish before the report is out.
+    _player: Box<dyn Player>,
 }
 
 fn setup<E: std::fmt::Display>(what: &str) -> impl Fn(E) -> RunError + '_ {
@@ -81,105 +70,17 @@ fn is_failsafe(text: &str) -> bool {
     l.contains("failsafe") || l.contains("lost") || l.contains("silent")
 }
 
-/// The board's side: the simulated board on the far end of the board link
-/// (the pty master, or the accepted socket), in lock-step.
-struct Board {
-    sim: SitlBoard,
-    master: std::fs::File,
-    split: Splitter,
-}
+/// Simulated samples between two ground-station heartbeats (1 s at 50 Hz),
+/// so a run slower than real time does not trip the GCS failsafe.
+const HEARTBEAT_EVERY: usize = 50;
 
-impl Board {
-    /// Applies everything the daemon has written so far.
-    fn drain(&mut self) {
-        let mut buf = [0u8; 8192];
-        while let Ok(n) = self.master.read(&mut buf) {
-            if n == 0 {
-                break;
-            }
-            let sim = &mut self.sim;
-            self.split.push(&buf[..n], |f| sim.handle(&f));
-        }
-    }
+/// A command with no effect but its answer, sent to know that what went
+/// before it was handled: REQUEST_MESSAGE of HOME_POSITION (242), which stays
+/// off the board link.
+const SYNC_REQUEST: [f32; 4] = [242.0, 0.0, 0.0, 0.0];
 
-    /// Writes all of `bytes`, waiting (up to a second) while the terminal's
-    /// buffer is full.
-    fn write(&mut self, mut bytes: &[u8]) -> bool {
-        let end = Instant::now() + Duration::from_secs(1);
-        while !bytes.is_empty() {
-            match self.master.write(bytes) {
-                Ok(n) => bytes = &bytes[n..],
-                Err(e) if e.kind() == std::io::ErrorKind::WouldBlock && Instant::now() < end => {
-                    self.drain();
-                    let mut fds = [PollFd::new(self.master.as_fd(), PollFlags::POLLOUT)];
-                    let _ = poll(&mut fds, PollTimeout::from(10u16));
-                }
-                Err(_) => return false,
-            }
-        }
-        true
-    }
-
-    /// One sample: the plant advances, the IMU goes out, and the daemon's
-    /// thruster command is awaited before returning.
-    fn step(&mut self) -> bool {
-        self.drain();
-        for f in self.sim.step() {
-            if !self.write(f.bytes()) {
-                return false;
-            }
-        }
-        let end = Instant::now() + Duration::from_secs(1);
-        let mut buf = [0u8; 8192];
-        while Instant::now() < end {
-            let mut got = false;
-            match self.master.read(&mut buf) {
-                Ok(n) if n > 0 => {
-                    let sim = &mut self.sim;
-                    self.split.push(&buf[..n], |f| {
-                        got |= f.msg_id() == 70;
-                        sim.handle(&f);
-                    });
-                    if got {
-                        return true;
-                    }
-                }
-                _ => {
-                    let mut fds = [PollFd::new(self.master.as_fd(), PollFlags::POLLIN)];
-                    let _ = poll(&mut fds, PollTimeout::from(100u16));
-                }
-            }
-        }
-        false
-    }
-}
-
-/// A listening Unix socket at a fresh short path (socket paths are limited to
-/// about 100 bytes, so not under the run's folder).
-fn unix_listener() -> std::io::Result<(UnixListener, PathBuf)> {
-    static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let path = std::env::temp_dir().join(format!("rovpilot-{}-{n}.sock", std::process::id()));
-    let _ = std::fs::remove_file(&path);
-    let l = UnixListener::bind(&path)?;
-    l.set_nonblocking(true)?;
-    Ok((l, path))
-}
-
-/// Waits for the daemon to connect.
-fn accept_within(l: &UnixListener, limit: Duration) -> std::io::Result<UnixStream> {
-    let end = Instant::now() + limit;
-    loop {
-        match l.accept() {
-            Ok((s, _)) => return Ok(s),
-            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock && Instant::now() < end => {
-                let mut fds = [PollFd::new(l.as_fd(), PollFlags::POLLIN)];
-                let _ = poll(&mut fds, PollTimeout::from(100u16));
-            }
-            Err(e) => return Err(e),
-        }
-    }
-}
+/// Samples between two MANUAL_CONTROL keep-alives.
+const STICK_EVERY: usize = 5;
 
 /// Runs `scn` with its output under `dir`.
 ///
@@ -187,7 +88,8 @@ fn accept_within(l: &UnixListener, limit: Duration) -> std::io::Result<UnixStrea
 /// daemon it starts, to one CPU: lock-step is a strict ping-pong between the
 /// two, and on one core each hand-over is a context switch instead of a
 /// wake-up sent to another CPU (six times faster on this machine). The
-/// caller's thread is left as it was.
+/// caller's thread is left as it was. In-process, the daemon and the player
+/// share the caller's thread and nothing is woken at all.
 pub fn run(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, RunError> {
     if opts.link != BoardLink::Unix {
         return run_here(scn, dir, opts);
@@ -201,93 +103,8 @@ pub fn run(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, Ru
     .unwrap_or_else(|_| Err(RunError::Setup("the scenario thread panicked".into())))
 }
 
-/// Restricts this thread (and the threads it starts) to the CPU it is on.
-fn pin_to_current_cpu() {
-    use nix::sched::{sched_getaffinity, sched_getcpu, sched_setaffinity, CpuSet};
-    use nix::unistd::Pid;
-    let (Ok(cpu), Ok(allowed)) = (sched_getcpu(), sched_getaffinity(Pid::from_raw(0))) else {
-        return;
-    };
-    if !allowed.is_set(cpu).unwrap_or(false) {
-        return;
-    }
-    let mut one = CpuSet::new();
-    if one.set(cpu).is_ok() {
-        let _ = sched_setaffinity(Pid::from_raw(0), &one);
-    }
-}
-
-fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, RunError> {
-    let speed = opts.speed;
-    std::fs::create_dir_all(dir).map_err(setup(&dir.display().to_string()))?;
-    let params_path = dir.join("params.parm");
-    let mut params = ParamStore::default();
-    params.set("YAW_KP", scn.kp).map_err(setup("gains"))?;
-    params.set("YAW_KI", scn.ki).map_err(setup("gains"))?;
-    param_file::save(&params, &params_path).map_err(setup("parameters"))?;
-    // The ground station listens; the daemon sends to it (udpout).
-    let mut gcs = Client::open("udpin:127.0.0.1:0").map_err(setup("udp"))?;
-    let port = gcs
-        .local_port()
-        .ok_or_else(|| RunError::Setup("udp: no local port".into()))?;
-    enum Far {
-        Pty(crate::sitl::pty::Pty),
-        Unix(UnixListener, PathBuf),
-    }
-    let far = match opts.link {
-        BoardLink::Pty => Far::Pty(open_pty().map_err(setup("pseudo-terminal"))?),
-        BoardLink::Unix => {
-            let (l, path) = unix_listener().map_err(setup("unix socket"))?;
-            Far::Unix(l, path)
-        }
-    };
-    let board_url = match &far {
-        Far::Pty(p) => format!("serial:{}:115200", p.slave_path.display()),
-        Far::Unix(_, path) => format!("unix:{}", path.display()),
-    };
-    let cfg = RunConfig {
-        gcs: vec![format!("udpout:127.0.0.1:{port}")
-            .parse()
-            .map_err(setup("endpoint"))?],
-        board: BoardSpec::Endpoint(board_url.parse().map_err(setup("endpoint"))?),
-        params_path,
-        log_dir: Some(dir.to_path_buf()),
-        status_path: None,
-        stats_interval: Duration::from_secs(3600),
-        signing_key: None,
-    };
-    std::thread::spawn(move || {
-        if let Ok(rt) = tokio::runtime::Builder::new_current_thread()
-            .enable_all()
-            .build()
-        {
-            if let Err(e) = rt.block_on(daemon::run(cfg)) {
-                let mut why = e.to_string();
-                let mut src = std::error::Error::source(&e);
-                while let Some(s) = src {
-                    why = format!("{why}: {s}");
-                    src = s.source();
-                }
-                tracing::error!("scenario daemon: {why}");
-            }
-        }
-    });
-    let (master, pty) = match far {
-        Far::Pty(pty) => (pty.master.try_clone().map_err(setup("pty"))?, Some(pty)),
-        Far::Unix(l, path) => {
-            let sock = accept_within(&l, Duration::from_secs(10));
-            let _ = std::fs::remove_file(&path);
-            let sock = sock.map_err(setup("unix socket"))?;
-            (std::fs::File::from(std::os::fd::OwnedFd::from(sock)), None)
-        }
-    };
-    let fd = master.as_raw_fd();
-    let fl = fcntl(fd, FcntlArg::F_GETFL).map_err(setup("board link"))?;
-    fcntl(
-        fd,
-        FcntlArg::F_SETFL(OFlag::from_bits_truncate(fl) | OFlag::O_NONBLOCK),
-    )
-    .map_err(setup("board link"))?;
+/// The simulated board a scenario describes.
+fn board_of(scn: &Scenario) -> Result<SitlBoard, RunError> {
     let mut bc = BoardConfig {
         plant: scn.plant.clone(),
         seed: scn.seed,
@@ -303,92 +120,141 @@ fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, R
         bc.accel_noise_mg = 0.0;
         bc.mag_noise_mgauss = 0.0;
     }
-    let sim = SitlBoard::new(bc).map_err(setup("plant"))?;
-    let mut board = Board {
-        sim,
-        master,
-        split: Splitter::new(),
+    SitlBoard::new(bc).map_err(setup("plant"))
+}
+
+/// Starts the daemon (gains in a parameter file under `dir`, recording to
+/// `dir`) with its board and ground station on `link`.
+fn start(scn: &Scenario, dir: &Path, link: BoardLink) -> Result<Box<dyn Player>, RunError> {
+    std::fs::create_dir_all(dir).map_err(setup(&dir.display().to_string()))?;
+    let params_path = dir.join("params.parm");
+    let mut params = ParamStore::default();
+    params.set("YAW_KP", scn.kp).map_err(setup("gains"))?;
+    params.set("YAW_KI", scn.ki).map_err(setup("gains"))?;
+    param_file::save(&params, &params_path).map_err(setup("parameters"))?;
+    let cfg = RunConfig {
+        gcs: Vec::new(),
+        board: BoardSpec::None,
+        params_path,
+        log_dir: Some(dir.to_path_buf()),
+        status_path: None,
+        stats_interval: Duration::from_secs(3600),
+        signing_key: None,
     };
-    let _keep = pty;
-    gcs.wait_vehicle(Duration::from_secs(10))
-        .map_err(|e| RunError::NoAnswer(e.to_string()))?;
-    // Five seconds of answered samples for the estimator to align, then arm.
-    let mut armed = false;
+    let sim = board_of(scn)?;
+    Ok(match link {
+        BoardLink::Hub => Box::new(HubPlayer::start(cfg, sim)?),
+        BoardLink::Pty | BoardLink::Unix => Box::new(WirePlayer::start(cfg, sim, link)?),
+    })
+}
+
+/// The ground station's heartbeat.
+fn gcs_heartbeat() -> MavMessage {
+    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        mavtype: MavType::MAV_TYPE_GCS,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+        mavlink_version: 3,
+        ..Default::default()
+    })
+}
+
+/// The pilot's sticks: yaw at `stick`, heave neutral.
+fn sticks(stick: f64) -> MavMessage {
+    MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
+        target: 1,
+        r: (stick * 1000.0) as i16,
+        z: 500,
+        ..Default::default()
+    })
+}
+
+/// Five seconds of answered samples for the estimator to align, then arms.
+fn align_and_arm(p: &mut dyn Player) -> Result<(), RunError> {
     let mut answered = 0u32;
     let deadline = Instant::now() + Duration::from_secs(20);
     while Instant::now() < deadline {
-        if !board.step() {
+        if !p.step() {
             continue;
         }
         answered += 1;
-        if answered.is_multiple_of(20) {
-            gcs.drain();
-        }
         if answered >= 250
             && answered.is_multiple_of(5)
-            && gcs.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0])? == 0
+            && p.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0])? == 0
         {
-            armed = true;
-            break;
+            return Ok(());
         }
     }
-    if !armed {
-        return Err(RunError::NoAnswer(format!(
-            "the vehicle would not arm ({answered} samples answered)"
-        )));
-    }
-    let t_base = board.sim.time_s();
-    let mut setpoint = board.sim.yaw_rad();
+    Err(RunError::NoAnswer(format!(
+        "the vehicle would not arm ({answered} samples answered)"
+    )))
+}
+
+fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, RunError> {
+    let speed = opts.speed;
+    let mut player = start(scn, dir, opts.link)?;
+    let p = player.as_mut();
+    p.wait_vehicle()?;
+    align_and_arm(p)?;
+    let t_base = p.sim().time_s();
+    let mut setpoint = p.sim().yaw_rad();
     let mut stick = 0.0f64;
     let mut steps = Vec::new();
-    let mut samples = Vec::new();
     let mut events = scn.timeline.iter().peekable();
     let wall0 = Instant::now();
-    let dt = 1.0 / board.sim.config.imu_rate_hz;
+    let dt = 1.0 / p.sim().config.imu_rate_hz;
     let n = (scn.duration_s / dt).round() as usize;
+    let mut samples = Vec::with_capacity(n + 1);
     for k in 0..=n {
-        let t = board.sim.time_s() - t_base;
+        let t = p.sim().time_s() - t_base;
         while let Some((te, a)) = events.peek() {
             if *te > t + 1e-9 {
                 break;
             }
             match a {
                 Action::Mode(m) => {
-                    gcs.command(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, *m as f32, 0.0, 0.0])?;
+                    p.command(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, *m as f32, 0.0, 0.0])?;
                 }
                 Action::Step(size) => {
                     let deg = size.to_degrees().abs() as f32;
                     let dir = if *size < 0.0 { -1.0 } else { 1.0 };
-                    if gcs.command(MavCmd::MAV_CMD_CONDITION_YAW, [deg, 0.0, dir, 1.0])? == 0 {
+                    if p.command(MavCmd::MAV_CMD_CONDITION_YAW, [deg, 0.0, dir, 1.0])? == 0 {
                         setpoint += size;
                         steps.push((t, *size));
                     }
                 }
-                Action::Disturbance(d) => board.sim.config.disturbance_pwm = *d,
-                Action::Stick(s) => stick = *s,
+                Action::Disturbance(d) => p.sim().config.disturbance_pwm = *d,
+                Action::Stick(s) => {
+                    // The new stick goes out at once, and an acknowledged
+                    // command behind it makes sure the daemon has it before
+                    // the next sample, over any link.
+                    stick = *s;
+                    p.send(&sticks(stick))?;
+                    p.command(MavCmd::MAV_CMD_REQUEST_MESSAGE, SYNC_REQUEST)?;
+                }
             }
             events.next();
         }
-        if k % 5 == 0 {
-            gcs.drain();
-            let _ = gcs.send(&MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
-                target: 1,
-                r: (stick * 1000.0) as i16,
-                z: 500,
-                ..Default::default()
-            }));
+        if k % HEARTBEAT_EVERY == 0 {
+            p.send(&gcs_heartbeat())?;
         }
+        if k % STICK_EVERY == 0 {
+            p.drain();
+            // Pilot input is kept fresh (FS_PILOT_TIMEOUT); the value only
+            // changes at the events above.
+            let _ = p.send(&sticks(stick));
+        }
+        let sim = p.sim();
         samples.push(Sample {
             t_s: t,
             setpoint_rad: setpoint,
-            yaw_rad: board.sim.yaw_rad(),
-            pulses: board.sim.pulses(),
-            u_pwm: board.sim.differential_pwm(),
+            yaw_rad: sim.yaw_rad(),
+            pulses: sim.pulses(),
+            u_pwm: sim.differential_pwm(),
         });
         if k == n {
             break;
         }
-        if !board.step() {
+        if !p.step() {
             return Err(RunError::NoAnswer(format!(
                 "no thruster command at t = {t:.2} s"
             )));
@@ -401,23 +267,19 @@ fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, R
         }
     }
     let wall = wall0.elapsed().as_secs_f64();
-    gcs.drain();
-    let report = report::build(
-        scn,
-        &samples,
-        &steps,
-        gcs.statustexts
-            .iter()
-            .filter(|t| is_failsafe(t))
-            .cloned()
-            .collect(),
-        wall,
-    );
+    p.drain();
+    let failsafes = p
+        .statustexts()
+        .iter()
+        .filter(|t| is_failsafe(t))
+        .cloned()
+        .collect();
+    let report = report::build(scn, &samples, &steps, failsafes, wall);
     std::fs::write(dir.join("run.csv"), report::csv(&samples)).map_err(setup("csv"))?;
     Ok(RunOutput {
         report,
         samples,
         dir: dir.to_path_buf(),
-        _link: (_keep, board),
+        _player: player,
     })
 }
