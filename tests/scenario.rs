@@ -2,7 +2,9 @@
 //! pseudo-terminal, control in the daemon): the paper's 0.5 rad step with the
 //! GA and root-locus gains on the tf and armax plants. Every rerun gives the
 //! same figures (over a Unix socket too), and they agree with the offline
-//! simulation within 2 %.
+//! simulation within 2 %. The default link (in-process, through the daemon's
+//! hub) gives the pty's figures, sample for sample, with steps, a disturbance
+//! and stick input; a link a scenario cannot take is refused by name.
 
 mod common;
 
@@ -124,4 +126,50 @@ fn checks_fail_by_name_and_write_junit() {
     let o = rovpilot(&["sitl", "--scenario", &file.display().to_string()], &dir);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("strict.scn:2:"));
+}
+
+/// Steps, a disturbance and stick input (in STABILIZE, where the stick turns
+/// the heading target).
+const MIXED: &str = "plant tf\nseed 2\nduration 60\nat 0.5 mode GUIDED\nat 1 step 0.5\n\
+    at 15 disturbance 40\nat 15 step -0.5\nat 30 mode STABILIZE\nat 30 stick 0.4\n\
+    at 32.5 stick 0\nat 40 mode GUIDED\nat 45 step 1.0\ncheck no_failsafe\n";
+
+/// A report without its wall time, which is the only figure allowed to differ.
+fn figures(mut v: Value) -> Value {
+    v.as_object_mut().unwrap().remove("wall_seconds");
+    v
+}
+
+#[test]
+fn the_default_in_process_link_gives_the_pty_links_figures() {
+    let dir = common::temp_dir("scenario-links");
+    let file = dir.join("mixed.scn");
+    std::fs::write(&file, MIXED).unwrap();
+    let o = scenario(&file, &dir.join("default"), &["--report", "--json"], &dir);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let default: Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    let pty = scenario_json(&file, &dir.join("pty"), "pty");
+    assert_eq!(default["steps"].as_array().unwrap().len(), 3);
+    assert_eq!(default["failsafes"], Value::Array(vec![]));
+    assert_eq!(figures(default.clone()), figures(pty), "default vs pty");
+    // Sample for sample, too.
+    let csv = |d: &str| std::fs::read_to_string(dir.join(d).join("run.csv")).unwrap();
+    assert_eq!(csv("default"), csv("pty"));
+    // The stick did move the vehicle: without it the second step's figures change.
+    let still = dir.join("still.scn");
+    std::fs::write(&still, MIXED.replace("at 30 stick 0.4\n", "")).unwrap();
+    let s = scenario_json(&still, &dir.join("still"), "hub");
+    assert_ne!(
+        s["steps"][1], default["steps"][1],
+        "the stick had no effect"
+    );
+    assert_eq!(s["steps"][0], default["steps"][0]);
+    // A link a scenario cannot take is refused by name.
+    let o = scenario(&file, &dir.join("bad"), &["--link", "serial"], &dir);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--link `serial`") && err.contains("hub"),
+        "{err}"
+    );
 }
