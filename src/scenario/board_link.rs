@@ -120,6 +120,21 @@ pub(super) struct HubPlayer {
     sim: SitlBoard,
     sys_id: u8,
     statustexts: Vec<String>,
+    /// Frames for the hub, in order, put in its queue from inside the
+    /// runtime at the next wait (a send from outside would wake the runtime
+    /// through the kernel).
+    outbox: Vec<HubEvent>,
+}
+
+/// Puts `outbox` in the hub's queue, in order, waiting while it is full;
+/// false if the hub has stopped.
+async fn flush(hub: &HubTx, outbox: &mut Vec<HubEvent>) -> bool {
+    for ev in outbox.drain(..) {
+        if hub.send(ev).await.is_err() {
+            return false;
+        }
+    }
+    true
 }
 
 impl HubPlayer {
@@ -169,24 +184,19 @@ impl HubPlayer {
             sim,
             sys_id: 1,
             statustexts: Vec::new(),
+            outbox: Vec::with_capacity(8),
         })
     }
 
-    /// Puts a frame in the hub's queue, waiting (while the daemon runs) if
-    /// the queue is full.
-    fn push(&mut self, id: LinkId, frame: Frame) -> bool {
-        match self.hub.try_send(HubEvent::Frame { id, frame }) {
-            Ok(()) => true,
-            Err(mpsc::error::TrySendError::Full(ev)) => self.rt.block_on(self.hub.send(ev)).is_ok(),
-            Err(mpsc::error::TrySendError::Closed(_)) => false,
-        }
-    }
-
-    /// Runs the daemon until the ground station hears a frame `pred` accepts
-    /// (or `limit` passes).
+    /// Sends the outbox, then runs the daemon until the ground station hears
+    /// a frame `pred` accepts (or `limit` passes).
     fn wait_gcs(&mut self, limit: Duration, mut pred: impl FnMut(&Frame) -> bool) -> Option<Frame> {
+        let (hub, outbox) = (&self.hub, &mut self.outbox);
         let (rx, texts) = (&mut self.gcs_rx, &mut self.statustexts);
         self.rt.block_on(async {
+            if !flush(hub, outbox).await {
+                return None;
+            }
             tokio::time::timeout(limit, async {
                 while let Some(f) = rx.recv().await {
                     note_text(&f, texts);
@@ -212,13 +222,19 @@ impl Player for HubPlayer {
         while let Ok(f) = self.board_rx.try_recv() {
             self.sim.handle(&f);
         }
-        for f in self.sim.step() {
-            if !self.push(self.board_id, f) {
-                return false;
-            }
-        }
+        let id = self.board_id;
+        self.outbox.extend(
+            self.sim
+                .step()
+                .into_iter()
+                .map(|frame| HubEvent::Frame { id, frame }),
+        );
+        let (hub, outbox) = (&self.hub, &mut self.outbox);
         let (rx, sim) = (&mut self.board_rx, &mut self.sim);
         let answered = self.rt.block_on(async {
+            if !flush(hub, outbox).await {
+                return false;
+            }
             tokio::time::timeout(ANSWER_TIMEOUT, async {
                 while let Some(f) = rx.recv().await {
                     sim.handle(&f);
@@ -259,12 +275,15 @@ impl Player for HubPlayer {
     }
 
     fn send(&mut self, m: &MavMessage) -> Result<(), RunError> {
-        let f = self.enc.encode(m);
-        if self.push(self.gcs_id, f) {
-            Ok(())
-        } else {
-            Err(RunError::NoAnswer("the hub has stopped".into()))
+        let frame = self.enc.encode(m);
+        if self.hub.is_closed() {
+            return Err(RunError::NoAnswer("the hub has stopped".into()));
         }
+        self.outbox.push(HubEvent::Frame {
+            id: self.gcs_id,
+            frame,
+        });
+        Ok(())
     }
 
     fn command(&mut self, cmd: MavCmd, p: [f32; 4]) -> Result<u8, RunError> {
