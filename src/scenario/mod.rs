@@ -3,7 +3,7 @@
 //! In: the file's text. Out: a [`Scenario`] (plant, seed, gains, a timeline
 //! of events, pass/fail criteria), or an error naming the file and line.
 //! [`run`] plays a scenario through the whole daemon, over one of the links
-//! of [`board_link`] (in-process by default, or [`wire`]: a pty or a Unix
+//! of [`board_link`] (in-process by default, or `wire`: a pty or a Unix
 //! socket); [`report`] turns the recorded run into step figures and verdicts.
 //!
 //! Format: one directive per line, `#` starts a comment.
