@@ -180,10 +180,7 @@ pub fn autotune(a: AutotuneArgs) -> anyhow::Result<()> {
     let out = rovpilot::scenario::run::run(
         &scn,
         &dir.join("verify"),
-        rovpilot::scenario::run::RunOptions {
-            speed: None,
-            link: rovpilot::scenario::run::BoardLink::Unix,
-        },
+        rovpilot::scenario::run::RunOptions::default(),
     )?;
     let step = out
         .report

@@ -17,6 +17,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use mavlink::dialects::ardupilotmega::*;
+use mavlink::MessageData;
 use tokio::sync::mpsc;
 
 use super::run::RunError;
@@ -97,7 +98,7 @@ pub(super) fn error_chain(e: &dyn std::error::Error) -> String {
 
 /// Keeps the text of an autopilot STATUSTEXT.
 fn note_text(f: &Frame, out: &mut Vec<String>) {
-    if f.msg_id() == 253 && f.comp_id() == 1 {
+    if f.msg_id() == STATUSTEXT_DATA::ID && f.comp_id() == 1 {
         if let Ok(MavMessage::STATUSTEXT(t)) = f.decode() {
             if let Ok(text) = t.text.to_str() {
                 out.push(text.to_string());
@@ -267,7 +268,7 @@ impl Player for HubPlayer {
         ))?;
         let hb = self
             .wait_gcs(Duration::from_secs(10), |f| {
-                f.msg_id() == 0 && f.comp_id() == 1
+                f.msg_id() == HEARTBEAT_DATA::ID && f.comp_id() == 1
             })
             .ok_or_else(|| RunError::NoAnswer("no HEARTBEAT from the vehicle".into()))?;
         self.sys_id = hb.sys_id();
@@ -291,7 +292,7 @@ impl Player for HubPlayer {
         self.send(&crate::vehicle::commands::command_long(self.sys_id, cmd, p))?;
         let id = (cmd as u16).to_le_bytes();
         self.wait_gcs(2 * ANSWER_TIMEOUT, |f| {
-            f.msg_id() == 77 && f.payload().get(..2) == Some(&id[..])
+            f.msg_id() == COMMAND_ACK_DATA::ID && f.payload().get(..2) == Some(&id[..])
         })
         .map(|f| f.payload().get(2).copied().unwrap_or(0))
         .ok_or_else(|| RunError::NoAnswer(format!("no COMMAND_ACK for {cmd:?}")))
