@@ -4,6 +4,8 @@
 
 mod cli;
 
+use std::io::IsTerminal;
+
 use clap::Parser;
 
 use cli::args::{Cli, Cmd};
@@ -27,6 +29,8 @@ fn real_main() -> anyhow::Result<()> {
                 .map_err(|e| anyhow::anyhow!("--log-level {}: {e}", cli.log_level))?,
         )
         .with_writer(std::io::stderr)
+        // Colour codes only for a person at a terminal, not in log files.
+        .with_ansi(std::io::stderr().is_terminal())
         .init();
     // Tools that print and exit die quietly on a closed pipe (`| head`), as
     // Unix tools do; the daemon and a board process keep ignoring SIGPIPE so
