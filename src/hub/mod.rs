@@ -8,9 +8,11 @@
 //! hands the vehicle what is addressed to it, and routes what the vehicle sends
 //! back. Parameter writes go to a thread of their own so an fsync never delays
 //! a control cycle. Before anything else a frame passes the link's signing
-//! policy ([`signing`]); frames out to signing links are signed.
+//! policy ([`signing`]); frames out to signing links are signed. The status
+//! file is [`status`].
 
 mod signing;
+mod status;
 
 pub use signing::SigningFiles;
 
@@ -321,55 +323,6 @@ impl Hub {
                 .map(|(n, v)| format!("{n}={v}"))
                 .collect();
             tracing::info!("link {} {}: {}", l.id, l.name, fields.join(" "));
-        }
-    }
-
-    /// The per-link counters as JSON.
-    fn status_json(&self) -> String {
-        let mut s = String::from("{\"links\":[");
-        for (i, l) in self.links.iter().enumerate() {
-            if i > 0 {
-                s.push(',');
-            }
-            s.push_str(&format!(
-                "{{\"id\":{},\"name\":{:?},\"role\":\"{}\"",
-                l.id,
-                l.name,
-                if l.role == Role::Board {
-                    "board"
-                } else {
-                    "gcs"
-                }
-            ));
-            for (n, v) in COUNTER_NAMES.iter().zip(l.counters.snapshot()) {
-                s.push_str(&format!(",\"{n}\":{v}"));
-            }
-            s.push('}');
-        }
-        s.push_str(&format!(
-            "],\"routed\":{},\"unroutable\":{},\"spoofed\":{},\"mode\":\"{}\",\"armed\":{},\"signing\":{},\"tasks\":{},\"rejected_frames\":{},\"refused_commands\":{}}}\n",
-            self.routed,
-            self.router.unroutable,
-            self.router.spoofed,
-            self.vehicle.mode().name(),
-            self.vehicle.armed(),
-            self.signing.key_set(),
-            // Live tokio tasks: a leak shows as growth here.
-            tokio::runtime::Handle::try_current().map_or(0, |h| h.metrics().num_alive_tasks()),
-            self.vehicle.rejected_frames,
-            self.vehicle.refused_commands
-        ));
-        s
-    }
-
-    fn write_status(&self) {
-        let Some(path) = &self.config.status_path else {
-            return;
-        };
-        let tmp = path.with_extension("json.tmp");
-        let r = std::fs::write(&tmp, self.status_json()).and_then(|_| std::fs::rename(&tmp, path));
-        if let Err(e) = r {
-            tracing::warn!("{}: {e}", path.display());
         }
     }
 }
