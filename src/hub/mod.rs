@@ -20,6 +20,8 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
+use mavlink::dialects::ardupilotmega::{HEARTBEAT_DATA, SETUP_SIGNING_DATA};
+use mavlink::MessageData;
 use tokio::sync::mpsc;
 
 use crate::link::{HubEvent, LinkCounters, LinkId, LinkOpts, LinkTx, Role, COUNTER_NAMES};
@@ -29,9 +31,6 @@ use crate::router::{Router, VEHICLE_LINK};
 use crate::signing::Signer;
 use crate::tlog::TlogWriter;
 use crate::vehicle::{PersistRequest, Vehicle, AUTOPILOT_COMP_ID};
-
-/// HEARTBEAT's message id.
-const HEARTBEAT_ID: u32 = 0;
 
 /// One link as the hub knows it.
 struct LinkEntry {
@@ -247,7 +246,7 @@ impl Hub {
             return;
         }
         let from_board = link.role == Role::Board;
-        if frame.msg_id() == signing::SETUP_SIGNING_ID
+        if frame.msg_id() == SETUP_SIGNING_DATA::ID
             && [0, self.vehicle.sys_id()].contains(&frame.target().0)
         {
             // Never routed: the key must not reach other links.
@@ -274,7 +273,7 @@ impl Hub {
             .for_each_destination(from, frame, &self.link_ids, |l| dests.push(l));
         let mut to_vehicle = false;
         let key_set = self.signing.key_set();
-        let chatter = frame.target().0 == 0 && frame.msg_id() != HEARTBEAT_ID;
+        let chatter = frame.target().0 == 0 && frame.msg_id() != HEARTBEAT_DATA::ID;
         for &d in &dests {
             if d == VEHICLE_LINK {
                 to_vehicle = true;

@@ -13,9 +13,6 @@ use crate::mav::sign::SecretKey;
 use crate::mav::Frame;
 use crate::signing::{keyfile, now_ticks, SignPolicy, Signer, Verdict};
 
-/// SETUP_SIGNING's message id.
-pub const SETUP_SIGNING_ID: u32 = 256;
-
 /// Where the signing state lives on disk.
 #[derive(Debug, Clone)]
 pub struct SigningFiles {
