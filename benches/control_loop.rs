@@ -269,7 +269,6 @@ fn through_hub(n: usize) -> Vec<f64> {
         let hub = Hub::new(
             Vehicle::new(ParamStore::default()),
             HubConfig {
-                params_path: dir.join("p.parm"),
                 tlog: None,
                 status_path: None,
                 stats_interval: Duration::from_secs(3600),
@@ -279,7 +278,7 @@ fn through_hub(n: usize) -> Vec<f64> {
                     reservation: dir.join("signing.timestamp"),
                 },
             },
-            tx.clone(),
+            rovpilot::params::persist::Persister::start(dir.join("p.parm")).unwrap(),
         );
         tokio::spawn(hub.run(rx));
         let (btx, mut brx) = tokio::sync::mpsc::channel(1024);

@@ -1,7 +1,7 @@
 //! `rovpilot run`: puts the daemon together in start-up order. Loads the
-//! parameters, builds the vehicle and the hub, opens the `.tlog`, binds every
-//! endpoint, starts the built-in board when asked, then runs the hub.
-
+//! parameters, builds the vehicle, its parameter writer and the hub, opens the
+//! `.tlog`, binds every endpoint, starts the built-in board when asked, then
+//! runs the hub.
 use std::path::PathBuf;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
@@ -13,6 +13,7 @@ use crate::link::Role;
 use crate::link::HUB_QUEUE;
 use crate::model::lti::PlantError;
 use crate::params::file::{self as param_file, ParamFileError};
+use crate::params::persist::{PersistError, Persister};
 use crate::signing::keyfile::{self, KeyFileError};
 use crate::signing::Signer;
 use crate::sitl::board::{BoardConfig, SitlBoard};
@@ -26,6 +27,8 @@ pub enum DaemonError {
     Params(#[from] ParamFileError),
     #[error(transparent)]
     Tlog(#[from] TlogError),
+    #[error(transparent)]
+    Persist(#[from] PersistError),
     #[error("{dir}: {err}")]
     LogDir { dir: PathBuf, err: std::io::Error },
     #[error("endpoint {spec}: {err}")]
@@ -191,18 +194,18 @@ pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
         Some(_) => tracing::info!("MAVLink 2 signing key from {}", files.key.display()),
         None => warn_if_open(&cfg.gcs),
     }
+    let persister = Persister::start(cfg.params_path.clone())?;
     let (tx, rx) = mpsc::channel(HUB_QUEUE);
     let hub = Hub::new(
         vehicle,
         HubConfig {
-            params_path: cfg.params_path.clone(),
             tlog,
             status_path: cfg.status_path.clone(),
             stats_interval: cfg.stats_interval,
             signer,
             signing_files: files,
         },
-        tx.clone(),
+        persister,
     );
     for spec in &cfg.gcs {
         endpoint::spawn(spec.clone(), Role::Gcs, tx.clone())

@@ -3,7 +3,8 @@
 //!
 //! One link is one peer: a serial port, a TCP client, one UDP address. Counters
 //! are shared atomics, written by the link's tasks and read by the hub for the
-//! status report.
+//! status report. Only links and frames travel here: parameter writes report
+//! to the hub through [`crate::params::persist`].
 
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
@@ -202,11 +203,6 @@ pub enum HubEvent {
     LinkDown { id: LinkId },
     /// A frame arrived on a link.
     Frame { id: LinkId, frame: Frame },
-    /// The parameter write `seq` (and all before it) finished.
-    Persisted {
-        seq: u64,
-        result: Result<(), String>,
-    },
 }
 
 /// Sender half of the hub's event queue.

@@ -1,15 +1,16 @@
 //! The hub: the one task every frame passes through.
 //!
-//! In: [`HubEvent`]s from endpoints (links up and down, frames) and from the
-//! parameter writer. It records every frame to the `.tlog`, lets the
+//! In: [`HubEvent`]s from endpoints (links up and down, frames), completions
+//! of parameter writes from the [`Persister`]. It records every frame to the `.tlog`, lets the
 //! [`Router`] pick destinations (broadcasts other than heartbeats skip board
 //! links), queues frames on those links (dropping and
 //! counting when a queue is full, so a slow peer never stalls the others),
 //! hands the vehicle what is addressed to it, and routes what the vehicle sends
-//! back. Parameter writes go to a thread of their own so an fsync never delays
-//! a control cycle. Before anything else a frame passes the link's signing
-//! policy ([`signing`]); frames out to signing links are signed. The status
-//! file is [`status`].
+//! back. Parameter snapshots go to the [`Persister`] (a thread of its own, so
+//! an fsync never delays a control cycle) and its completions back to the
+//! vehicle, which echoes a set only once it is on disk. Before anything else
+//! a frame passes the link's signing policy ([`signing`]); frames out to
+//! signing links are signed. The status file is [`status`].
 
 mod signing;
 mod status;
@@ -26,11 +27,11 @@ use tokio::sync::mpsc;
 
 use crate::link::{HubEvent, LinkCounters, LinkId, LinkOpts, LinkTx, Role, COUNTER_NAMES};
 use crate::mav::Frame;
-use crate::params::file as param_file;
+use crate::params::persist::{Persister, Written};
 use crate::router::{Router, VEHICLE_LINK};
 use crate::signing::Signer;
 use crate::tlog::TlogWriter;
-use crate::vehicle::{PersistRequest, Vehicle, AUTOPILOT_COMP_ID};
+use crate::vehicle::{Vehicle, AUTOPILOT_COMP_ID};
 
 /// One link as the hub knows it.
 struct LinkEntry {
@@ -53,8 +54,6 @@ impl LinkEntry {
 
 /// Hub settings.
 pub struct HubConfig {
-    /// Where parameters are persisted.
-    pub params_path: PathBuf,
     /// `.tlog` to record every frame to, if any.
     pub tlog: Option<TlogWriter>,
     /// JSON file rewritten every second with per-link counters, if any.
@@ -73,8 +72,8 @@ pub struct Hub {
     /// Ids of every link plus the vehicle, for the router.
     link_ids: Vec<LinkId>,
     config: HubConfig,
-    /// Queue to the parameter writer thread.
-    persist_tx: std::sync::mpsc::Sender<PersistRequest>,
+    /// The parameter writer.
+    persister: Persister,
     /// Daemon start, the zero of the vehicle's clock.
     start: Instant,
     /// Scratch list of destinations.
@@ -87,14 +86,8 @@ pub struct Hub {
 }
 
 impl Hub {
-    /// Builds the hub and starts the parameter writer, which reports back on `events`.
-    pub fn new(vehicle: Vehicle, config: HubConfig, events: mpsc::Sender<HubEvent>) -> Hub {
-        let (persist_tx, persist_rx) = std::sync::mpsc::channel::<PersistRequest>();
-        let path = config.params_path.clone();
-        std::thread::Builder::new()
-            .name("param-writer".into())
-            .spawn(move || param_writer(path, persist_rx, events))
-            .expect("spawning the parameter writer thread");
+    /// Builds the hub around the vehicle and the writer of its parameters.
+    pub fn new(vehicle: Vehicle, config: HubConfig, persister: Persister) -> Hub {
         let mut router = Router::new();
         router.add_local((vehicle.sys_id(), AUTOPILOT_COMP_ID), VEHICLE_LINK);
         let signing = signing::Signing::new(config.signer.clone(), config.signing_files.clone());
@@ -105,7 +98,7 @@ impl Hub {
             links: Vec::new(),
             link_ids: vec![VEHICLE_LINK],
             config,
-            persist_tx,
+            persister,
             start: Instant::now(),
             dests: Vec::new(),
             deferred: Vec::new(),
@@ -135,6 +128,10 @@ impl Hub {
                     }
                     self.on_batch(&mut batch);
                     self.signing.reserve();
+                }
+                Some(w) = self.persister.recv() => {
+                    self.on_written(w);
+                    self.flush_vehicle();
                 }
                 _ = &mut next_tick => {
                     let now = self.now_us();
@@ -211,13 +208,17 @@ impl Hub {
                 self.router.forget_link(id);
             }
             HubEvent::Frame { id, frame } => self.on_frame(id, frame),
-            HubEvent::Persisted { seq, result } => {
-                if let Err(e) = &result {
-                    tracing::error!("parameter write failed: {e}");
-                }
-                self.vehicle.persisted(seq, result);
-            }
         }
+    }
+
+    /// Hands the end of a parameter write to the vehicle (which queues the
+    /// echoes of the sets it carried).
+    fn on_written(&mut self, w: Written) {
+        let result = w.result.map_err(|e| {
+            tracing::error!("parameter write failed: {e}");
+            e.to_string()
+        });
+        self.vehicle.persisted(w.seq, result);
     }
 
     fn record(&mut self, frame: &Frame) {
@@ -307,7 +308,7 @@ impl Hub {
             self.route(VEHICLE_LINK, &f);
         }
         for p in self.vehicle.take_persist() {
-            if self.persist_tx.send(p).is_err() {
+            if !self.persister.submit(p.seq, p.store) {
                 tracing::error!("parameter writer has stopped");
             }
         }
@@ -322,30 +323,6 @@ impl Hub {
                 .map(|(n, v)| format!("{n}={v}"))
                 .collect();
             tracing::info!("link {} {}: {}", l.id, l.name, fields.join(" "));
-        }
-    }
-}
-
-/// The parameter writer thread: writes the newest snapshot of each burst
-/// (coalescing a storm of sets into few writes) and reports completion.
-fn param_writer(
-    path: PathBuf,
-    rx: std::sync::mpsc::Receiver<PersistRequest>,
-    events: mpsc::Sender<HubEvent>,
-) {
-    while let Ok(mut req) = rx.recv() {
-        while let Ok(newer) = rx.try_recv() {
-            req = newer;
-        }
-        let result = param_file::save(&req.store, &path).map_err(|e| e.to_string());
-        if events
-            .blocking_send(HubEvent::Persisted {
-                seq: req.seq,
-                result,
-            })
-            .is_err()
-        {
-            return;
         }
     }
 }

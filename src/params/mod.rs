@@ -1,11 +1,13 @@
-//! Vehicle parameters: the typed table ([`table`]), the live store, and the
-//! `.parm` file it persists to ([`file`]).
+//! Vehicle parameters: the typed table ([`table`]), the live store, the
+//! `.parm` file it persists to ([`file`]), and the thread that writes it
+//! durably off the control path ([`persist`]).
 //!
 //! Values come in from PARAM_SET frames, `.parm` files and `rovpilot params
 //! import`; they go out as PARAM_VALUE frames and to the file. Every value is
 //! checked against its definition's type and range before it is stored.
 
 pub mod file;
+pub mod persist;
 pub mod table;
 
 pub use table::{ParamDef, ParamKind, PARAMS};

@@ -209,7 +209,6 @@ pub async fn run_over_endpoint(
                         return;
                     }
                 }
-                HubEvent::Persisted { .. } => {}
             }
         }
     });
