@@ -280,7 +280,7 @@ fn through_hub(n: usize) -> Vec<f64> {
             },
             rovpilot::params::persist::Persister::start(dir.join("p.parm")).unwrap(),
         );
-        tokio::spawn(hub.run(rx));
+        tokio::spawn(hub.run(rx, std::future::pending()));
         let (btx, mut brx) = tokio::sync::mpsc::channel(1024);
         let (gtx, _grx) = tokio::sync::mpsc::channel(1024);
         let board_id = 1_000_001;

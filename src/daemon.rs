@@ -1,7 +1,10 @@
 //! `rovpilot run`: puts the daemon together in start-up order. Loads the
 //! parameters, builds the vehicle, its parameter writer and the hub, opens the
 //! `.tlog`, binds every endpoint, starts the built-in board when asked, then
-//! runs the hub.
+//! runs the hub until the shutdown future completes and the hub has stopped
+//! cleanly (see [`crate::hub`]).
+
+use std::future::Future;
 use std::path::PathBuf;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
@@ -146,8 +149,9 @@ fn warn_if_open(gcs: &[Endpoint]) {
     }
 }
 
-/// Starts everything and runs until the process is stopped.
-pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
+/// Starts everything and runs until `shutdown` completes (a signal, in the
+/// binary; whatever a test likes), then stops cleanly and returns.
+pub async fn run(cfg: RunConfig, shutdown: impl Future<Output = ()>) -> Result<(), DaemonError> {
     // A broken parameter file does not stop the daemon: it runs on defaults,
     // refuses to arm and to change parameters, and leaves the file as it is.
     let (params, problem) = match param_file::load(&cfg.params_path) {
@@ -238,7 +242,7 @@ pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
         BoardSpec::None => tracing::warn!("no board: routing only, no attitude"),
     }
     drop(tx);
-    hub.run(rx).await;
+    hub.run(rx, shutdown).await;
     Ok(())
 }
 

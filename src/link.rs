@@ -5,6 +5,11 @@
 //! are shared atomics, written by the link's tasks and read by the hub for the
 //! status report. Only links and frames travel here: parameter writes report
 //! to the hub through [`crate::params::persist`].
+//!
+//! A queue link ([`LinkTx::Queue`]) ends when the hub drops its sender: its
+//! writer writes what is still queued, flushes, and stops. That is how the
+//! daemon's clean stop gets its last frames (neutral thrusters, parameter
+//! echoes) onto the wire.
 
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};

@@ -20,7 +20,7 @@ pub enum TlogError {
 }
 
 /// Appends frames to a `.tlog` file, buffered; flushed by [`TlogWriter::flush`]
-/// and on drop.
+/// and on drop, closed whole by [`TlogWriter::finish`].
 pub struct TlogWriter {
     /// Where the file lives, for error messages.
     path: PathBuf,
@@ -59,6 +59,16 @@ impl TlogWriter {
 
     pub fn flush(&mut self) -> Result<(), TlogError> {
         self.out.flush().map_err(|e| TlogError::Io {
+            path: self.path.clone(),
+            err: e,
+        })
+    }
+
+    /// Flushes, syncs the file to disk, and closes it: the recording ends
+    /// with a whole record.
+    pub fn finish(mut self) -> Result<(), TlogError> {
+        self.flush()?;
+        self.out.get_ref().sync_data().map_err(|e| TlogError::Io {
             path: self.path.clone(),
             err: e,
         })

@@ -1,6 +1,7 @@
-//! What each subcommand does (binary only): start the daemon or the
-//! simulated board, play a scenario, analyse gains, edit parameter files.
-//! Errors become `anyhow` here, at the binary's edge.
+//! What each subcommand does (binary only): start the daemon (stopped
+//! cleanly by SIGTERM or Ctrl-C, at once by a second one) or the simulated
+//! board, play a scenario, analyse gains, edit parameter files. Errors
+//! become `anyhow` here, at the binary's edge.
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -50,11 +51,52 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
         signing_key: a.signing_key,
     };
     runtime()?.block_on(async {
-        tokio::select! {
-            r = daemon::run(cfg) => r.map_err(anyhow::Error::from),
-            _ = tokio::signal::ctrl_c() => Ok(()),
-        }
+        let signals = Signals::new().context("listening for SIGTERM and SIGINT")?;
+        daemon::run(cfg, signals.first())
+            .await
+            .map_err(anyhow::Error::from)
     })
+}
+
+/// Exit status after a second signal cut the clean stop short (128 + SIGINT,
+/// as a shell reports an interrupted command).
+const EXIT_SECOND_SIGNAL: i32 = 130;
+
+/// SIGTERM and SIGINT (Ctrl-C), listened for from start-up on so that none
+/// is missed.
+struct Signals {
+    term: tokio::signal::unix::Signal,
+    int: tokio::signal::unix::Signal,
+}
+
+impl Signals {
+    fn new() -> std::io::Result<Signals> {
+        use tokio::signal::unix::{signal, SignalKind};
+        Ok(Signals {
+            term: signal(SignalKind::terminate())?,
+            int: signal(SignalKind::interrupt())?,
+        })
+    }
+
+    /// The next SIGTERM or SIGINT, by name.
+    async fn next(&mut self) -> &'static str {
+        tokio::select! {
+            _ = self.term.recv() => "SIGTERM",
+            _ = self.int.recv() => "SIGINT",
+        }
+    }
+
+    /// Completes on the first signal, which starts the daemon's clean stop;
+    /// from then on a second signal ends the process at once.
+    async fn first(mut self) {
+        let name = self.next().await;
+        tracing::info!("{name}: stopping cleanly (a second signal exits at once)");
+        tokio::spawn(async move {
+            let name = self.next().await;
+            tracing::warn!("{name} again: exiting now");
+            std::process::exit(EXIT_SECOND_SIGNAL);
+        });
+    }
 }
 
 fn scenario(a: &SitlArgs, file: &std::path::Path) -> anyhow::Result<()> {

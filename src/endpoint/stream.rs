@@ -76,7 +76,9 @@ where
                         break Err(e);
                     }
                 }
-                None => break Ok(()),
+                // The hub let go (the daemon is stopping): everything it
+                // queued is written; see it out of our buffers too.
+                None => break w.flush().await,
             },
         }
     };

@@ -1,7 +1,8 @@
 //! The hub: the one task every frame passes through.
 //!
 //! In: [`HubEvent`]s from endpoints (links up and down, frames), completions
-//! of parameter writes from the [`Persister`]. It records every frame to the `.tlog`, lets the
+//! of parameter writes from the [`Persister`], and the daemon's shutdown
+//! signal. It records every frame to the `.tlog`, lets the
 //! [`Router`] pick destinations (broadcasts other than heartbeats skip board
 //! links), queues frames on those links (dropping and
 //! counting when a queue is full, so a slow peer never stalls the others),
@@ -10,13 +11,18 @@
 //! an fsync never delays a control cycle) and its completions back to the
 //! vehicle, which echoes a set only once it is on disk. Before anything else
 //! a frame passes the link's signing policy ([`signing`]); frames out to
-//! signing links are signed. The status file is [`status`].
+//! signing links are signed. The status file is [`status`]; the clean stop
+//! on the shutdown signal is [`shutdown`].
 
+mod shutdown;
 mod signing;
 mod status;
 
 pub use signing::SigningFiles;
 
+pub use shutdown::SHUTDOWN_BUDGET;
+
+use std::future::Future;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
@@ -110,8 +116,13 @@ impl Hub {
         self.start.elapsed().as_micros() as u64
     }
 
-    /// Runs until every event sender is gone (or forever, in the daemon).
-    pub async fn run(mut self, mut rx: mpsc::Receiver<HubEvent>) {
+    /// Runs until `shutdown` completes, then stops cleanly (see [`shutdown`]);
+    /// or until every event sender is gone.
+    pub async fn run(
+        mut self,
+        mut rx: mpsc::Receiver<HubEvent>,
+        shutdown: impl Future<Output = ()>,
+    ) {
         // The vehicle's periodic work wakes the hub only when something is
         // due (a stream, the heartbeat, or a failsafe check every 100 ms),
         // not on a fixed fast tick: idle, the daemon sleeps.
@@ -120,6 +131,7 @@ impl Hub {
         let mut stats = tokio::time::interval(self.config.stats_interval);
         let mut status = tokio::time::interval(Duration::from_secs(1));
         let mut batch = Vec::with_capacity(256);
+        tokio::pin!(shutdown);
         loop {
             tokio::select! {
                 n = rx.recv_many(&mut batch, 256) => {
@@ -133,6 +145,7 @@ impl Hub {
                     self.on_written(w);
                     self.flush_vehicle();
                 }
+                _ = &mut shutdown => return self.shutdown(rx).await,
                 _ = &mut next_tick => {
                     let now = self.now_us();
                     self.vehicle.tick(now);

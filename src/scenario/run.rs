@@ -261,7 +261,7 @@ fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, R
             .enable_all()
             .build()
         {
-            if let Err(e) = rt.block_on(daemon::run(cfg)) {
+            if let Err(e) = rt.block_on(daemon::run(cfg, std::future::pending())) {
                 let mut why = e.to_string();
                 let mut src = std::error::Error::source(&e);
                 while let Some(s) = src {

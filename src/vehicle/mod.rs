@@ -385,6 +385,14 @@ impl Vehicle {
         self.run_control(now_us);
     }
 
+    /// Sets the thrusters neutral and sends that to the board now (the daemon
+    /// is stopping); returns false when no board has been heard from.
+    pub fn stop_thrusters(&mut self, now_us: u64) -> bool {
+        self.outputs = NEUTRAL;
+        self.send_outputs(now_us);
+        self.board_id.is_some()
+    }
+
     /// Sends the current pulses to the board as RC_CHANNELS_OVERRIDE.
     fn send_outputs(&mut self, now_us: u64) {
         let Some((bs, bc)) = self.board_id else {
