@@ -7,7 +7,8 @@
 //!   stream, target lookup for routing, the encoder for our own messages,
 //!   MAVLink 2 signatures.
 //! - [`router`]: MAVLink's routing rules: which links a frame goes to.
-//! - [`params`]: the typed parameter table, the live store and its `.parm` file.
+//! - [`params`]: the typed parameter table, the live store, its `.parm` file,
+//!   and the thread that writes it durably (`params::persist`).
 //! - [`estimator`]: attitude from the board's IMU (the paper's complementary filter).
 //! - [`mixer`]: surge/yaw/heave demands to thruster pulses.
 //! - [`control`]: the paper's PI yaw controller, offline closed-loop step
@@ -34,10 +35,11 @@
 //! - [`link`]: the messages between endpoints and the hub, and link counters.
 //! - [`endpoint`]: serial, UDP, TCP and Unix-socket transports from URLs; reconnection.
 //! - [`hub`]: the task every frame passes through: signing gate, record,
-//!   route, vehicle.
+//!   route, vehicle; the status file; the clean stop on shutdown.
 //! - [`sitl`]: runs a simulated board in-process, on a pseudo-terminal or
 //!   behind any endpoint, at N times real time or in lock-step.
-//! - [`daemon`]: `rovpilot run`, everything started in order.
+//! - [`daemon`]: `rovpilot run`, everything started in order, run until a
+//!   shutdown future completes.
 //! - [`gcs_client`]: a small blocking ground-station client for the tools
 //!   (`tune --apply`).
 //! - [`scenario`]: scenario files (parsed purely), played in lock-step

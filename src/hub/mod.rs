@@ -11,8 +11,8 @@
 //! an fsync never delays a control cycle) and its completions back to the
 //! vehicle, which echoes a set only once it is on disk. Before anything else
 //! a frame passes the link's signing policy ([`signing`]); frames out to
-//! signing links are signed. The status file is [`status`]; the clean stop
-//! on the shutdown signal is [`shutdown`].
+//! signing links are signed. The status file is `status.rs`; the clean stop
+//! on the shutdown signal is `shutdown.rs`.
 
 mod shutdown;
 mod signing;
@@ -116,7 +116,7 @@ impl Hub {
         self.start.elapsed().as_micros() as u64
     }
 
-    /// Runs until `shutdown` completes, then stops cleanly (see [`shutdown`]);
+    /// Runs until `shutdown` completes, then stops cleanly (see `shutdown.rs`);
     /// or until every event sender is gone.
     pub async fn run(
         mut self,
