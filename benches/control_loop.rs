@@ -269,7 +269,6 @@ fn through_hub(n: usize) -> Vec<f64> {
         let hub = Hub::new(
             Vehicle::new(ParamStore::default()),
             HubConfig {
-                params_path: dir.join("p.parm"),
                 tlog: None,
                 status_path: None,
                 stats_interval: Duration::from_secs(3600),
@@ -279,9 +278,9 @@ fn through_hub(n: usize) -> Vec<f64> {
                     reservation: dir.join("signing.timestamp"),
                 },
             },
-            tx.clone(),
+            rovpilot::params::persist::Persister::start(dir.join("p.parm")).unwrap(),
         );
-        tokio::spawn(hub.run(rx));
+        tokio::spawn(hub.run(rx, std::future::pending()));
         let (btx, mut brx) = tokio::sync::mpsc::channel(1024);
         let (gtx, _grx) = tokio::sync::mpsc::channel(1024);
         let board_id = 1_000_001;

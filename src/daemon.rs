@@ -1,8 +1,10 @@
 //! `rovpilot run`: puts the daemon together in start-up order. Loads the
-//! parameters, builds the vehicle and the hub, opens the `.tlog`, binds every
-//! endpoint, starts the built-in board when asked, then runs the hub.
+//! parameters, builds the vehicle, its parameter writer and the hub, opens the
+//! `.tlog`, binds every endpoint, starts the built-in board when asked, then
+//! runs the hub until the shutdown future completes and the hub has stopped
+//! cleanly (see [`crate::hub`]).
 
-use crate::params::Param;
+use std::future::Future;
 use std::path::PathBuf;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
@@ -14,6 +16,8 @@ use crate::link::Role;
 use crate::link::HUB_QUEUE;
 use crate::model::lti::PlantError;
 use crate::params::file::{self as param_file, ParamFileError};
+use crate::params::persist::{PersistError, Persister};
+use crate::params::Param;
 use crate::signing::keyfile::{self, KeyFileError};
 use crate::signing::Signer;
 use crate::sitl::board::{BoardConfig, SitlBoard};
@@ -27,6 +31,8 @@ pub enum DaemonError {
     Params(#[from] ParamFileError),
     #[error(transparent)]
     Tlog(#[from] TlogError),
+    #[error(transparent)]
+    Persist(#[from] PersistError),
     #[error("{dir}: {err}")]
     LogDir { dir: PathBuf, err: std::io::Error },
     #[error("endpoint {spec}: {err}")]
@@ -147,8 +153,9 @@ fn warn_if_open(gcs: &[Endpoint]) {
     }
 }
 
-/// Starts everything and runs until the process is stopped.
-pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
+/// Starts everything and runs until `shutdown` completes (a signal, in the
+/// binary; whatever a test likes), then stops cleanly and returns.
+pub async fn run(cfg: RunConfig, shutdown: impl Future<Output = ()>) -> Result<(), DaemonError> {
     // A broken parameter file does not stop the daemon: it runs on defaults,
     // refuses to arm and to change parameters, and leaves the file as it is.
     let (params, problem) = match param_file::load(&cfg.params_path) {
@@ -195,18 +202,18 @@ pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
         Some(_) => tracing::info!("MAVLink 2 signing key from {}", files.key.display()),
         None => warn_if_open(&cfg.gcs),
     }
+    let persister = Persister::start(cfg.params_path.clone())?;
     let (tx, rx) = mpsc::channel(HUB_QUEUE);
     let hub = Hub::new(
         vehicle,
         HubConfig {
-            params_path: cfg.params_path.clone(),
             tlog,
             status_path: cfg.status_path.clone(),
             stats_interval: cfg.stats_interval,
             signer,
             signing_files: files,
         },
-        tx.clone(),
+        persister,
     );
     for spec in &cfg.gcs {
         endpoint::spawn(spec.clone(), Role::Gcs, tx.clone())
@@ -242,7 +249,7 @@ pub async fn run(cfg: RunConfig) -> Result<(), DaemonError> {
         }
     }
     drop(tx);
-    hub.run(rx).await;
+    hub.run(rx, shutdown).await;
     Ok(())
 }
 

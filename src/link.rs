@@ -3,7 +3,13 @@
 //!
 //! One link is one peer: a serial port, a TCP client, one UDP address. Counters
 //! are shared atomics, written by the link's tasks and read by the hub for the
-//! status report.
+//! status report. Only links and frames travel here: parameter writes report
+//! to the hub through [`crate::params::persist`].
+//!
+//! A queue link ([`LinkTx::Queue`]) ends when the hub drops its sender: its
+//! writer writes what is still queued, flushes, and stops. That is how the
+//! daemon's clean stop gets its last frames (neutral thrusters, parameter
+//! echoes) onto the wire.
 
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
@@ -202,11 +208,6 @@ pub enum HubEvent {
     LinkDown { id: LinkId },
     /// A frame arrived on a link.
     Frame { id: LinkId, frame: Frame },
-    /// The parameter write `seq` (and all before it) finished.
-    Persisted {
-        seq: u64,
-        result: Result<(), String>,
-    },
 }
 
 /// Sender half of the hub's event queue.

@@ -1,35 +1,43 @@
 //! The hub: the one task every frame passes through.
 //!
-//! In: [`HubEvent`]s from endpoints (links up and down, frames) and from the
-//! parameter writer. It records every frame to the `.tlog`, lets the
+//! In: [`HubEvent`]s from endpoints (links up and down, frames), completions
+//! of parameter writes from the [`Persister`], and the daemon's shutdown
+//! signal. It records every frame to the `.tlog`, lets the
 //! [`Router`] pick destinations (broadcasts other than heartbeats skip board
 //! links), queues frames on those links (dropping and
 //! counting when a queue is full, so a slow peer never stalls the others),
 //! hands the vehicle what is addressed to it, and routes what the vehicle sends
-//! back. Parameter writes go to a thread of their own so an fsync never delays
-//! a control cycle. Before anything else a frame passes the link's signing
-//! policy ([`signing`]); frames out to signing links are signed.
+//! back. Parameter snapshots go to the [`Persister`] (a thread of its own, so
+//! an fsync never delays a control cycle) and its completions back to the
+//! vehicle, which echoes a set only once it is on disk. Before anything else
+//! a frame passes the link's signing policy ([`signing`]); frames out to
+//! signing links are signed. The status file is `status.rs`; the clean stop
+//! on the shutdown signal is `shutdown.rs`.
 
+mod shutdown;
 mod signing;
+mod status;
 
 pub use signing::SigningFiles;
 
+pub use shutdown::SHUTDOWN_BUDGET;
+
+use std::future::Future;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
+use mavlink::dialects::ardupilotmega::{HEARTBEAT_DATA, SETUP_SIGNING_DATA};
+use mavlink::MessageData;
 use tokio::sync::mpsc;
 
 use crate::link::{HubEvent, LinkCounters, LinkId, LinkOpts, LinkTx, Role, COUNTER_NAMES};
 use crate::mav::Frame;
-use crate::params::file as param_file;
+use crate::params::persist::{Persister, Written};
 use crate::router::{Router, VEHICLE_LINK};
 use crate::signing::Signer;
 use crate::tlog::TlogWriter;
-use crate::vehicle::{PersistRequest, Vehicle, AUTOPILOT_COMP_ID};
-
-/// HEARTBEAT's message id.
-const HEARTBEAT_ID: u32 = 0;
+use crate::vehicle::{Vehicle, AUTOPILOT_COMP_ID};
 
 /// One link as the hub knows it.
 struct LinkEntry {
@@ -52,8 +60,6 @@ impl LinkEntry {
 
 /// Hub settings.
 pub struct HubConfig {
-    /// Where parameters are persisted.
-    pub params_path: PathBuf,
     /// `.tlog` to record every frame to, if any.
     pub tlog: Option<TlogWriter>,
     /// JSON file rewritten every second with per-link counters, if any.
@@ -72,8 +78,8 @@ pub struct Hub {
     /// Ids of every link plus the vehicle, for the router.
     link_ids: Vec<LinkId>,
     config: HubConfig,
-    /// Queue to the parameter writer thread.
-    persist_tx: std::sync::mpsc::Sender<PersistRequest>,
+    /// The parameter writer.
+    persister: Persister,
     /// Daemon start, the zero of the vehicle's clock.
     start: Instant,
     /// Scratch list of destinations.
@@ -86,14 +92,8 @@ pub struct Hub {
 }
 
 impl Hub {
-    /// Builds the hub and starts the parameter writer, which reports back on `events`.
-    pub fn new(vehicle: Vehicle, config: HubConfig, events: mpsc::Sender<HubEvent>) -> Hub {
-        let (persist_tx, persist_rx) = std::sync::mpsc::channel::<PersistRequest>();
-        let path = config.params_path.clone();
-        std::thread::Builder::new()
-            .name("param-writer".into())
-            .spawn(move || param_writer(path, persist_rx, events))
-            .expect("spawning the parameter writer thread");
+    /// Builds the hub around the vehicle and the writer of its parameters.
+    pub fn new(vehicle: Vehicle, config: HubConfig, persister: Persister) -> Hub {
         let mut router = Router::new();
         router.add_local((vehicle.sys_id(), AUTOPILOT_COMP_ID), VEHICLE_LINK);
         let signing = signing::Signing::new(config.signer.clone(), config.signing_files.clone());
@@ -104,7 +104,7 @@ impl Hub {
             links: Vec::new(),
             link_ids: vec![VEHICLE_LINK],
             config,
-            persist_tx,
+            persister,
             start: Instant::now(),
             dests: Vec::new(),
             deferred: Vec::new(),
@@ -116,8 +116,13 @@ impl Hub {
         self.start.elapsed().as_micros() as u64
     }
 
-    /// Runs until every event sender is gone (or forever, in the daemon).
-    pub async fn run(mut self, mut rx: mpsc::Receiver<HubEvent>) {
+    /// Runs until `shutdown` completes, then stops cleanly (see `shutdown.rs`);
+    /// or until every event sender is gone.
+    pub async fn run(
+        mut self,
+        mut rx: mpsc::Receiver<HubEvent>,
+        shutdown: impl Future<Output = ()>,
+    ) {
         // The vehicle's periodic work wakes the hub only when something is
         // due (a stream, the heartbeat, or a failsafe check every 100 ms),
         // not on a fixed fast tick: idle, the daemon sleeps.
@@ -126,6 +131,7 @@ impl Hub {
         let mut stats = tokio::time::interval(self.config.stats_interval);
         let mut status = tokio::time::interval(Duration::from_secs(1));
         let mut batch = Vec::with_capacity(256);
+        tokio::pin!(shutdown);
         loop {
             tokio::select! {
                 n = rx.recv_many(&mut batch, 256) => {
@@ -135,6 +141,11 @@ impl Hub {
                     self.on_batch(&mut batch);
                     self.signing.reserve();
                 }
+                Some(w) = self.persister.recv() => {
+                    self.on_written(w);
+                    self.flush_vehicle();
+                }
+                _ = &mut shutdown => return self.shutdown(rx).await,
                 _ = &mut next_tick => {
                     let now = self.now_us();
                     self.vehicle.tick(now);
@@ -210,13 +221,17 @@ impl Hub {
                 self.router.forget_link(id);
             }
             HubEvent::Frame { id, frame } => self.on_frame(id, frame),
-            HubEvent::Persisted { seq, result } => {
-                if let Err(e) = &result {
-                    tracing::error!("parameter write failed: {e}");
-                }
-                self.vehicle.persisted(seq, result);
-            }
         }
+    }
+
+    /// Hands the end of a parameter write to the vehicle (which queues the
+    /// echoes of the sets it carried).
+    fn on_written(&mut self, w: Written) {
+        let result = w.result.map_err(|e| {
+            tracing::error!("parameter write failed: {e}");
+            e.to_string()
+        });
+        self.vehicle.persisted(w.seq, result);
     }
 
     fn record(&mut self, frame: &Frame) {
@@ -245,7 +260,7 @@ impl Hub {
             return;
         }
         let from_board = link.role == Role::Board;
-        if frame.msg_id() == signing::SETUP_SIGNING_ID
+        if frame.msg_id() == SETUP_SIGNING_DATA::ID
             && [0, self.vehicle.sys_id()].contains(&frame.target().0)
         {
             // Never routed: the key must not reach other links.
@@ -272,7 +287,7 @@ impl Hub {
             .for_each_destination(from, frame, &self.link_ids, |l| dests.push(l));
         let mut to_vehicle = false;
         let key_set = self.signing.key_set();
-        let chatter = frame.target().0 == 0 && frame.msg_id() != HEARTBEAT_ID;
+        let chatter = frame.target().0 == 0 && frame.msg_id() != HEARTBEAT_DATA::ID;
         for &d in &dests {
             if d == VEHICLE_LINK {
                 to_vehicle = true;
@@ -306,7 +321,7 @@ impl Hub {
             self.route(VEHICLE_LINK, &f);
         }
         for p in self.vehicle.take_persist() {
-            if self.persist_tx.send(p).is_err() {
+            if !self.persister.submit(p.seq, p.store) {
                 tracing::error!("parameter writer has stopped");
             }
         }
@@ -321,79 +336,6 @@ impl Hub {
                 .map(|(n, v)| format!("{n}={v}"))
                 .collect();
             tracing::info!("link {} {}: {}", l.id, l.name, fields.join(" "));
-        }
-    }
-
-    /// The per-link counters as JSON.
-    fn status_json(&self) -> String {
-        let mut s = String::from("{\"links\":[");
-        for (i, l) in self.links.iter().enumerate() {
-            if i > 0 {
-                s.push(',');
-            }
-            s.push_str(&format!(
-                "{{\"id\":{},\"name\":{:?},\"role\":\"{}\"",
-                l.id,
-                l.name,
-                if l.role == Role::Board {
-                    "board"
-                } else {
-                    "gcs"
-                }
-            ));
-            for (n, v) in COUNTER_NAMES.iter().zip(l.counters.snapshot()) {
-                s.push_str(&format!(",\"{n}\":{v}"));
-            }
-            s.push('}');
-        }
-        s.push_str(&format!(
-            "],\"routed\":{},\"unroutable\":{},\"spoofed\":{},\"mode\":\"{}\",\"armed\":{},\"signing\":{},\"tasks\":{},\"rejected_frames\":{},\"refused_commands\":{}}}\n",
-            self.routed,
-            self.router.unroutable,
-            self.router.spoofed,
-            self.vehicle.mode().name(),
-            self.vehicle.armed(),
-            self.signing.key_set(),
-            // Live tokio tasks: a leak shows as growth here.
-            tokio::runtime::Handle::try_current().map_or(0, |h| h.metrics().num_alive_tasks()),
-            self.vehicle.rejected_frames,
-            self.vehicle.refused_commands
-        ));
-        s
-    }
-
-    fn write_status(&self) {
-        let Some(path) = &self.config.status_path else {
-            return;
-        };
-        let tmp = path.with_extension("json.tmp");
-        let r = std::fs::write(&tmp, self.status_json()).and_then(|_| std::fs::rename(&tmp, path));
-        if let Err(e) = r {
-            tracing::warn!("{}: {e}", path.display());
-        }
-    }
-}
-
-/// The parameter writer thread: writes the newest snapshot of each burst
-/// (coalescing a storm of sets into few writes) and reports completion.
-fn param_writer(
-    path: PathBuf,
-    rx: std::sync::mpsc::Receiver<PersistRequest>,
-    events: mpsc::Sender<HubEvent>,
-) {
-    while let Ok(mut req) = rx.recv() {
-        while let Ok(newer) = rx.try_recv() {
-            req = newer;
-        }
-        let result = param_file::save(&req.store, &path).map_err(|e| e.to_string());
-        if events
-            .blocking_send(HubEvent::Persisted {
-                seq: req.seq,
-                result,
-            })
-            .is_err()
-        {
-            return;
         }
     }
 }

@@ -1,5 +1,6 @@
-//! Vehicle parameters: the typed table ([`table`]), the live store, and the
-//! `.parm` file it persists to ([`file`]).
+//! Vehicle parameters: the typed table ([`table`]), the live store, the
+//! `.parm` file it persists to ([`file`]), and the thread that writes it
+//! durably off the control path ([`persist`]).
 //!
 //! Values come in from PARAM_SET frames, `.parm` files and `rovpilot params
 //! import`; they go out as PARAM_VALUE frames and to the file. Every value is
@@ -8,6 +9,7 @@
 //! names are looked up only for what arrives by name (PARAM_SET, files).
 
 pub mod file;
+pub mod persist;
 pub mod table;
 
 pub use table::{Param, ParamDef, ParamKind, PARAMS};

@@ -147,7 +147,7 @@ impl HubPlayer {
             .map_err(|e| RunError::Setup(format!("async runtime: {e}")))?;
         let (attach_tx, mut attach_rx) = mpsc::unbounded_channel();
         cfg.board = BoardSpec::InProcess(attach_tx);
-        let daemon = rt.spawn(daemon::run(cfg));
+        let daemon = rt.spawn(daemon::run(cfg, std::future::pending()));
         let Some(hub) = rt.block_on(attach_rx.recv()) else {
             let why = match rt.block_on(daemon) {
                 Ok(Err(e)) => error_chain(&e),

@@ -80,7 +80,7 @@ impl WirePlayer {
                 .enable_all()
                 .build()
             {
-                if let Err(e) = rt.block_on(daemon::run(cfg)) {
+                if let Err(e) = rt.block_on(daemon::run(cfg, std::future::pending())) {
                     tracing::error!("scenario daemon: {}", error_chain(&e));
                 }
             }
