@@ -10,7 +10,7 @@ use std::process::Command;
 use std::time::Instant;
 
 use rovpilot::model::plants::{Model, PlantSpec};
-use rovpilot::tune::{ga, mpa};
+use rovpilot::tune::{ga, mpa, CostConfig, Problem, Quiet, Tuner};
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -22,11 +22,14 @@ fn main() {
         model: Model::Armax,
         ..PlantSpec::default()
     };
+    let problem = Problem::new(plant, CostConfig::default()).expect("default cost settings");
+    let ga = ga::Ga::new(ga::GaConfig::default()).expect("table 4 settings");
+    let mpa = mpa::Mpa::new(mpa::MpaConfig::default()).expect("table 5 settings");
     let mut ga_walls = Vec::new();
     let mut ga_last = None;
     for seed in 1..=7 {
         let t0 = Instant::now();
-        let r = ga::run(&plant, &ga::GaConfig::default(), seed);
+        let r = ga.tune(&problem, seed, &mut Quiet).expect("GA run");
         ga_walls.push(t0.elapsed().as_secs_f64());
         ga_last = Some(r);
     }
@@ -34,11 +37,12 @@ fn main() {
     let mut mpa_last = None;
     for seed in 1..=3 {
         let t0 = Instant::now();
-        let r = mpa::run(&plant, &mpa::MpaConfig::default(), seed);
+        let r = mpa.tune(&problem, seed, &mut Quiet).expect("MPA run");
         mpa_walls.push(t0.elapsed().as_secs_f64());
         mpa_last = Some(r);
     }
     let (g, m) = (ga_last.unwrap(), mpa_last.unwrap());
+    let ((g_kp, g_ki), (m_kp, m_ki)) = (g.gains.pi().unwrap(), m.gains.pi().unwrap());
     let (ga_s, mpa_s) = (median(ga_walls), median(mpa_walls));
 
     let root = env!("CARGO_MANIFEST_DIR");
@@ -69,16 +73,16 @@ fn main() {
     println!("| --- | ---: | ---: | ---: | ---: | ---: |");
     println!(
         "| rovpilot GA (median of 7 seeds) | {:.1} | {:.2} | {:.4} | {} | {:.1} ms |",
-        g.kp,
-        g.ki,
+        g_kp,
+        g_ki,
         g.cost,
         g.evaluations,
         ga_s * 1e3
     );
     println!(
         "| rovpilot MPA (median of 3 seeds) | {:.1} | {:.2} | {:.4} | {} | {:.0} ms |",
-        m.kp,
-        m.ki,
+        m_kp,
+        m_ki,
         m.cost,
         m.evaluations,
         mpa_s * 1e3

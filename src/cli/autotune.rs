@@ -18,8 +18,9 @@ use rovpilot::ident::{self, data, Kind, Options};
 use rovpilot::model::lti::TransferFunction;
 use rovpilot::model::plants::{Model, PlantSpec};
 use rovpilot::plot::{figures, render};
-use rovpilot::tune::ga::{self, GaConfig};
+use rovpilot::tune::ga::{Ga, GaConfig};
 use rovpilot::tune::robust::{Controller, SimSettings};
+use rovpilot::tune::{CostConfig, Problem, Quiet, Tuner};
 
 /// The requirements and robustness limits.
 struct Limits {
@@ -169,12 +170,14 @@ pub fn autotune(a: AutotuneArgs) -> anyhow::Result<()> {
         overshoot_heavy_pct: a.max_overshoot_heavy,
     };
     let penalty = |kp: f64, ki: f64| 10.0 * violation(&plant, &tf, kp, ki, &limits).0;
-    let r = ga::run_constrained(&plant, &GaConfig::default(), a.ga_seed, &penalty);
-    let (v, fig) = violation(&plant, &tf, r.kp, r.ki, &limits);
+    let problem = Problem::new(plant.clone(), CostConfig::default())?.with_penalty(&penalty);
+    let r = Ga::new(GaConfig::default())?.tune(&problem, a.ga_seed, &mut Quiet)?;
+    let (kp, ki) = r.gains.pi().context("the GA gives PI gains")?;
+    let (v, fig) = violation(&plant, &tf, kp, ki, &limits);
     let (_, fig_old) = violation(&plant, &tf, old.0, old.1, &limits);
     say(format!(
         "3. GA (ITAE, table 4 settings; requirements with a margin, phase margin >= {} deg, overshoot at 1.5x inertia <= {} % as penalties): kp {:.1} ki {:.2}; on the model: {fig}",
-        a.min_phase_margin, a.max_overshoot_heavy, r.kp, r.ki
+        a.min_phase_margin, a.max_overshoot_heavy, kp, ki
     ));
     say(format!("   the current gains on the model: {fig_old}"));
     if v > 0.0 {
@@ -184,7 +187,7 @@ pub fn autotune(a: AutotuneArgs) -> anyhow::Result<()> {
     let scn = rovpilot::scenario::Scenario::parse(
         &format!(
             "plant {}\nseed 1\ngains {} {}\nduration 16\nat 0.5 mode GUIDED\nat 1 step 0.5\n",
-            id.plant, r.kp as f32, r.ki as f32
+            id.plant, kp as f32, ki as f32
         ),
         "autotune.scn",
     )?;
@@ -219,8 +222,8 @@ pub fn autotune(a: AutotuneArgs) -> anyhow::Result<()> {
         },
         Controller::Pi {
             name: "autotuned".into(),
-            kp: (r.kp * 10.0).round() / 10.0,
-            ki: (r.ki * 100.0).round() / 100.0,
+            kp: (kp * 10.0).round() / 10.0,
+            ki: (ki * 100.0).round() / 100.0,
         },
     ];
     let sim = SimSettings {
@@ -239,7 +242,7 @@ pub fn autotune(a: AutotuneArgs) -> anyhow::Result<()> {
     )?;
     let report = serde_json::json!({
         "identified": id, "previous": {"kp": old.0, "ki": old.1},
-        "tuned": {"kp": r.kp, "ki": r.ki, "cost": r.cost, "on_model": fig},
+        "tuned": {"kp": kp, "ki": ki, "cost": r.cost, "on_model": fig},
         "verification": s, "requirements_met": meets,
     });
     std::fs::write(
@@ -257,7 +260,7 @@ pub fn autotune(a: AutotuneArgs) -> anyhow::Result<()> {
     if !a.yes {
         print!(
             "set YAW_KP {:.1} and YAW_KI {:.2} on the vehicle? [y/N] ",
-            r.kp, r.ki
+            kp, ki
         );
         std::io::stdout().flush()?;
         let mut line = String::new();
@@ -277,10 +280,10 @@ pub fn autotune(a: AutotuneArgs) -> anyhow::Result<()> {
         ),
     )?;
     let mut c = Client::connect(&a.experiment.connect)?;
-    let kp = c.set_param("YAW_KP", (r.kp * 10.0).round() as f32 / 10.0)?;
-    let ki = c.set_param("YAW_KI", (r.ki * 100.0).round() as f32 / 100.0)?;
+    let kp_echo = c.set_param("YAW_KP", (kp * 10.0).round() as f32 / 10.0)?;
+    let ki_echo = c.set_param("YAW_KI", (ki * 100.0).round() as f32 / 100.0)?;
     say(format!(
-        "5. set YAW_KP {kp} and YAW_KI {ki} (echoed); the old gains are in {}: rovpilot autotune --restore {} --connect {}",
+        "5. set YAW_KP {kp_echo} and YAW_KI {ki_echo} (echoed); the old gains are in {}: rovpilot autotune --restore {} --connect {}",
         restore_file.display(), restore_file.display(), a.experiment.connect
     ));
     std::fs::write(dir.join("report.txt"), &text)?;

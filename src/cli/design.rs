@@ -4,6 +4,7 @@
 //! LQR, optionally applied to a running vehicle).
 
 use anyhow::{bail, Context};
+use rovpilot::tune::{Cost, CostConfig, Outcome, Problem, Progress, TuneError, Tuner};
 
 use super::args::{AnalyzeArgs, AnalyzeCmd, CompareArgs, CostArg, TuneArgs, TuneMethod};
 
@@ -263,189 +264,125 @@ fn compare(c: CompareArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The tuners, one line per method: a new tuner is its file in `src/tune/`
+/// plus a line here (and its name in [`TuneMethod`]).
+fn tuner(a: &TuneArgs) -> Result<Box<dyn Tuner>, TuneError> {
+    use rovpilot::tune::{ga, lqr, mpa, root_locus as rl};
+    Ok(match a.method {
+        TuneMethod::RootLocus => Box::new(rl::RootLocus::new(rl::RootLocusConfig {
+            overshoot_pct: a.overshoot,
+            settling_s: a.settling,
+            wn_rad_s: a.wn,
+            kp_set: a.kp_set.clone(),
+            ..rl::RootLocusConfig::default()
+        })?),
+        TuneMethod::Ga => Box::new(ga::Ga::new(ga::GaConfig::default())?),
+        TuneMethod::Mpa => Box::new(mpa::Mpa::new(mpa::MpaConfig::default())?),
+        TuneMethod::Lqr => Box::new(lqr::Lqr::new(lqr::LqrConfig {
+            q_yaw: a.q_yaw,
+            q_rate: a.q_rate,
+            r: a.r,
+            ..lqr::LqrConfig::default()
+        })?),
+    })
+}
+
 pub fn tune(a: TuneArgs) -> anyhow::Result<()> {
     use rovpilot::model::plants::PlantSpec;
-    use rovpilot::tune::lqr;
-    for (name, v) in [("--q-yaw", a.q_yaw), ("--q-rate", a.q_rate), ("--r", a.r)] {
-        if !(v.is_finite() && v > 0.0) {
-            bail!("{name} must be a positive number, got {v}");
-        }
+    let tuner = tuner(&a).context("tune settings")?;
+    let name = tuner.name();
+    if !tuner.seeded() && a.runs > 1 {
+        bail!("--runs repeats seeded searches (ga, mpa); {name} is a closed-form design");
     }
-    match a.method {
-        TuneMethod::RootLocus => {
-            use rovpilot::tune::root_locus;
-            if !(a.overshoot > 0.0
-                && a.overshoot < 100.0
-                && a.settling > 0.0
-                && a.settling.is_finite())
-            {
-                bail!("--overshoot must be within 0..100 % and --settling positive");
-            }
-            if a.kp_set.is_empty() || a.kp_set.iter().any(|k| !(k.is_finite() && *k >= 0.0)) {
-                bail!("--kp-set needs finite gains >= 0");
-            }
-            let zeta = root_locus::zeta_for_overshoot(a.overshoot);
-            let wn = match a.wn {
-                Some(w) if w.is_finite() && w > 0.0 => w,
-                Some(w) => bail!("--wn must be positive, got {w}"),
-                None => root_locus::wn_for_settling(zeta, a.settling),
-            };
-            let plant = PlantSpec {
-                model: a.plant.clone(),
-                ..PlantSpec::default()
-            }
-            .transfer_function();
-            let c = root_locus::design(&plant, zeta, wn, &a.kp_set, 1000.0);
-            let best = c.first().context("no candidate")?;
-            if a.json {
-                println!(
-                    "{}",
-                    serde_json::json!({
-                        "method": "root-locus", "kp": best.kp, "ki": best.ki, "cost": best.distance,
-                        "zeta": zeta, "wn": wn, "predicted_overshoot_pct": best.predicted_overshoot_pct,
-                        "candidates": c,
-                    })
-                );
-            } else {
-                println!(
-                    "root locus on {:?}: desired zeta {zeta:.3}, wn {wn:.3} rad/s",
-                    a.plant
-                );
-                for x in &c {
-                    println!(
-                        "  kp {:>7.1}: ki {:>7.2}, nearest pole {:.4} away (zeta {:.3}, wn {:.3}, overshoot {:.1} %)",
-                        x.kp, x.ki, x.distance, x.zeta, x.wn, x.predicted_overshoot_pct
-                    );
+    let cost = CostConfig {
+        cost: match a.cost {
+            CostArg::Itae => Cost::Itae,
+            CostArg::Ise => Cost::Ise,
+            CostArg::Iae => Cost::Iae,
+        },
+        horizon_s: a.horizon,
+        ..CostConfig::default()
+    };
+    let plant = PlantSpec {
+        model: a.plant.clone(),
+        ..PlantSpec::default()
+    };
+    let problem = Problem::new(plant, cost).context("--horizon")?;
+    let t0 = std::time::Instant::now();
+    // On a terminal only (indicatif hides it otherwise): a bar of the runs,
+    // its message the current run's progress.
+    let bar = indicatif::ProgressBar::new(a.runs as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{} runs {{bar:30}} {{pos}}/{{len}} {{elapsed}} (eta {{eta}}) {{msg}}",
+            name.to_uppercase()
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let mut show = |p: &Progress| {
+        bar.set_message(format!(
+            "iteration {}/{}, best {:.5}",
+            p.iteration, p.max_iterations, p.best_cost
+        ))
+    };
+    let mut runs: Vec<(u64, Outcome)> = Vec::new();
+    for seed in a.seed..a.seed + a.runs as u64 {
+        let o = tuner
+            .tune(&problem, seed, &mut show)
+            .with_context(|| format!("{name} on {:?}", a.plant))?;
+        runs.push((seed, o));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    let (_, best) = runs
+        .iter()
+        .min_by(|x, y| x.1.cost.total_cmp(&y.1.cost))
+        .context("no run")?;
+    let pi = best.gains.pi();
+    if a.apply.is_some() && pi.is_none() {
+        bail!("--apply sets YAW_KP and YAW_KI; the {name} design has no PI gains to apply");
+    }
+    if a.json {
+        let list: Vec<_> = runs
+            .iter()
+            .map(|(seed, o)| {
+                let mut r = serde_json::json!({
+                    "seed": seed, "cost": o.cost, "evaluations": o.evaluations,
+                    "iterations": o.iterations, "termination": o.termination,
+                });
+                if let (Some(m), serde_json::Value::Object(g)) =
+                    (r.as_object_mut(), serde_json::to_value(&o.gains)?)
+                {
+                    m.extend(g);
                 }
-                println!("chosen: kp {:.1}, ki {:.2}", best.kp, best.ki);
-            }
-            apply(&a, best.kp, best.ki)?;
+                Ok(r)
+            })
+            .collect::<anyhow::Result<_>>()?;
+        let mut v = serde_json::to_value(best)?;
+        if let Some(o) = v.as_object_mut() {
+            o.insert("method".into(), serde_json::json!(name));
+            o.insert("runs".into(), serde_json::json!(list));
+            o.insert("wall_seconds".into(), serde_json::json!(wall));
         }
-        TuneMethod::Ga | TuneMethod::Mpa => {
-            use rovpilot::tune::{ga, mpa};
-            if !(a.horizon.is_finite() && (1.0..=600.0).contains(&a.horizon)) {
-                bail!("--horizon must be within 1..600 s");
-            }
-            let plant = PlantSpec {
-                model: a.plant.clone(),
-                ..PlantSpec::default()
-            };
-            let cfg = ga::GaConfig {
-                cost: match a.cost {
-                    CostArg::Itae => ga::Cost::Itae,
-                    CostArg::Ise => ga::Cost::Ise,
-                    CostArg::Iae => ga::Cost::Iae,
-                },
-                horizon_s: a.horizon,
-                ..ga::GaConfig::default()
-            };
-            let is_ga = matches!(a.method, TuneMethod::Ga);
-            let name = if is_ga { "ga" } else { "mpa" };
-            let t0 = std::time::Instant::now();
-            // On a terminal only (indicatif hides it otherwise): a bar of the runs.
-            let bar = indicatif::ProgressBar::new(a.runs as u64);
-            bar.set_style(
-                indicatif::ProgressStyle::with_template(&format!(
-                    "{} runs {{bar:30}} {{pos}}/{{len}} {{elapsed}} (eta {{eta}})",
-                    name.to_uppercase()
-                ))
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
-            // (kp, ki, cost, evaluations) of each seed's run.
-            let runs: Vec<(f64, f64, f64, usize)> = (0..a.runs as u64)
-                .map(|k| {
-                    if is_ga {
-                        let r = ga::run(&plant, &cfg, a.seed + k);
-                        (r.kp, r.ki, r.cost, r.evaluations)
-                    } else {
-                        let m = mpa::MpaConfig {
-                            sim: cfg.clone(),
-                            ..mpa::MpaConfig::default()
-                        };
-                        let r = mpa::run(&plant, &m, a.seed + k);
-                        (r.kp, r.ki, r.cost, r.evaluations)
-                    }
-                })
-                .inspect(|_| bar.inc(1))
-                .collect();
-            bar.finish_and_clear();
-            let wall = t0.elapsed().as_secs_f64();
-            let best = runs
-                .iter()
-                .min_by(|x, y| x.2.total_cmp(&y.2))
-                .context("no run")?;
-            if a.json {
-                let list: Vec<_> = runs
-                    .iter()
-                    .enumerate()
-                    .map(|(k, r)| serde_json::json!({"seed": a.seed + k as u64, "kp": r.0, "ki": r.1, "cost": r.2, "evaluations": r.3}))
-                    .collect();
-                println!(
-                    "{}",
-                    serde_json::json!({
-                        "method": name, "kp": best.0, "ki": best.1, "cost": best.2,
-                        "cost_function": cfg.cost, "runs": list, "wall_seconds": wall,
-                    })
-                );
-            } else {
-                println!(
-                    "{} on {:?}, cost {:?} over {} s:",
-                    name.to_uppercase(),
-                    a.plant,
-                    cfg.cost,
-                    cfg.horizon_s
-                );
-                for (k, r) in runs.iter().enumerate() {
-                    println!(
-                        "  seed {:>4}: kp {:>7.2}, ki {:>7.2}, cost {:.5} ({} evaluations)",
-                        a.seed + k as u64,
-                        r.0,
-                        r.1,
-                        r.2,
-                        r.3
-                    );
-                }
-                println!("best: kp {:.2}, ki {:.2} ({:.2} s)", best.0, best.1, wall);
-            }
-            apply(&a, best.0, best.1)?;
+        println!("{v}");
+    } else {
+        println!("{name} on {:?}:", a.plant);
+        for line in &best.lines {
+            println!("  {line}");
         }
-        TuneMethod::Lqr => {
-            if a.apply.is_some() {
-                bail!("--apply sets YAW_KP and YAW_KI; an LQR design has no PI gains to apply");
-            }
-            let plant = PlantSpec {
-                model: a.plant.clone(),
-                ..PlantSpec::default()
-            }
-            .transfer_function();
-            let d = lqr::design(&plant, a.q_yaw, a.q_rate, a.r)
-                .with_context(|| format!("LQR on {:?}", a.plant))?;
-            let m = lqr::step_metrics(&d, &plant, 0.5, 0.02, 30.0)?;
-            if a.json {
-                let mut v = serde_json::to_value(&d)?;
-                if let Some(o) = v.as_object_mut() {
-                    o.insert("method".into(), serde_json::json!("lqr"));
-                    o.insert("cost".into(), serde_json::json!(m.itae));
-                    o.insert("step".into(), serde_json::to_value(m)?);
-                }
-                println!("{v}");
-            } else {
+        if tuner.seeded() {
+            for (seed, o) in &runs {
                 println!(
-                    "LQR on {:?}, Q = diag({}, {}), R = {}",
-                    a.plant, a.q_yaw, a.q_rate, a.r
-                );
-                println!("  K = [{:.2} {:.2}], N = {:.2}", d.k[0], d.k[1], d.n_bar);
-                println!(
-                    "  Riccati residual {:.1e}, the two solvers agree to {:.1e}",
-                    d.residual, d.solver_gap
-                );
-                println!("  closed-loop poles {:?}", d.poles);
-                println!(
-                    "  0.5 rad step: tp {:.2} s, ts2 {:.2} s, overshoot {:.2} %, peak effort {:.0} PWM, ITAE {:.4}",
-                    m.tp_s, m.ts2_s, m.overshoot_pct, m.peak_effort_pwm, m.itae
+                    "  seed {seed:>4}: {}, cost {:.5} ({} evaluations, {} iterations, {})",
+                    o.gains, o.cost, o.evaluations, o.iterations, o.termination
                 );
             }
         }
+        println!("best: {}, cost {:.5} ({wall:.2} s)", best.gains, best.cost);
+    }
+    if let Some((kp, ki)) = pi {
+        apply(&a, kp, ki)?;
     }
     Ok(())
 }

@@ -10,8 +10,9 @@ use super::args::{FigureArg, FormatArg, PlotArgs};
 use super::design::parse_pi;
 use rovpilot::model::plants::{Model, PlantSpec};
 use rovpilot::plot::{figures, render, Panel};
-use rovpilot::tune::ga::{self, Cost, GaConfig};
+use rovpilot::tune::ga::{Ga, GaConfig};
 use rovpilot::tune::robust::{Controller, SimSettings, PAPER_INERTIA_SCALES};
+use rovpilot::tune::{Cost, CostConfig, Outcome, Problem, Quiet, Tuner};
 
 const LIMIT_PWM: f32 = 400.0;
 
@@ -42,28 +43,30 @@ fn controllers(a: &PlotArgs) -> anyhow::Result<Vec<Controller>> {
 }
 
 /// The GA runs of figure 19: `runs` seeds for each cost function.
-fn ga_runs(plant: &PlantSpec, runs: u32, seed: u64) -> Vec<(Cost, Vec<ga::GaResult>)> {
+fn ga_runs(plant: &PlantSpec, runs: u32, seed: u64) -> anyhow::Result<Vec<(Cost, Vec<Outcome>)>> {
     let costs = [Cost::Itae, Cost::Ise, Cost::Iae];
     let bar = indicatif::ProgressBar::new(costs.len() as u64 * runs as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("GA runs {bar:30} {pos}/{len} {elapsed}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
+    let ga = Ga::new(GaConfig::default())?;
     let out = costs
         .iter()
         .map(|&cost| {
-            let cfg = GaConfig {
+            let cfg = CostConfig {
                 cost,
-                ..GaConfig::default()
+                ..CostConfig::default()
             };
+            let problem = Problem::new(plant.clone(), cfg)?;
             let rs = (0..runs as u64)
                 .map(|k| {
-                    let r = ga::run(plant, &cfg, seed + k);
+                    let r = ga.tune(&problem, seed + k, &mut Quiet);
                     bar.inc(1);
                     r
                 })
-                .collect();
-            (cost, rs)
+                .collect::<Result<_, _>>()?;
+            Ok((cost, rs))
         })
         .collect();
     bar.finish_and_clear();
@@ -131,7 +134,7 @@ fn figure(a: &PlotArgs, f: FigureArg, plant: &PlantSpec) -> anyhow::Result<(Stri
         }
         FigureArg::GaScatter => (
             format!("GA gains per cost function on {model}"),
-            figures::ga_scatter(&ga_runs(plant, a.runs, a.seed)),
+            figures::ga_scatter(&ga_runs(plant, a.runs, a.seed)?),
         ),
         FigureArg::All => bail!("`all` is not one figure"),
     })

@@ -11,9 +11,9 @@ use crate::control::sim::{simulate_step, StepResponse};
 use crate::control::PiConfig;
 use crate::model::plants::PlantSpec;
 use crate::model::poly;
-use crate::tune::ga::{Cost, GaResult};
 use crate::tune::robust::{Controller, SimSettings};
 use crate::tune::{closed_loop, loop_gain, lqr, margins, root_locus};
+use crate::tune::{Cost, Outcome};
 
 fn pi_config(kp: f64, ki: f64, limit_pwm: f32) -> PiConfig {
     PiConfig {
@@ -252,13 +252,13 @@ pub fn bode(plant: &PlantSpec, controllers: &[Controller]) -> Vec<Panel> {
 }
 
 /// The PI gains each GA run found, one series per cost function (figure 19).
-pub fn ga_scatter(runs: &[(Cost, Vec<GaResult>)]) -> Vec<Panel> {
+pub fn ga_scatter(runs: &[(Cost, Vec<Outcome>)]) -> Vec<Panel> {
     let series = runs
         .iter()
         .enumerate()
         .map(|(i, (cost, rs))| Series {
             name: format!("{} ({} runs)", format!("{cost:?}").to_uppercase(), rs.len()),
-            points: rs.iter().map(|r| (r.kp, r.ki)).collect(),
+            points: rs.iter().filter_map(|r| r.gains.pi()).collect(),
             style: Style::Points,
             color: i,
         })

@@ -5,47 +5,35 @@
 //! elitism, and a stop after 50 stall generations with a function tolerance
 //! of 1e-3 (MATLAB's `ga` semantics: relative change of the best cost).
 //!
-//! The cost is the ITAE, ISE or IAE (equations 29 to 31) of the closed-loop
-//! step simulated by [`crate::control::sim`], with the actuator limit.
-//! Seeded: the same seed gives the same run.
+//! In: [`GaConfig`] (validated by [`Ga::new`]) and a [`Problem`], whose
+//! cost (see [`super::cost`]) may carry penalties: that is how `autotune`
+//! puts its requirements in as constraints. Out: an [`Outcome`] with PI
+//! gains, stopping on the generation budget, the stall test or a target
+//! cost. Seeded (ChaCha8): the same seed gives the same run.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-#[cfg(test)]
-use crate::control::sim::simulate_step;
-use crate::control::{PiConfig, YawPi};
-use crate::model::plants::{Plant, PlantSpec};
-
-/// Which integral of the error is minimised.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Cost {
-    Itae,
-    Ise,
-    Iae,
-}
+use super::tuner::{
+    check, check_bounds, Gains, Observer, Outcome, Problem, Progress, Termination, TuneError, Tuner,
+};
 
 /// GA settings (defaults: table 4, MATLAB's defaults elsewhere).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct GaConfig {
     pub kp_bounds: (f64, f64),
     pub ki_bounds: (f64, f64),
     pub population: usize,
     pub max_generations: usize,
     pub stall_generations: usize,
+    /// Relative change of the best cost over the stall generations.
     pub tolerance: f64,
     pub crossover_fraction: f64,
     pub elite: usize,
     /// Individuals created around this point (the root-locus gains), the rest uniform.
     pub seed_point: Option<(f64, f64)>,
-    pub cost: Cost,
-    /// Step size, rad; horizon and sample period of the cost simulation.
-    pub step_rad: f64,
-    pub horizon_s: f64,
-    pub dt_s: f64,
-    /// Actuator limit, PWM.
-    pub limit_pwm: f32,
+    /// Stop as soon as the best cost is at or below this.
+    pub target_cost: Option<f64>,
 }
 
 impl Default for GaConfig {
@@ -60,251 +48,251 @@ impl Default for GaConfig {
             crossover_fraction: 0.8,
             elite: 2,
             seed_point: Some((230.0, 90.0)),
-            cost: Cost::Itae,
-            step_rad: 0.5,
-            horizon_s: 20.0,
-            dt_s: 0.02,
-            limit_pwm: 400.0,
+            target_cost: None,
         }
     }
 }
 
-/// What a run found.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct GaResult {
-    pub kp: f64,
-    pub ki: f64,
-    pub cost: f64,
-    pub generations: usize,
-    pub evaluations: usize,
-}
-
-/// Evaluates the cost of gains: the plant is discretised once, then every
-/// evaluation runs the same closed loop as [`simulate_step`] and integrates
-/// the cost on the fly, with no allocation.
-pub struct Evaluator {
-    /// The plant at rest, cloned for each evaluation (`None`: it could not be built).
-    base: Option<Plant>,
+/// The GA, with settings checked.
+#[derive(Debug, Clone)]
+pub struct Ga {
     cfg: GaConfig,
 }
 
-impl Evaluator {
-    pub fn new(plant: &PlantSpec, cfg: &GaConfig) -> Evaluator {
-        Evaluator {
-            base: plant.build(cfg.dt_s, 1).ok(),
-            cfg: cfg.clone(),
+impl Ga {
+    /// Refuses settings the algorithm cannot use as given.
+    pub fn new(cfg: GaConfig) -> Result<Ga, TuneError> {
+        check_bounds("kp_bounds", cfg.kp_bounds)?;
+        check_bounds("ki_bounds", cfg.ki_bounds)?;
+        check(
+            cfg.population >= 4,
+            "population",
+            "at least 4",
+            cfg.population,
+        )?;
+        check(
+            cfg.max_generations >= 1,
+            "max_generations",
+            "at least 1",
+            cfg.max_generations,
+        )?;
+        check(
+            cfg.stall_generations >= 1,
+            "stall_generations",
+            "at least 1",
+            cfg.stall_generations,
+        )?;
+        check(
+            cfg.tolerance.is_finite() && cfg.tolerance >= 0.0,
+            "tolerance",
+            "finite and >= 0",
+            cfg.tolerance,
+        )?;
+        check(
+            (0.0..=1.0).contains(&cfg.crossover_fraction),
+            "crossover_fraction",
+            "within 0..=1",
+            cfg.crossover_fraction,
+        )?;
+        check(
+            cfg.elite < cfg.population,
+            "elite",
+            format!("below the population ({})", cfg.population),
+            cfg.elite,
+        )?;
+        if let Some((kp, ki)) = cfg.seed_point {
+            let inside = |x: f64, b: (f64, f64)| (b.0..=b.1).contains(&x);
+            check(
+                inside(kp, cfg.kp_bounds) && inside(ki, cfg.ki_bounds),
+                "seed_point",
+                "within kp_bounds and ki_bounds",
+                (kp, ki),
+            )?;
         }
+        if let Some(t) = cfg.target_cost {
+            check(t.is_finite(), "target_cost", "finite", t)?;
+        }
+        Ok(Ga { cfg })
     }
 
-    /// The cost of (kp, ki); infinite when it cannot be computed.
-    pub fn cost(&self, kp: f64, ki: f64) -> f64 {
-        let Some(base) = &self.base else {
-            return f64::INFINITY;
-        };
+    pub fn config(&self) -> &GaConfig {
+        &self.cfg
+    }
+
+    fn clamp(&self, x: (f64, f64)) -> (f64, f64) {
         let c = &self.cfg;
-        let pi_cfg = PiConfig {
-            kp: kp as f32,
-            ki: ki as f32,
-            imax_pwm: c.limit_pwm,
-            limit_pwm: c.limit_pwm,
-        };
-        let mut p = base.clone();
-        let mut pi = YawPi::new();
-        let n = (c.horizon_s / c.dt_s).round() as usize;
-        let (mut acc, mut prev) = (0.0, None::<(f64, f64)>);
-        for k in 0..=n {
-            let t = k as f64 * c.dt_s;
-            let y = p.yaw_rad();
-            let e = c.step_rad - y;
-            let g = match c.cost {
-                Cost::Itae => t * e.abs(),
-                Cost::Ise => e * e,
-                Cost::Iae => e.abs(),
-            };
-            if let Some((tp, gp)) = prev {
-                acc += (t - tp) * (g + gp) / 2.0;
-            }
-            prev = Some((t, g));
-            let u = pi.update(c.step_rad as f32, y as f32, c.dt_s as f32, &pi_cfg);
-            p.step(u as f64);
-        }
-        if acc.is_finite() {
-            acc
-        } else {
-            f64::INFINITY
-        }
+        (
+            x.0.clamp(c.kp_bounds.0, c.kp_bounds.1),
+            x.1.clamp(c.ki_bounds.0, c.ki_bounds.1),
+        )
     }
 }
 
-/// The cost of gains on a plant (see [`Evaluator`]; build one for many calls).
-pub fn cost_of(plant: &PlantSpec, cfg: &GaConfig, kp: f64, ki: f64) -> f64 {
-    Evaluator::new(plant, cfg).cost(kp, ki)
-}
+impl Tuner for Ga {
+    fn name(&self) -> &'static str {
+        "ga"
+    }
 
-fn clamp(x: (f64, f64), cfg: &GaConfig) -> (f64, f64) {
-    (
-        x.0.clamp(cfg.kp_bounds.0, cfg.kp_bounds.1),
-        x.1.clamp(cfg.ki_bounds.0, cfg.ki_bounds.1),
-    )
-}
+    fn seeded(&self) -> bool {
+        true
+    }
 
-/// Runs the GA.
-pub fn run(plant: &PlantSpec, cfg: &GaConfig, seed: u64) -> GaResult {
-    run_constrained(plant, cfg, seed, &|_, _| 0.0)
-}
-
-/// Runs the GA with `penalty(kp, ki)` added to every cost: constraints as
-/// penalties (0 where they hold), as MATLAB's `ga` treats nonlinear ones.
-pub fn run_constrained(
-    plant: &PlantSpec,
-    cfg: &GaConfig,
-    seed: u64,
-    penalty: &dyn Fn(f64, f64) -> f64,
-) -> GaResult {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let (kl, kh) = cfg.kp_bounds;
-    let (il, ih) = cfg.ki_bounds;
-    let n = cfg.population.max(4);
-    let mut pop: Vec<(f64, f64)> = (0..n)
-        .map(|i| match cfg.seed_point {
-            Some((kp, ki)) if i < n / 5 => clamp(
-                (
+    fn tune(
+        &self,
+        problem: &Problem,
+        seed: u64,
+        observer: &mut dyn Observer,
+    ) -> Result<Outcome, TuneError> {
+        let cfg = &self.cfg;
+        let objective = problem.objective()?;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (kl, kh) = cfg.kp_bounds;
+        let (il, ih) = cfg.ki_bounds;
+        let n = cfg.population;
+        let mut pop: Vec<(f64, f64)> = (0..n)
+            .map(|i| match cfg.seed_point {
+                Some((kp, ki)) if i < n / 5 => self.clamp((
                     kp + (rng.random::<f64>() - 0.5) * 0.2 * (kh - kl),
                     ki + (rng.random::<f64>() - 0.5) * 0.2 * (ih - il),
+                )),
+                _ => (
+                    kl + rng.random::<f64>() * (kh - kl),
+                    il + rng.random::<f64>() * (ih - il),
                 ),
-                cfg,
-            ),
-            _ => (
-                kl + rng.random::<f64>() * (kh - kl),
-                il + rng.random::<f64>() * (ih - il),
-            ),
-        })
-        .collect();
-    let mut evaluations = 0;
-    let evaluator = Evaluator::new(plant, cfg);
-    let mut eval = |pop: &[(f64, f64)]| -> Vec<f64> {
-        evaluations += pop.len();
-        pop.iter()
-            .map(|&(kp, ki)| evaluator.cost(kp, ki) + penalty(kp, ki))
-            .collect()
-    };
-    let mut costs = eval(&pop);
-    // Adaptive-feasible mutation: a step size that shrinks while the best
-    // stops improving and grows when it improves.
-    let mut step: f64 = 0.1;
-    let mut best_hist: Vec<f64> = Vec::new();
-    let mut generation = 0;
-    while generation < cfg.max_generations {
-        generation += 1;
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]));
-        let best = costs[order[0]];
-        best_hist.push(best);
-        if best_hist.len() > cfg.stall_generations {
-            let old = best_hist[best_hist.len() - 1 - cfg.stall_generations];
-            if (old - best).abs() <= cfg.tolerance * old.abs().max(1e-12) {
+            })
+            .collect();
+        let eval = |pop: &[(f64, f64)]| -> Vec<f64> {
+            pop.iter().map(|&(kp, ki)| objective.cost(kp, ki)).collect()
+        };
+        let mut costs = eval(&pop);
+        // Adaptive-feasible mutation: a step size that shrinks while the best
+        // stops improving and grows when it improves.
+        let mut step: f64 = 0.1;
+        let mut best_hist: Vec<f64> = Vec::new();
+        let mut generation = 0;
+        let mut termination = Termination::MaxIterations;
+        while generation < cfg.max_generations {
+            generation += 1;
+            let mut order: Vec<usize> = (0..n).collect();
+            order.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]));
+            let best = costs[order[0]];
+            best_hist.push(best);
+            observer.observe(&Progress {
+                iteration: generation,
+                max_iterations: cfg.max_generations,
+                best_cost: best,
+                evaluations: objective.evaluations(),
+            });
+            if cfg.target_cost.is_some_and(|t| best <= t) {
+                termination = Termination::TargetCost;
                 break;
             }
-        }
-        if best_hist.len() >= 2 && best < best_hist[best_hist.len() - 2] {
-            step = (step * 1.5).min(0.5);
-        } else {
-            step = (step * 0.8).max(1e-4);
-        }
-        // Rank scaling: fitness 1/sqrt(rank).
-        let fit: Vec<f64> = (0..n).map(|r| 1.0 / ((r + 1) as f64).sqrt()).collect();
-        let total: f64 = fit.iter().sum();
-        // Stochastic universal sampling of parents (in rank order).
-        let n_parents = 2 * n;
-        let spacing = total / n_parents as f64;
-        let start = rng.random::<f64>() * spacing;
-        let mut parents = Vec::with_capacity(n_parents);
-        let (mut acc, mut r) = (fit[0], 0usize);
-        for k in 0..n_parents {
-            let ptr = start + k as f64 * spacing;
-            while ptr > acc && r + 1 < n {
-                r += 1;
-                acc += fit[r];
+            if best_hist.len() > cfg.stall_generations {
+                let old = best_hist[best_hist.len() - 1 - cfg.stall_generations];
+                if (old - best).abs() <= cfg.tolerance * old.abs().max(1e-12) {
+                    termination = Termination::Stall;
+                    break;
+                }
             }
-            parents.push(pop[order[r]]);
-        }
-        // Shuffle the parents so that pairs are random.
-        for i in (1..parents.len()).rev() {
-            let j = rng.random_range(0..=i);
-            parents.swap(i, j);
-        }
-        let mut next: Vec<(f64, f64)> = order
-            .iter()
-            .take(cfg.elite.min(n))
-            .map(|&i| pop[i])
-            .collect();
-        let n_cross = ((n - next.len()) as f64 * cfg.crossover_fraction).round() as usize;
-        let mut p = 0;
-        while next.len() < n {
-            let a = parents[p % parents.len()];
-            let b = parents[(p + 1) % parents.len()];
-            p += 2;
-            let child = if next.len() < cfg.elite + n_cross {
-                // Intermediate crossover, ratio 1.
-                let (ra, rb) = (rng.random::<f64>(), rng.random::<f64>());
-                (a.0 + ra * (b.0 - a.0), a.1 + rb * (b.1 - a.1))
+            if best_hist.len() >= 2 && best < best_hist[best_hist.len() - 2] {
+                step = (step * 1.5).min(0.5);
             } else {
-                // Mutation: a random direction scaled to the bounds and the step.
-                let ang = rng.random::<f64>() * std::f64::consts::TAU;
-                (
-                    a.0 + step * (kh - kl) * ang.cos(),
-                    a.1 + step * (ih - il) * ang.sin(),
-                )
-            };
-            next.push(clamp(child, cfg));
+                step = (step * 0.8).max(1e-4);
+            }
+            // Rank scaling: fitness 1/sqrt(rank).
+            let fit: Vec<f64> = (0..n).map(|r| 1.0 / ((r + 1) as f64).sqrt()).collect();
+            let total: f64 = fit.iter().sum();
+            // Stochastic universal sampling of parents (in rank order).
+            let n_parents = 2 * n;
+            let spacing = total / n_parents as f64;
+            let start = rng.random::<f64>() * spacing;
+            let mut parents = Vec::with_capacity(n_parents);
+            let (mut acc, mut r) = (fit[0], 0usize);
+            for k in 0..n_parents {
+                let ptr = start + k as f64 * spacing;
+                while ptr > acc && r + 1 < n {
+                    r += 1;
+                    acc += fit[r];
+                }
+                parents.push(pop[order[r]]);
+            }
+            // Shuffle the parents so that pairs are random.
+            for i in (1..parents.len()).rev() {
+                let j = rng.random_range(0..=i);
+                parents.swap(i, j);
+            }
+            let mut next: Vec<(f64, f64)> = order.iter().take(cfg.elite).map(|&i| pop[i]).collect();
+            let n_cross = ((n - next.len()) as f64 * cfg.crossover_fraction).round() as usize;
+            let mut p = 0;
+            while next.len() < n {
+                let a = parents[p % parents.len()];
+                let b = parents[(p + 1) % parents.len()];
+                p += 2;
+                let child = if next.len() < cfg.elite + n_cross {
+                    // Intermediate crossover, ratio 1.
+                    let (ra, rb) = (rng.random::<f64>(), rng.random::<f64>());
+                    (a.0 + ra * (b.0 - a.0), a.1 + rb * (b.1 - a.1))
+                } else {
+                    // Mutation: a random direction scaled to the bounds and the step.
+                    let ang = rng.random::<f64>() * std::f64::consts::TAU;
+                    (
+                        a.0 + step * (kh - kl) * ang.cos(),
+                        a.1 + step * (ih - il) * ang.sin(),
+                    )
+                };
+                next.push(self.clamp(child));
+            }
+            pop = next;
+            costs = eval(&pop);
         }
-        pop = next;
-        costs = eval(&pop);
-    }
-    let (i, &c) = costs
-        .iter()
-        .enumerate()
-        .min_by(|a, b| a.1.total_cmp(b.1))
-        .unwrap_or((0, &f64::INFINITY));
-    GaResult {
-        kp: pop[i].0,
-        ki: pop[i].1,
-        cost: c,
-        generations: generation,
-        evaluations,
+        let (i, &c) = costs
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(b.1))
+            .ok_or(TuneError::NoCandidate("ga"))?;
+        let c_cfg = problem.cost_config();
+        let mut figures = serde_json::Map::new();
+        figures.insert("cost_function".into(), serde_json::json!(c_cfg.cost));
+        Ok(Outcome {
+            gains: Gains::Pi {
+                kp: pop[i].0,
+                ki: pop[i].1,
+            },
+            cost: c,
+            iterations: generation,
+            evaluations: objective.evaluations(),
+            termination,
+            figures,
+            lines: vec![format!(
+                "cost {:?} over {} s{}",
+                c_cfg.cost,
+                c_cfg.horizon_s,
+                if problem.has_penalty() {
+                    ", with penalties"
+                } else {
+                    ""
+                }
+            )],
+        })
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::plants::PlantSpec;
+    use crate::tune::cost::{CostConfig, Evaluator};
+    use crate::tune::tuner::Quiet;
 
-    #[test]
-    fn fast_cost_equals_the_simulated_step_figures() {
-        let p = PlantSpec::default();
-        for cost in [Cost::Itae, Cost::Ise, Cost::Iae] {
-            let cfg = GaConfig {
-                cost,
-                ..GaConfig::default()
-            };
-            let pi = PiConfig {
-                kp: 240.0,
-                ki: 80.0,
-                imax_pwm: 400.0,
-                limit_pwm: 400.0,
-            };
-            let m = simulate_step(&p, &pi, 0.5, 0.02, 20.0).unwrap().metrics();
-            let want = match cost {
-                Cost::Itae => m.itae,
-                Cost::Ise => m.ise,
-                Cost::Iae => m.iae,
-            };
-            let got = cost_of(&p, &cfg, 240.0, 80.0);
-            assert!(
-                (got - want).abs() < 1e-12 * want.max(1.0),
-                "{cost:?}: {got} vs {want}"
-            );
-        }
+    fn problem() -> Problem<'static> {
+        Problem::new(PlantSpec::default(), CostConfig::default()).unwrap()
+    }
+
+    fn run(cfg: GaConfig, seed: u64) -> Outcome {
+        Ga::new(cfg)
+            .unwrap()
+            .tune(&problem(), seed, &mut Quiet)
+            .unwrap()
     }
 
     #[test]
@@ -313,20 +301,19 @@ mod tests {
             max_generations: 30,
             ..GaConfig::default()
         };
-        let p = PlantSpec::default();
-        let a = run(&p, &cfg, 7);
-        let b = run(&p, &cfg, 7);
+        let a = run(cfg.clone(), 7);
+        let b = run(cfg, 7);
         assert_eq!(a, b);
-        assert!((50.0..=300.0).contains(&a.kp) && (0.0..=200.0).contains(&a.ki));
+        let (kp, ki) = a.gains.pi().unwrap();
+        assert!((50.0..=300.0).contains(&kp) && (0.0..=200.0).contains(&ki));
     }
 
     #[test]
     fn lands_at_the_grid_optimum_of_the_cost() {
         let cfg = GaConfig::default();
-        let p = PlantSpec::default();
-        let r = run(&p, &cfg, 1);
+        let r = run(cfg.clone(), 1);
         // Brute force on a grid: the GA must do at least as well to within 1 %.
-        let ev = Evaluator::new(&p, &cfg);
+        let ev = Evaluator::new(&PlantSpec::default(), &CostConfig::default()).unwrap();
         let mut best = f64::INFINITY;
         for i in 0..=50 {
             for j in 0..=40 {
@@ -335,6 +322,127 @@ mod tests {
             }
         }
         assert!(r.cost <= best * 1.01, "GA {} vs grid {best}", r.cost);
-        assert!(r.generations <= cfg.max_generations);
+        assert!(r.iterations <= cfg.max_generations);
+        assert_eq!(r.termination, Termination::Stall);
+    }
+
+    #[test]
+    fn observer_sees_every_generation_and_a_target_stops_early() {
+        let mut seen = Vec::new();
+        let ga = Ga::new(GaConfig {
+            max_generations: 12,
+            stall_generations: 100,
+            ..GaConfig::default()
+        })
+        .unwrap();
+        let r = ga
+            .tune(&problem(), 3, &mut |p: &Progress| seen.push(*p))
+            .unwrap();
+        assert_eq!(r.termination, Termination::MaxIterations);
+        assert_eq!(seen.len(), 12);
+        assert_eq!(seen[0].evaluations, 50);
+        assert!(seen.windows(2).all(|w| w[1].best_cost <= w[0].best_cost));
+        let ga = Ga::new(GaConfig {
+            target_cost: Some(0.5),
+            ..GaConfig::default()
+        })
+        .unwrap();
+        let r = ga.tune(&problem(), 3, &mut Quiet).unwrap();
+        assert_eq!(r.termination, Termination::TargetCost);
+        assert!(r.cost <= 0.5 && r.iterations < 50, "{r:?}");
+    }
+
+    #[test]
+    fn defaults_are_table_4_and_bad_settings_are_refused() {
+        let d = GaConfig::default();
+        assert_eq!((d.kp_bounds, d.ki_bounds), ((50.0, 300.0), (0.0, 200.0)));
+        assert_eq!(
+            (
+                d.population,
+                d.max_generations,
+                d.stall_generations,
+                d.elite
+            ),
+            (50, 200, 50, 2)
+        );
+        assert_eq!((d.tolerance, d.crossover_fraction), (1e-3, 0.8));
+        assert_eq!(Ga::new(d.clone()).unwrap().name(), "ga");
+        let refused = |c: GaConfig| Ga::new(c).unwrap_err().to_string();
+        let cases = [
+            (
+                GaConfig {
+                    population: 3,
+                    ..d.clone()
+                },
+                "population must be at least 4, got 3",
+            ),
+            (
+                GaConfig {
+                    max_generations: 0,
+                    ..d.clone()
+                },
+                "max_generations must be at least 1",
+            ),
+            (
+                GaConfig {
+                    stall_generations: 0,
+                    ..d.clone()
+                },
+                "stall_generations must be at least 1",
+            ),
+            (
+                GaConfig {
+                    kp_bounds: (300.0, 50.0),
+                    ..d.clone()
+                },
+                "kp_bounds must be finite (lower, upper) with lower < upper",
+            ),
+            (
+                GaConfig {
+                    ki_bounds: (0.0, f64::NAN),
+                    ..d.clone()
+                },
+                "ki_bounds",
+            ),
+            (
+                GaConfig {
+                    elite: 50,
+                    ..d.clone()
+                },
+                "elite must be below the population (50), got 50",
+            ),
+            (
+                GaConfig {
+                    crossover_fraction: 1.5,
+                    ..d.clone()
+                },
+                "crossover_fraction must be within 0..=1",
+            ),
+            (
+                GaConfig {
+                    tolerance: -1.0,
+                    ..d.clone()
+                },
+                "tolerance",
+            ),
+            (
+                GaConfig {
+                    seed_point: Some((400.0, 90.0)),
+                    ..d.clone()
+                },
+                "seed_point must be within kp_bounds and ki_bounds",
+            ),
+            (
+                GaConfig {
+                    target_cost: Some(f64::NAN),
+                    ..d.clone()
+                },
+                "target_cost must be finite",
+            ),
+        ];
+        for (cfg, want) in cases {
+            let e = refused(cfg);
+            assert!(e.contains(want), "{e} lacks {want}");
+        }
     }
 }

@@ -10,9 +10,17 @@
 //! gain of equation 18: Annex A's printed `B = [0; 0.1394]` is a misprint
 //! (with it K = [487 70.5]). It is not an integral servo, whatever the text
 //! says: the prefilter, not an integrator, removes the steady-state error.
+//!
+//! In: a second-order transfer function and the weights ([`LqrConfig`]
+//! through the [`Tuner`] interface). Out: the gains K and N, the solution's
+//! residual, the closed-loop poles and step figures, in closed form.
 
 use nalgebra::{DMatrix, DVector};
 
+use super::robust::SimSettings;
+use super::tuner::{
+    self, Gains, Observer, Outcome, Problem, Progress, Termination, TuneError, Tuner,
+};
 use crate::model::lti::TransferFunction;
 
 /// Why the Riccati equation could not be solved.
@@ -261,6 +269,121 @@ pub fn step_response(
     Ok(r)
 }
 
+/// LQR settings (defaults: Annex A's weights; table 6's 0.5 rad step over
+/// 30 s for the figures).
+#[derive(Debug, Clone)]
+pub struct LqrConfig {
+    pub q_yaw: f64,
+    pub q_rate: f64,
+    pub r: f64,
+    /// How the step figures (and the reported cost) are simulated.
+    pub sim: SimSettings,
+}
+
+impl Default for LqrConfig {
+    fn default() -> Self {
+        LqrConfig {
+            q_yaw: 240.0,
+            q_rate: 0.1,
+            r: 1e-3,
+            sim: SimSettings::default(),
+        }
+    }
+}
+
+/// The Annex A design, with settings checked.
+#[derive(Debug, Clone)]
+pub struct Lqr {
+    cfg: LqrConfig,
+}
+
+impl Lqr {
+    /// Refuses weights and simulation settings the design cannot use.
+    pub fn new(cfg: LqrConfig) -> Result<Lqr, TuneError> {
+        for (name, v) in [("q_yaw", cfg.q_yaw), ("q_rate", cfg.q_rate), ("r", cfg.r)] {
+            tuner::check(
+                v.is_finite() && v > 0.0,
+                name,
+                "a positive finite weight",
+                v,
+            )?;
+        }
+        let s = &cfg.sim;
+        tuner::check(
+            s.step_rad.is_finite() && s.step_rad != 0.0,
+            "sim.step_rad",
+            "a finite non-zero angle",
+            s.step_rad,
+        )?;
+        tuner::check(
+            s.dt_s.is_finite()
+                && s.dt_s > 0.0
+                && s.horizon_s > s.dt_s
+                && s.horizon_s / s.dt_s <= 1e7,
+            "sim (dt_s, horizon_s)",
+            "positive with horizon_s above dt_s and at most 1e7 periods",
+            (s.dt_s, s.horizon_s),
+        )?;
+        Ok(Lqr { cfg })
+    }
+}
+
+impl Tuner for Lqr {
+    fn name(&self) -> &'static str {
+        "lqr"
+    }
+
+    fn tune(
+        &self,
+        problem: &Problem,
+        _seed: u64,
+        observer: &mut dyn Observer,
+    ) -> Result<Outcome, TuneError> {
+        problem.refuse_penalty(self.name())?;
+        let c = &self.cfg;
+        let tf = problem.plant().transfer_function();
+        let d = design(&tf, c.q_yaw, c.q_rate, c.r)?;
+        let m = step_metrics(&d, &tf, c.sim.step_rad, c.sim.dt_s, c.sim.horizon_s)?;
+        let cost = problem.cost_config().cost.of_metrics(&m);
+        observer.observe(&Progress {
+            iteration: 1,
+            max_iterations: 1,
+            best_cost: cost,
+            evaluations: 1,
+        });
+        let lines = vec![
+            format!("Q = diag({}, {}), R = {}", c.q_yaw, c.q_rate, c.r),
+            format!(
+                "Riccati residual {:.1e}, the two solvers agree to {:.1e}",
+                d.residual, d.solver_gap
+            ),
+            format!("closed-loop poles {:?}", d.poles),
+            format!(
+                "{} rad step: tp {:.2} s, ts2 {:.2} s, overshoot {:.2} %, peak effort {:.0} PWM, ITAE {:.4}",
+                c.sim.step_rad, m.tp_s, m.ts2_s, m.overshoot_pct, m.peak_effort_pwm, m.itae
+            ),
+        ];
+        let figures = serde_json::json!({
+            "residual": d.residual, "solver_gap": d.solver_gap, "poles": d.poles, "step": m,
+        });
+        Ok(Outcome {
+            gains: Gains::StateFeedback {
+                k: d.k,
+                n_bar: d.n_bar,
+            },
+            cost,
+            iterations: 1,
+            evaluations: 1,
+            termination: Termination::ClosedForm,
+            figures: match figures {
+                serde_json::Value::Object(m) => m,
+                _ => serde_json::Map::new(),
+            },
+            lines,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -326,5 +449,63 @@ mod tests {
             LqrError::Shape
         );
         assert!(design(&TransferFunction::paper_armax(), 240.0, 0.1, 1e-3).is_err());
+    }
+
+    #[test]
+    fn the_tuner_reports_annex_a_in_closed_form() {
+        use crate::model::plants::{Model, PlantSpec};
+        use crate::tune::cost::CostConfig;
+        use crate::tune::tuner::Quiet;
+        let lqr = Lqr::new(LqrConfig::default()).unwrap();
+        let p = Problem::new(PlantSpec::default(), CostConfig::default()).unwrap();
+        let o = lqr.tune(&p, 0, &mut Quiet).unwrap();
+        let Gains::StateFeedback { k, n_bar } = &o.gains else {
+            panic!("{o:?}")
+        };
+        assert!((k[0] - 457.5).abs() < 0.1 && (n_bar - 491.0).abs() < 0.1);
+        assert!((o.cost - 0.1441).abs() < 1e-4 && o.termination == Termination::ClosedForm);
+        let armax = Problem::new(
+            PlantSpec {
+                model: Model::Armax,
+                ..PlantSpec::default()
+            },
+            CostConfig::default(),
+        )
+        .unwrap();
+        assert_eq!(
+            lqr.tune(&armax, 0, &mut Quiet),
+            Err(TuneError::Lqr(LqrError::NotSecondOrder))
+        );
+    }
+
+    #[test]
+    fn defaults_and_refusals() {
+        let d = LqrConfig::default();
+        assert_eq!((d.q_yaw, d.q_rate, d.r), (240.0, 0.1, 1e-3));
+        assert_eq!(
+            (d.sim.step_rad, d.sim.dt_s, d.sim.horizon_s),
+            (0.5, 0.02, 30.0)
+        );
+        let refused = |c: LqrConfig| Lqr::new(c).unwrap_err().to_string();
+        assert_eq!(
+            refused(LqrConfig {
+                r: 0.0,
+                ..d.clone()
+            }),
+            "r must be a positive finite weight, got 0.0"
+        );
+        assert!(refused(LqrConfig {
+            q_yaw: f64::NAN,
+            ..d.clone()
+        })
+        .starts_with("q_yaw"));
+        assert!(refused(LqrConfig {
+            q_rate: -1.0,
+            ..d.clone()
+        })
+        .starts_with("q_rate"));
+        let mut bad = d;
+        bad.sim.dt_s = 0.0;
+        assert!(refused(bad).starts_with("sim (dt_s, horizon_s)"));
     }
 }

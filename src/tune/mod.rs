@@ -1,18 +1,34 @@
-//! Controller design and analysis, pure maths: polynomial and frequency
-//! response tools ([`poly`]), stability margins ([`margins`]), the LQR of the
-//! paper's Annex A with its own Riccati solver ([`lqr`]), the root locus,
-//! GA and MPA tuners ([`root_locus`], [`ga`], [`mpa`]), robustness and
-//! comparisons ([`robust`]), and the closed-loop transfer function of the PI
-//! loop (equation 25).
+//! Controller design and analysis, pure maths: every tuner behind one
+//! interface ([`tuner`]: the [`Tuner`] trait, [`Problem`], [`Outcome`] with
+//! its [`Termination`], [`Observer`] and [`TuneError`]), the cost the search
+//! tuners minimise ([`cost`]: ITAE, ISE, IAE of the simulated step, plus
+//! penalties), the tuners themselves, each with its own config ([`root_locus`]
+//! of section 6, the [`ga`] of section 8, the [`mpa`] of section 10, the
+//! [`lqr`] of Annex A with its own Riccati solver), stability margins
+//! ([`margins`]), robustness and comparisons ([`robust`]), and the
+//! closed-loop transfer function of the PI loop (equation 25).
 //!
-//! In: plant transfer functions and gains. Out: poles, margins, gains. No I/O.
+//! In: a plant ([`crate::model`]), settings, gains. Out: gains, poles,
+//! margins, figures. No I/O, no async: progress goes to an observer the
+//! caller attaches. Constraints (`autotune`'s requirements) reach the GA as
+//! penalties on the [`Problem`].
+//!
+//! A new tuner is one file: a config, a constructor that validates it, and
+//! `impl Tuner`; the CLI's `tune` table then gets one line.
 
+pub mod cost;
 pub mod ga;
 pub mod lqr;
 pub mod margins;
 pub mod mpa;
 pub mod robust;
 pub mod root_locus;
+pub mod tuner;
+
+pub use cost::{Cost, CostConfig};
+pub use tuner::{
+    Gains, Observer, Outcome, Problem, Progress, Quiet, Termination, TuneError, Tuner,
+};
 
 use crate::model::lti::TransferFunction;
 use crate::model::poly;

@@ -7,10 +7,18 @@
 //! Ts = 5 s and zeta = 0.456 gives wn = 1.32 rad/s; its equation 24 states
 //! wn = 1.75, which corresponds to Ts = 3.8 s. `--wn` sets wn directly to
 //! rerun the paper's design point.
+//!
+//! In: a transfer function (or, through the [`Tuner`] interface, a
+//! [`Problem`]'s plant) and [`RootLocusConfig`]. Out: candidates sorted by
+//! their distance to the desired pole; as an [`Outcome`], the closest one
+//! (its cost is that distance), in closed form.
 
 use nalgebra::Complex;
 
 use super::closed_loop;
+use super::tuner::{
+    check, Gains, Observer, Outcome, Problem, Progress, Termination, TuneError, Tuner,
+};
 use crate::model::lti::TransferFunction;
 use crate::model::poly;
 
@@ -121,6 +129,140 @@ pub fn design(
     out
 }
 
+/// Root-locus settings (defaults: the paper's requirements, figure 12's gains).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RootLocusConfig {
+    /// Largest overshoot, percent (equation 22).
+    pub overshoot_pct: f64,
+    /// Settling time (equation 23).
+    pub settling_s: f64,
+    /// The natural frequency set directly instead of from `settling_s`.
+    pub wn_rad_s: Option<f64>,
+    /// The proportional gains to try.
+    pub kp_set: Vec<f64>,
+    /// The integral gains searched, `0..=ki_max`.
+    pub ki_max: f64,
+}
+
+impl Default for RootLocusConfig {
+    fn default() -> Self {
+        RootLocusConfig {
+            overshoot_pct: 20.0,
+            settling_s: 5.0,
+            wn_rad_s: None,
+            kp_set: vec![200.0, 230.0, 250.0],
+            ki_max: 1000.0,
+        }
+    }
+}
+
+/// The root-locus design, with settings checked.
+#[derive(Debug, Clone)]
+pub struct RootLocus {
+    cfg: RootLocusConfig,
+    zeta: f64,
+    wn: f64,
+}
+
+impl RootLocus {
+    /// Refuses settings the design cannot use as given.
+    pub fn new(cfg: RootLocusConfig) -> Result<RootLocus, TuneError> {
+        check(
+            cfg.overshoot_pct > 0.0 && cfg.overshoot_pct < 100.0,
+            "overshoot_pct",
+            "within 0..100 % (exclusive)",
+            cfg.overshoot_pct,
+        )?;
+        check(
+            cfg.settling_s.is_finite() && cfg.settling_s > 0.0,
+            "settling_s",
+            "a positive finite time",
+            cfg.settling_s,
+        )?;
+        if let Some(w) = cfg.wn_rad_s {
+            check(
+                w.is_finite() && w > 0.0,
+                "wn_rad_s",
+                "positive and finite",
+                w,
+            )?;
+        }
+        check(
+            !cfg.kp_set.is_empty() && cfg.kp_set.iter().all(|k| k.is_finite() && *k >= 0.0),
+            "kp_set",
+            "one or more finite gains >= 0",
+            &cfg.kp_set,
+        )?;
+        check(
+            cfg.ki_max.is_finite() && cfg.ki_max > 0.0,
+            "ki_max",
+            "positive and finite",
+            cfg.ki_max,
+        )?;
+        let zeta = zeta_for_overshoot(cfg.overshoot_pct);
+        let wn = cfg
+            .wn_rad_s
+            .unwrap_or_else(|| wn_for_settling(zeta, cfg.settling_s));
+        Ok(RootLocus { cfg, zeta, wn })
+    }
+
+    /// The desired pole's damping and natural frequency (rad/s).
+    pub fn target(&self) -> (f64, f64) {
+        (self.zeta, self.wn)
+    }
+}
+
+impl Tuner for RootLocus {
+    fn name(&self) -> &'static str {
+        "root-locus"
+    }
+
+    fn tune(
+        &self,
+        problem: &Problem,
+        _seed: u64,
+        observer: &mut dyn Observer,
+    ) -> Result<Outcome, TuneError> {
+        problem.refuse_penalty(self.name())?;
+        let tf = problem.plant().transfer_function();
+        let (zeta, wn) = (self.zeta, self.wn);
+        let c = design(&tf, zeta, wn, &self.cfg.kp_set, self.cfg.ki_max);
+        let best = c.first().ok_or(TuneError::NoCandidate("root-locus"))?;
+        observer.observe(&Progress {
+            iteration: 1,
+            max_iterations: 1,
+            best_cost: best.distance,
+            evaluations: c.len(),
+        });
+        let mut lines = vec![format!("desired zeta {zeta:.3}, wn {wn:.3} rad/s")];
+        lines.extend(c.iter().map(|x| {
+            format!(
+                "kp {:>7.1}: ki {:>7.2}, nearest pole {:.4} away (zeta {:.3}, wn {:.3}, overshoot {:.1} %)",
+                x.kp, x.ki, x.distance, x.zeta, x.wn, x.predicted_overshoot_pct
+            )
+        }));
+        let figures = serde_json::json!({
+            "zeta": zeta, "wn": wn,
+            "predicted_overshoot_pct": best.predicted_overshoot_pct, "candidates": c,
+        });
+        Ok(Outcome {
+            gains: Gains::Pi {
+                kp: best.kp,
+                ki: best.ki,
+            },
+            cost: best.distance,
+            iterations: 1,
+            evaluations: c.len(),
+            termination: Termination::ClosedForm,
+            figures: match figures {
+                serde_json::Value::Object(m) => m,
+                _ => serde_json::Map::new(),
+            },
+            lines,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -163,5 +305,74 @@ mod tests {
         assert!((by_kp(230.0).ki - 100.2).abs() < 0.5, "{:?}", by_kp(230.0));
         assert!((by_kp(250.0).ki - 116.2).abs() < 0.5);
         assert_eq!(c[0].kp, 250.0, "closest of the three");
+    }
+
+    #[test]
+    fn the_tuner_gives_the_closest_candidate_in_closed_form() {
+        use crate::model::plants::PlantSpec;
+        use crate::tune::cost::CostConfig;
+        use crate::tune::tuner::Quiet;
+        let rl = RootLocus::new(RootLocusConfig {
+            wn_rad_s: Some(1.75),
+            ..RootLocusConfig::default()
+        })
+        .unwrap();
+        let p = Problem::new(PlantSpec::default(), CostConfig::default()).unwrap();
+        let o = rl.tune(&p, 0, &mut Quiet).unwrap();
+        let (kp, ki) = o.gains.pi().unwrap();
+        assert_eq!(kp, 250.0);
+        assert!((ki - 112.98).abs() < 0.01, "{o:?}");
+        assert_eq!(o.termination, Termination::ClosedForm);
+        assert_eq!(o.figures["candidates"].as_array().map(|c| c.len()), Some(3));
+        let pen = |_: f64, _: f64| 0.0;
+        assert_eq!(
+            rl.tune(&p.with_penalty(&pen), 0, &mut Quiet),
+            Err(TuneError::PenaltyUnsupported("root-locus"))
+        );
+    }
+
+    #[test]
+    fn defaults_and_refusals() {
+        let d = RootLocusConfig::default();
+        assert_eq!(
+            (d.overshoot_pct, d.settling_s, d.wn_rad_s),
+            (20.0, 5.0, None)
+        );
+        assert_eq!(
+            (d.kp_set.as_slice(), d.ki_max),
+            (&[200.0, 230.0, 250.0][..], 1000.0)
+        );
+        let (zeta, wn) = RootLocus::new(d.clone()).unwrap().target();
+        assert!((zeta - 0.456).abs() < 1e-3 && (wn - 1.316).abs() < 1e-3);
+        let refused = |c: RootLocusConfig| RootLocus::new(c).unwrap_err().to_string();
+        let e = refused(RootLocusConfig {
+            overshoot_pct: 0.0,
+            ..d.clone()
+        });
+        assert_eq!(
+            e,
+            "overshoot_pct must be within 0..100 % (exclusive), got 0.0"
+        );
+        assert!(refused(RootLocusConfig {
+            settling_s: -1.0,
+            ..d.clone()
+        })
+        .starts_with("settling_s"));
+        assert!(refused(RootLocusConfig {
+            wn_rad_s: Some(-1.0),
+            ..d.clone()
+        })
+        .starts_with("wn_rad_s must be positive"));
+        assert!(refused(RootLocusConfig {
+            kp_set: vec![],
+            ..d.clone()
+        })
+        .starts_with("kp_set must be one or more"));
+        assert!(refused(RootLocusConfig {
+            kp_set: vec![f64::NAN],
+            ..d.clone()
+        })
+        .starts_with("kp_set"));
+        assert!(refused(RootLocusConfig { ki_max: 0.0, ..d }).starts_with("ki_max"));
     }
 }
