@@ -17,8 +17,10 @@
 //! - [`sitl::plant`], [`sitl::board`]: the paper's yaw model, discretised
 //!   exactly, inside a simulated board with an MPU-9250 model.
 //! - [`tlog`]: `.tlog` recording and reading.
-//! - [`tune`]: closed-loop transfer functions, poles, stability margins, LQR
-//!   with its own Riccati solver, root locus, GA, MPA, robustness studies.
+//! - [`tune`]: closed-loop transfer functions, poles, stability margins, and
+//!   the tuners behind one `Tuner` trait (root locus, GA, MPA, LQR with its
+//!   own Riccati solver) over one cost (ITAE, ISE, IAE, penalties);
+//!   robustness studies.
 //! - [`ident`]: system identification: excitation signals, input/output from
 //!   `.tlog`s and CSVs, ARX, ARMAX and continuous transfer-function fits,
 //!   their conversion to continuous time, fit and residual tests.

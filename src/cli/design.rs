@@ -1,7 +1,8 @@
 //! The design subcommands (binary only): `analyze` (a controller's figures
 //! on a plant, its inertia sweep and disturbance rejection), `analyze
-//! compare` (the paper's table 6 layout) and `tune` (root locus, GA, MPA,
-//! LQR, optionally applied to a running vehicle).
+//! compare` (the paper's table 6 layout) and `tune` (a table from
+//! `--method` to a [`Tuner`] constructor, then one report, JSON and
+//! `--apply` for all; the progress bar is an observer attached here).
 
 use anyhow::{bail, Context};
 use rovpilot::tune::{Cost, CostConfig, Outcome, Problem, Progress, TuneError, Tuner};
