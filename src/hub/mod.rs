@@ -49,6 +49,10 @@ struct LinkEntry {
     /// Where its frames go.
     tx: LinkTx,
     counters: Arc<LinkCounters>,
+    /// Sequence number of the vehicle's next frame on this link: one counter
+    /// per link, as ArduPilot keeps one per channel, so a ground station
+    /// sees no gaps where the vehicle's frames went to other links.
+    vehicle_seq: u8,
 }
 
 impl LinkEntry {
@@ -212,6 +216,7 @@ impl Hub {
                     opts: cfg.opts,
                     tx,
                     counters,
+                    vehicle_seq: 0,
                 });
                 self.link_ids.push(id);
             }
@@ -293,7 +298,7 @@ impl Hub {
                 to_vehicle = true;
                 continue;
             }
-            if let Some(l) = self.links.iter().find(|l| l.id == d) {
+            if let Some(l) = self.links.iter_mut().find(|l| l.id == d) {
                 // The board's link is a narrow serial line that carries the
                 // control path: it gets what is addressed to it and the
                 // vehicle's heartbeat, not every broadcast (PARAM_VALUE
@@ -301,6 +306,14 @@ impl Hub {
                 if chatter && l.role == Role::Board {
                     continue;
                 }
+                let restamped = if from == VEHICLE_LINK {
+                    let f = frame.with_seq(l.vehicle_seq);
+                    l.vehicle_seq = l.vehicle_seq.wrapping_add(1);
+                    f
+                } else {
+                    None
+                };
+                let frame = restamped.as_ref().unwrap_or(frame);
                 let policy = l.opts.policy(l.role, key_set);
                 match self.signing.outgoing(policy, frame, l.sign_link_id()) {
                     Some(signed) => l.tx.send(&signed, &l.counters),

@@ -117,6 +117,26 @@ impl Frame {
         }
     }
 
+    /// The same frame with sequence number `seq`, its CRC recomputed: how a
+    /// frame of our own gets each link's sequence. `None` for a signed frame
+    /// (its signature covers the sequence) or a message not in the dialect
+    /// (its CRC seed is unknown).
+    pub fn with_seq(&self, seq: u8) -> Option<Frame> {
+        if self.is_signed() {
+            return None;
+        }
+        let extra = info(self.msg_id())?.crc_extra;
+        let mut f = self.clone();
+        let (seq_at, end) = match self.version() {
+            Version::V1 => (2, 6 + self.buf[1] as usize),
+            Version::V2 => (4, 10 + self.buf[1] as usize),
+        };
+        f.buf[seq_at] = seq;
+        let crc = crc_x25(crc_x25(0xFFFF, &f.buf[1..end]), &[extra]);
+        f.buf[end..end + 2].copy_from_slice(&crc.to_le_bytes());
+        Some(f)
+    }
+
     pub fn sys_id(&self) -> u8 {
         match self.version() {
             Version::V1 => self.buf[3],
@@ -243,6 +263,20 @@ impl Encoder {
 mod tests {
     use super::*;
     use mavlink::dialects::ardupilotmega::*;
+
+    #[test]
+    fn with_seq_restamps_and_the_frame_still_decodes() {
+        let mut enc = Encoder::new(1, 1);
+        let f = enc.encode(&MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()));
+        let g = f.with_seq(200).unwrap();
+        assert_eq!((f.seq(), g.seq()), (0, 200));
+        assert_eq!(g.decode().unwrap(), f.decode().unwrap());
+        let mut split = crate::mav::Splitter::new();
+        let mut seen = Vec::new();
+        split.push(g.bytes(), |fr| seen.push(fr.seq()));
+        assert_eq!(seen, vec![200], "the splitter accepts the new CRC");
+        assert_eq!(g.with_seq(0).unwrap().bytes(), f.bytes());
+    }
 
     #[test]
     fn table_agrees_with_rust_mavlink_crc_extra() {

@@ -147,3 +147,25 @@ def test_tlog_reads_back_with_pymavlink(tmp_path):
     assert read == frames
     assert any(f[7] == 22 for f in frames if f[0] == 0xFD), "no PARAM_VALUE in the log"
     assert len(frames) > 50
+
+
+def test_no_apparent_loss_idle_or_armed(daemon):
+    """pymavlink counts lost frames by sequence per (system, component), as
+    MAVProxy's `link` reports them: 0 on loopback, idle and armed."""
+    m = connect(daemon)
+    m.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+    def count(seconds, sticks):
+        end = time.time() + seconds
+        while time.time() < end:
+            if sticks:
+                m.mav.manual_control_send(1, 0, 0, 500, 200, 0)
+            m.recv_match(blocking=True, timeout=0.05)
+    m.mav_loss = 0
+    count(2, False)
+    idle_loss, idle_count = m.mav_loss, m.mav_count
+    assert idle_loss == 0, f"idle: {idle_loss} lost of {idle_count}"
+    m.mav.command_long_send(1, 1, mavutil.mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+    m.mav_loss = 0
+    count(2, True)
+    assert m.motors_armed(), "the vehicle armed"
+    assert m.mav_loss == 0, f"armed: {m.mav_loss} lost"
