@@ -8,6 +8,8 @@
 //! names are looked up only for what arrives by name (PARAM_SET, files).
 
 pub mod file;
+#[macro_use]
+mod table_ardusub;
 pub mod table;
 
 pub use table::{Param, ParamDef, ParamKind, PARAMS};

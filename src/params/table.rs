@@ -113,7 +113,9 @@ macro_rules! params {
     };
 }
 
-params! {
+// The main table; ArduSub's gamepad, ACRO and ground-station parameters
+// (`table_ardusub.rs`) follow it.
+with_ardusub_params! {
     SYSID_THISMAV, Int16, 1.0, 1.0, 255.0, "",
         "MAVLink system id of this vehicle (applies at the next start)";
     MOT_PWM_MIN, Int16, 1100.0, 1000.0, 1500.0, "PWM",

@@ -7,7 +7,7 @@ use mavlink::MessageData;
 
 use super::modes::Mode;
 use super::telemetry::Stream;
-use super::{Vehicle, VERSION};
+use super::{Vehicle, ARDUSUB_COMPAT_VERSION, VERSION};
 use crate::mav::Frame;
 
 const COMMAND_INT_ID: u32 = COMMAND_INT_DATA::ID;
@@ -25,6 +25,9 @@ mod cmd {
     pub const REQUEST_MESSAGE: u16 = 512;
     pub const REQUEST_AUTOPILOT_CAPABILITIES: u16 = 520;
 }
+
+/// FIRMWARE_VERSION_TYPE_OFFICIAL, the low byte of a released version.
+const FIRMWARE_VERSION_TYPE_OFFICIAL: u32 = 255;
 
 /// ArduPilot's magic param2 values that force arming and disarming.
 const FORCE_ARM_MAGIC: f32 = 2989.0;
@@ -232,12 +235,20 @@ impl Vehicle {
     pub(super) fn autopilot_version(&self) -> MavMessage {
         use MavProtocolCapability as C;
         let (maj, min, pat) = VERSION;
+        let (a_maj, a_min, a_pat) = ARDUSUB_COMPAT_VERSION;
         MavMessage::AUTOPILOT_VERSION(AUTOPILOT_VERSION_DATA {
             capabilities: C::MAV_PROTOCOL_CAPABILITY_MAVLINK2
                 | C::MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
                 | C::MAV_PROTOCOL_CAPABILITY_COMMAND_INT,
-            // Firmware version: major.minor.patch, FIRMWARE_VERSION_TYPE_DEV (0).
-            flight_sw_version: (maj << 24) | (min << 16) | (pat << 8),
+            // The ArduSub release whose behaviour rovpilot follows, encoded as
+            // ArduPilot does (major<<24 | minor<<16 | patch<<8 | type):
+            // QGroundControl's Sub plugin picks its setup pages by it.
+            flight_sw_version: (a_maj << 24)
+                | (a_min << 16)
+                | (a_pat << 8)
+                | FIRMWARE_VERSION_TYPE_OFFICIAL,
+            // rovpilot's own version, same encoding, FIRMWARE_VERSION_TYPE_DEV.
+            middleware_sw_version: (maj << 24) | (min << 16) | (pat << 8),
             uid: self.sys_id() as u64,
             ..Default::default()
         })

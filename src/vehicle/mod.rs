@@ -43,8 +43,13 @@ use telemetry::Streams;
 /// Component id of the autopilot (MAV_COMP_ID_AUTOPILOT1).
 pub const AUTOPILOT_COMP_ID: u8 = 1;
 
-/// rovpilot's version as AUTOPILOT_VERSION reports it (major, minor, patch).
+/// rovpilot's version (major, minor, patch): AUTOPILOT_VERSION's
+/// middleware_sw_version.
 pub const VERSION: (u32, u32, u32) = (0, 1, 0);
+
+/// The ArduSub release rovpilot presents itself as (AUTOPILOT_VERSION's
+/// flight_sw_version), so ground stations choose their current Sub pages.
+pub const ARDUSUB_COMPAT_VERSION: (u32, u32, u32) = (4, 5, 7);
 
 /// A parameter snapshot the hub must write durably, then report with
 /// [`Vehicle::persisted`].
