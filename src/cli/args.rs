@@ -217,6 +217,10 @@ pub struct SimArgs {
     /// What the simulated board sends: SCALED_IMU (imu) or ATTITUDE (attitude).
     #[arg(long, value_name = "imu|attitude", default_value = "imu", value_parser = clap::value_parser!(SensorOutput))]
     pub board_sends: SensorOutput,
+    /// A thruster of the simulated board wired backwards (1 port rear,
+    /// 2 starboard rear, 3 vertical; repeatable), for MOTOR_DETECT to find.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=3))]
+    pub sitl_reverse: Vec<u8>,
 }
 
 impl SimArgs {
@@ -250,6 +254,7 @@ impl SimArgs {
             gyro_noise_rad_s: self.gyro_noise,
             sys_id: self.sysid,
             sensor: self.board_sends,
+            reversed: [1, 2, 3].map(|n| self.sitl_reverse.contains(&n)),
             ..BoardConfig::default()
         })
     }

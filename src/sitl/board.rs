@@ -2,7 +2,8 @@
 //! in software, around a plant model.
 //!
 //! In: RC_CHANNELS_OVERRIDE frames (thruster pulses, channel 1 port rear,
-//! 2 starboard rear, 3 vertical). Out, every sample period: SCALED_IMU from a
+//! 2 starboard rear, 3 vertical; channel 4 the lights). Out, every sample
+//! period: SERVO_OUTPUT_RAW (servo 1-3 thrusters, 4 lights), SCALED_IMU from a
 //! model of the MPU-9250 (gyro with white noise, accelerometer, magnetometer
 //! rotated by the true heading), and a HEARTBEAT once a second. Thrusters fall
 //! back to neutral when commands stop for [`BoardConfig::override_timeout_s`].
@@ -76,6 +77,9 @@ pub struct BoardConfig {
     pub disturbance_pwm: f64,
     /// SCALED_IMU or ATTITUDE.
     pub sensor: SensorOutput,
+    /// Thrusters wired backwards (port rear, starboard rear, vertical): they
+    /// push the other way for the pulse they are given.
+    pub reversed: [bool; 3],
 }
 
 impl Default for BoardConfig {
@@ -95,6 +99,7 @@ impl Default for BoardConfig {
             sys_id: 1,
             disturbance_pwm: 0.0,
             sensor: SensorOutput::Imu,
+            reversed: [false; 3],
         }
     }
 }
@@ -113,6 +118,8 @@ pub struct SitlBoard {
     last_cmd_us: Option<u64>,
     /// Pulses being applied.
     pulses: Outputs,
+    /// Lights pulse (channel 4), PWM.
+    lights_pwm: u16,
     /// Time the next HEARTBEAT is due.
     next_hb_us: u64,
     /// Yaw rate over the last sample period (what the gyro reports).
@@ -143,6 +150,7 @@ impl SitlBoard {
             t_us: 0,
             last_cmd_us: None,
             pulses: NEUTRAL,
+            lights_pwm: 1100,
             next_hb_us: 0,
             mean_rate_rad_s: 0.0,
         })
@@ -163,11 +171,23 @@ impl SitlBoard {
         self.pulses
     }
 
-    /// The plant's input: half the difference of the rear thrusters' offsets.
+    /// Lights pulse, PWM (1100 off, 1900 full).
+    pub fn lights_pwm(&self) -> u16 {
+        self.lights_pwm
+    }
+
+    /// The plant's input: half the difference of the rear thrusters' thrust
+    /// offsets (a reversed thruster's pulse pushes the other way).
     pub fn differential_pwm(&self) -> f64 {
-        ((self.pulses[0] as f64 - NEUTRAL_PWM as f64)
-            - (self.pulses[1] as f64 - NEUTRAL_PWM as f64))
-            / 2.0
+        let thrust = |i: usize| {
+            let d = self.pulses[i] as f64 - NEUTRAL_PWM as f64;
+            if self.config.reversed[i] {
+                -d
+            } else {
+                d
+            }
+        };
+        (thrust(0) - thrust(1)) / 2.0
     }
 
     /// Sample period, microseconds.
@@ -196,6 +216,9 @@ impl SitlBoard {
                 if *v != 0 && *v != u16::MAX {
                     self.pulses[i] = (*v).clamp(1100, 1900);
                 }
+            }
+            if o.chan4_raw != 0 && o.chan4_raw != u16::MAX {
+                self.lights_pwm = o.chan4_raw.clamp(1100, 1900);
             }
             self.last_cmd_us = Some(self.t_us);
         }
@@ -238,6 +261,7 @@ impl SitlBoard {
                     servo1_raw: p1,
                     servo2_raw: p2,
                     servo3_raw: p3,
+                    servo4_raw: self.lights_pwm,
                     ..Default::default()
                 })),
         );

@@ -7,7 +7,7 @@
 
 use mavlink::dialects::ardupilotmega::*;
 
-use super::modes::{Cycle, EnterCtx, Mode};
+use super::modes::{Cycle, EnterCtx, Mode, Requests};
 use super::Vehicle;
 use crate::mixer::{self, NEUTRAL};
 use crate::params::Param;
@@ -16,6 +16,7 @@ impl Vehicle {
     /// One control cycle, on a new attitude sample.
     pub(super) fn run_control(&mut self, now_us: u64) {
         let att = self.estimator.attitude();
+        let mut req = Requests::default();
         let demand = match (self.armed, att) {
             (false, Some(a)) => {
                 // Disarmed: the heading follows the vehicle, ready for arming.
@@ -40,15 +41,50 @@ impl Vehicle {
                     yaw_stick: if fresh { self.sticks.yaw } else { 0.0 },
                     params: &self.params,
                     hold: &mut self.hold,
+                    requests: &mut req,
                 };
                 Some(self.active.run(&mut cycle))
             }
         };
-        self.outputs = match demand {
-            Some(d) => mixer::mix(d, &self.mixer_limits()),
-            None => NEUTRAL,
+        let lim = self.mixer_limits();
+        self.outputs = match (req.raw_outputs, demand) {
+            (Some(raw), Some(_)) => raw.map(|p| p.clamp(lim.pwm_min, lim.pwm_max)),
+            (None, Some(d)) => mixer::mix(d, &lim),
+            _ => NEUTRAL,
         };
         self.send_outputs(now_us);
+        self.apply_requests(req, now_us);
+    }
+
+    /// Carries out what the mode asked for in its cycle.
+    fn apply_requests(&mut self, req: Requests, now_us: u64) {
+        for (sev, text) in req.texts {
+            self.status_text(sev, &text);
+        }
+        for (p, value) in req.set_params {
+            self.set_param_as_gcs(p, value);
+        }
+        if let Some(back) = req.finished {
+            if self.enter_mode(back).is_err() || !self.attitude_fresh(now_us) {
+                self.enter_manual();
+            }
+            self.set_armed(false, true, now_us);
+        }
+    }
+
+    /// Sets a parameter exactly as a ground station's PARAM_SET would:
+    /// checked, persisted, echoed once on disk.
+    pub(super) fn set_param_as_gcs(&mut self, p: Param, value: f32) {
+        let mut id = [0u8; 16];
+        let name = p.name().as_bytes();
+        id[..name.len()].copy_from_slice(name);
+        self.handle_param_set(&PARAM_SET_DATA {
+            param_value: value,
+            target_system: self.sys_id(),
+            target_component: super::AUTOPILOT_COMP_ID,
+            param_id: id.into(),
+            param_type: p.def().kind.mav_type(),
+        });
     }
 
     /// Arms or disarms; returns the ack result.
@@ -77,6 +113,9 @@ impl Vehicle {
         }
         self.armed = arm;
         self.armed_at_us = Some(now_us);
+        if !arm {
+            self.js.clear_hold();
+        }
         if let Some(a) = self.estimator.attitude() {
             self.hold.latch(a.yaw_rad);
         }
@@ -96,6 +135,12 @@ impl Vehicle {
             let name = super::modes::name_of(n).unwrap_or("unknown");
             let text = format!("{name} ({n}) not available, still {}", self.mode.name());
             self.status_text(MavSeverity::MAV_SEVERITY_WARNING, &text);
+            // ArduSub's own reason for the modes this vehicle cannot fly.
+            // (ArduSub acks these FAILED; rovpilot has always said DENIED,
+            // and scripts written for it test that.)
+            if let Some(why) = super::modes::refusal(n) {
+                self.status_text(MavSeverity::MAV_SEVERITY_WARNING, why);
+            }
             return MavResult::MAV_RESULT_DENIED;
         };
         if m.holds_heading() && !self.attitude_fresh(now_us) {
@@ -144,6 +189,7 @@ impl Vehicle {
             self.active.exit(&mut self.hold);
             self.active = unit;
             self.hold.slew = None;
+            self.js.clear_hold();
             self.mode = m;
             self.status_text(
                 MavSeverity::MAV_SEVERITY_INFO,

@@ -12,9 +12,11 @@
 //! (the heading controller the heading modes share),
 //! [`failsafe`] (GCS, pilot and board loss), [`commands`] (COMMAND_LONG/INT
 //! and their acks), [`param_proto`]
-//! (the PARAM protocol), [`pilot`] (stick input), [`services`] (mission and FTP answers), [`telemetry`]
+//! (the PARAM protocol), [`pilot`] (stick input), [`buttons`] (the gamepad's
+//! buttons), [`services`] (mission and FTP answers), [`telemetry`]
 //! (streams and their rates).
 
+pub mod buttons;
 pub mod commands;
 pub mod failsafe;
 pub mod flight;
@@ -28,6 +30,8 @@ pub mod telemetry;
 mod tests;
 #[cfg(test)]
 mod tests_hold;
+#[cfg(test)]
+mod tests_modes;
 
 use crate::params::Param;
 use mavlink::dialects::ardupilotmega::*;
@@ -87,6 +91,8 @@ pub struct Vehicle {
     sticks: pilot::Sticks,
     /// Daemon time of the last pilot input.
     last_pilot_us: Option<u64>,
+    /// The gamepad's buttons and what they set: pilot gain, lights, input hold.
+    js: buttons::Joystick,
     /// Daemon time of the last arming or disarming.
     armed_at_us: Option<u64>,
     /// Heading hold's target and controller.
@@ -137,6 +143,7 @@ impl Vehicle {
             board_has_mag: false,
             sticks: pilot::Sticks::default(),
             last_pilot_us: None,
+            js: buttons::Joystick::default(),
             armed_at_us: None,
             hold: heading::HeadingHold::default(),
             fs: failsafe::FailsafeState::default(),
@@ -408,6 +415,8 @@ impl Vehicle {
                 chan1_raw: p,
                 chan2_raw: s,
                 chan3_raw: v,
+                // The lights (JS_LIGHTS_STEPS, the lights buttons).
+                chan4_raw: self.js.lights_pwm,
                 target_system: bs,
                 target_component: bc,
                 ..Default::default()

@@ -2,11 +2,14 @@
 //! ArduSub also accepts, RC_CHANNELS_OVERRIDE from a ground station (MAVProxy's
 //! `rc` command): channel 3 throttle (heave), 4 yaw, 5 forward (surge).
 //! Both become one normalised stick state; the pilot gain and thruster
-//! authority are applied when the demand is taken.
+//! authority are applied when the demand is taken. MANUAL_CONTROL's button
+//! bits go to [`super::buttons`], whose actions (arm, disarm, modes) are
+//! carried out here, and whose input hold shapes the sticks.
 
 use crate::params::Param;
 use mavlink::dialects::ardupilotmega::*;
 
+use super::buttons::Action;
 use super::Vehicle;
 use crate::mixer::{self, Demand};
 
@@ -30,12 +33,36 @@ fn rc_axis(pwm: u16, old: f32) -> f32 {
 impl Vehicle {
     pub(super) fn handle_manual_control(&mut self, mc: &MANUAL_CONTROL_DATA, now_us: u64) {
         let axis = |v: i16| (v as f32 / 1000.0).clamp(-1.0, 1.0);
-        self.sticks = Sticks {
+        let raw = Sticks {
             surge: axis(mc.x),
             yaw: axis(mc.r),
             heave: ((mc.z as f32 - 500.0) / 500.0).clamp(-1.0, 1.0),
         };
+        // buttons2 (16-31) is a MAVLink 2 extension with no enable bit of
+        // its own: absent, it reads 0, as ArduSub takes it.
+        let bits = u32::from(mc.buttons) | (u32::from(mc.buttons2) << 16);
+        let actions = self.js.update(bits, raw, self.armed, &self.params);
         self.last_pilot_us = Some(now_us);
+        for a in actions {
+            self.button_action(a, now_us);
+        }
+        self.sticks = self.js.shape(raw);
+    }
+
+    /// Carries out what a gamepad button asked for.
+    fn button_action(&mut self, a: Action, now_us: u64) {
+        match a {
+            Action::Arm => {
+                self.set_armed(true, false, now_us);
+            }
+            Action::Disarm => {
+                self.set_armed(false, true, now_us);
+            }
+            Action::Mode(n) => {
+                self.try_set_mode(n, now_us);
+            }
+            Action::Say(text) => self.status_text(MavSeverity::MAV_SEVERITY_INFO, &text),
+        }
     }
 
     pub(super) fn handle_rc_override(&mut self, o: &RC_CHANNELS_OVERRIDE_DATA, now_us: u64) {
@@ -63,11 +90,11 @@ impl Vehicle {
         let lim = self.mixer_limits();
         let span = (lim.pwm_max.saturating_sub(mixer::NEUTRAL_PWM))
             .min(mixer::NEUTRAL_PWM.saturating_sub(lim.pwm_min)) as f32;
-        let k = self.params.value(Param::JS_GAIN_DEFAULT) * span;
+        let k = self.js.gain(&self.params) * span;
         Demand {
             surge_pwm: self.sticks.surge * k,
             yaw_pwm: self.sticks.yaw * k,
-            heave_pwm: self.sticks.heave * k,
+            heave_pwm: self.sticks.heave * k * self.params.value(Param::JS_THR_GAIN),
         }
     }
 }

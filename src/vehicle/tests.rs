@@ -5,8 +5,8 @@
 use mavlink::dialects::ardupilotmega::*;
 
 use super::*;
-use crate::mav::{crc_x25, Encoder, Frame, Splitter};
 use crate::mav::BOARD_COMP_ID;
+use crate::mav::{crc_x25, Encoder, Frame, Splitter};
 
 struct Bench {
     v: Vehicle,

@@ -11,23 +11,28 @@ use crate::model::plants::PlantSpec;
 use crate::sitl::board::{BoardConfig, SitlBoard};
 
 /// A vehicle wired to a simulated board, frame for frame.
-struct Loop {
-    v: Vehicle,
-    board: SitlBoard,
+pub(super) struct Loop {
+    pub(super) v: Vehicle,
+    pub(super) board: SitlBoard,
     gcs: Encoder,
-    now_us: u64,
+    pub(super) now_us: u64,
     /// Every message the vehicle sent, with the daemon time.
-    seen: Vec<(u64, MavMessage)>,
+    pub(super) seen: Vec<(u64, MavMessage)>,
 }
 
 impl Loop {
-    fn new(noise: bool) -> Loop {
+    pub(super) fn new(noise: bool) -> Loop {
         let mut cfg = BoardConfig::default();
         if !noise {
             cfg.gyro_noise_rad_s = 0.0;
             cfg.accel_noise_mg = 0.0;
             cfg.mag_noise_mgauss = 0.0;
         }
+        Loop::with_board(cfg)
+    }
+
+    /// A loop around a board with these settings.
+    pub(super) fn with_board(cfg: BoardConfig) -> Loop {
         Loop {
             v: Vehicle::new(ParamStore::default()),
             board: SitlBoard::new(cfg).unwrap(),
@@ -39,7 +44,7 @@ impl Loop {
 
     /// Advances one board sample (20 ms): board frames to the vehicle, the
     /// vehicle's thruster command back to the board before the next sample.
-    fn step(&mut self) {
+    pub(super) fn step(&mut self) {
         self.now_us += self.board.period_us();
         for f in self.board.step() {
             self.v.handle_frame(&f, true, self.now_us);
@@ -48,7 +53,7 @@ impl Loop {
         self.pump();
     }
 
-    fn pump(&mut self) {
+    pub(super) fn pump(&mut self) {
         let frames: Vec<Frame> = self.v.take_frames().collect();
         for f in frames {
             self.board.handle(&f);
@@ -61,13 +66,13 @@ impl Loop {
         }
     }
 
-    fn run_s(&mut self, s: f64) {
+    pub(super) fn run_s(&mut self, s: f64) {
         for _ in 0..(s * 50.0).round() as usize {
             self.step();
         }
     }
 
-    fn send(&mut self, m: MavMessage) -> Vec<MavMessage> {
+    pub(super) fn send(&mut self, m: MavMessage) -> Vec<MavMessage> {
         let f = self.gcs.encode(&m);
         let start = self.seen.len();
         self.v.handle_frame(&f, false, self.now_us);
@@ -75,7 +80,7 @@ impl Loop {
         self.seen[start..].iter().map(|(_, m)| m.clone()).collect()
     }
 
-    fn command(&mut self, cmd: MavCmd, p: [f32; 4]) -> MavResult {
+    pub(super) fn command(&mut self, cmd: MavCmd, p: [f32; 4]) -> MavResult {
         let out = self.send(super::commands::command_long(1, cmd, p));
         out.iter()
             .find_map(|m| match m {
@@ -85,11 +90,11 @@ impl Loop {
             .expect("every command is acked")
     }
 
-    fn mode(&mut self, n: f32) -> MavResult {
+    pub(super) fn mode(&mut self, n: f32) -> MavResult {
         self.command(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, n, 0.0, 0.0])
     }
 
-    fn stick(&mut self, r: i16) {
+    pub(super) fn stick(&mut self, r: i16) {
         self.send(MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
             target: 1,
             r,
@@ -98,11 +103,11 @@ impl Loop {
         }));
     }
 
-    fn yaw(&self) -> f64 {
+    pub(super) fn yaw(&self) -> f64 {
         self.board.yaw_rad()
     }
 
-    fn texts(&self) -> Vec<String> {
+    pub(super) fn texts(&self) -> Vec<String> {
         self.seen
             .iter()
             .filter_map(|(_, m)| match m {
@@ -301,7 +306,17 @@ fn modes_need_attitude_and_entry_is_bumpless() {
             _ => None,
         })
         .collect();
-    assert_eq!(names, ["MANUAL", "STABILIZE", "GUIDED", "SURFACE"]);
+    assert_eq!(
+        names,
+        [
+            "MANUAL",
+            "STABILIZE",
+            "ACRO",
+            "GUIDED",
+            "SURFACE",
+            "MOTOR_DETECT"
+        ]
+    );
 }
 
 #[test]

@@ -13,14 +13,18 @@
 //! ArduSub's modes share one attitude controller; a mode owns only what is
 //! its own.
 
+pub mod acro;
 mod guided;
 mod manual;
+mod motor_detect;
 mod stabilize;
 mod surface;
 
+use mavlink::dialects::ardupilotmega::MavSeverity;
+
 use crate::estimator::Attitude;
-use crate::mixer::Demand;
-use crate::params::ParamStore;
+use crate::mixer::{Demand, Outputs};
+use crate::params::{Param, ParamStore};
 
 use super::heading::HeadingHold;
 
@@ -43,8 +47,20 @@ pub const ARDUSUB_MODES: &[(u32, &str)] = &[
 pub static REGISTRY: &[&ModeInfo] = &[
     &manual::INFO,
     &stabilize::INFO,
+    &acro::INFO,
     &guided::INFO,
     &surface::INFO,
+    &motor_detect::INFO,
+];
+
+/// ArduSub's modes that need what this vehicle has not (a depth sensor, a
+/// position estimate), with the reason ArduSub gives when it refuses them.
+pub const REFUSED: &[(u32, &str)] = &[
+    (2, "Mode change failed: ALT_HOLD need alt estimate"),
+    (3, "Mode change failed: AUTO requires position"),
+    (7, "Mode change failed: CIRCLE requires position"),
+    (16, "Mode change failed: POSHOLD requires position"),
+    (21, "Mode change failed: SURFTRAK need alt estimate"),
 ];
 
 /// What the rest of the vehicle knows of a mode without running it.
@@ -108,6 +124,23 @@ pub struct Cycle<'a> {
     pub yaw_stick: f32,
     pub params: &'a ParamStore,
     pub hold: &'a mut HeadingHold,
+    /// What the mode asks of the vehicle besides thrust.
+    pub requests: &'a mut Requests,
+}
+
+/// What a cycle of a mode asks of the vehicle besides its [`Demand`]
+/// (MOTOR_DETECT's pulses, reports and results).
+#[derive(Debug, Default)]
+pub struct Requests {
+    /// Pulses to send as they are, instead of mixing the demand (no
+    /// MOT_n_DIRECTION applied; still within MOT_PWM_MIN..MAX).
+    pub raw_outputs: Option<Outputs>,
+    /// STATUSTEXTs to send.
+    pub texts: Vec<(MavSeverity, String)>,
+    /// Parameters to set and persist, as a PARAM_SET would.
+    pub set_params: Vec<(Param, f32)>,
+    /// Done: return to this mode and disarm.
+    pub finished: Option<Mode>,
 }
 
 /// A mode's identity: a handle on its [`ModeInfo`] in the registry.
@@ -127,6 +160,8 @@ impl Mode {
     pub const STABILIZE: Mode = Mode(&stabilize::INFO);
     pub const GUIDED: Mode = Mode(&guided::INFO);
     pub const SURFACE: Mode = Mode(&surface::INFO);
+    pub const ACRO: Mode = Mode(&acro::INFO);
+    pub const MOTOR_DETECT: Mode = Mode(&motor_detect::INFO);
 
     /// Every mode rovpilot flies, in AVAILABLE_MODES order.
     pub fn all() -> impl ExactSizeIterator<Item = Mode> {
@@ -184,6 +219,11 @@ fn engage_heading(ctx: &mut EnterCtx<'_>) {
     );
 }
 
+/// ArduSub's reason for refusing mode `n`, if it is one this vehicle cannot fly.
+pub fn refusal(n: u32) -> Option<&'static str> {
+    REFUSED.iter().find(|(k, _)| *k == n).map(|(_, v)| *v)
+}
+
 /// ArduSub's name for a mode number, implemented or not.
 pub fn name_of(n: u32) -> Option<&'static str> {
     ARDUSUB_MODES.iter().find(|(k, _)| *k == n).map(|(_, v)| *v)
@@ -200,12 +240,26 @@ mod tests {
             (Mode::STABILIZE, 0, "STABILIZE"),
             (Mode::GUIDED, 4, "GUIDED"),
             (Mode::SURFACE, 9, "SURFACE"),
+            (Mode::ACRO, 1, "ACRO"),
+            (Mode::MOTOR_DETECT, 20, "MOTOR_DETECT"),
         ] {
             assert_eq!((m.number(), m.name()), (n, name));
             assert_eq!(Mode::from_number(n), Some(m));
         }
         assert_eq!(Mode::from_number(3), None);
         assert_eq!(name_of(2), Some("ALT_HOLD"));
+    }
+
+    #[test]
+    fn every_ardusub_mode_is_flown_or_refused_with_a_reason() {
+        for (n, name) in ARDUSUB_MODES {
+            let flown = Mode::from_number(*n).is_some();
+            let refused = refusal(*n);
+            assert!(flown != refused.is_some(), "{name}");
+            if let Some(r) = refused {
+                assert!(r.contains(name), "{r}");
+            }
+        }
     }
 
     #[test]

@@ -1,0 +1,214 @@
+//! ACRO, MOTOR_DETECT and the gamepad, through the vehicle with the
+//! simulated board in lock-step (as [`super::tests_hold`]).
+
+use mavlink::dialects::ardupilotmega::*;
+
+use super::tests_hold::Loop;
+use super::*;
+use crate::sitl::board::BoardConfig;
+
+fn quiet_board() -> BoardConfig {
+    BoardConfig {
+        gyro_noise_rad_s: 0.0,
+        accel_noise_mg: 0.0,
+        mag_noise_mgauss: 0.0,
+        ..BoardConfig::default()
+    }
+}
+
+fn arm(l: &mut Loop) {
+    assert_eq!(
+        l.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0]),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+}
+
+/// The board's true yaw rate over the last `secs`, rad/s.
+fn rate_over(l: &mut Loop, secs: f64, r: i16) -> f64 {
+    let y0 = l.yaw();
+    for _ in 0..(secs * 50.0) as usize {
+        l.stick(r);
+        l.step();
+    }
+    (l.yaw() - y0) / secs
+}
+
+#[test]
+fn acro_holds_the_commanded_yaw_rate_and_zero_when_centred() {
+    let mut l = Loop::new(true);
+    l.run_s(1.0);
+    arm(&mut l);
+    assert_eq!(l.mode(1.0), MavResult::MAV_RESULT_ACCEPTED);
+    assert_eq!(l.v.mode(), Mode::ACRO);
+    // Half stick: (0.5 - dz) / (1 - dz) of ACRO_YAW_P x 45 deg/s.
+    let dz = l.v.params().value(Param::YAW_DZ) as f64;
+    let want = ((0.5 - dz) / (1.0 - dz) * 45.0f64).to_radians();
+    rate_over(&mut l, 3.0, 500);
+    let got = rate_over(&mut l, 4.0, 500);
+    assert!(
+        (got - want).abs() < 0.05 * want,
+        "rate {got:.3} rad/s, commanded {want:.3}"
+    );
+    // Against a disturbance the integrator still holds the rate.
+    l.board.config.disturbance_pwm = 40.0;
+    rate_over(&mut l, 3.0, 500);
+    let got = rate_over(&mut l, 4.0, 500);
+    assert!(
+        (got - want).abs() < 0.05 * want,
+        "with disturbance: {got:.3}"
+    );
+    // Centred: the turn stops (a rate of zero, not a heading).
+    rate_over(&mut l, 3.0, 0);
+    let still = rate_over(&mut l, 3.0, 0);
+    assert!(still.abs() < 0.01, "still turning at {still:.3} rad/s");
+    // And on to STABILIZE without a jump of the thrusters.
+    let before = l.board.differential_pwm();
+    l.mode(0.0);
+    l.stick(0);
+    l.step();
+    assert!((l.board.differential_pwm() - before).abs() < 10.0);
+}
+
+fn motor_detect(reversed: [bool; 3]) -> Loop {
+    let mut l = Loop::with_board(BoardConfig {
+        reversed,
+        ..quiet_board()
+    });
+    l.run_s(1.0);
+    arm(&mut l);
+    assert_eq!(l.mode(20.0), MavResult::MAV_RESULT_ACCEPTED);
+    for _ in 0..(20.0 * 50.0) as usize {
+        l.step();
+        if !l.v.armed() {
+            break;
+        }
+    }
+    // The echo of the saved direction goes out once its write has landed.
+    l.step();
+    l
+}
+
+#[test]
+fn motor_detect_finds_a_reversed_thruster_and_saves_it() {
+    let mut l = motor_detect([false, true, false]);
+    assert!(!l.v.armed(), "did not finish and disarm");
+    assert_eq!(l.v.mode(), Mode::MANUAL);
+    let texts = l.texts();
+    assert!(texts.iter().any(|t| t == "Thruster 1 is ok!"), "{texts:?}");
+    assert!(texts
+        .iter()
+        .any(|t| t == "Thruster 2 is reversed! Saving it!"));
+    assert!(texts
+        .iter()
+        .any(|t| t.contains("Thruster 3 (vertical) is not detectable")));
+    assert!(texts
+        .iter()
+        .any(|t| t == "Motor direction detection is complete."));
+    let p = l.v.params();
+    assert_eq!(p.value(Param::MOT_1_DIRECTION), 1.0);
+    assert_eq!(p.value(Param::MOT_2_DIRECTION), -1.0);
+    assert_eq!(p.value(Param::MOT_3_DIRECTION), 1.0);
+    // Persisted and echoed, as a PARAM_SET.
+    assert!(l.seen.iter().any(|(_, m)| matches!(m,
+        MavMessage::PARAM_VALUE(v) if v.param_id.to_str().ok() == Some("MOT_2_DIRECTION")
+            && v.param_value == -1.0)));
+    // With the direction saved, stick yaw turns the vehicle the right way.
+    arm(&mut l);
+    for _ in 0..50 {
+        l.stick(600);
+        l.step();
+    }
+    assert!(l.board.differential_pwm() > 100.0);
+}
+
+#[test]
+fn motor_detect_puts_a_wrong_setting_right_and_returns_to_the_old_mode() {
+    let mut l = Loop::with_board(quiet_board());
+    l.send(MavMessage::PARAM_SET(PARAM_SET_DATA {
+        target_system: 1,
+        target_component: 1,
+        param_id: "MOT_1_DIRECTION".into(),
+        param_value: -1.0,
+        param_type: MavParamType::MAV_PARAM_TYPE_INT8,
+    }));
+    l.run_s(1.0);
+    arm(&mut l);
+    l.mode(0.0);
+    l.mode(20.0);
+    for _ in 0..1000 {
+        l.step();
+        if !l.v.armed() {
+            break;
+        }
+    }
+    assert_eq!(l.v.params().value(Param::MOT_1_DIRECTION), 1.0);
+    assert_eq!(l.v.mode(), Mode::STABILIZE);
+    assert!(l.texts().iter().any(|t| t == "Thruster 1 is ok!"));
+}
+
+#[test]
+fn refused_modes_give_ardusubs_reason_and_available_modes_only_enterable_ones() {
+    let mut l = Loop::new(false);
+    l.run_s(1.0);
+    for (n, why) in [
+        (2.0, "Mode change failed: ALT_HOLD need alt estimate"),
+        (16.0, "Mode change failed: POSHOLD requires position"),
+        (21.0, "Mode change failed: SURFTRAK need alt estimate"),
+    ] {
+        assert_eq!(l.mode(n), MavResult::MAV_RESULT_DENIED);
+        assert!(l.texts().iter().any(|t| t == why), "{why}");
+        assert_eq!(l.v.mode(), Mode::MANUAL);
+    }
+    let out = l.send(commands::command_long(
+        1,
+        MavCmd::MAV_CMD_REQUEST_MESSAGE,
+        [435.0, 0.0, 0.0, 0.0],
+    ));
+    let numbers: Vec<u32> = out
+        .iter()
+        .filter_map(|m| match m {
+            MavMessage::AVAILABLE_MODES(a) => Some(a.custom_mode),
+            _ => None,
+        })
+        .collect();
+    for n in &numbers {
+        assert!(l.mode(*n as f32) == MavResult::MAV_RESULT_ACCEPTED, "{n}");
+    }
+    assert_eq!(numbers, [19, 0, 1, 4, 9, 20]);
+}
+
+fn buttons(l: &mut Loop, bits: u16, x: i16) {
+    l.send(MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
+        target: 1,
+        x,
+        z: 500,
+        buttons: bits,
+        ..Default::default()
+    }));
+}
+
+#[test]
+fn gamepad_buttons_arm_switch_modes_and_scale_the_thrust() {
+    let mut l = Loop::new(false);
+    l.run_s(1.0);
+    // ArduSub's layout: 6 arm, 3 stabilize, 4 disarm, 11/12 gain, 14 lights.
+    buttons(&mut l, 1 << 6, 0);
+    assert!(l.v.armed());
+    buttons(&mut l, 0, 0);
+    buttons(&mut l, 1 << 3, 0);
+    assert_eq!(l.v.mode(), Mode::STABILIZE);
+    buttons(&mut l, 0, 500);
+    l.step();
+    // Half stick at gain 0.5 of 400 PWM: 100 PWM of surge.
+    assert_eq!(l.board.pulses()[0], 1600);
+    buttons(&mut l, 1 << 11, 500);
+    buttons(&mut l, 0, 500);
+    l.step();
+    assert_eq!(l.board.pulses()[0], 1650);
+    assert!(l.texts().iter().any(|t| t == "#Gain is 75%"));
+    buttons(&mut l, 1 << 14, 0);
+    l.step();
+    assert_eq!(l.board.lights_pwm(), 1200);
+    buttons(&mut l, 1 << 4, 0);
+    assert!(!l.v.armed());
+}
