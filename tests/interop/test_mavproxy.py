@@ -114,6 +114,11 @@ def test_mavproxy_session(daemon, tmp_path):
         for mode in ("STABILIZE", "GUIDED", "MANUAL"):
             mp.cmd(f"mode {mode}")
             mp.expect_all(r"DO_SET_MODE: ACCEPTED", rf"Mode {mode}")
+        # ACRO, the yaw-rate mode, by name too.
+        mp.cmd("mode ACRO")
+        mp.expect_all(r"DO_SET_MODE: ACCEPTED", r"Mode ACRO")
+        mp.cmd("mode MANUAL")
+        mp.expect_all(r"DO_SET_MODE: ACCEPTED", r"Mode MANUAL")
         mp.cmd("disarm")
         mp.expect(r"COMPONENT_ARM_DISARM: ACCEPTED")
     finally:
