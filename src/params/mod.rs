@@ -10,6 +10,8 @@
 
 pub mod file;
 pub mod persist;
+#[macro_use]
+mod table_ardusub;
 pub mod table;
 
 pub use table::{Param, ParamDef, ParamKind, PARAMS};

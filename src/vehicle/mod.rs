@@ -12,9 +12,11 @@
 //! (the heading controller the heading modes share),
 //! [`failsafe`] (GCS, pilot and board loss), [`commands`] (COMMAND_LONG/INT
 //! and their acks), [`param_proto`]
-//! (the PARAM protocol), [`pilot`] (stick input), [`services`] (mission and FTP answers), [`telemetry`]
+//! (the PARAM protocol), [`pilot`] (stick input), [`buttons`] (the gamepad's
+//! buttons), [`services`] (mission and FTP answers), [`telemetry`]
 //! (streams and their rates).
 
+pub mod buttons;
 pub mod commands;
 pub mod failsafe;
 pub mod flight;
@@ -28,6 +30,8 @@ pub mod telemetry;
 mod tests;
 #[cfg(test)]
 mod tests_hold;
+#[cfg(test)]
+mod tests_modes;
 
 use crate::params::Param;
 use mavlink::dialects::ardupilotmega::*;
@@ -43,8 +47,13 @@ use telemetry::Streams;
 /// Component id of the autopilot (MAV_COMP_ID_AUTOPILOT1).
 pub const AUTOPILOT_COMP_ID: u8 = 1;
 
-/// rovpilot's version as AUTOPILOT_VERSION reports it (major, minor, patch).
+/// rovpilot's version (major, minor, patch): AUTOPILOT_VERSION's
+/// middleware_sw_version.
 pub const VERSION: (u32, u32, u32) = (0, 1, 0);
+
+/// The ArduSub release rovpilot presents itself as (AUTOPILOT_VERSION's
+/// flight_sw_version), so ground stations choose their current Sub pages.
+pub const ARDUSUB_COMPAT_VERSION: (u32, u32, u32) = (4, 5, 7);
 
 /// A parameter snapshot the hub must write durably, then report with
 /// [`Vehicle::persisted`].
@@ -82,6 +91,8 @@ pub struct Vehicle {
     sticks: pilot::Sticks,
     /// Daemon time of the last pilot input.
     last_pilot_us: Option<u64>,
+    /// The gamepad's buttons and what they set: pilot gain, lights, input hold.
+    js: buttons::Joystick,
     /// Daemon time of the last arming or disarming.
     armed_at_us: Option<u64>,
     /// Heading hold's target and controller.
@@ -132,6 +143,7 @@ impl Vehicle {
             board_has_mag: false,
             sticks: pilot::Sticks::default(),
             last_pilot_us: None,
+            js: buttons::Joystick::default(),
             armed_at_us: None,
             hold: heading::HeadingHold::default(),
             fs: failsafe::FailsafeState::default(),
@@ -411,6 +423,8 @@ impl Vehicle {
                 chan1_raw: p,
                 chan2_raw: s,
                 chan3_raw: v,
+                // The lights (JS_LIGHTS_STEPS, the lights buttons).
+                chan4_raw: self.js.lights_pwm,
                 target_system: bs,
                 target_component: bc,
                 ..Default::default()
