@@ -4,7 +4,9 @@
 //! In: RC_CHANNELS_OVERRIDE frames (thruster pulses, channel 1 port rear,
 //! 2 starboard rear, 3 vertical). Out, every sample period: SCALED_IMU from a
 //! model of the MPU-9250 (gyro with white noise, accelerometer, magnetometer
-//! rotated by the true heading), and a HEARTBEAT once a second. Thrusters fall
+//! rotated by the true heading), a HEARTBEAT once a second, and POWER_STATUS
+//! at [`BoardConfig::supply_report_hz`] with the supply rail (the tether feed)
+//! in `Vservo`, sagging under thrust ([`SitlBoard::supply_v`]). Thrusters fall
 //! back to neutral when commands stop for [`BoardConfig::override_timeout_s`].
 
 use mavlink::dialects::ardupilotmega::*;
@@ -76,6 +78,17 @@ pub struct BoardConfig {
     pub disturbance_pwm: f64,
     /// SCALED_IMU or ATTITUDE.
     pub sensor: SensorOutput,
+    /// Open-circuit voltage of the supply at the tether's top end, V.
+    pub supply_v: f64,
+    /// Source resistance of supply and tether together, ohm.
+    pub supply_resistance_ohm: f64,
+    /// Current of one thruster at full PWM offset (400 us), A; it scales
+    /// linearly with the offset.
+    pub thruster_full_a: f64,
+    /// Current of the electronics alone, A.
+    pub idle_a: f64,
+    /// POWER_STATUS rate, Hz (0: none).
+    pub supply_report_hz: f64,
 }
 
 impl Default for BoardConfig {
@@ -95,6 +108,11 @@ impl Default for BoardConfig {
             sys_id: 1,
             disturbance_pwm: 0.0,
             sensor: SensorOutput::Imu,
+            supply_v: 12.0,
+            supply_resistance_ohm: 0.1,
+            thruster_full_a: 10.0,
+            idle_a: 0.3,
+            supply_report_hz: 2.0,
         }
     }
 }
@@ -117,6 +135,8 @@ pub struct SitlBoard {
     next_hb_us: u64,
     /// Yaw rate over the last sample period (what the gyro reports).
     mean_rate_rad_s: f64,
+    /// Time the next POWER_STATUS is due.
+    next_power_us: u64,
 }
 
 impl SitlBoard {
@@ -145,6 +165,7 @@ impl SitlBoard {
             pulses: NEUTRAL,
             next_hb_us: 0,
             mean_rate_rad_s: 0.0,
+            next_power_us: 0,
         })
     }
 
@@ -168,6 +189,24 @@ impl SitlBoard {
         ((self.pulses[0] as f64 - NEUTRAL_PWM as f64)
             - (self.pulses[1] as f64 - NEUTRAL_PWM as f64))
             / 2.0
+    }
+
+    /// Current drawn from the supply now, A: the electronics plus each
+    /// thruster in proportion to its pulse's offset from neutral.
+    pub fn supply_current_a(&self) -> f64 {
+        let offsets: f64 = self
+            .pulses
+            .iter()
+            .map(|p| (*p as f64 - NEUTRAL_PWM as f64).abs() / 400.0)
+            .sum();
+        self.config.idle_a + self.config.thruster_full_a * offsets
+    }
+
+    /// Supply voltage at the board, V: the source's open-circuit voltage
+    /// less the drop across its resistance (never below 0).
+    pub fn supply_v(&self) -> f64 {
+        let c = &self.config;
+        (c.supply_v - c.supply_resistance_ohm * self.supply_current_a()).max(0.0)
     }
 
     /// Sample period, microseconds.
@@ -217,7 +256,7 @@ impl SitlBoard {
         // the coloured disturbance's included.
         self.mean_rate_rad_s = (self.plant.yaw_rad() - before) * self.config.imu_rate_hz;
         self.t_us += self.period_us();
-        let mut out = Vec::with_capacity(3);
+        let mut out = Vec::with_capacity(4);
         if self.t_us >= self.next_hb_us {
             self.next_hb_us = self.t_us + 1_000_000;
             out.push(self.enc.encode(&MavMessage::HEARTBEAT(HEARTBEAT_DATA {
@@ -227,6 +266,22 @@ impl SitlBoard {
                 mavlink_version: 3,
                 ..Default::default()
             })));
+        }
+        if self.config.supply_report_hz > 0.0 && self.t_us >= self.next_power_us {
+            self.next_power_us = self.t_us + (1e6 / self.config.supply_report_hz) as u64;
+            let mv = (self.supply_v() * 1000.0)
+                .round()
+                .clamp(0.0, u16::MAX as f64) as u16;
+            out.push(
+                self.enc
+                    .encode(&MavMessage::POWER_STATUS(POWER_STATUS_DATA {
+                        // The logic rail is regulated; the firmware measures it.
+                        Vcc: 5000,
+                        Vservo: mv,
+                        flags: MavPowerStatus::MAV_POWER_STATUS_BRICK_VALID
+                            | MavPowerStatus::MAV_POWER_STATUS_SERVO_VALID,
+                    })),
+            );
         }
         // What the thrusters were given over the period just ended, on the
         // board's clock: the input side of an identification, exactly.
@@ -357,6 +412,34 @@ mod tests {
             b.step();
         }
         assert_eq!(b.pulses(), NEUTRAL);
+    }
+
+    #[test]
+    fn supply_sags_under_thrust_and_is_reported() {
+        let mut b = SitlBoard::new(BoardConfig::default()).unwrap();
+        let power = |frames: &[Frame]| {
+            frames.iter().find_map(|f| match f.decode() {
+                Ok(MavMessage::POWER_STATUS(p)) => Some(p.Vservo),
+                _ => None,
+            })
+        };
+        let frames: Vec<Frame> = (0..50).flat_map(|_| b.step()).collect();
+        let n = frames
+            .iter()
+            .filter(|f| f.msg_id() == POWER_STATUS_DATA::ID)
+            .count();
+        assert_eq!(n, 2, "2 Hz");
+        // At rest: 12 V less 0.3 A through 0.1 ohm.
+        assert_eq!(power(&frames), Some(11_970));
+        // Both rear thrusters at full offset: 20 A more, 2 V less.
+        let mut seen = Vec::new();
+        for _ in 0..50 {
+            b.handle(&override_frame(1900, 1100));
+            seen.extend(b.step());
+        }
+        assert!((b.supply_current_a() - 20.3).abs() < 1e-9);
+        assert!((b.supply_v() - 9.97).abs() < 1e-9);
+        assert_eq!(power(&seen), Some(9_970));
     }
 
     #[test]
