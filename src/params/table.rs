@@ -154,4 +154,10 @@ params! {
         "Pilot input older than this is replaced by neutral controls, then FS_PILOT_INPUT acts";
     BRD_TIMEOUT_MS, Int16, 500.0, 100.0, 5000.0, "ms",
         "Board silence after which its sensors are unhealthy and heading hold gives way to MANUAL";
+    BATT_LOW_VOLT, Float, 10.5, 0.0, 60.0, "V",
+        "Supply voltage below which (for BATT_LOW_TIMER) the low-voltage failsafe trips; 0 disables";
+    BATT_LOW_TIMER, Int8, 10.0, 0.0, 120.0, "s",
+        "Time the supply must stay below BATT_LOW_VOLT before the failsafe trips (and above it to clear)";
+    BATT_FS_LOW_ACT, Int8, 0.0, 0.0, 3.0, "",
+        "Low supply voltage while armed: 0 warn only, 2 disarm, 3 surface (ArduSub's values; 1 acts as 0)";
 }

@@ -86,7 +86,15 @@ impl Vehicle {
         if !self.for_us_comp(c.target_system, c.target_component) {
             return;
         }
+        // A command addressed to us is contact from a ground station (as in
+        // ArduPilot), so a station that arms before its first HEARTBEAT is
+        // not disarmed by the GCS failsafe a tick later.
+        self.gcs_contact(now_us);
         let result = self.run_command(&c, now_us);
+        if c.id == cmd::COMPONENT_ARM_DISARM && result == MavResult::MAV_RESULT_ACCEPTED {
+            // An accepted arm starts the failsafe's clock afresh.
+            self.gcs_contact(now_us);
+        }
         self.send_ack(c.id, result, sender);
     }
 
@@ -235,7 +243,10 @@ impl Vehicle {
         MavMessage::AUTOPILOT_VERSION(AUTOPILOT_VERSION_DATA {
             capabilities: C::MAV_PROTOCOL_CAPABILITY_MAVLINK2
                 | C::MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
-                | C::MAV_PROTOCOL_CAPABILITY_COMMAND_INT,
+                | C::MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | C::MAV_PROTOCOL_CAPABILITY_MISSION_INT
+                | C::MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+                | C::MAV_PROTOCOL_CAPABILITY_MISSION_RALLY,
             // Firmware version: major.minor.patch, FIRMWARE_VERSION_TYPE_DEV (0).
             flight_sw_version: (maj << 24) | (min << 16) | (pat << 8),
             uid: self.sys_id() as u64,
@@ -278,7 +289,7 @@ pub fn command_long(sys_id: u8, cmd: MavCmd, p: [f32; 4]) -> MavMessage {
 
 /// HOME_POSITION: a tethered vehicle without GPS has its home at the origin of
 /// its local frame (where it was launched), latitude and longitude unknown (0).
-fn home_position() -> MavMessage {
+pub(super) fn home_position() -> MavMessage {
     MavMessage::HOME_POSITION(HOME_POSITION_DATA {
         q: [1.0, 0.0, 0.0, 0.0],
         ..Default::default()

@@ -12,13 +12,15 @@
 //! (the heading controller the heading modes share),
 //! [`failsafe`] (GCS, pilot and board loss), [`commands`] (COMMAND_LONG/INT
 //! and their acks), [`param_proto`]
-//! (the PARAM protocol), [`pilot`] (stick input), [`services`] (mission and FTP answers), [`telemetry`]
-//! (streams and their rates).
+//! (the PARAM protocol), [`pilot`] (stick input), [`mission`] (the mission
+//! protocol: home, empty fence and rally), [`services`] (FTP answers),
+//! [`telemetry`] (streams and their rates).
 
 pub mod commands;
 pub mod failsafe;
 pub mod flight;
 pub mod heading;
+pub mod mission;
 pub mod modes;
 pub mod param_proto;
 pub mod pilot;
@@ -28,6 +30,8 @@ pub mod telemetry;
 mod tests;
 #[cfg(test)]
 mod tests_hold;
+#[cfg(test)]
+mod tests_msgs;
 
 use crate::params::Param;
 use mavlink::dialects::ardupilotmega::*;
@@ -42,6 +46,9 @@ use telemetry::Streams;
 
 /// Component id of the autopilot (MAV_COMP_ID_AUTOPILOT1).
 pub const AUTOPILOT_COMP_ID: u8 = 1;
+
+/// A supply report older than this is unknown (the board sends 2 a second).
+pub const SUPPLY_STALE_US: u64 = 3_000_000;
 
 /// rovpilot's version as AUTOPILOT_VERSION reports it (major, minor, patch).
 pub const VERSION: (u32, u32, u32) = (0, 1, 0);
@@ -78,6 +85,11 @@ pub struct Vehicle {
     board_id: Option<(u8, u8)>,
     /// Whether the board's IMU has a magnetometer (non-zero field seen).
     board_has_mag: bool,
+    /// The board's last supply report (POWER_STATUS.Vservo): (mV, daemon time).
+    supply: Option<(u16, u64)>,
+    /// Daemon time the supply voltage went below BATT_LOW_VOLT (the
+    /// low-voltage failsafe's timer), or came back above it while tripped.
+    supply_low_since_us: Option<u64>,
     /// Pilot's sticks from the last MANUAL_CONTROL or RC override.
     sticks: pilot::Sticks,
     /// Daemon time of the last pilot input.
@@ -96,8 +108,9 @@ pub struct Vehicle {
     streams: Streams,
     /// When the next HEARTBEAT is due.
     next_heartbeat_us: u64,
-    /// Daemon time of the last HEARTBEAT from a ground station.
-    last_gcs_heartbeat_us: Option<u64>,
+    /// Daemon time of the last contact from a ground station: its HEARTBEAT,
+    /// pilot input or a command addressed to us (the GCS failsafe's clock).
+    last_gcs_contact_us: Option<u64>,
     /// Frames waiting to be sent.
     out: Vec<Frame>,
     /// Snapshots waiting to be written.
@@ -130,6 +143,8 @@ impl Vehicle {
             last_board_us: None,
             board_id: None,
             board_has_mag: false,
+            supply: None,
+            supply_low_since_us: None,
             sticks: pilot::Sticks::default(),
             last_pilot_us: None,
             armed_at_us: None,
@@ -139,7 +154,7 @@ impl Vehicle {
             last_output_us: None,
             streams: Streams::default(),
             next_heartbeat_us: 0,
-            last_gcs_heartbeat_us: None,
+            last_gcs_contact_us: None,
             out: Vec::new(),
             persist: Vec::new(),
             persist_seq: 0,
@@ -229,6 +244,28 @@ impl Vehicle {
             && self.estimator.attitude().is_some()
     }
 
+    /// The board's supply voltage, mV, while its reports are recent.
+    pub fn supply_mv(&self, now_us: u64) -> Option<u16> {
+        self.supply
+            .filter(|(_, t)| now_us.saturating_sub(*t) <= SUPPLY_STALE_US)
+            .map(|(mv, _)| mv)
+    }
+
+    /// Why arming would be refused now (`None`: it would pass). Mirrors
+    /// `set_armed`'s checks (a test holds the two together); SYS_STATUS's
+    /// pre-arm bit is healthy exactly when this is `None`.
+    pub fn prearm_failure(&self, now_us: u64) -> Option<&'static str> {
+        if self.params_problem.is_some() {
+            return Some("parameter file is broken");
+        }
+        let needs_attitude =
+            self.params.value(Param::ARMING_CHECK) != 0.0 || self.mode.holds_heading();
+        if needs_attitude && !self.attitude_fresh(now_us) {
+            return Some("no fresh attitude from the board");
+        }
+        None
+    }
+
     fn board_alive(&self, now_us: u64) -> bool {
         self.last_board_us
             .is_some_and(|t| now_us.saturating_sub(t) <= self.board_timeout_us())
@@ -265,7 +302,9 @@ impl Vehicle {
         let msg = match frame.decode() {
             Ok(m) => m,
             Err(_) => {
-                self.rejected_frames += 1;
+                if !self.mission_undecodable(frame) {
+                    self.rejected_frames += 1;
+                }
                 return;
             }
         };
@@ -277,6 +316,7 @@ impl Vehicle {
             }
             MavMessage::MANUAL_CONTROL(mc) => {
                 if self.for_us(mc.target) {
+                    self.gcs_contact(now_us);
                     self.handle_manual_control(&mc, now_us);
                 }
             }
@@ -287,6 +327,7 @@ impl Vehicle {
             }
             MavMessage::RC_CHANNELS_OVERRIDE(o) => {
                 if self.for_us_comp(o.target_system, o.target_component) {
+                    self.gcs_contact(now_us);
                     self.handle_rc_override(&o, now_us);
                 }
             }
@@ -374,6 +415,14 @@ impl Vehicle {
                 if [a.roll, a.pitch, a.yaw].iter().all(|v| v.is_finite()) {
                     self.estimator.set(att);
                     self.on_sample(now_us);
+                }
+                return;
+            }
+            Ok(MavMessage::POWER_STATUS(p)) => {
+                if p.flags
+                    .contains(MavPowerStatus::MAV_POWER_STATUS_SERVO_VALID)
+                {
+                    self.supply = Some((p.Vservo, now_us));
                 }
                 return;
             }

@@ -1,6 +1,7 @@
 //! Protocols the vehicle answers without implementing them fully, so clients
-//! move on at once instead of timing out: the mission protocol (an empty
-//! mission of every type) and MAVLink FTP (a NAK for every request).
+//! move on at once instead of timing out: MAVLink FTP (a NAK for every
+//! request). The mission protocol is [`super::mission`]'s; frames this does
+//! not know go there first.
 
 use mavlink::dialects::ardupilotmega::*;
 
@@ -18,50 +19,10 @@ mod ftp {
 
 impl Vehicle {
     pub(super) fn handle_service(&mut self, msg: MavMessage, sender: (u8, u8)) {
+        if self.handle_mission(&msg, sender) {
+            return;
+        }
         match msg {
-            MavMessage::MISSION_REQUEST_LIST(r)
-                if self.for_us_comp(r.target_system, r.target_component) =>
-            {
-                self.send(&MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
-                    count: 0,
-                    target_system: sender.0,
-                    target_component: sender.1,
-                    mission_type: r.mission_type,
-                    opaque_id: 0,
-                }));
-            }
-            MavMessage::MISSION_CLEAR_ALL(r)
-                if self.for_us_comp(r.target_system, r.target_component) =>
-            {
-                self.mission_ack(
-                    sender,
-                    r.mission_type,
-                    MavMissionResult::MAV_MISSION_ACCEPTED,
-                );
-            }
-            MavMessage::MISSION_COUNT(r)
-                if self.for_us_comp(r.target_system, r.target_component) =>
-            {
-                let result = if r.count == 0 {
-                    MavMissionResult::MAV_MISSION_ACCEPTED
-                } else {
-                    self.status_text(
-                        MavSeverity::MAV_SEVERITY_WARNING,
-                        "Missions are not supported",
-                    );
-                    MavMissionResult::MAV_MISSION_UNSUPPORTED
-                };
-                self.mission_ack(sender, r.mission_type, result);
-            }
-            MavMessage::MISSION_REQUEST_INT(r)
-                if self.for_us_comp(r.target_system, r.target_component) =>
-            {
-                self.mission_ack(
-                    sender,
-                    r.mission_type,
-                    MavMissionResult::MAV_MISSION_INVALID_SEQUENCE,
-                );
-            }
             MavMessage::FILE_TRANSFER_PROTOCOL(f)
                 if self.for_us_comp(f.target_system, f.target_component) =>
             {
@@ -69,21 +30,6 @@ impl Vehicle {
             }
             _ => {}
         }
-    }
-
-    fn mission_ack(
-        &mut self,
-        to: (u8, u8),
-        mission_type: MavMissionType,
-        result: MavMissionResult,
-    ) {
-        self.send(&MavMessage::MISSION_ACK(MISSION_ACK_DATA {
-            target_system: to.0,
-            target_component: to.1,
-            mavtype: result,
-            mission_type,
-            opaque_id: 0,
-        }));
     }
 
     /// rovpilot has no files: every session request is refused, session

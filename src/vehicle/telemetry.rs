@@ -23,10 +23,18 @@ pub enum Stream {
     PidTuning,
     /// NAMED_VALUE_FLOAT "HDG_TGT" (heading target, deg), while a heading is held.
     HeadingTarget,
+    /// GPS_RAW_INT saying "no GPS" (ArduSub sends it without a GPS too;
+    /// dronekit waits for it).
+    GpsRawInt,
+    /// BATTERY_STATUS id 0: the board's supply as the battery.
+    BatteryStatus,
 }
 
+/// How many streams there are.
+const N_STREAMS: usize = 10;
+
 impl Stream {
-    pub const ALL: [Stream; 8] = [
+    pub const ALL: [Stream; N_STREAMS] = [
         Stream::SysStatus,
         Stream::Attitude,
         Stream::GlobalPositionInt,
@@ -35,6 +43,8 @@ impl Stream {
         Stream::SystemTime,
         Stream::PidTuning,
         Stream::HeadingTarget,
+        Stream::GpsRawInt,
+        Stream::BatteryStatus,
     ];
 
     pub fn msg_id(self) -> u32 {
@@ -47,6 +57,8 @@ impl Stream {
             Stream::SystemTime => SYSTEM_TIME_DATA::ID,
             Stream::PidTuning => PID_TUNING_DATA::ID,
             Stream::HeadingTarget => NAMED_VALUE_FLOAT_DATA::ID,
+            Stream::GpsRawInt => GPS_RAW_INT_DATA::ID,
+            Stream::BatteryStatus => BATTERY_STATUS_DATA::ID,
         }
     }
 
@@ -65,6 +77,8 @@ impl Stream {
             Stream::SystemTime => None,
             Stream::PidTuning => Some(100_000),
             Stream::HeadingTarget => Some(100_000),
+            Stream::GpsRawInt => Some(1_000_000),
+            Stream::BatteryStatus => Some(1_000_000),
         }
     }
 
@@ -79,12 +93,14 @@ impl Stream {
     fn group(id: MavDataStream) -> &'static [Stream] {
         match id {
             MavDataStream::MAV_DATA_STREAM_ALL => &Stream::ALL,
-            MavDataStream::MAV_DATA_STREAM_EXTENDED_STATUS => &[Stream::SysStatus],
+            MavDataStream::MAV_DATA_STREAM_EXTENDED_STATUS => {
+                &[Stream::SysStatus, Stream::GpsRawInt]
+            }
             MavDataStream::MAV_DATA_STREAM_RC_CHANNELS => &[Stream::ServoOutputRaw],
             MavDataStream::MAV_DATA_STREAM_POSITION => &[Stream::GlobalPositionInt],
             MavDataStream::MAV_DATA_STREAM_EXTRA1 => &[Stream::Attitude, Stream::PidTuning],
             MavDataStream::MAV_DATA_STREAM_EXTRA2 => &[Stream::VfrHud],
-            MavDataStream::MAV_DATA_STREAM_EXTRA3 => &[Stream::SystemTime],
+            MavDataStream::MAV_DATA_STREAM_EXTRA3 => &[Stream::SystemTime, Stream::BatteryStatus],
             _ => &[],
         }
     }
@@ -97,16 +113,16 @@ pub const MIN_INTERVAL_US: u64 = 20_000;
 #[derive(Debug, Clone)]
 pub struct Streams {
     /// Interval per stream (`None`: off), indexed like [`Stream::ALL`].
-    interval_us: [Option<u64>; 8],
+    interval_us: [Option<u64>; N_STREAMS],
     /// When each stream is next due.
-    next_us: [u64; 8],
+    next_us: [u64; N_STREAMS],
 }
 
 impl Default for Streams {
     fn default() -> Self {
         Streams {
             interval_us: Stream::ALL.map(|s| s.default_interval_us()),
-            next_us: [0; 8],
+            next_us: [0; N_STREAMS],
         }
     }
 }
@@ -234,30 +250,84 @@ impl Vehicle {
                 })
             }
             Stream::PidTuning | Stream::HeadingTarget => return None,
+            Stream::GpsRawInt => MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
+                time_usec: now_us,
+                fix_type: GpsFixType::GPS_FIX_TYPE_NO_GPS,
+                eph: u16::MAX,
+                epv: u16::MAX,
+                vel: u16::MAX,
+                cog: u16::MAX,
+                satellites_visible: 0,
+                ..Default::default()
+            }),
+            Stream::BatteryStatus => MavMessage::BATTERY_STATUS(self.battery_status(now_us)),
         })
     }
 
+    /// SYS_STATUS as ArduSub fills it: the board's IMU as gyro, accel (and
+    /// mag), the AHRS, the motor outputs, the supply as the battery, the
+    /// pre-arm check (healthy exactly when arming would pass) and the fence
+    /// bit healthy though absent (ArduPilot's "not breached"; without it
+    /// MAVProxy announces "fence breach" on connect).
     fn sys_status(&self, now_us: u64) -> SYS_STATUS_DATA {
         use MavSysStatusSensor as S;
         let imu = S::MAV_SYS_STATUS_SENSOR_3D_GYRO | S::MAV_SYS_STATUS_SENSOR_3D_ACCEL;
-        let mut present = imu | S::MAV_SYS_STATUS_AHRS | S::MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
+        let mut present = imu
+            | S::MAV_SYS_STATUS_AHRS
+            | S::MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+            | S::MAV_SYS_STATUS_PREARM_CHECK;
         if self.board_has_mag {
             present |= S::MAV_SYS_STATUS_SENSOR_3D_MAG;
         }
-        let mut health = S::empty();
+        let supply_mv = self.supply_mv(now_us);
+        if self.supply.is_some() {
+            present |= S::MAV_SYS_STATUS_SENSOR_BATTERY;
+        }
+        let mut health = S::MAV_SYS_STATUS_GEOFENCE;
         if self.attitude_fresh(now_us) {
             health |= present & (imu | S::MAV_SYS_STATUS_SENSOR_3D_MAG | S::MAV_SYS_STATUS_AHRS);
         }
         if self.board_alive(now_us) {
             health |= S::MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
         }
+        if self.prearm_failure(now_us).is_none() {
+            health |= S::MAV_SYS_STATUS_PREARM_CHECK;
+        }
+        if supply_mv.is_some() && !self.fs.battery {
+            health |= S::MAV_SYS_STATUS_SENSOR_BATTERY;
+        }
         SYS_STATUS_DATA {
             onboard_control_sensors_present: present,
             onboard_control_sensors_enabled: present,
             onboard_control_sensors_health: health,
-            voltage_battery: u16::MAX,
+            voltage_battery: supply_mv.unwrap_or(u16::MAX),
             current_battery: -1,
             battery_remaining: -1,
+            ..Default::default()
+        }
+    }
+
+    /// BATTERY_STATUS id 0: the supply's voltage in cell 0 (the others
+    /// unknown), current and charge unknown.
+    fn battery_status(&self, now_us: u64) -> BATTERY_STATUS_DATA {
+        let mut voltages = [u16::MAX; 10];
+        voltages[0] = self.supply_mv(now_us).unwrap_or(u16::MAX);
+        let charge_state = match (self.supply_mv(now_us), self.fs.battery) {
+            (None, _) => MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_UNDEFINED,
+            (Some(_), true) => MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_LOW,
+            (Some(_), false) => MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_OK,
+        };
+        BATTERY_STATUS_DATA {
+            current_consumed: -1,
+            energy_consumed: -1,
+            temperature: i16::MAX,
+            voltages,
+            current_battery: -1,
+            id: 0,
+            battery_function: MavBatteryFunction::MAV_BATTERY_FUNCTION_ALL,
+            mavtype: MavBatteryType::MAV_BATTERY_TYPE_UNKNOWN,
+            battery_remaining: -1,
+            charge_state,
             ..Default::default()
         }
     }

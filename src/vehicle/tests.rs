@@ -5,8 +5,8 @@
 use mavlink::dialects::ardupilotmega::*;
 
 use super::*;
-use crate::mav::{crc_x25, Encoder, Frame, Splitter};
 use crate::mav::BOARD_COMP_ID;
+use crate::mav::{crc_x25, Encoder, Frame, Splitter};
 
 struct Bench {
     v: Vehicle,
@@ -312,7 +312,7 @@ fn refused_param_values_echo_the_old_value_with_a_reason() {
 }
 
 #[test]
-fn mission_download_is_empty_and_ftp_is_refused() {
+fn mission_download_is_home_and_ftp_is_refused() {
     let mut b = Bench::new();
     let out = b.send_gcs(MavMessage::MISSION_REQUEST_LIST(
         MISSION_REQUEST_LIST_DATA {
@@ -323,7 +323,8 @@ fn mission_download_is_empty_and_ftp_is_refused() {
     ));
     assert!(out
         .iter()
-        .any(|m| matches!(m, MavMessage::MISSION_COUNT(c) if c.count == 0)));
+        // Home is item 0, as ArduPilot has it (issue 13).
+        .any(|m| matches!(m, MavMessage::MISSION_COUNT(c) if c.count == 1)));
     let mut payload = [0u8; 251];
     payload[0..2].copy_from_slice(&7u16.to_le_bytes());
     payload[3] = 4; // OpenFileRO
