@@ -10,11 +10,12 @@ from pathlib import Path
 
 
 class MavProxy:
-    def __init__(self, port, workdir):
+    def __init__(self, port, workdir, modules="param,arm,mode,ftp,rc,cmdlong"):
         exe = Path(sys.executable).parent / "mavproxy.py"
+        mods = [f"--default-modules={modules}"] if modules else []
         self.proc = subprocess.Popen(
             [sys.executable, str(exe), f"--master=udpin:127.0.0.1:{port}",
-             f"--state-basedir={workdir}", "--default-modules=param,arm,mode,ftp,rc,cmdlong"],
+             f"--state-basedir={workdir}", *mods],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
             text=True, bufsize=1, cwd=workdir)
         self.lines = queue.Queue()
@@ -161,3 +162,24 @@ def test_mavproxy_signing_module_sets_the_key_and_keeps_control(tmp_path):
     finally:
         mp.close()
         d.stop()
+
+
+def test_mavproxy_default_modules_announce_no_fence_breach(daemon, tmp_path):
+    """With MAVProxy's default modules (fence and battery among them), a
+    vehicle without a fence must not be announced as breaching one: the fence
+    module reads SYS_STATUS's GEOFENCE health bit."""
+    mp = MavProxy(daemon.gcs_port, tmp_path, modules=None)
+    try:
+        mp.expect(r"Detected vehicle 1:1")
+        mp.expect(r"Received (\d+) parameters", timeout=30)
+        mp.cmd("status SYS_STATUS")
+        mp.expect(r"SYS_STATUS \{")
+        time.sleep(3.0)
+        mp.cmd("status GPS_RAW_INT")
+        mp.expect(r"GPS_RAW_INT \{")
+        while not mp.lines.empty():
+            mp.seen.append(mp.lines.get())
+        breach = [l for l in mp.seen if "fence breach" in l.lower()]
+        assert not breach, "\n".join(mp.seen[-40:])
+    finally:
+        mp.close()

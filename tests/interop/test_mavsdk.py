@@ -92,3 +92,28 @@ def test_mavsdk_session(daemon):
     action.disarm()
     assert wait(lambda: not telemetry.armed())
     sdk.destroy()
+
+
+def test_mavsdk_mission_download_and_health(daemon):
+    from mavsdk.plugins.mission_raw import MissionRaw
+
+    sdk, system = connect(daemon)
+    telemetry = Telemetry(system)
+    mission = MissionRaw(system)
+    # Health from SYS_STATUS: the pre-arm bit is healthy once the board's
+    # attitude is fresh, and gyro/accel/mag come from the board's IMU.
+    health = wait(lambda: (h := telemetry.health()).is_armable and h)
+    assert health and health.is_armable, telemetry.health()
+    assert health.is_gyrometer_calibration_ok and health.is_accelerometer_calibration_ok
+    # ArduPilot's mission: home as item 0 (MISSION_INT, advertised in
+    # AUTOPILOT_VERSION).
+    t0 = time.time()
+    items = mission.download_mission()
+    print(f"mission_raw.download_mission() took {time.time() - t0:.2f} s: {items}")
+    assert len(items) == 1
+    assert items[0].seq == 0 and items[0].command == 16  # MAV_CMD_NAV_WAYPOINT
+    assert mission.download_geofence() == []
+    assert mission.download_rallypoints() == []
+    battery = wait(lambda: (b := telemetry.battery()).voltage_v > 1 and b)
+    assert battery and abs(battery.voltage_v - 11.97) < 0.2
+    sdk.destroy()
