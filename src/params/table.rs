@@ -145,9 +145,9 @@ params! {
     SURF_PWM, Float, 200.0, 0.0, 400.0, "PWM",
         "SURFACE: upward thrust of the vertical thruster, offset from neutral";
     FS_GCS_ENABLE, Int8, 2.0, 0.0, 4.0, "",
-        "GCS heartbeat loss while armed: 0 off, 1 warn, 2 disarm, 3 hold heading (STABILIZE), 4 surface";
+        "GCS contact loss while armed: 0 off, 1 warn, 2 disarm, 3 hold heading (STABILIZE), 4 surface";
     FS_GCS_TIMEOUT, Float, 5.0, 0.1, 120.0, "s",
-        "Time without a GCS heartbeat before the GCS failsafe acts";
+        "Time without GCS contact (heartbeat, pilot input, command) before the GCS failsafe acts";
     FS_PILOT_INPUT, Int8, 2.0, 0.0, 2.0, "",
         "Pilot input loss in MANUAL or STABILIZE: 0 neutral only, 1 warn, 2 disarm";
     FS_PILOT_TIMEOUT, Float, 3.0, 0.1, 3.0, "s",
