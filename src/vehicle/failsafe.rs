@@ -21,13 +21,17 @@
 //!   samples return the vehicle is usable again at once.
 //!
 //! Each failsafe acts once when it trips and says so; a STATUSTEXT tells the
-//! pilot when the cause has cleared.
+//! pilot when the cause has cleared. The pre-arm verdict and the supply's
+//! freshness, which SYS_STATUS reports, live here too.
 
 use crate::params::Param;
 use mavlink::dialects::ardupilotmega::MavSeverity;
 
 use super::modes::Mode;
 use super::Vehicle;
+
+/// A supply report older than this is unknown (the board sends 2 a second).
+pub const SUPPLY_STALE_US: u64 = 3_000_000;
 
 /// How far above BATT_LOW_VOLT the supply must come back before the
 /// low-voltage failsafe clears, volts.
@@ -47,6 +51,28 @@ impl Vehicle {
     /// Which failsafes are tripped now.
     pub fn failsafes(&self) -> FailsafeState {
         self.fs
+    }
+
+    /// The board's supply voltage, mV, while its reports are recent.
+    pub fn supply_mv(&self, now_us: u64) -> Option<u16> {
+        self.supply
+            .filter(|(_, t)| now_us.saturating_sub(*t) <= SUPPLY_STALE_US)
+            .map(|(mv, _)| mv)
+    }
+
+    /// Why arming would be refused now (`None`: it would pass). Mirrors
+    /// `set_armed`'s checks (a test holds the two together); SYS_STATUS's
+    /// pre-arm bit is healthy exactly when this is `None`.
+    pub fn prearm_failure(&self, now_us: u64) -> Option<&'static str> {
+        if self.params_problem.is_some() {
+            return Some("parameter file is broken");
+        }
+        let needs_attitude =
+            self.params.value(Param::ARMING_CHECK) != 0.0 || self.mode.holds_heading();
+        if needs_attitude && !self.attitude_fresh(now_us) {
+            return Some("no fresh attitude from the board");
+        }
+        None
     }
 
     /// A GCS HEARTBEAT: a station is there, and the failsafe watches it.

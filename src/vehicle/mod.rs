@@ -47,9 +47,6 @@ use telemetry::Streams;
 /// Component id of the autopilot (MAV_COMP_ID_AUTOPILOT1).
 pub const AUTOPILOT_COMP_ID: u8 = 1;
 
-/// A supply report older than this is unknown (the board sends 2 a second).
-pub const SUPPLY_STALE_US: u64 = 3_000_000;
-
 /// rovpilot's version as AUTOPILOT_VERSION reports it (major, minor, patch).
 pub const VERSION: (u32, u32, u32) = (0, 1, 0);
 
@@ -242,28 +239,6 @@ impl Vehicle {
         self.last_sample_us
             .is_some_and(|t| now_us.saturating_sub(t) <= self.board_timeout_us())
             && self.estimator.attitude().is_some()
-    }
-
-    /// The board's supply voltage, mV, while its reports are recent.
-    pub fn supply_mv(&self, now_us: u64) -> Option<u16> {
-        self.supply
-            .filter(|(_, t)| now_us.saturating_sub(*t) <= SUPPLY_STALE_US)
-            .map(|(mv, _)| mv)
-    }
-
-    /// Why arming would be refused now (`None`: it would pass). Mirrors
-    /// `set_armed`'s checks (a test holds the two together); SYS_STATUS's
-    /// pre-arm bit is healthy exactly when this is `None`.
-    pub fn prearm_failure(&self, now_us: u64) -> Option<&'static str> {
-        if self.params_problem.is_some() {
-            return Some("parameter file is broken");
-        }
-        let needs_attitude =
-            self.params.value(Param::ARMING_CHECK) != 0.0 || self.mode.holds_heading();
-        if needs_attitude && !self.attitude_fresh(now_us) {
-            return Some("no fresh attitude from the board");
-        }
-        None
     }
 
     fn board_alive(&self, now_us: u64) -> bool {
