@@ -147,13 +147,19 @@ with_ardusub_params! {
     SURF_PWM, Float, 200.0, 0.0, 400.0, "PWM",
         "SURFACE: upward thrust of the vertical thruster, offset from neutral";
     FS_GCS_ENABLE, Int8, 2.0, 0.0, 4.0, "",
-        "GCS heartbeat loss while armed: 0 off, 1 warn, 2 disarm, 3 hold heading (STABILIZE), 4 surface";
+        "GCS contact loss while armed: 0 off, 1 warn, 2 disarm, 3 hold heading (STABILIZE), 4 surface";
     FS_GCS_TIMEOUT, Float, 5.0, 0.1, 120.0, "s",
-        "Time without a GCS heartbeat before the GCS failsafe acts";
+        "Time without GCS contact (heartbeat, pilot input, command) before the GCS failsafe acts";
     FS_PILOT_INPUT, Int8, 2.0, 0.0, 2.0, "",
         "Pilot input loss in MANUAL or STABILIZE: 0 neutral only, 1 warn, 2 disarm";
     FS_PILOT_TIMEOUT, Float, 3.0, 0.1, 3.0, "s",
         "Pilot input older than this is replaced by neutral controls, then FS_PILOT_INPUT acts";
     BRD_TIMEOUT_MS, Int16, 500.0, 100.0, 5000.0, "ms",
         "Board silence after which its sensors are unhealthy and heading hold gives way to MANUAL";
+    BATT_LOW_VOLT, Float, 10.5, 0.0, 60.0, "V",
+        "Supply voltage below which (for BATT_LOW_TIMER) the low-voltage failsafe trips; 0 disables";
+    BATT_LOW_TIMER, Int8, 10.0, 0.0, 120.0, "s",
+        "Time the supply must stay below BATT_LOW_VOLT before the failsafe trips (and above it to clear)";
+    BATT_FS_LOW_ACT, Int8, 0.0, 0.0, 3.0, "",
+        "Low supply voltage while armed: 0 warn only, 2 disarm, 3 surface (ArduSub's values; 1 acts as 0)";
 }

@@ -13,14 +13,15 @@
 //! [`failsafe`] (GCS, pilot and board loss), [`commands`] (COMMAND_LONG/INT
 //! and their acks), [`param_proto`]
 //! (the PARAM protocol), [`pilot`] (stick input), [`buttons`] (the gamepad's
-//! buttons), [`services`] (mission and FTP answers), [`telemetry`]
-//! (streams and their rates).
+//! buttons), [`mission`] (the mission protocol: home, empty fence and rally),
+//! [`services`] (FTP answers), [`telemetry`] (streams and their rates).
 
 pub mod buttons;
 pub mod commands;
 pub mod failsafe;
 pub mod flight;
 pub mod heading;
+pub mod mission;
 pub mod modes;
 pub mod param_proto;
 pub mod pilot;
@@ -32,6 +33,8 @@ mod tests;
 mod tests_hold;
 #[cfg(test)]
 mod tests_modes;
+#[cfg(test)]
+mod tests_msgs;
 
 use crate::params::Param;
 use mavlink::dialects::ardupilotmega::*;
@@ -87,6 +90,11 @@ pub struct Vehicle {
     board_id: Option<(u8, u8)>,
     /// Whether the board's IMU has a magnetometer (non-zero field seen).
     board_has_mag: bool,
+    /// The board's last supply report (POWER_STATUS.Vservo): (mV, daemon time).
+    supply: Option<(u16, u64)>,
+    /// Daemon time the supply voltage went below BATT_LOW_VOLT (the
+    /// low-voltage failsafe's timer), or came back above it while tripped.
+    supply_low_since_us: Option<u64>,
     /// Pilot's sticks from the last MANUAL_CONTROL or RC override.
     sticks: pilot::Sticks,
     /// Daemon time of the last pilot input.
@@ -107,8 +115,9 @@ pub struct Vehicle {
     streams: Streams,
     /// When the next HEARTBEAT is due.
     next_heartbeat_us: u64,
-    /// Daemon time of the last HEARTBEAT from a ground station.
-    last_gcs_heartbeat_us: Option<u64>,
+    /// Daemon time of the last contact from a ground station: its HEARTBEAT,
+    /// pilot input or a command addressed to us (the GCS failsafe's clock).
+    last_gcs_contact_us: Option<u64>,
     /// Frames waiting to be sent.
     out: Vec<Frame>,
     /// Snapshots waiting to be written.
@@ -141,6 +150,8 @@ impl Vehicle {
             last_board_us: None,
             board_id: None,
             board_has_mag: false,
+            supply: None,
+            supply_low_since_us: None,
             sticks: pilot::Sticks::default(),
             last_pilot_us: None,
             js: buttons::Joystick::default(),
@@ -151,7 +162,7 @@ impl Vehicle {
             last_output_us: None,
             streams: Streams::default(),
             next_heartbeat_us: 0,
-            last_gcs_heartbeat_us: None,
+            last_gcs_contact_us: None,
             out: Vec::new(),
             persist: Vec::new(),
             persist_seq: 0,
@@ -277,7 +288,9 @@ impl Vehicle {
         let msg = match frame.decode() {
             Ok(m) => m,
             Err(_) => {
-                self.rejected_frames += 1;
+                if !self.mission_undecodable(frame) {
+                    self.rejected_frames += 1;
+                }
                 return;
             }
         };
@@ -289,6 +302,7 @@ impl Vehicle {
             }
             MavMessage::MANUAL_CONTROL(mc) => {
                 if self.for_us(mc.target) {
+                    self.gcs_contact(now_us);
                     self.handle_manual_control(&mc, now_us);
                 }
             }
@@ -299,6 +313,7 @@ impl Vehicle {
             }
             MavMessage::RC_CHANNELS_OVERRIDE(o) => {
                 if self.for_us_comp(o.target_system, o.target_component) {
+                    self.gcs_contact(now_us);
                     self.handle_rc_override(&o, now_us);
                 }
             }
@@ -386,6 +401,14 @@ impl Vehicle {
                 if [a.roll, a.pitch, a.yaw].iter().all(|v| v.is_finite()) {
                     self.estimator.set(att);
                     self.on_sample(now_us);
+                }
+                return;
+            }
+            Ok(MavMessage::POWER_STATUS(p)) => {
+                if p.flags
+                    .contains(MavPowerStatus::MAV_POWER_STATUS_SERVO_VALID)
+                {
+                    self.supply = Some((p.Vservo, now_us));
                 }
                 return;
             }
