@@ -151,3 +151,85 @@ fn routes_by_target_broadcasts_to_all_but_sender_and_forwards_unknown_ids() {
             .any(|f| f.msg_id() == 0 && f.sys_id() == 1 && f.comp_id() == 1));
     }
 }
+
+/// The vehicle answers a parameter list or read on the link that asked, as
+/// ArduPilot answers on the channel that asked; a change made by PARAM_SET
+/// is announced to every station.
+#[test]
+fn parameter_answers_go_to_the_asker_and_changes_to_everyone() {
+    let dir = temp_dir("router-params");
+    let udp = free_udp_port();
+    let _d = Daemon::start(
+        &[
+            "run",
+            "--sitl",
+            "--gcs",
+            &format!("udpin:127.0.0.1:{udp}"),
+            "--params",
+            "p.parm",
+        ],
+        &dir,
+    );
+    let mk = |sys: u8| {
+        let s = UdpSocket::bind("127.0.0.1:0").unwrap();
+        s.connect(("127.0.0.1", udp)).unwrap();
+        (s, Encoder::new(sys, 190))
+    };
+    let (a, mut ea) = mk(201);
+    let (b, mut eb) = mk(202);
+    for _ in 0..20 {
+        let _ = a.send(heartbeat(&mut ea).bytes());
+        let _ = b.send(heartbeat(&mut eb).bytes());
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let values = |frames: &[Frame]| -> Vec<PARAM_VALUE_DATA> {
+        frames
+            .iter()
+            .filter_map(|f| match f.decode() {
+                Ok(MavMessage::PARAM_VALUE(p)) => Some(p),
+                _ => None,
+            })
+            .collect()
+    };
+    let list = ea.encode(&MavMessage::PARAM_REQUEST_LIST(PARAM_REQUEST_LIST_DATA {
+        target_system: 1,
+        target_component: 1,
+    }));
+    a.send(list.bytes()).unwrap();
+    let (mut sa, mut sb) = (Splitter::new(), Splitter::new());
+    let (mut ra, mut rb) = (a.try_clone().unwrap(), b.try_clone().unwrap());
+    let got_b = std::thread::spawn(move || {
+        let f = collect(&mut rb, &mut sb, Duration::from_secs(2));
+        (f, rb, sb)
+    });
+    let got_a = values(&collect(&mut ra, &mut sa, Duration::from_secs(2)));
+    let (frames_b, mut rb, mut sb) = got_b.join().unwrap();
+    let got_b = values(&frames_b);
+    let count = got_a.first().map(|p| p.param_count as usize).unwrap_or(0);
+    assert!(count > 20, "a got {} values", got_a.len());
+    assert_eq!(got_a.len(), count, "the asker gets the whole list");
+    assert!(
+        got_b.is_empty(),
+        "b got {} values it did not ask for",
+        got_b.len()
+    );
+
+    let set = eb.encode(&MavMessage::PARAM_SET(PARAM_SET_DATA {
+        target_system: 1,
+        target_component: 1,
+        param_id: "YAW_KP".into(),
+        param_value: 123.0,
+        param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+    }));
+    b.send(set.bytes()).unwrap();
+    let got_b = std::thread::spawn(move || collect(&mut rb, &mut sb, Duration::from_secs(1)));
+    let got_a = values(&collect(&mut ra, &mut sa, Duration::from_secs(1)));
+    let got_b = values(&got_b.join().unwrap());
+    for (who, got) in [("a", &got_a), ("b", &got_b)] {
+        assert!(
+            got.iter()
+                .any(|p| p.param_id.to_str().unwrap_or("") == "YAW_KP" && p.param_value == 123.0),
+            "{who} was not told of the change"
+        );
+    }
+}

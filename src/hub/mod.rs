@@ -27,7 +27,10 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use mavlink::dialects::ardupilotmega::{HEARTBEAT_DATA, SETUP_SIGNING_DATA};
+use mavlink::dialects::ardupilotmega::{
+    HEARTBEAT_DATA, PARAM_REQUEST_LIST_DATA, PARAM_REQUEST_READ_DATA, PARAM_VALUE_DATA,
+    SETUP_SIGNING_DATA,
+};
 use mavlink::MessageData;
 use tokio::sync::mpsc;
 
@@ -90,6 +93,11 @@ pub struct Hub {
     dests: Vec<LinkId>,
     /// Scratch list of events put after the board's.
     deferred: Vec<HubEvent>,
+    /// While set, the vehicle's PARAM_VALUEs go only to this link: the
+    /// answers to its PARAM_REQUEST_LIST or _READ, as ArduPilot answers on
+    /// the channel that asked (a list is 180 frames; a station that asks
+    /// again and again must not flood every other link's queue).
+    reply_to: Option<LinkId>,
     signing: signing::Signing,
     /// Frames routed since start.
     pub routed: u64,
@@ -112,6 +120,7 @@ impl Hub {
             start: Instant::now(),
             dests: Vec::new(),
             deferred: Vec::new(),
+            reply_to: None,
             routed: 0,
         }
     }
@@ -279,7 +288,21 @@ impl Hub {
         let to_vehicle = self.route(from, &frame);
         if to_vehicle || from_board {
             let now = self.now_us();
+            let asks_params = !from_board
+                && matches!(
+                    frame.msg_id(),
+                    PARAM_REQUEST_LIST_DATA::ID | PARAM_REQUEST_READ_DATA::ID
+                );
+            if asks_params {
+                // What the vehicle had to say before goes to everyone.
+                self.flush_vehicle();
+                self.reply_to = Some(from);
+            }
             self.vehicle.handle_frame(&frame, from_board, now);
+            if asks_params {
+                self.flush_vehicle();
+                self.reply_to = None;
+            }
         }
     }
 
@@ -292,6 +315,11 @@ impl Hub {
             .for_each_destination(from, frame, &self.link_ids, |l| dests.push(l));
         let mut to_vehicle = false;
         let key_set = self.signing.key_set();
+        if let (Some(to), VEHICLE_LINK) = (self.reply_to, from) {
+            if frame.msg_id() == PARAM_VALUE_DATA::ID {
+                dests.retain(|d| *d == to);
+            }
+        }
         let chatter = frame.target().0 == 0 && frame.msg_id() != HEARTBEAT_DATA::ID;
         for &d in &dests {
             if d == VEHICLE_LINK {
