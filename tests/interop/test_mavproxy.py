@@ -188,3 +188,25 @@ def test_mavproxy_default_modules_announce_no_fence_breach(daemon, tmp_path):
         assert not breach, "\n".join(mp.seen[-40:])
     finally:
         mp.close()
+
+
+def test_mavproxy_link_shows_no_loss_idle_or_armed(daemon, tmp_path):
+    """MAVProxy's `link` counts frames lost by sequence number: 0 on loopback,
+    idle and armed (the vehicle keeps one sequence counter per link)."""
+    mp = MavProxy(daemon.gcs_port, tmp_path, modules="link,arm,mode,rc")
+    try:
+        mp.expect(r"Detected vehicle 1:1")
+        time.sleep(3)
+        mp.cmd("link")
+        m = mp.expect(r"link \S+ \S+ \((\d+) packets, .* (\d+) lost, ([0-9.]+)% loss")
+        assert int(m.group(1)) > 100 and int(m.group(2)) == 0, m.group(0)
+        mp.cmd("arm throttle")
+        mp.expect(r"ARMED|Armed")
+        for _ in range(6):
+            mp.cmd("rc 4 1600")
+            time.sleep(0.5)
+        mp.cmd("link")
+        m = mp.expect(r"link \S+ \S+ \((\d+) packets, .* (\d+) lost, ([0-9.]+)% loss")
+        assert int(m.group(2)) == 0, m.group(0)
+    finally:
+        mp.close()
