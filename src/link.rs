@@ -123,6 +123,11 @@ pub struct LinkOpts {
     pub sign: Option<SignPolicy>,
     /// SETUP_SIGNING is taken from this link (a local console, say).
     pub trusted: bool,
+    /// The board's own frames (component 158: its heartbeat, its 50 Hz
+    /// SCALED_IMU and SERVO_OUTPUT_RAW) reach this ground-station link
+    /// (`board=forward`). Off by default: ground stations see one vehicle,
+    /// component 1, which reports the board's IMU in its own SCALED_IMU.
+    pub board_forward: bool,
 }
 
 impl LinkOpts {

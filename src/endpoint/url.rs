@@ -17,7 +17,7 @@ pub enum EndpointError {
     Scheme(String),
     #[error("`{url}`: {what}")]
     Address { url: String, what: String },
-    #[error("`{url}`: unknown option `{opt}`; expected sign=off|optional|required or trusted")]
+    #[error("`{url}`: unknown option `{opt}`; expected sign=off|optional|required, trusted or board=forward|off")]
     Option { url: String, opt: String },
 }
 
@@ -42,6 +42,8 @@ impl FromStr for Endpoint {
             };
             match opt.split_once('=') {
                 Some(("sign", p)) => opts.sign = Some(p.parse::<SignPolicy>().map_err(|_| bad())?),
+                Some(("board", "forward")) => opts.board_forward = true,
+                Some(("board", "off")) => opts.board_forward = false,
                 None if opt == "trusted" => opts.trusted = true,
                 _ => return Err(bad()),
             }
@@ -67,6 +69,9 @@ impl std::fmt::Display for Endpoint {
         }
         if self.opts.trusted {
             write!(f, ",trusted")?;
+        }
+        if self.opts.board_forward {
+            write!(f, ",board=forward")?;
         }
         Ok(())
     }
@@ -275,10 +280,31 @@ mod tests {
             "tcpin:5760,sign=maybe",
             "tcpin:5760,signed",
             "udpin:1,trusted=yes",
+            "udpin:1,board=",
+            "udpin:1,board=yes",
+            "udpin:1,board",
         ] {
             let e = bad.parse::<Endpoint>().unwrap_err().to_string();
             assert!(e.contains("option"), "{bad}: {e}");
+            assert!(e.contains(bad), "the error names the URL: {e}");
         }
+    }
+
+    #[test]
+    fn board_frames_stay_behind_unless_forwarded() {
+        let plain: Endpoint = "udpout:127.0.0.1:14550".parse().unwrap();
+        assert!(!plain.opts.board_forward);
+        let fwd: Endpoint = "udpout:127.0.0.1:14550,board=forward,sign=off"
+            .parse()
+            .unwrap();
+        assert!(fwd.opts.board_forward);
+        assert_eq!(fwd.opts.sign, Some(SignPolicy::Off));
+        assert_eq!(
+            fwd.to_string(),
+            "udpout:127.0.0.1:14550,sign=off,board=forward"
+        );
+        let off: Endpoint = "udpout:127.0.0.1:14550,board=off".parse().unwrap();
+        assert!(!off.opts.board_forward);
     }
 
     #[test]

@@ -4,7 +4,8 @@
 //! of parameter writes from the [`Persister`], and the daemon's shutdown
 //! signal. It records every frame to the `.tlog`, lets the
 //! [`Router`] pick destinations (broadcasts other than heartbeats skip board
-//! links), queues frames on those links (dropping and
+//! links; the board's own frames skip ground-station links unless their URL
+//! says `board=forward`), queues frames on those links (dropping and
 //! counting when a queue is full, so a slow peer never stalls the others),
 //! hands the vehicle what is addressed to it, and routes what the vehicle sends
 //! back. Parameter snapshots go to the [`Persister`] (a thread of its own, so
@@ -293,6 +294,10 @@ impl Hub {
         let mut to_vehicle = false;
         let key_set = self.signing.key_set();
         let chatter = frame.target().0 == 0 && frame.msg_id() != HEARTBEAT_DATA::ID;
+        let from_board = self
+            .links
+            .iter()
+            .any(|l| l.id == from && l.role == Role::Board);
         for &d in &dests {
             if d == VEHICLE_LINK {
                 to_vehicle = true;
@@ -304,6 +309,12 @@ impl Hub {
                 // vehicle's heartbeat, not every broadcast (PARAM_VALUE
                 // storms, telemetry meant for ground stations).
                 if chatter && l.role == Role::Board {
+                    continue;
+                }
+                // The board stays behind the vehicle: a ground station sees
+                // one vehicle (component 1), unless its URL asks for the
+                // board's raw frames (`board=forward`).
+                if from_board && l.role == Role::Gcs && !l.opts.board_forward {
                     continue;
                 }
                 let restamped = if from == VEHICLE_LINK {

@@ -87,6 +87,8 @@ pub struct Vehicle {
     board_id: Option<(u8, u8)>,
     /// Whether the board's IMU has a magnetometer (non-zero field seen).
     board_has_mag: bool,
+    /// The board's latest SCALED_IMU, for the vehicle's own SCALED_IMU stream.
+    board_imu: Option<SCALED_IMU_DATA>,
     /// Pilot's sticks from the last MANUAL_CONTROL or RC override.
     sticks: pilot::Sticks,
     /// Daemon time of the last pilot input.
@@ -141,6 +143,7 @@ impl Vehicle {
             last_board_us: None,
             board_id: None,
             board_has_mag: false,
+            board_imu: None,
             sticks: pilot::Sticks::default(),
             last_pilot_us: None,
             js: buttons::Joystick::default(),
@@ -363,16 +366,19 @@ impl Vehicle {
             self.board_id = Some((frame.sys_id(), frame.comp_id()));
         }
         let sample = match frame.decode() {
-            Ok(MavMessage::SCALED_IMU(m)) => ImuSample {
-                time_us: m.time_boot_ms as u64 * 1000,
-                gyro_rad_s: [
-                    m.xgyro as f32 * 1e-3,
-                    m.ygyro as f32 * 1e-3,
-                    m.zgyro as f32 * 1e-3,
-                ],
-                accel: [m.xacc as f32, m.yacc as f32, m.zacc as f32],
-                mag: [m.xmag as f32, m.ymag as f32, m.zmag as f32],
-            },
+            Ok(MavMessage::SCALED_IMU(m)) => {
+                self.board_imu = Some(m.clone());
+                ImuSample {
+                    time_us: m.time_boot_ms as u64 * 1000,
+                    gyro_rad_s: [
+                        m.xgyro as f32 * 1e-3,
+                        m.ygyro as f32 * 1e-3,
+                        m.zgyro as f32 * 1e-3,
+                    ],
+                    accel: [m.xacc as f32, m.yacc as f32, m.zacc as f32],
+                    mag: [m.xmag as f32, m.ymag as f32, m.zmag as f32],
+                }
+            }
             Ok(MavMessage::ATTITUDE(a)) => {
                 let att = Attitude {
                     time_us: a.time_boot_ms as u64 * 1000,

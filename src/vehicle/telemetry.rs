@@ -23,10 +23,13 @@ pub enum Stream {
     PidTuning,
     /// NAMED_VALUE_FLOAT "HDG_TGT" (heading target, deg), while a heading is held.
     HeadingTarget,
+    /// SCALED_IMU: the board's latest IMU sample, as the vehicle's own
+    /// (ArduSub's RAW_SENSORS group; the board's frames stay behind).
+    ScaledImu,
 }
 
 impl Stream {
-    pub const ALL: [Stream; 8] = [
+    pub const ALL: [Stream; STREAMS] = [
         Stream::SysStatus,
         Stream::Attitude,
         Stream::GlobalPositionInt,
@@ -35,6 +38,7 @@ impl Stream {
         Stream::SystemTime,
         Stream::PidTuning,
         Stream::HeadingTarget,
+        Stream::ScaledImu,
     ];
 
     pub fn msg_id(self) -> u32 {
@@ -47,6 +51,7 @@ impl Stream {
             Stream::SystemTime => SYSTEM_TIME_DATA::ID,
             Stream::PidTuning => PID_TUNING_DATA::ID,
             Stream::HeadingTarget => NAMED_VALUE_FLOAT_DATA::ID,
+            Stream::ScaledImu => SCALED_IMU_DATA::ID,
         }
     }
 
@@ -65,6 +70,7 @@ impl Stream {
             Stream::SystemTime => None,
             Stream::PidTuning => Some(100_000),
             Stream::HeadingTarget => Some(100_000),
+            Stream::ScaledImu => None,
         }
     }
 
@@ -79,6 +85,7 @@ impl Stream {
     fn group(id: MavDataStream) -> &'static [Stream] {
         match id {
             MavDataStream::MAV_DATA_STREAM_ALL => &Stream::ALL,
+            MavDataStream::MAV_DATA_STREAM_RAW_SENSORS => &[Stream::ScaledImu],
             MavDataStream::MAV_DATA_STREAM_EXTENDED_STATUS => &[Stream::SysStatus],
             MavDataStream::MAV_DATA_STREAM_RC_CHANNELS => &[Stream::ServoOutputRaw],
             MavDataStream::MAV_DATA_STREAM_POSITION => &[Stream::GlobalPositionInt],
@@ -90,6 +97,9 @@ impl Stream {
     }
 }
 
+/// Number of streams.
+const STREAMS: usize = 9;
+
 /// Fastest rate any stream is sent at (the control rate).
 pub const MIN_INTERVAL_US: u64 = 20_000;
 
@@ -97,16 +107,16 @@ pub const MIN_INTERVAL_US: u64 = 20_000;
 #[derive(Debug, Clone)]
 pub struct Streams {
     /// Interval per stream (`None`: off), indexed like [`Stream::ALL`].
-    interval_us: [Option<u64>; 8],
+    interval_us: [Option<u64>; STREAMS],
     /// When each stream is next due.
-    next_us: [u64; 8],
+    next_us: [u64; STREAMS],
 }
 
 impl Default for Streams {
     fn default() -> Self {
         Streams {
             interval_us: Stream::ALL.map(|s| s.default_interval_us()),
-            next_us: [0; 8],
+            next_us: [0; STREAMS],
         }
     }
 }
@@ -234,6 +244,10 @@ impl Vehicle {
                 })
             }
             Stream::PidTuning | Stream::HeadingTarget => return None,
+            Stream::ScaledImu => MavMessage::SCALED_IMU(SCALED_IMU_DATA {
+                time_boot_ms,
+                ..self.board_imu.clone()?
+            }),
         })
     }
 
@@ -280,6 +294,15 @@ mod tests {
             s.set_interval(Stream::Attitude, Some(1), 0),
             Some(MIN_INTERVAL_US)
         );
+    }
+
+    #[test]
+    fn raw_sensors_is_the_imu_and_off_by_default() {
+        let mut s = Streams::default();
+        assert_eq!(s.interval(Stream::ScaledImu), None);
+        s.request_data_stream(MavDataStream::MAV_DATA_STREAM_RAW_SENSORS, 2, true, 0);
+        assert_eq!(s.interval(Stream::ScaledImu), Some(500_000));
+        assert_eq!(Stream::from_msg_id(26), Some(Stream::ScaledImu));
     }
 
     #[test]
