@@ -29,7 +29,9 @@ fn gains_on_disk(dir: &std::path::Path) -> (f64, f64) {
 fn autotune_meets_the_requirements_sets_on_confirmation_and_restores() {
     let dir = common::temp_dir("autotune");
     let port = common::free_tcp_port();
-    let gcs = format!("tcpin:127.0.0.1:{port}");
+    // autotune identifies from its own client's log, which needs the
+    // board's frames (on the board's clock, at 60x): the endpoint forwards them.
+    let gcs = format!("tcpin:127.0.0.1:{port},board=forward");
     let _d = common::Daemon::start(
         &[
             "--log-level",

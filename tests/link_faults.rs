@@ -62,6 +62,7 @@ fn ack_round_trips(c: &mut Client, n: usize) -> Duration {
 }
 
 /// Board frames still flow to a ground station: the control loop runs.
+/// (The healthy station's endpoint says `board=forward`, so it sees them.)
 fn board_frames_per_s(c: &mut Client) -> f64 {
     let mut n = 0;
     let t = Instant::now();
@@ -83,7 +84,10 @@ fn frame(enc: &mut Encoder, m: &MavMessage) -> Frame {
 #[test]
 fn a_tcp_client_that_stops_reading_stalls_no_one() {
     let tcp = common::free_tcp_port();
-    let mut d = start("slow-tcp", &[format!("tcpin:127.0.0.1:{tcp}")]);
+    let mut d = start(
+        "slow-tcp",
+        &[format!("tcpin:127.0.0.1:{tcp},board=forward")],
+    );
     assert!(common::wait_tcp(tcp));
     // The healthy ground station is on TCP too, so that the flood of
     // PARAM_VALUEs it also receives is not lost in its own socket buffer.
@@ -155,7 +159,7 @@ fn ground_stations_that_vanish_mid_stream_leave_no_trace() {
         "vanish",
         &[
             format!("tcpin:127.0.0.1:{tcp}"),
-            format!("udpin:127.0.0.1:{udp}"),
+            format!("udpin:127.0.0.1:{udp},board=forward"),
             // Nobody listens here: every datagram draws an ICMP error.
             format!("udpout:127.0.0.1:{dead}"),
         ],
@@ -214,7 +218,7 @@ fn a_udp_flood_from_one_port_and_from_many_is_absorbed() {
     let mut d = start(
         "udp-flood",
         &[
-            format!("tcpin:127.0.0.1:{tcp}"),
+            format!("tcpin:127.0.0.1:{tcp},board=forward"),
             format!("udpin:127.0.0.1:{udp}"),
         ],
     );

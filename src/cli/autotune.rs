@@ -105,7 +105,7 @@ pub fn autotune(a: AutotuneArgs) -> anyhow::Result<()> {
         text.push('\n');
     };
     // 1. The experiment, recorded by this client (the board's frames reach
-    // it through the daemon).
+    // it through the daemon, on an endpoint that says `board=forward`).
     let mut exp = a.experiment.clone();
     let tlog = exp
         .tlog
@@ -114,6 +114,15 @@ pub fn autotune(a: AutotuneArgs) -> anyhow::Result<()> {
     exp.tlog = Some(tlog.clone());
     let old = {
         let mut c = Client::connect(&exp.connect)?;
+        // Identification needs the board's samples on its own clock (a SITL
+        // board at --speed N runs N times faster than the host's stamps).
+        if !super::ident::board_frames_reach(&mut c)? {
+            bail!(
+                "the board's frames do not reach {}: autotune identifies from this client's own \
+                 log, so the daemon's endpoint for it needs ,board=forward (README: Endpoints)",
+                exp.connect
+            );
+        }
         (c.get_param("YAW_KP")? as f64, c.get_param("YAW_KI")? as f64)
     };
     say(format!(

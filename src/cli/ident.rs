@@ -49,6 +49,17 @@ fn state(f: &rovpilot::mav::Frame) -> Option<(bool, u32)> {
     }
 }
 
+/// Whether the board's own frames (component 158) reach this client: only
+/// on an endpoint whose URL says `board=forward`. A client's log without
+/// them holds the vehicle's telemetry only, stamped on the host's clock,
+/// which identifies a real-time experiment at best.
+pub fn board_frames_reach(c: &mut Client) -> anyhow::Result<bool> {
+    Ok(c.wait(Duration::from_millis(500), |f| {
+        f.comp_id() == rovpilot::mav::BOARD_COMP_ID
+    })?
+    .is_some())
+}
+
 pub fn experiment(a: ExperimentArgs) -> anyhow::Result<()> {
     if !(a.amplitude.is_finite() && a.amplitude > 0.0) {
         bail!("--amplitude must be a positive number of PWM");
@@ -71,6 +82,13 @@ pub fn experiment(a: ExperimentArgs) -> anyhow::Result<()> {
         .wait(Duration::from_secs(3), |f| state(f).is_some())?
         .context("no heartbeat from the autopilot")?;
     let (armed, mode) = state(&hb).context("heartbeat")?;
+    if a.tlog.is_some() && !board_frames_reach(&mut c)? {
+        eprintln!(
+            "note: the board's frames do not reach this link, so this client's log holds only the \
+             vehicle's telemetry; identify from the daemon's --log, or add ,board=forward to the \
+             daemon's endpoint for this client (README: Endpoints)"
+        );
+    }
     if !armed {
         if !a.arm {
             bail!(

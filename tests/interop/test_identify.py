@@ -1,7 +1,8 @@
 """A `.tlog` recorded by MAVProxy during `rovpilot experiment` is accepted by
 `rovpilot identify`: the experiment runs in real time on equation 18 (the
 `tf` SITL plant) while MAVProxy listens and logs, and the transfer function
-identified from MAVProxy's log lands near the true one. The daemon forwards the board's
+identified from MAVProxy's log lands near the true one. MAVProxy's endpoint says
+`,board=forward`, so the daemon forwards the board's
 own frames (its SCALED_IMU and its report of the pulses applied), so
 MAVProxy's log has input and output on the board's clock, like the daemon's
 own log: the identified poles and gain land within a few percent of eq 18."""
@@ -16,7 +17,7 @@ from conftest import BIN, Daemon
 
 
 def test_mavproxy_tlog_identifies_the_plant(tmp_path):
-    d = Daemon(tmp_path, extra=["--plant", "tf", "--gyro-noise", "0"])
+    d = Daemon(tmp_path, extra=["--plant", "tf", "--gyro-noise", "0"], udp_opts=",board=forward")
     exe = Path(sys.executable).parent / "mavproxy.py"
     log = tmp_path / "mavproxy.tlog"
     mp = subprocess.Popen(
