@@ -1,8 +1,9 @@
 """The board stays behind the vehicle, as the clients' tutorials see it.
 
 pymavlink's tutorial pattern (`mavlink_connection`, `wait_heartbeat`, then
-`target_system`/`target_component`) picks the vehicle, 1/1, on every fresh
-connect, and `set_mode`/arming through those targets work; MAVSDK 4 reports a
+`target_system`/`target_component`) picks the vehicle on every fresh connect:
+the heartbeat it waits for is 1/1, target_system is 1 (pymavlink 2.4.50
+leaves target_component at 0, the broadcast the vehicle takes as its own), and `set_mode`/arming through those targets work; MAVSDK 4 reports a
 submarine running ArduPilot at once after discovery and reads every integer
 parameter right; MAVProxy detects only vehicle 1:1. With `,board=forward` on
 the endpoint the board's frames (component 158) do arrive."""
@@ -23,7 +24,8 @@ TUTORIAL = r"""
 import sys, time
 from pymavlink import mavutil
 m = mavutil.mavlink_connection(sys.argv[1])
-m.wait_heartbeat(timeout=10)
+hb = m.wait_heartbeat(timeout=10)
+print("HEARTBEAT", hb.get_srcSystem(), hb.get_srcComponent(), flush=True)
 print("TARGET", m.target_system, m.target_component, flush=True)
 mode = sys.argv[2]
 if mode != "-":
@@ -40,13 +42,18 @@ if sys.argv[3] == "arm":
     end = time.time() + 5
     while time.time() < end and not m.motors_armed():
         m.recv_match(type="HEARTBEAT", blocking=True, timeout=1)
-    print("ARMED", m.motors_armed(), flush=True)
+    print("ARMED", bool(m.motors_armed()), flush=True)
     m.arducopter_disarm()
     end = time.time() + 5
     while time.time() < end and m.motors_armed():
         m.recv_match(type="HEARTBEAT", blocking=True, timeout=1)
     print("DISARMED", not m.motors_armed(), flush=True)
 """
+
+
+def picked_vehicle(out):
+    """The tutorial's heartbeat came from 1/1 and its targets address it."""
+    return "HEARTBEAT 1 1" in out and ("TARGET 1 1" in out or "TARGET 1 0" in out)
 
 
 def tutorial(port, mode="-", arm=False):
@@ -65,7 +72,7 @@ def test_pymavlink_tutorial_picks_the_vehicle_every_time(tmp_path):
         for k in range(20):
             out = tutorial(d.gcs_port, mode=modes[k % 4], arm=(k % 5 == 0))
             picked.append(out)
-            assert "TARGET 1 1" in out, out
+            assert picked_vehicle(out), out
             assert f"MODE {modes[k % 4]}" in out, out
             if k % 5 == 0:
                 assert "ARMED True" in out and "DISARMED True" in out, out
@@ -73,12 +80,12 @@ def test_pymavlink_tutorial_picks_the_vehicle_every_time(tmp_path):
             d.restart()
             out = tutorial(d.gcs_port, mode="STABILIZE", arm=True)
             picked.append(out)
-            assert "TARGET 1 1" in out and "MODE STABILIZE" in out, out
+            assert picked_vehicle(out) and "MODE STABILIZE" in out, out
             assert "ARMED True" in out and "DISARMED True" in out, out
     finally:
         d.stop()
-    ok = sum("TARGET 1 1" in o for o in picked)
-    print(f"pymavlink tutorial: 1/1 in {ok} of {len(picked)} fresh connects")
+    ok = sum(picked_vehicle(o) for o in picked)
+    print(f"pymavlink tutorial: the vehicle 1/1 in {ok} of {len(picked)} fresh connects")
 
 
 def pymavlink_params(tcp_port):
