@@ -216,6 +216,8 @@ impl Vehicle {
                 servo1_raw: self.outputs[0],
                 servo2_raw: self.outputs[1],
                 servo3_raw: self.outputs[2],
+                // The lights, on the board's channel 4 (SERVO4_FUNCTION).
+                servo4_raw: self.js.lights_pwm,
                 ..Default::default()
             }),
             Stream::SystemTime => MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA {
