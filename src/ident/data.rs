@@ -2,7 +2,7 @@
 //! (rovpilot's or MAVProxy's) or a CSV.
 //!
 //! Where the log holds the board's own frames (the daemon's `.tlog`, or a
-//! ground station's, since the daemon forwards them), everything is on the
+//! ground station's on an endpoint that says `board=forward`), everything is on the
 //! board's clock, so a SITL run at any `--speed` identifies the same:
 //! - input (differential PWM, half the difference of the rear thrusters'
 //!   pulses): what the board reports it applied over each sample period
