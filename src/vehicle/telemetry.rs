@@ -28,10 +28,13 @@ pub enum Stream {
     GpsRawInt,
     /// BATTERY_STATUS id 0: the board's supply as the battery.
     BatteryStatus,
+    /// SCALED_IMU: the board's latest IMU sample, as the vehicle's own
+    /// (ArduSub's RAW_SENSORS group; the board's frames stay behind).
+    ScaledImu,
 }
 
 /// How many streams there are.
-const N_STREAMS: usize = 10;
+const N_STREAMS: usize = 11;
 
 impl Stream {
     pub const ALL: [Stream; N_STREAMS] = [
@@ -45,6 +48,7 @@ impl Stream {
         Stream::HeadingTarget,
         Stream::GpsRawInt,
         Stream::BatteryStatus,
+        Stream::ScaledImu,
     ];
 
     pub fn msg_id(self) -> u32 {
@@ -59,6 +63,7 @@ impl Stream {
             Stream::HeadingTarget => NAMED_VALUE_FLOAT_DATA::ID,
             Stream::GpsRawInt => GPS_RAW_INT_DATA::ID,
             Stream::BatteryStatus => BATTERY_STATUS_DATA::ID,
+            Stream::ScaledImu => SCALED_IMU_DATA::ID,
         }
     }
 
@@ -79,6 +84,7 @@ impl Stream {
             Stream::HeadingTarget => Some(100_000),
             Stream::GpsRawInt => Some(1_000_000),
             Stream::BatteryStatus => Some(1_000_000),
+            Stream::ScaledImu => None,
         }
     }
 
@@ -93,6 +99,7 @@ impl Stream {
     fn group(id: MavDataStream) -> &'static [Stream] {
         match id {
             MavDataStream::MAV_DATA_STREAM_ALL => &Stream::ALL,
+            MavDataStream::MAV_DATA_STREAM_RAW_SENSORS => &[Stream::ScaledImu],
             MavDataStream::MAV_DATA_STREAM_EXTENDED_STATUS => {
                 &[Stream::SysStatus, Stream::GpsRawInt]
             }
@@ -222,6 +229,8 @@ impl Vehicle {
                 servo1_raw: self.outputs[0],
                 servo2_raw: self.outputs[1],
                 servo3_raw: self.outputs[2],
+                // The lights, on the board's channel 4 (SERVO4_FUNCTION).
+                servo4_raw: self.js.lights_pwm,
                 ..Default::default()
             }),
             Stream::SystemTime => MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA {
@@ -261,6 +270,10 @@ impl Vehicle {
                 ..Default::default()
             }),
             Stream::BatteryStatus => MavMessage::BATTERY_STATUS(self.battery_status(now_us)),
+            Stream::ScaledImu => MavMessage::SCALED_IMU(SCALED_IMU_DATA {
+                time_boot_ms,
+                ..self.board_imu.clone()?
+            }),
         })
     }
 
@@ -350,6 +363,15 @@ mod tests {
             s.set_interval(Stream::Attitude, Some(1), 0),
             Some(MIN_INTERVAL_US)
         );
+    }
+
+    #[test]
+    fn raw_sensors_is_the_imu_and_off_by_default() {
+        let mut s = Streams::default();
+        assert_eq!(s.interval(Stream::ScaledImu), None);
+        s.request_data_stream(MavDataStream::MAV_DATA_STREAM_RAW_SENSORS, 2, true, 0);
+        assert_eq!(s.interval(Stream::ScaledImu), Some(500_000));
+        assert_eq!(Stream::from_msg_id(26), Some(Stream::ScaledImu));
     }
 
     #[test]
