@@ -1,0 +1,52 @@
+// link: the board link, MAVLink 2 on UART0 at 115200 8N1 (README "The board
+// link"). Owns the frames' encoding and sequence numbers, the parser and its
+// counters (bad frames, frames of unknown messages, receive overruns), and
+// the board's identity (system ROV_SYSID, component 158).
+// In: bytes from the topside; RC_CHANNELS_OVERRIDE for this board goes to
+// outputs. Out: HEARTBEAT, SERVO_OUTPUT_RAW + SCALED_IMU per sample,
+// POWER_STATUS, SYS_STATUS, NAMED_VALUE_INT, STATUSTEXT.
+#pragma once
+#include <stdint.h>
+
+#include "analog.h"
+#include "imu.h"
+#include "outputs.h"
+
+#define LINK_BAUD 115200UL
+#define LINK_BITS_PER_BYTE 10  // 8N1: start, 8 data, stop
+#define LINK_BYTES_PER_S (LINK_BAUD / LINK_BITS_PER_BYTE)  // 11520
+#define LINK_SAMPLE_HZ 50
+// What the line carries in one control cycle: 230 bytes.
+#define LINK_BYTES_PER_CYCLE (LINK_BYTES_PER_S / LINK_SAMPLE_HZ)
+
+#ifndef ROV_SYSID
+#define ROV_SYSID 1
+#endif
+#define ROV_COMPID 158  // MAV_COMP_ID_PERIPHERAL
+
+struct LinkCounters {
+  uint32_t frames_in;    // good frames received
+  uint16_t bad_frames;   // CRC errors in frames of known messages
+  uint16_t unknown;      // frames of messages the board does not take
+  uint16_t overruns;     // times the receive buffer was found full
+  uint16_t tx_waits;     // writes that had to wait for room
+};
+
+void link_begin();
+// Reads and parses what has arrived; applies thruster commands.
+void link_poll(uint32_t now_ms);
+const LinkCounters &link_counters();
+
+void link_send_heartbeat(bool healthy);
+// SERVO_OUTPUT_RAW (applied pulses, at applied_at_us) then SCALED_IMU.
+void link_send_sample(const uint16_t applied_us[OUTPUT_CHANNELS],
+                      uint32_t applied_at_us, const ImuSample &imu,
+                      uint32_t sample_ms);
+void link_send_power(const AnalogReadings &a);
+void link_send_sys_status(const ImuHealth &h, uint16_t supply_mv,
+                          uint16_t load_permille);
+void link_send_named_int(const char *name, int32_t value, uint32_t now_ms);
+// STATUSTEXT severities (MAV_SEVERITY), without the MAVLink headers.
+#define LINK_SEVERITY_CRITICAL 2
+#define LINK_SEVERITY_INFO 6
+void link_send_text(uint8_t severity, const char *text);

@@ -1,0 +1,125 @@
+// rovboard: the ROV's board firmware (Arduino Mega 2560). The cycle, at the
+// link rate (50 Hz): note the pulses applied, read the IMU, send both; in
+// between, take the topside's commands and keep the thrusters' failsafe.
+// Housekeeping (heartbeat, power, health, timing) once or twice a second.
+#include <Arduino.h>
+#include <avr/wdt.h>
+#include <stdio.h>
+
+#include "analog.h"
+#include "cycletime.h"
+#include "imu.h"
+#include "link.h"
+#include "outputs.h"
+
+#ifndef ROVBOARD_VERSION
+#define ROVBOARD_VERSION "0.1.0"
+#endif
+#ifdef ROV_OUTPUTS_DRIVER
+#define OUTPUT_KIND "motor drivers"
+#else
+#define OUTPUT_KIND "ESC pulses"
+#endif
+
+namespace {
+const uint32_t SAMPLE_PERIOD_US = 1000000UL / LINK_SAMPLE_HZ;
+const uint32_t HEARTBEAT_PERIOD_MS = 1000;
+const uint32_t POWER_PERIOD_MS = 500;   // POWER_STATUS at 2 Hz
+const uint32_t REPORT_PERIOD_MS = 1000;  // SYS_STATUS and timings
+const uint32_t FAULT_TEXT_PERIOD_MS = 5000;
+
+uint32_t next_sample_us, next_heartbeat_ms, next_power_ms, next_report_ms,
+    next_fault_text_ms;
+bool imu_ok;
+AnalogReadings analog;
+uint16_t late_samples;  // cycles that started a whole period late
+
+void report_imu() {
+  char text[51];
+  imu_describe(text, sizeof(text));
+  link_send_text(imu_ok ? LINK_SEVERITY_INFO : LINK_SEVERITY_CRITICAL, text);
+}
+
+// The control cycle: what the thrusters got over the period just ended,
+// then the IMU, then both on the link.
+void sample_cycle() {
+  uint16_t t0 = cycle_ticks();
+  uint16_t applied_us[OUTPUT_CHANNELS];
+  outputs_applied(applied_us);
+  uint32_t applied_at_us = micros();
+  ImuSample s;
+  uint32_t sample_ms = millis();
+  bool got = imu_ok && imu_read(&s);
+  uint16_t t1 = cycle_ticks();
+  if (got) link_send_sample(applied_us, applied_at_us, s, sample_ms);
+  uint16_t t2 = cycle_ticks();
+  cycle_record(PART_IMU, t0, t1);
+  cycle_record(PART_TX, t1, t2);
+  cycle_record(PART_SAMPLE, t0, t2);
+}
+
+// At most one housekeeping job per pass, so a pass stays short.
+void housekeeping(uint32_t now_ms) {
+  if ((int32_t)(now_ms - next_heartbeat_ms) >= 0) {
+    next_heartbeat_ms += HEARTBEAT_PERIOD_MS;
+    link_send_heartbeat(imu_ok);
+  } else if ((int32_t)(now_ms - next_power_ms) >= 0) {
+    next_power_ms += POWER_PERIOD_MS;
+    analog_read(&analog);
+    link_send_power(analog);
+  } else if ((int32_t)(now_ms - next_report_ms) >= 0) {
+    next_report_ms += REPORT_PERIOD_MS;
+    uint32_t sample_cycles = cycle_take_max_cpu_cycles(PART_SAMPLE);
+    // Load: the worst control cycle as a share of its period, in permille.
+    uint32_t load = sample_cycles / (F_CPU / 1000000UL) * 1000 / SAMPLE_PERIOD_US;
+    link_send_sys_status(imu_health(), analog.supply_mv, (uint16_t)load);
+    link_send_named_int("CYC_MAX", (int32_t)sample_cycles, now_ms);
+    link_send_named_int("IMU_MAX", (int32_t)cycle_take_max_cpu_cycles(PART_IMU), now_ms);
+    link_send_named_int("TX_MAX", (int32_t)cycle_take_max_cpu_cycles(PART_TX), now_ms);
+    link_send_named_int("RX_MAX", (int32_t)cycle_take_max_cpu_cycles(PART_RX), now_ms);
+    link_send_named_int("TURB_MV", analog.turbidity_mv, now_ms);
+    link_send_named_int("LATE", late_samples, now_ms);
+  } else if (!imu_ok && (int32_t)(now_ms - next_fault_text_ms) >= 0) {
+    next_fault_text_ms += FAULT_TEXT_PERIOD_MS;
+    report_imu();
+  }
+}
+}  // namespace
+
+void setup() {
+  outputs_begin();  // neutral pulses from the first period
+  cycle_begin();
+  link_begin();
+  link_send_heartbeat(false);
+  link_send_text(LINK_SEVERITY_INFO, "rovboard " ROVBOARD_VERSION " (" OUTPUT_KIND ")");
+  analog_begin();
+  imu_ok = imu_begin();  // about 0.6 s: reset, checks, gyro bias while still
+  report_imu();
+  uint32_t now_ms = millis();
+  next_heartbeat_ms = now_ms;
+  next_power_ms = now_ms + 250;
+  next_report_ms = now_ms + 500;
+  next_fault_text_ms = now_ms + FAULT_TEXT_PERIOD_MS;
+  next_sample_us = micros();
+  wdt_enable(WDTO_500MS);  // a hung loop restarts the board (thrusters neutral)
+}
+
+void loop() {
+  wdt_reset();
+  uint16_t t0 = cycle_ticks();
+  link_poll(millis());
+  cycle_record(PART_RX, t0, cycle_ticks());
+  outputs_update(millis());
+  uint32_t now_us = micros();
+  if ((int32_t)(now_us - next_sample_us) >= 0) {
+    // Fixed rate from the crystal; after a stall, start again from now.
+    next_sample_us += SAMPLE_PERIOD_US;
+    if ((int32_t)(now_us - next_sample_us) >= 0) {
+      late_samples++;
+      next_sample_us = now_us + SAMPLE_PERIOD_US;
+    }
+    sample_cycle();
+  } else {
+    housekeeping(millis());
+  }
+}
