@@ -7,7 +7,10 @@
 //! (`rovpilot run --sitl`), over a pseudo-terminal the daemon opens as a serial
 //! port, or over any endpoint URL (`rovpilot sitl --link ...`).
 
+pub mod avr;
 pub mod board;
+pub mod firmware;
+pub mod mpu9250;
 pub mod pty;
 
 use std::sync::{Arc, Mutex};

@@ -1,0 +1,343 @@
+//! The emulated ATmega2560 (simavr through `simavr-ffi`): the one place that
+//! touches simavr's C interface.
+//!
+//! In: a firmware ELF, bytes for UART0's receive line, millivolts for the
+//! analog pins, and an I2C device ([`Mpu9250`]) answering the TWI master.
+//! Out: UART0's transmitted bytes stamped with the emulated cycle their stop
+//! bit ends at, and the edges of the output pins (the timers' compare
+//! outputs), measured as pulse widths. Time is the CPU's cycle counter.
+
+use std::collections::VecDeque;
+use std::ffi::{c_void, CString};
+use std::path::{Path, PathBuf};
+use std::ptr::NonNull;
+
+use simavr_ffi as ffi;
+
+use super::mpu9250::Mpu9250;
+
+/// Why the emulator could not start or stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum AvrError {
+    #[error("{path}: {why}")]
+    Firmware { path: PathBuf, why: String },
+    #[error("simavr: {0}")]
+    Sim(String),
+    #[error("the firmware stopped (simavr state {0}: crashed or halted)")]
+    Halted(i32),
+}
+
+/// A pin whose edges are measured: (port letter, bit).
+pub type PinId = (char, u8);
+
+/// One complete high pulse seen on a pin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pulse {
+    /// Index of the pin in the list given to [`Avr::new`].
+    pub pin: usize,
+    /// Cycle of the rising edge.
+    pub rise_cycle: u64,
+    /// Width, microseconds.
+    pub width_us: f64,
+}
+
+/// What simavr's callbacks write into; lives in a Box so its address is stable.
+struct Shared {
+    avr: *mut ffi::avr_t,
+    /// Bytes the firmware sent, with the cycle their transmission ends.
+    tx: VecDeque<(u64, u8)>,
+    /// The UART's receive FIFO has room.
+    xon: bool,
+    /// Cycles one byte takes on the line, as the firmware set the baud rate.
+    cycles_per_byte: u64,
+    /// Per measured pin: cycle of the last rising edge while high.
+    rise: Vec<Option<u64>>,
+    /// Per measured pin: the level.
+    level: Vec<bool>,
+    pulses: VecDeque<Pulse>,
+    /// The pins' callback parameters (pin index and a pointer back here).
+    pin_params: Vec<(usize, *mut Shared)>,
+    twi_in: *mut ffi::avr_irq_t,
+    twi_device: Option<Mpu9250>,
+}
+
+/// An emulated ATmega2560 at 16 MHz running one firmware.
+pub struct Avr {
+    raw: NonNull<ffi::avr_t>,
+    shared: *mut Shared,
+    uart_in: *mut ffi::avr_irq_t,
+    /// Bytes waiting for the receive line, and the cycle the line is free.
+    rx: VecDeque<u8>,
+    rx_free_cycle: u64,
+    /// Cycles per byte of the topside's 115200 8N1.
+    rx_cycles_per_byte: u64,
+}
+
+/// The CPU clock of an Arduino Mega 2560.
+pub const F_CPU_HZ: u64 = 16_000_000;
+/// The topside's line: 115200 baud, 10 bits per byte.
+pub const LINE_BYTES_PER_S: u64 = 11_520;
+
+const fn ioctl(a: u8, b: u8, c: u8, d: u8) -> u32 {
+    (a as u32) << 24 | (b as u32) << 16 | (c as u32) << 8 | d as u32
+}
+
+/// Checks that `path` is an AVR ELF before simavr (which exits the process
+/// on some broken files) sees it.
+fn check_elf(path: &Path) -> Result<(), AvrError> {
+    let err = |why: &str| AvrError::Firmware {
+        path: path.to_path_buf(),
+        why: why.to_string(),
+    };
+    let head = std::fs::read(path).map_err(|e| err(&e.to_string()))?;
+    if head.len() < 52 || &head[..4] != b"\x7fELF" {
+        return Err(err(
+            "not an ELF file (build it with scripts/build-firmware.sh)",
+        ));
+    }
+    // e_machine at offset 18, little-endian: 83 is EM_AVR.
+    if u16::from_le_bytes([head[18], head[19]]) != 83 {
+        return Err(err("an ELF file, but not for the AVR"));
+    }
+    Ok(())
+}
+
+unsafe extern "C" fn on_uart_out(_: *mut ffi::avr_irq_t, value: u32, p: *mut c_void) {
+    let s = &mut *(p as *mut Shared);
+    let end = (*s.avr).cycle + s.cycles_per_byte;
+    s.tx.push_back((end, value as u8));
+}
+
+unsafe extern "C" fn on_xon(_: *mut ffi::avr_irq_t, _: u32, p: *mut c_void) {
+    (*(p as *mut Shared)).xon = true;
+}
+
+unsafe extern "C" fn on_xoff(_: *mut ffi::avr_irq_t, _: u32, p: *mut c_void) {
+    (*(p as *mut Shared)).xon = false;
+}
+
+unsafe extern "C" fn on_pin(_: *mut ffi::avr_irq_t, value: u32, p: *mut c_void) {
+    let (pin, s) = *(p as *const (usize, *mut Shared));
+    let s = &mut *s;
+    let now = (*s.avr).cycle;
+    // The timers raise the level with flags above bit 0 (AVR_IOPORT_OUTPUT).
+    let high = value & 1 != 0;
+    if high == s.level[pin] {
+        return;
+    }
+    s.level[pin] = high;
+    if high {
+        s.rise[pin] = Some(now);
+    } else if let Some(r) = s.rise[pin].take() {
+        s.pulses.push_back(Pulse {
+            pin,
+            rise_cycle: r,
+            width_us: (now - r) as f64 * 1e6 / F_CPU_HZ as f64,
+        });
+        // Bounded: a consumer that stops reading loses the oldest.
+        if s.pulses.len() > 4096 {
+            s.pulses.pop_front();
+        }
+    }
+}
+
+unsafe extern "C" fn on_twi(_: *mut ffi::avr_irq_t, value: u32, p: *mut c_void) {
+    let s = &mut *(p as *mut Shared);
+    let [_, msg, addr, data] = value.to_le_bytes();
+    if let Some(dev) = s.twi_device.as_mut() {
+        if let Some((m, a, d)) = dev.bus(msg, addr, data) {
+            ffi::avr_raise_irq(s.twi_in, u32::from_le_bytes([0, m, a, d]));
+        }
+    }
+}
+
+impl Avr {
+    /// Loads `elf` into a new ATmega2560; measures the pins `pins`; puts
+    /// `twi_device` on the I2C bus (None: nothing answers there).
+    pub fn new(elf: &Path, pins: &[PinId], twi_device: Option<Mpu9250>) -> Result<Avr, AvrError> {
+        check_elf(elf)?;
+        let path =
+            CString::new(elf.as_os_str().as_encoded_bytes()).map_err(|_| AvrError::Firmware {
+                path: elf.to_path_buf(),
+                why: "a NUL in the path".into(),
+            })?;
+        let mcu = CString::new("atmega2560").unwrap_or_default();
+        // SAFETY: simavr's documented start-up sequence (run_avr.c): make the
+        // core, init it, read and load the firmware; every pointer checked.
+        unsafe {
+            let mut fw: ffi::elf_firmware_t = std::mem::zeroed();
+            if ffi::elf_read_firmware(path.as_ptr(), &mut fw) != 0 {
+                return Err(AvrError::Firmware {
+                    path: elf.to_path_buf(),
+                    why: "simavr could not read it".into(),
+                });
+            }
+            let raw = NonNull::new(ffi::avr_make_mcu_by_name(mcu.as_ptr()))
+                .ok_or_else(|| AvrError::Sim("no atmega2560 core".into()))?;
+            if ffi::avr_init(raw.as_ptr()) != 0 {
+                return Err(AvrError::Sim("avr_init failed".into()));
+            }
+            let a = raw.as_ptr();
+            (*a).frequency = F_CPU_HZ as u32;
+            (*a).vcc = 5000;
+            (*a).avcc = 5000;
+            (*a).aref = 5000;
+            ffi::avr_load_firmware(a, &mut fw);
+            (*a).frequency = F_CPU_HZ as u32;
+
+            let shared = Box::into_raw(Box::new(Shared {
+                avr: a,
+                tx: VecDeque::new(),
+                xon: true,
+                cycles_per_byte: F_CPU_HZ / LINE_BYTES_PER_S,
+                rise: vec![None; pins.len()],
+                level: vec![false; pins.len()],
+                pulses: VecDeque::new(),
+                pin_params: Vec::new(),
+                twi_in: std::ptr::null_mut(),
+                twi_device,
+            }));
+            let s = &mut *shared;
+            // UART0 off simavr's stdout; bytes to us.
+            let mut flags: u32 = 0;
+            ffi::avr_ioctl(
+                a,
+                ioctl(b'u', b'a', b'g', b'0'),
+                &mut flags as *mut u32 as *mut c_void,
+            );
+            flags &= !ffi::AVR_UART_FLAG_STDIO;
+            ffi::avr_ioctl(
+                a,
+                ioctl(b'u', b'a', b's', b'0'),
+                &mut flags as *mut u32 as *mut c_void,
+            );
+            let uart = ioctl(b'u', b'a', b'r', b'0');
+            let irq = |ctl: u32, n: u32| {
+                let p = ffi::avr_io_getirq(a, ctl, n as i32);
+                if p.is_null() {
+                    Err(AvrError::Sim(format!("no IRQ {ctl:#x}/{n}")))
+                } else {
+                    Ok(p)
+                }
+            };
+            let sp = shared as *mut c_void;
+            ffi::avr_irq_register_notify(irq(uart, ffi::UART_IRQ_OUTPUT)?, Some(on_uart_out), sp);
+            ffi::avr_irq_register_notify(irq(uart, ffi::UART_IRQ_OUT_XON)?, Some(on_xon), sp);
+            ffi::avr_irq_register_notify(irq(uart, ffi::UART_IRQ_OUT_XOFF)?, Some(on_xoff), sp);
+            let uart_in = irq(uart, ffi::UART_IRQ_INPUT)?;
+            let twi = ioctl(b't', b'w', b'i', 0);
+            s.twi_in = irq(twi, ffi::TWI_IRQ_INPUT)?;
+            ffi::avr_irq_register_notify(irq(twi, ffi::TWI_IRQ_OUTPUT)?, Some(on_twi), sp);
+            s.pin_params = (0..pins.len()).map(|i| (i, shared)).collect();
+            for (i, (port, bit)) in pins.iter().enumerate() {
+                let p = irq(ioctl(b'i', b'o', b'g', *port as u8), *bit as u32)?;
+                let param = &mut s.pin_params[i] as *mut (usize, *mut Shared) as *mut c_void;
+                ffi::avr_irq_register_notify(p, Some(on_pin), param);
+            }
+            Ok(Avr {
+                raw,
+                shared,
+                uart_in,
+                rx: VecDeque::new(),
+                rx_free_cycle: 0,
+                rx_cycles_per_byte: F_CPU_HZ / LINE_BYTES_PER_S,
+            })
+        }
+    }
+
+    /// The CPU's cycle counter.
+    pub fn cycle(&self) -> u64 {
+        // SAFETY: raw is the live core; only this thread touches it.
+        unsafe { (*self.raw.as_ptr()).cycle }
+    }
+
+    /// Emulated time since reset, microseconds.
+    pub fn time_us(&self) -> u64 {
+        self.cycle() / (F_CPU_HZ / 1_000_000)
+    }
+
+    /// Sets an analog input (ADC channel 0..15), millivolts.
+    pub fn set_analog_mv(&mut self, channel: u32, mv: u32) {
+        // SAFETY: the ADC IRQs of the live core; simavr copies the value.
+        unsafe {
+            let p = ffi::avr_io_getirq(
+                self.raw.as_ptr(),
+                ioctl(b'a', b'd', b'c', b'0'),
+                (ffi::ADC_IRQ_ADC0 + channel) as i32,
+            );
+            if !p.is_null() {
+                ffi::avr_raise_irq(p, mv);
+            }
+        }
+    }
+
+    /// Queues bytes for the receive line; they arrive at 115200 8N1.
+    pub fn send(&mut self, bytes: &[u8]) {
+        self.rx.extend(bytes);
+    }
+
+    /// Bytes waiting for the receive line.
+    pub fn rx_pending(&self) -> usize {
+        self.rx.len()
+    }
+
+    /// Runs until the cycle counter reaches `cycle`.
+    pub fn run_until(&mut self, cycle: u64) -> Result<(), AvrError> {
+        let a = self.raw.as_ptr();
+        // SAFETY: single-threaded use of the live core; the callbacks'
+        // state is only touched through `shared` inside simavr's calls.
+        unsafe {
+            // simavr advances (*a).cycle inside avr_run.
+            #[allow(clippy::while_immutable_condition)]
+            while (*a).cycle < cycle {
+                if !self.rx.is_empty() && (*a).cycle >= self.rx_free_cycle && (*self.shared).xon {
+                    if let Some(b) = self.rx.pop_front() {
+                        ffi::avr_raise_irq(self.uart_in, b as u32);
+                        self.rx_free_cycle = (*a).cycle + self.rx_cycles_per_byte;
+                    }
+                }
+                let state = ffi::avr_run(a);
+                if state == ffi::cpu_Done as i32 || state == ffi::cpu_Crashed as i32 {
+                    return Err(AvrError::Halted(state));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Bytes the firmware has sent whose stop bit has ended by now.
+    pub fn take_tx(&mut self) -> Vec<(u64, u8)> {
+        let now = self.cycle();
+        // SAFETY: not inside simavr's run, so no callback holds `shared`.
+        let s = unsafe { &mut *self.shared };
+        let n = s.tx.iter().take_while(|(c, _)| *c <= now).count();
+        s.tx.drain(..n).collect()
+    }
+
+    /// Pulses completed since the last call.
+    pub fn take_pulses(&mut self) -> Vec<Pulse> {
+        // SAFETY: as in take_tx.
+        unsafe { (*self.shared).pulses.drain(..).collect() }
+    }
+
+    /// The device on the I2C bus.
+    pub fn twi_device(&mut self) -> Option<&mut Mpu9250> {
+        // SAFETY: as in take_tx.
+        unsafe { (*self.shared).twi_device.as_mut() }
+    }
+}
+
+impl Drop for Avr {
+    fn drop(&mut self) {
+        extern "C" {
+            fn free(p: *mut c_void);
+        }
+        // SAFETY: the core was made by avr_make_mcu_by_name (malloc); after
+        // avr_terminate no callback runs, so `shared` can go.
+        unsafe {
+            ffi::avr_terminate(self.raw.as_ptr());
+            free(self.raw.as_ptr() as *mut c_void);
+            drop(Box::from_raw(self.shared));
+        }
+    }
+}

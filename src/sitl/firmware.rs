@@ -1,0 +1,377 @@
+//! The board's real firmware in the loop: the `.elf` in an emulated
+//! ATmega2560 ([`super::avr`]), an MPU-9250 register model on its I2C bus,
+//! and the simulated board's plant and sensor model ([`SitlBoard`], reused
+//! as it is) between the pins and the IMU.
+//!
+//! In: the ELF, the board's settings, bytes from the topside for UART0.
+//! Out: UART0's bytes (paced as 115200 8N1 carries them), and the pulses
+//! measured on the thruster and lights pins. Every 20 ms of emulated time
+//! the pulses last measured drive the plant one step and its sensor sample
+//! is latched into the MPU's registers, as the chip latches samples at its
+//! own rate whatever the firmware does. [`run_pty`] runs it in real time on
+//! a pseudo-terminal for `rovpilot run --board serial:PTY`.
+
+use std::io::{Read, Write};
+use std::os::fd::AsRawFd;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use mavlink::dialects::ardupilotmega::*;
+
+use super::avr::{Avr, AvrError, PinId, Pulse, F_CPU_HZ};
+use super::board::{BoardConfig, SitlBoard, BOARD_COMP_ID};
+use super::mpu9250::Mpu9250;
+use super::pty::{open_pty, symlink_replace, PtyError};
+use crate::mav::{Encoder, Frame, Splitter};
+
+/// The measured pins, in channel order: D6/PH3, D7/PH4, D8/PH5 (thrusters
+/// 1-3, Timer4's compare outputs) and D5/PE3 (lights, Timer3), as
+/// `firmware/pins.h` has them.
+pub const OUTPUT_PINS: [PinId; 4] = [('H', 3), ('H', 4), ('H', 5), ('E', 3)];
+/// ADC channels of the turbidity sensor and the supply divider.
+const ADC_TURBIDITY: u32 = 0;
+const ADC_SUPPLY: u32 = 1;
+/// The supply divider's ratio (`SUPPLY_DIVIDER_RATIO` in pins.h).
+const SUPPLY_DIVIDER: u32 = 4;
+/// A channel whose last pulse is older than this has no signal (an ESC
+/// without signal stops: neutral).
+const NO_SIGNAL_US: u64 = 40_000;
+
+/// Why the firmware board could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum FirmwareError {
+    #[error(transparent)]
+    Avr(#[from] AvrError),
+    #[error("the plant: {0}")]
+    Plant(#[from] crate::model::lti::PlantError),
+    #[error(transparent)]
+    Pty(#[from] PtyError),
+}
+
+/// Settings of the emulated board.
+#[derive(Debug, Clone)]
+pub struct FirmwareConfig {
+    pub elf: PathBuf,
+    /// Plant, sensor noise, seed (its `imu_rate_hz` is the MPU's latch rate).
+    pub board: BoardConfig,
+    /// An MPU-9250 on the bus; false: nothing answers at 0x68.
+    pub mpu_present: bool,
+    /// The supply rail, millivolts.
+    pub supply_mv: u32,
+    /// The turbidity sensor's output, millivolts.
+    pub turbidity_mv: u32,
+}
+
+impl FirmwareConfig {
+    pub fn new(elf: impl Into<PathBuf>, board: BoardConfig) -> FirmwareConfig {
+        FirmwareConfig {
+            elf: elf.into(),
+            board,
+            mpu_present: true,
+            supply_mv: 12_000,
+            turbidity_mv: 4_100,
+        }
+    }
+}
+
+/// The emulated board: firmware, IMU model and plant.
+pub struct FirmwareBoard {
+    avr: Avr,
+    model: SitlBoard,
+    /// Encodes the measured pulses as the model's input frames.
+    enc: Encoder,
+    /// Cycle of the next model step.
+    next_step_cycle: u64,
+    step_cycles: u64,
+    /// Per channel: the last pulse measured (width, rise cycle).
+    last: [Option<(f64, u64)>; 4],
+    /// Every pulse measured since the last [`Self::take_pulses`].
+    log: Vec<Pulse>,
+}
+
+impl FirmwareBoard {
+    pub fn new(cfg: &FirmwareConfig) -> Result<FirmwareBoard, FirmwareError> {
+        let model = SitlBoard::new(cfg.board.clone())?;
+        let mpu = cfg.mpu_present.then(Mpu9250::new);
+        let mut avr = Avr::new(&cfg.elf, &OUTPUT_PINS, mpu)?;
+        avr.set_analog_mv(ADC_SUPPLY, cfg.supply_mv / SUPPLY_DIVIDER);
+        avr.set_analog_mv(ADC_TURBIDITY, cfg.turbidity_mv);
+        let step_cycles = model.period_us() * (F_CPU_HZ / 1_000_000);
+        let mut b = FirmwareBoard {
+            avr,
+            enc: Encoder::new(cfg.board.sys_id, 1),
+            model,
+            next_step_cycle: 0,
+            step_cycles,
+            last: [None; 4],
+            log: Vec::new(),
+        };
+        b.step_model();
+        Ok(b)
+    }
+
+    /// Emulated time, microseconds.
+    pub fn time_us(&self) -> u64 {
+        self.avr.time_us()
+    }
+
+    /// The plant's true heading, rad.
+    pub fn yaw_rad(&self) -> f64 {
+        self.model.yaw_rad()
+    }
+
+    /// The register model, when one is on the bus.
+    pub fn mpu(&mut self) -> Option<&mut Mpu9250> {
+        self.avr.twi_device()
+    }
+
+    /// Bytes for the firmware's UART0.
+    pub fn send(&mut self, bytes: &[u8]) {
+        self.avr.send(bytes);
+    }
+
+    /// Bytes the firmware sent, with the emulated microsecond each ended.
+    pub fn take_tx(&mut self) -> Vec<(u64, u8)> {
+        let per_us = F_CPU_HZ / 1_000_000;
+        self.avr
+            .take_tx()
+            .into_iter()
+            .map(|(c, b)| (c / per_us, b))
+            .collect()
+    }
+
+    /// Pulses measured on the pins since the last call (pin = channel - 1).
+    pub fn take_pulses(&mut self) -> Vec<Pulse> {
+        std::mem::take(&mut self.log)
+    }
+
+    /// The pulse each channel last carried, microseconds (None: no signal).
+    pub fn pulses_us(&self) -> [Option<f64>; 4] {
+        let now = self.avr.cycle();
+        self.last.map(|l| {
+            l.filter(|(_, rise)| now - rise < NO_SIGNAL_US * (F_CPU_HZ / 1_000_000))
+                .map(|(w, _)| w)
+        })
+    }
+
+    /// Runs the emulation for `us` microseconds of emulated time.
+    pub fn run_for_us(&mut self, us: u64) -> Result<(), FirmwareError> {
+        let end = self.avr.cycle() + us * (F_CPU_HZ / 1_000_000);
+        while self.avr.cycle() < end {
+            let stop = end.min(self.next_step_cycle);
+            self.avr.run_until(stop)?;
+            self.collect_pulses();
+            if self.avr.cycle() >= self.next_step_cycle {
+                self.step_model();
+            }
+        }
+        Ok(())
+    }
+
+    fn collect_pulses(&mut self) {
+        for p in self.avr.take_pulses() {
+            if p.pin < 4 {
+                self.last[p.pin] = Some((p.width_us, p.rise_cycle));
+            }
+            self.log.push(p);
+        }
+        if self.log.len() > 100_000 {
+            self.log.drain(..50_000);
+        }
+    }
+
+    /// One plant step with the pulses on the pins, then the new sample into
+    /// the MPU's registers.
+    fn step_model(&mut self) {
+        self.next_step_cycle += self.step_cycles;
+        let p = self.pulses_us();
+        let us = |i: usize, none: u16| p[i].map_or(none, |w| w.round() as u16);
+        let cmd = self.enc.encode(&MavMessage::RC_CHANNELS_OVERRIDE(
+            RC_CHANNELS_OVERRIDE_DATA {
+                chan1_raw: us(0, 1500),
+                chan2_raw: us(1, 1500),
+                chan3_raw: us(2, 1500),
+                chan4_raw: us(3, 1100),
+                target_system: self.model.config.sys_id,
+                target_component: BOARD_COMP_ID,
+                ..Default::default()
+            },
+        ));
+        self.model.handle(&cmd);
+        for f in self.model.step() {
+            if let Ok(MavMessage::SCALED_IMU(s)) = f.decode() {
+                if let Some(m) = self.avr.twi_device() {
+                    m.set_sample(&s);
+                }
+            }
+        }
+    }
+}
+
+/// How the emulation keeps time with the world.
+#[derive(Debug, Clone, Copy)]
+pub struct Pacing {
+    /// Emulated seconds per wall second (1: real time, for the daemon).
+    pub speed: f64,
+    /// Emulated time run between looks at the pty, microseconds.
+    pub slice_us: u64,
+}
+
+impl Default for Pacing {
+    fn default() -> Self {
+        Pacing {
+            speed: 1.0,
+            slice_us: 500,
+        }
+    }
+}
+
+/// Commands to a running [`run_pty`] from its owner (tests).
+#[derive(Debug)]
+pub enum PtyControl {
+    /// Close the pty (the cable pulled); the firmware keeps running.
+    Unplug,
+    /// A new pty behind the same link path.
+    Replug,
+    Stop,
+}
+
+/// A frame the firmware sent or got, with its emulated time (for figures).
+#[derive(Debug, Clone)]
+pub struct Timed {
+    pub t_us: u64,
+    pub frame: Frame,
+}
+
+/// What a run saw, for figures: every frame each way and every pulse.
+#[derive(Debug, Default)]
+pub struct Trace {
+    pub up: Vec<Timed>,
+    pub down: Vec<Timed>,
+    pub pulses: Vec<Pulse>,
+    pub bytes_up: u64,
+    pub bytes_down: u64,
+    /// Wall time behind emulated time at the worst, microseconds.
+    pub worst_lag_us: u64,
+}
+
+/// Runs `board` in real time (`pacing.speed`) on a new pseudo-terminal;
+/// prints its path (and links `link` to it). `control` may unplug and replug
+/// the pty; the run ends at [`PtyControl::Stop`] or when `control` closes.
+/// With `trace`, returns what went each way.
+pub fn run_pty(
+    mut board: FirmwareBoard,
+    link: Option<PathBuf>,
+    pacing: Pacing,
+    control: Option<std::sync::mpsc::Receiver<PtyControl>>,
+    trace: bool,
+) -> Result<Trace, FirmwareError> {
+    let mut pty = Some(plug(link.as_deref())?);
+    let mut t = Trace::default();
+    let (mut split_up, mut split_down) = (Splitter::new(), Splitter::new());
+    let t0 = Instant::now();
+    let t0_us = board.time_us();
+    let mut buf = [0u8; 4096];
+    let mut pending_out: Vec<u8> = Vec::new();
+    loop {
+        if let Some(rx) = &control {
+            match rx.try_recv() {
+                Ok(PtyControl::Unplug) => pty = None,
+                Ok(PtyControl::Replug) => pty = Some(plug(link.as_deref())?),
+                Ok(PtyControl::Stop) | Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                    t.pulses = board.take_pulses();
+                    return Ok(t);
+                }
+                Err(_) => {}
+            }
+        }
+        board.run_for_us(pacing.slice_us)?;
+        let now_us = board.time_us();
+        let tx = board.take_tx();
+        pending_out.extend(tx.iter().map(|(_, b)| *b));
+        t.bytes_up += tx.len() as u64;
+        if trace {
+            for (at, b) in &tx {
+                split_up.push(&[*b], |f| {
+                    t.up.push(Timed {
+                        t_us: *at,
+                        frame: f,
+                    })
+                });
+            }
+            if t.pulses.len() < 200_000 {
+                t.pulses.extend(board.take_pulses());
+            }
+        } else {
+            board.take_pulses();
+        }
+        if let Some(p) = pty.as_mut() {
+            // A full pty (nobody reading) drops what the wire would have
+            // carried to no one.
+            match p.master.write(&pending_out) {
+                Ok(n) => drop(pending_out.drain(..n)),
+                Err(_) => pending_out.clear(),
+            }
+            if let Ok(n) = p.master.read(&mut buf) {
+                board.send(&buf[..n]);
+                t.bytes_down += n as u64;
+                if trace {
+                    split_down.push(&buf[..n], |f| {
+                        t.down.push(Timed {
+                            t_us: now_us,
+                            frame: f,
+                        })
+                    });
+                }
+            }
+        } else {
+            pending_out.clear();
+        }
+        // Real time: wait for the wall clock to catch up with the emulation.
+        let due = Duration::from_secs_f64((now_us - t0_us) as f64 * 1e-6 / pacing.speed);
+        let el = t0.elapsed();
+        if due > el {
+            std::thread::sleep(due - el);
+        } else {
+            t.worst_lag_us = t.worst_lag_us.max((el - due).as_micros() as u64);
+        }
+    }
+}
+
+/// A new pty in non-blocking mode, linked from `link`.
+fn plug(link: Option<&Path>) -> Result<super::pty::Pty, FirmwareError> {
+    use nix::fcntl::{fcntl, FcntlArg, OFlag};
+    let p = open_pty()?;
+    let fd = p.master.as_raw_fd();
+    let fl = fcntl(fd, FcntlArg::F_GETFL).map_err(PtyError::Open)?;
+    fcntl(
+        fd,
+        FcntlArg::F_SETFL(OFlag::from_bits_truncate(fl) | OFlag::O_NONBLOCK),
+    )
+    .map_err(PtyError::Open)?;
+    match link {
+        Some(l) => {
+            symlink_replace(&p.slave_path, l)?;
+            println!(
+                "sitl: firmware board on {} (linked from {})",
+                p.slave_path.display(),
+                l.display()
+            );
+        }
+        None => println!("sitl: firmware board on {}", p.slave_path.display()),
+    }
+    Ok(p)
+}
+
+/// Reads the master side until it would block (tests' helper for draining).
+pub fn drain(master: &mut std::fs::File) -> usize {
+    let mut buf = [0u8; 4096];
+    let mut n = 0;
+    while let Ok(k) = master.read(&mut buf) {
+        if k == 0 {
+            break;
+        }
+        n += k;
+    }
+    n
+}

@@ -1,0 +1,206 @@
+//! The board firmware (`firmware/build/rovboard.elf`) in an emulated
+//! ATmega2560, free-running (no daemon): boot to the first HEARTBEAT,
+//! WHO_AM_I answered, SCALED_IMU at 50 Hz over 60 s of emulated time with no
+//! CRC errors or sequence gaps, commands measured on the pins, neutral
+//! 500 ms after they stop, and a missing MPU reported.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use mavlink::dialects::ardupilotmega::*;
+use mavlink::MessageData;
+use rovpilot::mav::{Encoder, Frame, Splitter};
+use rovpilot::sitl::board::BoardConfig;
+use rovpilot::sitl::firmware::{FirmwareBoard, FirmwareConfig};
+
+pub fn elf() -> PathBuf {
+    static BUILD: std::sync::Once = std::sync::Once::new();
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    BUILD.call_once(|| {
+        let ok = std::process::Command::new("bash")
+            .arg(root.join("scripts/build-firmware.sh"))
+            .status()
+            .is_ok_and(|s| s.success());
+        assert!(ok, "scripts/build-firmware.sh failed");
+    });
+    root.join("firmware/build/rovboard.elf")
+}
+
+/// Runs `us` of emulated time, returning the frames sent with their end times.
+fn run(b: &mut FirmwareBoard, split: &mut Splitter, us: u64) -> Vec<(u64, Frame)> {
+    b.run_for_us(us).unwrap();
+    let mut out = Vec::new();
+    for (t, byte) in b.take_tx() {
+        split.push(&[byte], |f| out.push((t, f)));
+    }
+    out
+}
+
+fn command(p: [u16; 4]) -> Vec<u8> {
+    Encoder::new(1, 1)
+        .encode(&MavMessage::RC_CHANNELS_OVERRIDE(
+            RC_CHANNELS_OVERRIDE_DATA {
+                chan1_raw: p[0],
+                chan2_raw: p[1],
+                chan3_raw: p[2],
+                chan4_raw: p[3],
+                target_system: 1,
+                target_component: 158,
+                ..Default::default()
+            },
+        ))
+        .bytes()
+        .to_vec()
+}
+
+#[test]
+fn firmware_boots_streams_the_imu_at_50_hz_and_drives_its_pins() {
+    let mut b = FirmwareBoard::new(&FirmwareConfig::new(elf(), BoardConfig::default())).unwrap();
+    let mut split = Splitter::new();
+    let wall = Instant::now();
+    // Boot: the first HEARTBEAT, and the IMU checked.
+    let mut first_hb = None;
+    let mut frames = Vec::new();
+    while b.time_us() < 2_000_000 {
+        for (t, f) in run(&mut b, &mut split, 10_000) {
+            if f.msg_id() == HEARTBEAT_DATA::ID && first_hb.is_none() {
+                first_hb = Some(t);
+            }
+            frames.push((t, f));
+        }
+    }
+    let hb_us = first_hb.expect("a HEARTBEAT within 2 s");
+    let who = b.mpu().unwrap().who_am_i_reads;
+    let texts: Vec<String> = frames
+        .iter()
+        .filter_map(|(_, f)| match f.decode() {
+            Ok(MavMessage::STATUSTEXT(s)) => s.text.to_str().ok().map(|s| s.to_string()),
+            _ => None,
+        })
+        .collect();
+    eprintln!("boot: first HEARTBEAT at {hb_us} us; WHO_AM_I read {who} times; texts {texts:?}");
+    assert!(who >= 1, "WHO_AM_I never read");
+    assert!(
+        texts.iter().any(|t| t.starts_with("rovboard ")),
+        "{texts:?}"
+    );
+    assert!(texts.iter().any(|t| t.contains("MPU-9250 OK")), "{texts:?}");
+    let imu: Vec<_> = frames
+        .iter()
+        .filter(|(_, f)| f.msg_id() == SCALED_IMU_DATA::ID)
+        .collect();
+    assert!(!imu.is_empty(), "no SCALED_IMU in 2 s");
+
+    // 60 s of emulated time: the rate, CRC errors (frames the splitter threw
+    // away), sequence gaps. The splitter only yields frames whose CRC checks.
+    let start_us = b.time_us();
+    let mut split = Splitter::new();
+    let mut stamps = Vec::new();
+    let mut seq: Option<u8> = None;
+    let (mut gaps, mut frames_n, mut bytes) = (0u32, 0u32, 0u64);
+    let mut cyc_max = 0i32;
+    while b.time_us() < start_us + 60_000_000 {
+        b.run_for_us(100_000).unwrap();
+        let tx = b.take_tx();
+        bytes += tx.len() as u64;
+        for (t, byte) in tx {
+            split.push(&[byte], |f| {
+                if let Some(s) = seq {
+                    if f.seq() != s.wrapping_add(1) {
+                        gaps += 1;
+                    }
+                }
+                seq = Some(f.seq());
+                frames_n += 1;
+                if f.msg_id() == SCALED_IMU_DATA::ID {
+                    stamps.push(t);
+                }
+                if let Ok(MavMessage::NAMED_VALUE_INT(v)) = f.decode() {
+                    if v.name.starts_with(b"CYC_MAX") {
+                        cyc_max = cyc_max.max(v.value);
+                    }
+                }
+            });
+        }
+    }
+    let span_s = (b.time_us() - start_us) as f64 * 1e-6;
+    let rate_hz = stamps.len() as f64 / span_s;
+    let link_pct = bytes as f64 / span_s / 11_520.0 * 100.0;
+    let bad = split.stats;
+    eprintln!(
+        "60 s: {} SCALED_IMU = {rate_hz:.3} Hz, {frames_n} frames, {gaps} sequence gaps, splitter {bad:?}; \
+         link up {link_pct:.1} % of 115200 8N1; worst control cycle {cyc_max} CPU cycles; wall {:?}",
+        stamps.len(),
+        wall.elapsed()
+    );
+    assert!((rate_hz - 50.0).abs() <= 0.5, "{rate_hz} Hz");
+    assert_eq!(gaps, 0);
+    assert_eq!((bad.crc_errors, bad.garbage_bytes), (0, 0));
+
+    // Commands beyond the range are clamped: 1000 -> 1100 us, 2000 -> 1900 us.
+    let cmd = command([1000, 2000, 1000, 2000]);
+    let mut last_cmd_us = 0;
+    for _ in 0..50 {
+        b.send(&cmd);
+        b.run_for_us(20_000).unwrap();
+        last_cmd_us = b.time_us();
+    }
+    b.take_pulses();
+    b.run_for_us(100_000).unwrap();
+    let p = b.pulses_us();
+    eprintln!("pulses for 1000/2000/1000/2000: {p:?}");
+    for (ch, want) in [(0, 1100.0), (1, 1900.0), (2, 1100.0), (3, 1900.0)] {
+        let w = p[ch].expect("a pulse");
+        assert!((w - want).abs() <= 2.0, "channel {}: {w} us", ch + 1);
+    }
+    // Commands stop: neutral on the thruster pins by 500 ms (+ one period).
+    let pulses = {
+        b.run_for_us(700_000).unwrap();
+        b.take_pulses()
+    };
+    let first_neutral = pulses
+        .iter()
+        .filter(|p| p.pin == 0 && (p.width_us - 1500.0).abs() <= 2.0)
+        .map(|p| p.rise_cycle / 16)
+        .min()
+        .expect("neutral after the commands stopped");
+    let after_ms = (first_neutral - last_cmd_us) as f64 / 1000.0;
+    eprintln!(
+        "neutral on the pins {after_ms:.1} ms after the last command; lights stay {:?}",
+        b.pulses_us()[3]
+    );
+    assert!((500.0..=525.0).contains(&after_ms), "{after_ms} ms");
+    for ch in 0..3 {
+        assert!((b.pulses_us()[ch].unwrap() - 1500.0).abs() <= 2.0);
+    }
+}
+
+#[test]
+fn a_missing_mpu_is_reported_and_no_samples_are_made_up() {
+    let mut cfg = FirmwareConfig::new(elf(), BoardConfig::default());
+    cfg.mpu_present = false;
+    let mut b = FirmwareBoard::new(&cfg).unwrap();
+    let mut split = Splitter::new();
+    let frames = run(&mut b, &mut split, 3_000_000);
+    let mut texts = Vec::new();
+    let mut health = None;
+    let mut imu = 0;
+    for (_, f) in &frames {
+        match f.decode() {
+            Ok(MavMessage::STATUSTEXT(s)) => texts.push(s.text.to_str().unwrap_or("").to_string()),
+            Ok(MavMessage::SYS_STATUS(s)) => {
+                health = Some((
+                    s.onboard_control_sensors_present,
+                    s.onboard_control_sensors_health,
+                ))
+            }
+            Ok(MavMessage::SCALED_IMU(_)) => imu += 1,
+            _ => {}
+        }
+    }
+    eprintln!("no MPU: texts {texts:?}, SYS_STATUS present/health {health:?}, {imu} SCALED_IMU");
+    assert!(texts.iter().any(|t| t.contains("no MPU-9250")), "{texts:?}");
+    let (_, h) = health.expect("SYS_STATUS");
+    assert!(!h.contains(MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_3D_GYRO));
+    assert_eq!(imu, 0);
+}
