@@ -6,7 +6,9 @@
 use std::process::Command;
 
 fn figure(out: &str, word: &str) -> u64 {
-    let at = out.find(word).unwrap_or_else(|| panic!("no `{word}` in {out}"));
+    let at = out
+        .find(word)
+        .unwrap_or_else(|| panic!("no `{word}` in {out}"));
     out[at + word.len()..]
         .split_whitespace()
         .next()
@@ -33,6 +35,9 @@ fn firmware_builds_within_its_flash_and_ram_budget() {
     assert!(flash < 64 * 1024, "flash {flash}");
     assert!(ram < 5 * 1024, "RAM {ram}");
     for f in ["rovboard.elf", "rovboard.hex"] {
-        assert!(std::path::Path::new(root).join("firmware/build").join(f).is_file());
+        assert!(std::path::Path::new(root)
+            .join("firmware/build")
+            .join(f)
+            .is_file());
     }
 }

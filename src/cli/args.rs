@@ -398,6 +398,10 @@ pub struct SitlArgs {
     /// Play a scenario file through the whole daemon (in this process) instead.
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
+    /// Run the board's real firmware (firmware/build/rovboard.elf) in an emulated ATmega2560,
+    /// in real time on a pty (`--link pty[:PATH]`), its pins driving the plant.
+    #[arg(long, value_name = "ELF", conflicts_with = "scenario")]
+    pub firmware: Option<PathBuf>,
     /// With --scenario: print each step's figures.
     #[arg(long)]
     pub report: bool,

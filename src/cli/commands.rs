@@ -12,7 +12,7 @@ use super::args::{ParamsCmd, RunArgs, SitlArgs};
 use rovpilot::daemon::{self, BoardSpec, RunConfig};
 use rovpilot::endpoint::EndpointSpec;
 use rovpilot::params::file as param_file;
-use rovpilot::sitl::board::SitlBoard;
+use rovpilot::sitl::board::{BoardConfig, SitlBoard};
 use rovpilot::sitl::Pace;
 
 /// One thread runs every task: the daemon's work per frame is small, and
@@ -161,6 +161,9 @@ pub fn sitl(a: SitlArgs) -> anyhow::Result<()> {
         );
     }
     let link = a.link.as_deref().unwrap_or("pty");
+    if let Some(elf) = &a.firmware {
+        return firmware(elf, a.sim.board_config()?, pace, link);
+    }
     runtime()?.block_on(async {
         if link == "pty" || link.starts_with("pty:") {
             let path = link.strip_prefix("pty:").map(PathBuf::from);
@@ -176,6 +179,30 @@ pub fn sitl(a: SitlArgs) -> anyhow::Result<()> {
             }
         }
     })
+}
+
+/// `rovpilot sitl --firmware ELF`: the real firmware on a pty, in real time.
+fn firmware(
+    elf: &std::path::Path,
+    board: BoardConfig,
+    pace: Pace,
+    link: &str,
+) -> anyhow::Result<()> {
+    use rovpilot::sitl::firmware::{run_pty, FirmwareBoard, FirmwareConfig, Pacing};
+    let Pace::Times(speed) = pace else {
+        bail!("--firmware runs in real time or N times it (--speed N)");
+    };
+    if link != "pty" && !link.starts_with("pty:") {
+        bail!("--firmware needs --link pty or pty:PATH (the board's serial line)");
+    }
+    let b = FirmwareBoard::new(&FirmwareConfig::new(elf, board))?;
+    let path = link.strip_prefix("pty:").map(PathBuf::from);
+    let pacing = Pacing {
+        speed,
+        ..Pacing::default()
+    };
+    run_pty(b, path, pacing, None, false)?;
+    Ok(())
 }
 
 pub fn params(cmd: ParamsCmd) -> anyhow::Result<()> {

@@ -327,6 +327,11 @@ impl Avr {
     }
 }
 
+// SAFETY: an Avr owns its simavr core and the callbacks' state outright
+// (nothing else holds those pointers), so it may move to another thread; it
+// is not Sync, so only one thread uses it at a time.
+unsafe impl Send for Avr {}
+
 impl Drop for Avr {
     fn drop(&mut self) {
         extern "C" {

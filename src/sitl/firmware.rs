@@ -253,6 +253,11 @@ pub struct Trace {
     pub bytes_down: u64,
     /// Wall time behind emulated time at the worst, microseconds.
     pub worst_lag_us: u64,
+    /// The plant's true heading every 20 ms: (emulated us, rad).
+    pub yaw: Vec<(u64, f64)>,
+    /// Wall instant and emulated time the run started at.
+    pub wall_start: Option<Instant>,
+    pub start_us: u64,
 }
 
 /// Runs `board` in real time (`pacing.speed`) on a new pseudo-terminal;
@@ -271,6 +276,8 @@ pub fn run_pty(
     let (mut split_up, mut split_down) = (Splitter::new(), Splitter::new());
     let t0 = Instant::now();
     let t0_us = board.time_us();
+    t.wall_start = Some(t0);
+    t.start_us = t0_us;
     let mut buf = [0u8; 4096];
     let mut pending_out: Vec<u8> = Vec::new();
     loop {
@@ -279,7 +286,7 @@ pub fn run_pty(
                 Ok(PtyControl::Unplug) => pty = None,
                 Ok(PtyControl::Replug) => pty = Some(plug(link.as_deref())?),
                 Ok(PtyControl::Stop) | Err(std::sync::mpsc::TryRecvError::Disconnected) => {
-                    t.pulses = board.take_pulses();
+                    t.pulses.extend(board.take_pulses());
                     return Ok(t);
                 }
                 Err(_) => {}
@@ -298,6 +305,9 @@ pub fn run_pty(
                         frame: f,
                     })
                 });
+            }
+            if t.yaw.last().is_none_or(|(at, _)| now_us >= at + 20_000) {
+                t.yaw.push((now_us, board.yaw_rad()));
             }
             if t.pulses.len() < 200_000 {
                 t.pulses.extend(board.take_pulses());

@@ -40,7 +40,7 @@ const AK_WIA_VALUE: u8 = 0x48;
 const AK_ASA: [u8; 3] = [0xB0, 0xB4, 0xAC];
 
 /// LSB per mrad/s at +-500 deg/s (65.5 LSB per deg/s).
-const GYRO_LSB_PER_MRAD_S: f64 = 65.5 / (1000.0 * 180.0 / std::f64::consts::PI) * 1000.0;
+const GYRO_LSB_PER_MRAD_S: f64 = 65.5 * 180.0 / std::f64::consts::PI / 1000.0;
 /// LSB per mG at +-2 g.
 const ACC_LSB_PER_MG: f64 = 16384.0 / 1000.0;
 /// The AK8963's 16-bit output, mgauss per LSB (0.15 uT).
@@ -286,7 +286,8 @@ mod tests {
         let b = read(&mut m, MPU_ADDR, 0x3B, 14).unwrap();
         let w = |i: usize| i16::from_be_bytes([b[2 * i], b[2 * i + 1]]);
         assert_eq!(w(2), 16384, "1 g up on the chip's z");
-        assert_eq!(w(6), (-100.0 * GYRO_LSB_PER_MRAD_S).round() as i16);
+        // 100 mrad/s = 5.73 deg/s = 375 LSB at 65.5 LSB per deg/s, z down.
+        assert_eq!(w(6), -375);
         assert_eq!(w(3), (4.0 * TEMP_LSB_PER_DEGC).round() as i16);
         assert_eq!(read(&mut m, AK_ADDR, 0x02, 1), Some(vec![0x01]));
         let d = read(&mut m, AK_ADDR, 0x03, 7).unwrap();

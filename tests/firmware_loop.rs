@@ -1,0 +1,348 @@
+//! The daemon flies the real board firmware: `rovpilot run --board
+//! serial:PTY` against `rovboard.elf` in an emulated ATmega2560 (real time,
+//! UART0 paced at 115200 8N1 on a pseudo-terminal), its pins driving the
+//! plant. The paper's 0.5 rad GUIDED step with the GA gains against
+//! `rovpilot analyze` on the same model; the link's use each way; the
+//! IMU-sample-to-pulse latency; the pty unplugged and replugged in heading
+//! hold; and a board without its MPU, whose heading hold the daemon refuses.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use common::*;
+use mavlink::dialects::ardupilotmega::*;
+use mavlink::MessageData;
+use rovpilot::gcs_client::Client;
+use rovpilot::sitl::board::BoardConfig;
+use rovpilot::sitl::firmware::{run_pty, FirmwareBoard, FirmwareConfig, Pacing, PtyControl, Trace};
+
+const STABILIZE: u32 = 0;
+const GUIDED: u32 = 4;
+const MANUAL: u32 = 19;
+/// Microseconds one byte takes at 115200 8N1.
+const BYTE_US: f64 = 1e6 / 11_520.0;
+
+fn elf() -> PathBuf {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let ok = std::process::Command::new("bash")
+        .arg(root.join("scripts/build-firmware.sh"))
+        .output()
+        .is_ok_and(|o| o.status.success());
+    assert!(ok, "scripts/build-firmware.sh failed");
+    root.join("firmware/build/rovboard.elf")
+}
+
+type Board = (JoinHandle<Trace>, mpsc::Sender<PtyControl>);
+
+fn start_board(mpu_present: bool, link: &Path) -> Board {
+    let mut cfg = FirmwareConfig::new(elf(), BoardConfig::default());
+    cfg.mpu_present = mpu_present;
+    let b = FirmwareBoard::new(&cfg).unwrap();
+    let (tx, rx) = mpsc::channel();
+    let link = link.to_path_buf();
+    let h = std::thread::spawn(move || {
+        run_pty(b, Some(link), Pacing::default(), Some(rx), true).unwrap()
+    });
+    (h, tx)
+}
+
+fn start_daemon(dir: &Path, link: &Path, udp: u16) -> Daemon {
+    std::fs::write(dir.join("p.parm"), "BRD_TIMEOUT_MS 200\n").unwrap();
+    Daemon::start(
+        &[
+            "--log-level",
+            "warn",
+            "run",
+            "--board",
+            &format!("serial:{}:115200", link.display()),
+            "--gcs",
+            &format!("udpin:127.0.0.1:{udp}"),
+            "--params",
+            "p.parm",
+        ],
+        dir,
+    )
+}
+
+/// The pilot's view of the vehicle.
+struct Gcs {
+    c: Client,
+    mode: Option<u32>,
+    armed: bool,
+    texts: Vec<String>,
+    next_hb: Instant,
+}
+
+impl Gcs {
+    fn open(udp: u16) -> Gcs {
+        let mut c = Client::open(&format!("udpout:127.0.0.1:{udp}")).unwrap();
+        let up = (0..20).any(|_| c.wait_vehicle(Duration::from_millis(500)).is_ok());
+        assert!(up, "no vehicle");
+        Gcs {
+            c,
+            mode: None,
+            armed: false,
+            texts: Vec::new(),
+            next_hb: Instant::now(),
+        }
+    }
+
+    fn pump(&mut self, dur: Duration, mut done: impl FnMut(&mut Gcs) -> bool) -> bool {
+        let end = Instant::now() + dur;
+        while Instant::now() < end {
+            if Instant::now() >= self.next_hb {
+                self.next_hb = Instant::now() + Duration::from_millis(500);
+                let _ = self.c.send(&MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+                    mavtype: MavType::MAV_TYPE_GCS,
+                    autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+                    mavlink_version: 3,
+                    ..Default::default()
+                }));
+            }
+            let (mode, armed, texts) = (&mut self.mode, &mut self.armed, &mut self.texts);
+            self.c.poll(|f| {
+                if f.comp_id() != 1 {
+                    return;
+                }
+                match f.decode() {
+                    Ok(MavMessage::HEARTBEAT(h)) => {
+                        *mode = Some(h.custom_mode);
+                        *armed = h
+                            .base_mode
+                            .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
+                    }
+                    Ok(MavMessage::STATUSTEXT(t)) => {
+                        texts.push(t.text.to_str().unwrap_or("").to_string());
+                    }
+                    _ => {}
+                }
+            });
+            if done(self) {
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        false
+    }
+
+    fn set_mode(&mut self, m: u32) -> u8 {
+        self.c
+            .command(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, m as f32, 0.0, 0.0])
+            .unwrap_or(255)
+    }
+}
+
+fn percentile(v: &mut [f64], p: f64) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[((v.len() - 1) as f64 * p).round() as usize]
+}
+
+#[test]
+fn the_daemon_flies_the_firmware_step_latency_and_unplug() {
+    let dir = temp_dir("fw-loop");
+    let link = dir.join("board-tty");
+    let board = start_board(true, &link);
+    let udp = free_udp_port();
+    let _d = start_daemon(&dir, &link, udp);
+    let mut g = Gcs::open(udp);
+    // Arm (the firmware boots in about 0.7 s: gyro bias while still).
+    let armed = g.pump(Duration::from_secs(10), |g| {
+        g.armed || {
+            let _ =
+                g.c.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0]);
+            false
+        }
+    });
+    assert!(armed, "could not arm: {:?}", g.texts);
+    assert_eq!(g.set_mode(GUIDED), 0, "GUIDED refused: {:?}", g.texts);
+    g.pump(Duration::from_secs(2), |_| false);
+    let step_at = Instant::now();
+    let ack =
+        g.c.command(MavCmd::MAV_CMD_CONDITION_YAW, [28.647_89, 0.0, 1.0, 1.0]);
+    assert_eq!(ack.ok(), Some(0));
+    g.pump(Duration::from_secs(8), |_| false);
+
+    // Unplug in heading hold, then replug.
+    assert_eq!(g.set_mode(STABILIZE), 0);
+    g.texts.clear();
+    board.1.send(PtyControl::Unplug).unwrap();
+    let t = Instant::now();
+    let told = g.pump(Duration::from_secs(3), |g| {
+        g.mode == Some(MANUAL) && g.texts.iter().any(|s| s.starts_with("Board silent"))
+    });
+    assert!(told, "after unplug: mode {:?}, texts {:?}", g.mode, g.texts);
+    let detect = t.elapsed();
+    board.1.send(PtyControl::Replug).unwrap();
+    let t = Instant::now();
+    let back = g.pump(Duration::from_secs(5), |g| {
+        g.mode == Some(STABILIZE) || {
+            let _ = g.set_mode(STABILIZE);
+            false
+        }
+    });
+    assert!(back, "heading hold not back after replug: {:?}", g.texts);
+    let resume = t.elapsed();
+    board.1.send(PtyControl::Stop).unwrap();
+    let tr = board.0.join().unwrap();
+    eprintln!("unplug: told within {detect:?}; heading hold back {resume:?} after the replug");
+
+    // The step: the true heading from the plant, 8 s from the command.
+    let t0_us = tr.start_us + (step_at - tr.wall_start.unwrap()).as_micros() as u64;
+    let y0 = tr.yaw.iter().find(|(t, _)| *t >= t0_us).unwrap().1;
+    let (t, y): (Vec<f64>, Vec<f64>) = tr
+        .yaw
+        .iter()
+        .filter(|(t, _)| *t >= t0_us && *t <= t0_us + 8_000_000)
+        .map(|(t, y)| ((*t - t0_us) as f64 * 1e-6, *y))
+        .unzip();
+    let u = vec![0.0; t.len()];
+    let before: Vec<String> = tr
+        .yaw
+        .iter()
+        .filter(|(t, _)| *t + 3_000_000 >= t0_us)
+        .step_by(25)
+        .map(|(t, yy)| format!("{:.1}:{:.3}", (*t as f64 - t0_us as f64) * 1e-6, yy - y0))
+        .collect();
+    eprintln!("yaw - y0 around the step: {}", before.join(" "));
+    let m = rovpilot::control::metrics::step_metrics(&t, &y, &u, 0.0, y0, 0.5);
+    let out = rovpilot(
+        &[
+            "analyze", "--plant", "tf", "--kp", "260", "--ki", "70", "--json",
+        ],
+        &dir,
+    );
+    let a: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (tp_a, os_a) = (
+        a["tp_s"].as_f64().unwrap(),
+        a["overshoot_pct"].as_f64().unwrap(),
+    );
+    eprintln!(
+        "GUIDED 0.5 rad step through daemon + firmware: peak time {:.3} s, overshoot {:.1} %; analyze: {tp_a:.3} s, {os_a:.1} %",
+        m.tp_s, m.overshoot_pct
+    );
+
+    // Link use over the step's 8 s, each way.
+    let win = |v: &[rovpilot::sitl::firmware::Timed]| -> f64 {
+        let b: usize = v
+            .iter()
+            .filter(|f| f.t_us >= t0_us && f.t_us < t0_us + 8_000_000)
+            .map(|f| f.frame.bytes().len())
+            .sum();
+        b as f64 / 8.0 / 11_520.0 * 100.0
+    };
+    eprintln!(
+        "link use at 115200 8N1: board to topside {:.1} %, topside to board {:.1} %",
+        win(&tr.up),
+        win(&tr.down)
+    );
+
+    // Sample-to-pulse latency: from the end of a SCALED_IMU frame on the
+    // wire to the command's arrival in full, and to the first pulse that
+    // starts after it (the timer takes a new width at its next period).
+    let mut to_cmd = Vec::new();
+    let mut to_pulse = Vec::new();
+    let mut cmd_wire = 0.0;
+    let rises: Vec<u64> = tr
+        .pulses
+        .iter()
+        .filter(|p| p.pin == 0)
+        .map(|p| p.rise_cycle / 16)
+        .collect();
+    let imu: Vec<u64> = tr
+        .up
+        .iter()
+        .filter(|f| f.frame.msg_id() == SCALED_IMU_DATA::ID)
+        .map(|f| f.t_us)
+        .collect();
+    for f in tr
+        .down
+        .iter()
+        .filter(|f| f.frame.msg_id() == RC_CHANNELS_OVERRIDE_DATA::ID)
+    {
+        if f.t_us < t0_us || f.t_us > t0_us + 8_000_000 {
+            continue;
+        }
+        let Some(&s) = imu.iter().rev().find(|&&s| s <= f.t_us) else {
+            continue;
+        };
+        cmd_wire = f.frame.bytes().len() as f64 * BYTE_US;
+        let have = f.t_us as f64 + cmd_wire;
+        to_cmd.push((have - s as f64) / 1000.0);
+        if let Some(&r) = rises.iter().find(|&&r| r as f64 >= have) {
+            to_pulse.push((r as f64 - s as f64) / 1000.0);
+        }
+    }
+    let (c50, c99) = (percentile(&mut to_cmd, 0.5), percentile(&mut to_cmd, 0.99));
+    let (p50, p99) = (
+        percentile(&mut to_pulse, 0.5),
+        percentile(&mut to_pulse, 0.99),
+    );
+    let imu_wire = 36.0 * BYTE_US / 1000.0;
+    eprintln!(
+        "latency over {} cycles: sample sent -> command in the board p50 {c50:.2} ms p99 {c99:.2} ms \
+         (floor: the command on the wire {:.2} ms); -> new pulse on the pin p50 {p50:.2} ms p99 {p99:.2} ms \
+         (floor: the same plus 0-20 ms to the next 50 Hz period); the sample itself is {imu_wire:.2} ms on the wire",
+        to_cmd.len(),
+        cmd_wire / 1000.0
+    );
+    assert!(
+        (m.tp_s - tp_a).abs() <= 0.05 * tp_a,
+        "peak time {} vs {tp_a}",
+        m.tp_s
+    );
+    assert!(
+        (m.overshoot_pct - os_a).abs() <= 3.0,
+        "overshoot {} vs {os_a}",
+        m.overshoot_pct
+    );
+    assert!(
+        tr.worst_lag_us < 200_000,
+        "emulation fell {} us behind",
+        tr.worst_lag_us
+    );
+}
+
+#[test]
+fn without_its_mpu_the_board_is_reported_and_heading_hold_refused() {
+    let dir = temp_dir("fw-nompu");
+    let link = dir.join("board-tty");
+    let board = start_board(false, &link);
+    let udp = free_udp_port();
+    let _d = start_daemon(&dir, &link, udp);
+    let mut g = Gcs::open(udp);
+    g.pump(Duration::from_secs(1), |_| false);
+    let r = u8::from(g.mode != Some(STABILIZE));
+    let cmd = rovpilot::vehicle::commands::command_long(
+        1,
+        MavCmd::MAV_CMD_DO_SET_MODE,
+        [1.0, STABILIZE as f32, 0.0, 0.0],
+    );
+    g.c.send(&cmd).unwrap();
+    let refused = g.pump(Duration::from_secs(3), |g| {
+        g.texts.iter().any(|t| t.contains("needs a fresh attitude"))
+    });
+    board.1.send(PtyControl::Stop).unwrap();
+    let tr = board.0.join().unwrap();
+    let board_texts: Vec<String> = tr
+        .up
+        .iter()
+        .filter_map(|f| match f.frame.decode() {
+            Ok(MavMessage::STATUSTEXT(s)) => Some(s.text.to_str().unwrap_or("").to_string()),
+            _ => None,
+        })
+        .collect();
+    eprintln!(
+        "no MPU: not in STABILIZE before: {r}; daemon said {:?}; board said {board_texts:?}",
+        g.texts
+    );
+    assert!(refused && r != 0, "{:?}", g.texts);
+    assert_ne!(g.mode, Some(STABILIZE));
+    assert!(
+        board_texts.iter().any(|t| t.contains("no MPU-9250")),
+        "{board_texts:?}"
+    );
+}
