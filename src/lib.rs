@@ -45,7 +45,9 @@
 //!   and Unix-socket transports they name; reconnection.
 //! - [`sitl`]: the simulated board (pure: sensor models around a plant from
 //!   [`model`]) and its runners: in-process, on a pseudo-terminal, or behind
-//!   any endpoint, at N times real time or in lock-step.
+//!   any endpoint, at N times real time or in lock-step; and the board's
+//!   real firmware in an emulated ATmega2560 (simavr) with an MPU-9250
+//!   register model, its pins driving the same plant.
 //! - [`hub`]: the task every frame passes through: signing gate, record,
 //!   route, vehicle.
 //! - [`daemon`]: `rovpilot run`, everything started in order and stopped

@@ -85,6 +85,22 @@ fn firmware_boots_streams_the_imu_at_50_hz_and_drives_its_pins() {
         "{texts:?}"
     );
     assert!(texts.iter().any(|t| t.contains("MPU-9250 OK")), "{texts:?}");
+    // POWER_STATUS at 2 Hz from the supply pin (12.0 V through the 4:1 divider).
+    let power: Vec<POWER_STATUS_DATA> = frames
+        .iter()
+        .filter_map(|(_, f)| match f.decode() {
+            Ok(MavMessage::POWER_STATUS(p)) if f.comp_id() == 158 => Some(p),
+            _ => None,
+        })
+        .collect();
+    eprintln!(
+        "POWER_STATUS in 2 s: {} (last {:?})",
+        power.len(),
+        power.last()
+    );
+    assert!((3..=5).contains(&power.len()), "{}", power.len());
+    let last = power.last().unwrap();
+    assert!((last.Vservo as i32 - 12_000).abs() <= 60, "{}", last.Vservo);
     let imu: Vec<_> = frames
         .iter()
         .filter(|(_, f)| f.msg_id() == SCALED_IMU_DATA::ID)
