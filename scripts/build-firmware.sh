@@ -16,8 +16,12 @@ PY=${PYTHON:-.venv/bin/python}
 for tool in avr-gcc avr-g++ avr-objcopy avr-size; do
   command -v "$tool" >/dev/null || { echo "build-firmware: $tool missing (apt-get install gcc-avr avr-libc)" >&2; exit 1; }
 done
+[ -x "$PY" ] || command -v "$PY" >/dev/null || { echo "build-firmware: $PY missing (run scripts/setup-venv.sh: mavgen comes from pymavlink)" >&2; exit 1; }
 [ -d "$CORE/cores/arduino" ] || { echo "build-firmware: $CORE missing (apt-get install arduino-core-avr)" >&2; exit 1; }
 mkdir -p "$OUT/obj"
+# One build at a time (tests start it from several threads).
+exec 9>"$OUT/.lock"
+flock 9
 
 # MAVLink headers, regenerated when pymavlink's definitions change.
 DEFS=$("$PY" -c 'import os, pymavlink; print(os.path.join(os.path.dirname(pymavlink.__file__), "dialects", "v20"))')
@@ -58,13 +62,22 @@ for f in wiring.c wiring_digital.c wiring_analog.c hooks.c WInterrupts.c \
 done
 compile "$CORE/libraries/Wire/src/Wire.cpp" "$OUT/obj/Wire.o"
 compile "$CORE/libraries/Wire/src/utility/twi.c" "$OUT/obj/twi.o"
-# The firmware itself: always rebuilt (a header change must reach it).
-dep_newer=1
-for f in "$SRC"/*.cpp; do
-  compile "$f" "$OUT/obj/fw-$(basename "$f").o"
-done
-avr-gcc -mmcu=$MCU -Os -Wl,--gc-sections -o "$OUT/rovboard.elf" "${objs[@]}" -lm
-avr-objcopy -O ihex -R .eeprom "$OUT/rovboard.elf" "$OUT/rovboard.hex"
+# The firmware itself: rebuilt when any of its files, the build options or
+# this script changed since the last link (a header change must reach it).
+stamp="$OUT/.options"
+newer=$(find "$SRC" -maxdepth 1 -type f -newer "$OUT/rovboard.elf" 2>/dev/null | head -1)
+if [ ! -f "$OUT/rovboard.elf" ] || [ -n "$newer" ] || [ "$0" -nt "$OUT/rovboard.elf" ] \
+   || [ "$(cat "$stamp" 2>/dev/null)" != "$DEFINES" ]; then
+  dep_newer=1
+  for f in "$SRC"/*.cpp; do
+    compile "$f" "$OUT/obj/fw-$(basename "$f").o"
+  done
+  # Linked beside and renamed: a reader never sees a half-written ELF.
+  avr-gcc -mmcu=$MCU -Os -Wl,--gc-sections -o "$OUT/rovboard.elf.tmp" "${objs[@]}" -lm
+  mv "$OUT/rovboard.elf.tmp" "$OUT/rovboard.elf"
+  avr-objcopy -O ihex -R .eeprom "$OUT/rovboard.elf" "$OUT/rovboard.hex"
+  echo "$DEFINES" > "$stamp"
+fi
 
 # The budget: flash < 64 KB, static RAM (.data + .bss) < 5 KB of the 8 KB.
 read -r text data bss _ < <(avr-size "$OUT/rovboard.elf" | tail -1)

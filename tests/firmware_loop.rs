@@ -27,12 +27,15 @@ const MANUAL: u32 = 19;
 const BYTE_US: f64 = 1e6 / 11_520.0;
 
 fn elf() -> PathBuf {
+    static BUILD: std::sync::Once = std::sync::Once::new();
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let ok = std::process::Command::new("bash")
-        .arg(root.join("scripts/build-firmware.sh"))
-        .output()
-        .is_ok_and(|o| o.status.success());
-    assert!(ok, "scripts/build-firmware.sh failed");
+    BUILD.call_once(|| {
+        let ok = std::process::Command::new("bash")
+            .arg(root.join("scripts/build-firmware.sh"))
+            .output()
+            .is_ok_and(|o| o.status.success());
+        assert!(ok, "scripts/build-firmware.sh failed");
+    });
     root.join("firmware/build/rovboard.elf")
 }
 

@@ -5,10 +5,10 @@
 //!
 //! In: the ELF, the board's settings, bytes from the topside for UART0.
 //! Out: UART0's bytes (paced as 115200 8N1 carries them), and the pulses
-//! measured on the thruster and lights pins. Every 20 ms of emulated time
-//! the pulses last measured drive the plant one step and its sensor sample
-//! is latched into the MPU's registers, as the chip latches samples at its
-//! own rate whatever the firmware does. [`run_pty`] runs it in real time on
+//! measured on the thruster and lights pins. Every millisecond of emulated
+//! time (the MPU's internal rate) the pulses last measured drive the plant
+//! one step and its sensor sample goes into the MPU's filter and registers,
+//! as the chip samples at its own rate whatever the firmware does. [`run_pty`] runs it in real time on
 //! a pseudo-terminal for `rovpilot run --board serial:PTY`.
 
 use std::io::{Read, Write};
@@ -91,7 +91,17 @@ pub struct FirmwareBoard {
 
 impl FirmwareBoard {
     pub fn new(cfg: &FirmwareConfig) -> Result<FirmwareBoard, FirmwareError> {
-        let model = SitlBoard::new(cfg.board.clone())?;
+        // The model steps at the MPU's internal 1 kHz: the plant sees each
+        // pulse within a millisecond of its edge, and the chip's filter
+        // (in the register model) makes the 50 Hz samples of it.
+        // White noise per internal sample, scaled so the filtered 50 Hz
+        // samples keep the noise the settings give them.
+        let mut board = cfg.board.clone();
+        let k = (super::mpu9250::INTERNAL_RATE_HZ / board.imu_rate_hz).sqrt();
+        board.gyro_noise_rad_s *= k;
+        board.accel_noise_mg *= k;
+        board.imu_rate_hz = super::mpu9250::INTERNAL_RATE_HZ;
+        let model = SitlBoard::new(board)?;
         let mpu = cfg.mpu_present.then(Mpu9250::new);
         let mut avr = Avr::new(&cfg.elf, &OUTPUT_PINS, mpu)?;
         avr.set_analog_mv(ADC_SUPPLY, cfg.supply_mv / SUPPLY_DIVIDER);
@@ -371,17 +381,4 @@ fn plug(link: Option<&Path>) -> Result<super::pty::Pty, FirmwareError> {
         None => println!("sitl: firmware board on {}", p.slave_path.display()),
     }
     Ok(p)
-}
-
-/// Reads the master side until it would block (tests' helper for draining).
-pub fn drain(master: &mut std::fs::File) -> usize {
-    let mut buf = [0u8; 4096];
-    let mut n = 0;
-    while let Ok(k) = master.read(&mut buf) {
-        if k == 0 {
-            break;
-        }
-        n += k;
-    }
-    n
 }

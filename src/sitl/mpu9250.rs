@@ -11,6 +11,9 @@
 //! WIA 0x48, factory adjustment in fuse-ROM mode, and the ST1 data-ready /
 //! ST2 read-end protocol (little-endian data).
 //!
+//! Samples come at the chip's internal 1 kHz; the output registers hold the
+//! mean of the last 20 (the firmware's 20 Hz DLPF, as a 20 ms boxcar), the
+//! magnetometer a new measurement every 10 ms (continuous mode 2).
 //! The sample is turned into raw counts with the ranges the firmware sets
 //! (+-500 deg/s, +-2 g, 16-bit magnetometer) and the chip's axes (x forward,
 //! y left, z up; the AK8963's x and y swapped and z down): the inverse of the
@@ -48,6 +51,15 @@ const MAG_MGAUSS_PER_LSB: f64 = 1.5;
 /// Temperature: LSB per degC, and the offset at 21 degC.
 const TEMP_LSB_PER_DEGC: f64 = 333.87;
 
+/// The chip's internal sample rate with SMPLRT_DIV 0 and the DLPF on.
+pub const INTERNAL_RATE_HZ: f64 = 1000.0;
+/// The 20 Hz DLPF the firmware selects, modelled as the mean of the last
+/// 20 internal samples (20 ms): read every 20 ms, whatever the phase, the
+/// readings sum to the whole turn, as the board link expects.
+const DLPF_SAMPLES: usize = 20;
+/// The AK8963 in continuous mode 2 measures at 100 Hz: every 10th sample.
+const MAG_EVERY: u32 = 10;
+
 /// simavr's TWI conditions (`avr_twi.h`).
 pub mod cond {
     pub const START: u8 = 1 << 0;
@@ -81,6 +93,10 @@ pub struct Mpu9250 {
     pub who_am_i_reads: u32,
     /// Times a 14-byte motion burst started at ACCEL_XOUT_H.
     pub burst_reads: u32,
+    /// The last internal samples (accel xyz, temperature, gyro xyz), counts.
+    window: std::collections::VecDeque<[f64; 7]>,
+    /// Internal samples since power-up.
+    samples: u32,
 }
 
 impl Default for Mpu9250 {
@@ -100,6 +116,8 @@ impl Mpu9250 {
             pointer: 0,
             who_am_i_reads: 0,
             burst_reads: 0,
+            window: std::collections::VecDeque::with_capacity(DLPF_SAMPLES + 1),
+            samples: 0,
         };
         m.reset();
         m
@@ -199,20 +217,30 @@ impl Mpu9250 {
         }
     }
 
-    /// Latches a new sample into the output registers, as the chip does at
-    /// its output data rate.
+    /// Takes one internal sample (at [`INTERNAL_RATE_HZ`]): the output
+    /// registers show the low-pass filtered value, the magnetometer's a new
+    /// measurement every 10 ms.
     pub fn set_sample(&mut self, s: &SCALED_IMU_DATA) {
         let raw = |v: f64| v.round().clamp(-32768.0, 32767.0) as i16;
         // Link axes forward-right-down to the chip's forward-left-up.
         let sign = [1.0, -1.0, -1.0];
         let acc = [s.xacc, s.yacc, s.zacc];
         let gyro = [s.xgyro, s.ygyro, s.zgyro];
-        let mut words = [0i16; 7];
+        let mut counts = [0f64; 7];
         for k in 0..3 {
-            words[k] = raw(sign[k] * acc[k] as f64 * ACC_LSB_PER_MG);
-            words[4 + k] = raw(sign[k] * gyro[k] as f64 * GYRO_LSB_PER_MRAD_S);
+            counts[k] = sign[k] * acc[k] as f64 * ACC_LSB_PER_MG;
+            counts[4 + k] = sign[k] * gyro[k] as f64 * GYRO_LSB_PER_MRAD_S;
         }
-        words[3] = raw((s.temperature as f64 / 100.0 - 21.0) * TEMP_LSB_PER_DEGC);
+        counts[3] = (s.temperature as f64 / 100.0 - 21.0) * TEMP_LSB_PER_DEGC;
+        self.window.push_back(counts);
+        if self.window.len() > DLPF_SAMPLES {
+            self.window.pop_front();
+        }
+        let n = self.window.len() as f64;
+        let words: Vec<i16> = (0..7)
+            .map(|i| raw(self.window.iter().map(|c| c[i]).sum::<f64>() / n))
+            .collect();
+        self.samples = self.samples.wrapping_add(1);
         for (i, w) in words.iter().enumerate() {
             let [hi, lo] = w.to_be_bytes();
             self.mpu[REG_ACCEL_XOUT_H + 2 * i] = hi;
@@ -220,7 +248,7 @@ impl Mpu9250 {
         }
         // Continuous modes (CNTL1 low nibble 2 or 6) measure; others do not.
         let mode = self.ak[AK_CNTL1] & 0x0F;
-        if mode == 0x02 || mode == 0x06 {
+        if (mode == 0x02 || mode == 0x06) && self.samples % MAG_EVERY == 1 {
             // Link axes (f, r, d) = (hy, -hx, hz) in the AK8963's axes.
             let h = [-(s.ymag as f64), s.xmag as f64, s.zmag as f64];
             for k in 0..3 {
