@@ -5,6 +5,7 @@
 # is built first and runs in an emulated ATmega2560 against the daemon.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+scripts/setup-system.sh
 scripts/setup-venv.sh
 scripts/setup-fonts.sh
 # The board firmware (firmware/build/rovboard.elf): tests/firmware.rs runs it
