@@ -162,4 +162,10 @@ with_ardusub_params! {
         "Time the supply must stay below BATT_LOW_VOLT before the failsafe trips (and above it to clear)";
     BATT_FS_LOW_ACT, Int8, 0.0, 0.0, 3.0, "",
         "Low supply voltage while armed: 0 warn only, 2 disarm, 3 surface (ArduSub's values; 1 acts as 0)";
+    BATT_MONITOR, Int8, 3.0, 3.0, 3.0, "",
+        "fixed: 3, analog voltage only (the board measures the tether supply; QGC's power page reads it)";
+    BATT_CAPACITY, Int32, 0.0, 0.0, 0.0, "mAh",
+        "fixed: 0, the vehicle is powered through the tether and has no battery capacity";
+    BATT_LOW_MAH, Int32, 0.0, 0.0, 0.0, "mAh",
+        "fixed: 0, no capacity failsafe (the supply is the tether; BATT_LOW_VOLT guards it)";
 }

@@ -247,7 +247,12 @@ def sub_page_params(params):
               "JS_GAIN_MIN", "JS_GAIN_MAX", "JS_GAIN_STEPS", "JS_LIGHTS_STEPS", "JS_THR_GAIN"]
     wanted += [f"SERVO{n}_FUNCTION" for n in range(1, 17)]
     wanted += [f"BTN{n}_{f}FUNCTION" for n in range(16) for f in ("", "S")]
-    wanted += ["BATT_MONITOR", "BATT_CAPACITY"]
+    # The power page (APMBatteryParams.qml) and the Sub safety page
+    # (APMFlightSafetyComponentSub.qml).
+    wanted += ["BATT_MONITOR", "BATT_CAPACITY", "BATT_LOW_MAH", "BATT_LOW_VOLT",
+               "BATT_FS_LOW_ACT", "FS_GCS_ENABLE", "FS_PILOT_INPUT", "FS_PILOT_TIMEOUT",
+               "FS_PRESS_MAX", "FS_TEMP_MAX", "FS_EKF_THRESH", "LEAK1_PIN", "LEAK1_LOGIC",
+               "ARMING_CHECK"]
     missing = [n for n in wanted if n not in params]
     if missing:
         print(f"WARNING: parameters QGC's Sub pages read that are missing: {missing}")
