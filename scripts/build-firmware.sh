@@ -65,7 +65,8 @@ compile "$CORE/libraries/Wire/src/utility/twi.c" "$OUT/obj/twi.o"
 # The firmware itself: rebuilt when any of its files, the build options or
 # this script changed since the last link (a header change must reach it).
 stamp="$OUT/.options"
-newer=$(find "$SRC" -maxdepth 1 -type f -newer "$OUT/rovboard.elf" 2>/dev/null | head -1)
+newer=""
+[ -f "$OUT/rovboard.elf" ] && newer=$(find "$SRC" -maxdepth 1 -type f -newer "$OUT/rovboard.elf" | head -1)
 if [ ! -f "$OUT/rovboard.elf" ] || [ -n "$newer" ] || [ "$0" -nt "$OUT/rovboard.elf" ] \
    || [ "$(cat "$stamp" 2>/dev/null)" != "$DEFINES" ]; then
   dep_newer=1
