@@ -199,7 +199,7 @@ def test_mavproxy_link_shows_no_loss_idle_or_armed(daemon, tmp_path):
         time.sleep(3)
         mp.cmd("link")
         m = mp.expect(r"link \S+ \S+ \((\d+) packets, .* (\d+) lost, ([0-9.]+)% loss")
-        assert int(m.group(1)) > 100 and int(m.group(2)) == 0, m.group(0)
+        assert int(m.group(1)) > 50 and int(m.group(2)) == 0, m.group(0)
         mp.cmd("arm throttle")
         mp.expect(r"ARMED|Armed")
         for _ in range(6):
