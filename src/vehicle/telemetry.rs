@@ -346,6 +346,41 @@ impl Vehicle {
     }
 }
 
+impl Vehicle {
+    pub fn send_heartbeat(&mut self) {
+        let m = self.heartbeat();
+        self.send(&m);
+    }
+
+    /// This component's HEARTBEAT as of now.
+    pub fn heartbeat(&self) -> MavMessage {
+        let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+            | MavModeFlag::MAV_MODE_FLAG_MANUAL_INPUT_ENABLED;
+        if self.armed {
+            base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
+        }
+        if self.mode.holds_heading() {
+            base |= MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED;
+        }
+        if self.mode.info().guided {
+            base |= MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED;
+        }
+        let status = if self.armed {
+            MavState::MAV_STATE_ACTIVE
+        } else {
+            MavState::MAV_STATE_STANDBY
+        };
+        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            custom_mode: self.mode.number(),
+            mavtype: MavType::MAV_TYPE_SUBMARINE,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+            base_mode: base,
+            system_status: status,
+            mavlink_version: 3,
+        })
+    }
+}
+
 #[cfg(test)]
 #[allow(deprecated)]
 mod tests {
@@ -384,40 +419,5 @@ mod tests {
             n += s.due(t).len();
         }
         assert_eq!(n, 10);
-    }
-}
-
-impl Vehicle {
-    pub fn send_heartbeat(&mut self) {
-        let m = self.heartbeat();
-        self.send(&m);
-    }
-
-    /// This component's HEARTBEAT as of now.
-    pub fn heartbeat(&self) -> MavMessage {
-        let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-            | MavModeFlag::MAV_MODE_FLAG_MANUAL_INPUT_ENABLED;
-        if self.armed {
-            base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
-        }
-        if self.mode.holds_heading() {
-            base |= MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED;
-        }
-        if self.mode.info().guided {
-            base |= MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED;
-        }
-        let status = if self.armed {
-            MavState::MAV_STATE_ACTIVE
-        } else {
-            MavState::MAV_STATE_STANDBY
-        };
-        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-            custom_mode: self.mode.number(),
-            mavtype: MavType::MAV_TYPE_SUBMARINE,
-            autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
-            base_mode: base,
-            system_status: status,
-            mavlink_version: 3,
-        })
     }
 }
