@@ -13,7 +13,7 @@ use tokio::sync::mpsc;
 use crate::endpoint::{self, Endpoint};
 use crate::hub::{Hub, HubConfig, SigningFiles};
 use crate::link::Role;
-use crate::link::HUB_QUEUE;
+use crate::link::{BOARD_QUEUE, HUB_QUEUE};
 use crate::model::lti::PlantError;
 use crate::params::file::{self as param_file, ParamFileError};
 use crate::params::persist::{PersistError, Persister};
@@ -204,6 +204,9 @@ pub async fn run(cfg: RunConfig, shutdown: impl Future<Output = ()>) -> Result<(
     }
     let persister = Persister::start(cfg.params_path.clone())?;
     let (tx, rx) = mpsc::channel(HUB_QUEUE);
+    // The board's links have a queue of their own, which the hub reads
+    // first: control is never queued behind ground-station traffic.
+    let (board_tx, board_rx) = mpsc::channel(BOARD_QUEUE);
     let hub = Hub::new(
         vehicle,
         HubConfig {
@@ -214,7 +217,8 @@ pub async fn run(cfg: RunConfig, shutdown: impl Future<Output = ()>) -> Result<(
             signing_files: files,
         },
         persister,
-    );
+    )
+    .with_board_queue(board_rx);
     for spec in &cfg.gcs {
         endpoint::spawn(spec.clone(), Role::Gcs, tx.clone())
             .await
@@ -231,11 +235,11 @@ pub async fn run(cfg: RunConfig, shutdown: impl Future<Output = ()>) -> Result<(
                 sys_id,
                 ..(**bc).clone()
             })?;
-            tokio::spawn(crate::sitl::run_in_process(board, tx.clone(), *pace));
+            tokio::spawn(crate::sitl::run_in_process(board, board_tx.clone(), *pace));
             tracing::info!("built-in SITL board running");
         }
         BoardSpec::Endpoint(spec) => {
-            endpoint::spawn(spec.clone(), Role::Board, tx.clone())
+            endpoint::spawn(spec.clone(), Role::Board, board_tx.clone())
                 .await
                 .map_err(|e| DaemonError::Endpoint {
                     spec: spec.to_string(),
@@ -245,10 +249,11 @@ pub async fn run(cfg: RunConfig, shutdown: impl Future<Output = ()>) -> Result<(
         }
         BoardSpec::None => tracing::warn!("no board: routing only, no attitude"),
         BoardSpec::InProcess(to) => {
-            let _ = to.send(tx.clone());
+            let _ = to.send(board_tx.clone());
         }
     }
     drop(tx);
+    drop(board_tx);
     hub.run(rx, shutdown).await;
     Ok(())
 }

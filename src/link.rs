@@ -15,18 +15,31 @@ use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 use std::sync::Arc;
 
-use tokio::net::UdpSocket;
 use tokio::sync::mpsc;
 
+pub use crate::endpoint::udp_io::{Reach, UdpOut};
 use crate::mav::{Frame, SplitStats};
 pub use crate::router::LinkId;
 use crate::signing::SignPolicy;
 
-/// Capacity of the hub's event queue.
-pub const HUB_QUEUE: usize = 4096;
+/// Capacity of the hub's event queue from ground stations, in events. An
+/// event carries a read's frames (up to 32 datagrams), so this bounds the
+/// backlog a flood can build ahead of another station's frame to a few
+/// thousand frames, a few milliseconds of the hub's work.
+pub const HUB_QUEUE: usize = 256;
+
+/// Capacity of the hub's event queue from the board (its own queue, read
+/// first: a ground-station flood can neither fill it nor get ahead of it).
+pub const BOARD_QUEUE: usize = 1024;
 
 /// Frames a link may have queued for sending before new ones are dropped.
 pub const LINK_QUEUE: usize = 1024;
+
+/// Room in a link's queue that frames routed from other links may not take:
+/// kept for the vehicle's own frames (COMMAND_ACKs, parameter answers, its
+/// heartbeat), so a flood forwarded from another station never crowds out
+/// the answers a station is waiting for.
+pub const OWN_FRAMES_ROOM: usize = LINK_QUEUE / 4;
 
 /// Next link id to hand out (0 is the vehicle).
 static NEXT_LINK: AtomicU32 = AtomicU32::new(1);
@@ -167,30 +180,53 @@ impl From<Role> for LinkConfig {
 pub enum LinkTx {
     /// A queue drained by the link's own writer task (TCP, serial, in-process).
     Queue(mpsc::Sender<Frame>),
-    /// A UDP peer: each frame is sent at once as a datagram, without a queue
-    /// or a task hop; when the socket's buffer is full the frame is dropped.
+    /// A UDP peer: each frame becomes a datagram on the socket's send queue,
+    /// without a task hop; the queue goes out in one `sendmmsg` when the hub
+    /// flushes ([`LinkTx::flush`]). When the socket's buffer is full the
+    /// frame is dropped; while the kernel says the peer is unreachable
+    /// (`reach`) frames for it are dropped before any system call.
     Udp {
-        sock: Arc<UdpSocket>,
+        out: Arc<UdpOut>,
         to: SocketAddr,
+        reach: Arc<Reach>,
     },
 }
 
 impl LinkTx {
-    /// Sends or queues a frame without waiting; a frame that cannot go now is
-    /// dropped and counted, so a slow peer never holds up the others.
-    pub fn send(&self, frame: &Frame, counters: &LinkCounters) {
+    /// Queues a frame without waiting; a frame that cannot go is dropped
+    /// and counted, so a slow peer never holds up the others. UDP frames
+    /// leave at the next [`LinkTx::flush`] (or when their socket's queue is
+    /// full).
+    pub fn send(&self, frame: &Frame, counters: &Arc<LinkCounters>) {
+        self.send_as(frame, counters, true);
+    }
+
+    /// As [`LinkTx::send`], for a frame routed from another link: it may not
+    /// take the last [`OWN_FRAMES_ROOM`] places of a queue link.
+    pub fn forward(&self, frame: &Frame, counters: &Arc<LinkCounters>) {
+        self.send_as(frame, counters, false);
+    }
+
+    fn send_as(&self, frame: &Frame, counters: &Arc<LinkCounters>, own: bool) {
         let ok = match self {
+            LinkTx::Queue(tx) if !own && tx.capacity() <= OWN_FRAMES_ROOM => false,
             LinkTx::Queue(tx) => tx.try_send(frame.clone()).is_ok(),
-            LinkTx::Udp { sock, to } => match sock.try_send_to(frame.bytes(), *to) {
-                Ok(n) => {
-                    counters.sent(n);
-                    true
-                }
-                Err(_) => false,
-            },
+            LinkTx::Udp { reach, .. } if reach.is_quiet() => false,
+            LinkTx::Udp { out, to, .. } => {
+                out.push(*to, frame.bytes(), counters);
+                true
+            }
         };
         if !ok {
             counters.drops.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+
+    /// Sends what [`LinkTx::send`] left on a UDP socket's queue; nothing to
+    /// do for a queue link (its writer task takes frames as they come).
+    pub fn flush(&self) {
+        if let LinkTx::Udp { out, .. } = self {
+            out.flush();
         }
     }
 }
@@ -211,8 +247,22 @@ pub enum HubEvent {
     },
     /// A link is gone; its routes are forgotten.
     LinkDown { id: LinkId },
-    /// A frame arrived on a link.
+    /// A frame arrived on a link (in-process sources: the SITL board).
     Frame { id: LinkId, frame: Frame },
+    /// The frames of one read (a batch of datagrams, a read of a stream)
+    /// from one link, in order: one event, one queue slot.
+    Frames { id: LinkId, frames: Vec<Frame> },
+}
+
+impl HubEvent {
+    /// Frames the event carries.
+    pub fn frame_count(&self) -> usize {
+        match self {
+            HubEvent::Frame { .. } => 1,
+            HubEvent::Frames { frames, .. } => frames.len(),
+            _ => 0,
+        }
+    }
 }
 
 /// Sender half of the hub's event queue.

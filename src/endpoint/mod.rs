@@ -25,6 +25,7 @@ mod serial;
 mod stream;
 mod tcp;
 mod udp;
+pub mod udp_io;
 mod unix;
 pub mod url;
 
@@ -49,6 +50,7 @@ pub async fn spawn(ep: Endpoint, role: Role, hub: HubTx) -> std::io::Result<()> 
         }
         EndpointSpec::UdpIn { addr, peer_timeout } => {
             let sock = tokio::net::UdpSocket::bind(addr).await?;
+            udp_io::prepare(&sock, &format!("udpin:{addr}"));
             tokio::spawn(udp::run_server(sock, peer_timeout, role, hub));
         }
         EndpointSpec::UdpOut { addr } => {
@@ -58,6 +60,7 @@ pub async fn spawn(ep: Endpoint, role: Role, hub: HubTx) -> std::io::Result<()> 
                 "[::]:0".parse().expect("literal address")
             };
             let sock = tokio::net::UdpSocket::bind(bind).await?;
+            udp_io::prepare(&sock, &format!("udpout:{addr}"));
             tokio::spawn(udp::run_client(sock, addr, role, hub));
         }
         EndpointSpec::TcpIn { addr } => {

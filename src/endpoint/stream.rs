@@ -1,5 +1,10 @@
 //! One link over a byte stream (a TCP connection or a serial port): read,
 //! split into frames, hand to the hub; write what the hub queues.
+//!
+//! In: bytes, as many as the stream has at each wakeup (up to
+//! [`READ_BYTES`]); each read's frames go to the hub as one
+//! [`HubEvent::Frames`]. Out: the frames the hub queues on the link, written
+//! together while more are waiting.
 
 use std::sync::Arc;
 
@@ -8,6 +13,10 @@ use tokio::sync::mpsc;
 
 use crate::link::{new_link_id, HubEvent, HubTx, LinkConfig, LinkCounters, LinkTx, LINK_QUEUE};
 use crate::mav::Splitter;
+
+/// Bytes taken per read: what a 115200-baud line brings in 1.4 s, what a
+/// loopback TCP flood brings in a few hundred frames.
+pub const READ_BYTES: usize = 16 * 1024;
 
 /// Runs a link until the stream ends or fails; the hub is told it went down.
 pub async fn run_stream<S>(
@@ -37,8 +46,7 @@ where
     }
     let (mut r, mut w) = tokio::io::split(stream);
     let mut splitter = Splitter::new();
-    let mut buf = vec![0u8; 8192];
-    let mut frames = Vec::new();
+    let mut buf = vec![0u8; READ_BYTES];
     let mut out = Vec::with_capacity(8192);
     let result = loop {
         tokio::select! {
@@ -46,12 +54,13 @@ where
                 Ok(0) => break Ok(()),
                 Ok(n) => {
                     let before = splitter.stats;
+                    let mut frames = Vec::new();
                     splitter.push(&buf[..n], |f| frames.push(f));
                     counters.add_split(before, splitter.stats, n);
-                    for frame in frames.drain(..) {
-                        if hub.send(HubEvent::Frame { id, frame }).await.is_err() {
-                            return Ok(());
-                        }
+                    if !frames.is_empty()
+                        && hub.send(HubEvent::Frames { id, frames }).await.is_err()
+                    {
+                        return Ok(());
                     }
                 }
                 Err(e) => break Err(e),

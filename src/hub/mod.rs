@@ -43,6 +43,35 @@ use crate::signing::Signer;
 use crate::tlog::TlogWriter;
 use crate::vehicle::{Vehicle, AUTOPILOT_COMP_ID};
 
+/// Frames the hub takes from its queue before it handles them as one batch:
+/// the bound on how long a board frame that arrives behind a ground-station
+/// flood waits (a few hundred microseconds).
+const BATCH_FRAMES: usize = 256;
+
+/// Moves `first` and what else is queued into `batch`, until the batch
+/// holds [`BATCH_FRAMES`] frames or the queue is empty.
+fn fill_batch(first: HubEvent, rx: &mut mpsc::Receiver<HubEvent>, batch: &mut Vec<HubEvent>) {
+    let mut frames = first.frame_count();
+    batch.push(first);
+    while frames < BATCH_FRAMES {
+        match rx.try_recv() {
+            Ok(ev) => {
+                frames += ev.frame_count().max(1);
+                batch.push(ev);
+            }
+            Err(_) => break,
+        }
+    }
+}
+
+/// The next event of an optional queue (`None` when it is closed).
+async fn recv_some(rx: &mut Option<mpsc::Receiver<HubEvent>>) -> Option<HubEvent> {
+    match rx {
+        Some(rx) => rx.recv().await,
+        None => None,
+    }
+}
+
 /// One link as the hub knows it.
 struct LinkEntry {
     id: LinkId,
@@ -94,6 +123,8 @@ pub struct Hub {
     dests: Vec<LinkId>,
     /// Scratch list of events put after the board's.
     deferred: Vec<HubEvent>,
+    /// The board's own event queue, if it has one ([`Hub::with_board_queue`]).
+    board_rx: Option<mpsc::Receiver<HubEvent>>,
     /// While set, the vehicle's PARAM_VALUEs go only to this link: the
     /// answers to its PARAM_REQUEST_LIST or _READ, as ArduPilot answers on
     /// the channel that asked (a list is 180 frames; a station that asks
@@ -121,6 +152,7 @@ impl Hub {
             start: Instant::now(),
             dests: Vec::new(),
             deferred: Vec::new(),
+            board_rx: None,
             reply_to: None,
             routed: 0,
         }
@@ -130,8 +162,21 @@ impl Hub {
         self.start.elapsed().as_micros() as u64
     }
 
+    /// Gives the board's links a queue of their own, read before the
+    /// ground stations' (`rx` of [`Hub::run`]) and before the timers: a
+    /// ground-station flood can neither fill it nor get ahead of it.
+    pub fn with_board_queue(mut self, rx: mpsc::Receiver<HubEvent>) -> Hub {
+        self.board_rx = Some(rx);
+        self
+    }
+
     /// Runs until `shutdown` completes, then stops cleanly (see `shutdown.rs`);
-    /// or until every event sender is gone.
+    /// or until every event sender (of both queues) is gone.
+    ///
+    /// Priorities, highest first: the shutdown signal, the board's queue, the
+    /// vehicle's periodic work, parameter writes done, the status timers,
+    /// then ground-station traffic, which thus gets what is left and never
+    /// holds up a control cycle or a heartbeat.
     pub async fn run(
         mut self,
         mut rx: mpsc::Receiver<HubEvent>,
@@ -144,28 +189,36 @@ impl Hub {
         tokio::pin!(next_tick);
         let mut stats = tokio::time::interval(self.config.stats_interval);
         let mut status = tokio::time::interval(Duration::from_secs(1));
-        let mut batch = Vec::with_capacity(256);
+        let mut batch = Vec::with_capacity(BATCH_FRAMES);
+        let mut board_rx = self.board_rx.take();
+        let mut open = (true, board_rx.is_some());
         tokio::pin!(shutdown);
-        loop {
+        while open.0 || open.1 {
             tokio::select! {
-                n = rx.recv_many(&mut batch, 256) => {
-                    if n == 0 {
-                        break;
+                biased;
+                _ = &mut shutdown => return self.shutdown(rx, board_rx).await,
+                ev = recv_some(&mut board_rx), if open.1 => {
+                    let Some(ev) = ev else {
+                        open.1 = false;
+                        continue;
+                    };
+                    if let Some(b) = board_rx.as_mut() {
+                        fill_batch(ev, b, &mut batch);
                     }
                     self.on_batch(&mut batch);
-                    self.signing.reserve();
                 }
-                Some(w) = self.persister.recv() => {
-                    self.on_written(w);
-                    self.flush_vehicle();
-                }
-                _ = &mut shutdown => return self.shutdown(rx).await,
                 _ = &mut next_tick => {
                     let now = self.now_us();
                     self.vehicle.tick(now);
                     self.flush_vehicle();
+                    self.flush_links();
                     let wait = self.vehicle.next_tick_us(self.now_us()).saturating_sub(self.now_us());
                     next_tick.as_mut().reset(tokio::time::Instant::now() + Duration::from_micros(wait));
+                }
+                Some(w) = self.persister.recv() => {
+                    self.on_written(w);
+                    self.flush_vehicle();
+                    self.flush_links();
                 }
                 _ = stats.tick() => self.log_stats(),
                 _ = status.tick() => {
@@ -176,6 +229,15 @@ impl Hub {
                         }
                     }
                 }
+                ev = rx.recv(), if open.0 => {
+                    let Some(ev) = ev else {
+                        open.0 = false;
+                        continue;
+                    };
+                    fill_batch(ev, &mut rx, &mut batch);
+                    self.on_batch(&mut batch);
+                    self.signing.reserve();
+                }
             }
         }
         self.log_stats();
@@ -183,9 +245,11 @@ impl Hub {
 
     /// Handles a batch of events with the board's frames first, so that a
     /// flood from ground stations does not delay a control cycle: links
-    /// coming up and the board's frames, then the vehicle's answers go out,
-    /// then ground-station frames, then links going down (so that nothing a
-    /// link sent just before it closed is lost). Order within a link is kept.
+    /// coming up and the board's frames, then the vehicle's answers go out
+    /// (UDP links' queues flushed), then ground-station frames, then links
+    /// going down (so that nothing a link sent just before it closed is
+    /// lost), then everything queued on UDP links goes out. Order within a
+    /// link is kept.
     fn on_batch(&mut self, batch: &mut Vec<HubEvent>) {
         let is_board = |hub: &Hub, id: LinkId| {
             hub.links
@@ -196,17 +260,28 @@ impl Hub {
         let mut downs = Vec::new();
         for ev in batch.drain(..) {
             match ev {
-                HubEvent::Frame { id, .. } if !is_board(self, id) => later.push(ev),
+                HubEvent::Frame { id, .. } | HubEvent::Frames { id, .. } if !is_board(self, id) => {
+                    later.push(ev)
+                }
                 HubEvent::LinkDown { .. } => downs.push(ev),
                 ev => self.on_event(ev),
             }
         }
         self.flush_vehicle();
+        self.flush_links();
         for ev in later.drain(..).chain(downs) {
             self.on_event(ev);
         }
         self.flush_vehicle();
+        self.flush_links();
         self.deferred = later;
+    }
+
+    /// Sends what is queued on UDP links (one `sendmmsg` per socket).
+    fn flush_links(&self) {
+        for l in &self.links {
+            l.tx.flush();
+        }
     }
 
     fn on_event(&mut self, ev: HubEvent) {
@@ -236,6 +311,11 @@ impl Hub {
                 self.router.forget_link(id);
             }
             HubEvent::Frame { id, frame } => self.on_frame(id, frame),
+            HubEvent::Frames { id, frames } => {
+                for frame in frames {
+                    self.on_frame(id, frame);
+                }
+            }
         }
     }
 
@@ -354,9 +434,12 @@ impl Hub {
                 };
                 let frame = restamped.as_ref().unwrap_or(frame);
                 let policy = l.opts.policy(l.role, key_set);
-                match self.signing.outgoing(policy, frame, l.sign_link_id()) {
-                    Some(signed) => l.tx.send(&signed, &l.counters),
-                    None => l.tx.send(frame, &l.counters),
+                let out = self.signing.outgoing(policy, frame, l.sign_link_id());
+                let frame = out.as_ref().unwrap_or(frame);
+                if from == VEHICLE_LINK {
+                    l.tx.send(frame, &l.counters);
+                } else {
+                    l.tx.forward(frame, &l.counters);
                 }
             }
         }

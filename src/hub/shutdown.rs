@@ -24,13 +24,18 @@ pub const SHUTDOWN_BUDGET: Duration = Duration::from_millis(800);
 impl Hub {
     /// Stops: no new frames, thrusters neutral, the parameter write in flight
     /// finished and echoed, link queues written out, the `.tlog` closed.
-    pub(super) async fn shutdown(mut self, mut rx: mpsc::Receiver<HubEvent>) {
+    pub(super) async fn shutdown(
+        mut self,
+        mut rx: mpsc::Receiver<HubEvent>,
+        mut board_rx: Option<mpsc::Receiver<HubEvent>>,
+    ) {
         let deadline = Instant::now() + SHUTDOWN_BUDGET;
         let mut q = Drain {
             rx: &mut rx,
+            board_rx: board_rx.as_mut(),
             deadline,
             dropped: 0,
-            open: true,
+            open: (true, true),
         };
         tracing::info!("stopping: no new frames taken");
 
@@ -42,6 +47,7 @@ impl Hub {
             tracing::info!("stopping: no board heard from, no thrusters to set neutral");
         }
         self.flush_vehicle();
+        self.flush_links();
 
         if self.persister.in_flight() {
             while self.persister.in_flight() {
@@ -49,6 +55,7 @@ impl Hub {
                     Some(Some(w)) => {
                         self.on_written(w);
                         self.flush_vehicle();
+                        self.flush_links();
                     }
                     Some(None) => break,
                     None => {
@@ -102,15 +109,17 @@ impl Hub {
     }
 }
 
-/// The event queue while the hub stops: emptied without being read.
+/// The event queues while the hub stops: emptied without being read.
 struct Drain<'a> {
     rx: &'a mut mpsc::Receiver<HubEvent>,
+    /// The board's queue, if it has its own.
+    board_rx: Option<&'a mut mpsc::Receiver<HubEvent>>,
     /// When all waiting ends.
     deadline: Instant,
     /// Frames that arrived after the stop and were dropped.
     dropped: u64,
-    /// Whether any endpoint still holds a sender.
-    open: bool,
+    /// Whether any endpoint still holds a sender (of each queue).
+    open: (bool, bool),
 }
 
 impl Drain<'_> {
@@ -120,19 +129,38 @@ impl Drain<'_> {
     async fn until<F: Future>(&mut self, fut: F) -> Option<F::Output> {
         tokio::pin!(fut);
         let mut batch = Vec::with_capacity(256);
+        let mut board_batch = Vec::new();
         loop {
             tokio::select! {
                 biased;
                 out = &mut fut => return Some(out),
-                n = self.rx.recv_many(&mut batch, 256), if self.open => {
-                    self.open = n > 0;
+                n = self.rx.recv_many(&mut batch, 256), if self.open.0 => {
+                    self.open.0 = n > 0;
                     self.dropped += batch
                         .drain(..)
-                        .filter(|e| matches!(e, HubEvent::Frame { .. }))
-                        .count() as u64;
+                        .map(|e| e.frame_count() as u64)
+                        .sum::<u64>();
+                }
+                n = recv_many_some(&mut self.board_rx, &mut board_batch), if self.open.1 => {
+                    self.open.1 = n > 0;
+                    self.dropped += board_batch
+                        .drain(..)
+                        .map(|e| e.frame_count() as u64)
+                        .sum::<u64>();
                 }
                 _ = tokio::time::sleep_until(self.deadline) => return None,
             }
         }
+    }
+}
+
+/// `recv_many` on an optional queue: 0 (closed) when there is none.
+async fn recv_many_some(
+    rx: &mut Option<&mut mpsc::Receiver<HubEvent>>,
+    batch: &mut Vec<HubEvent>,
+) -> usize {
+    match rx {
+        Some(rx) => rx.recv_many(batch, 256).await,
+        None => 0,
     }
 }

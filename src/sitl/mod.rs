@@ -212,6 +212,13 @@ pub async fn run_over_endpoint(
                         return;
                     }
                 }
+                HubEvent::Frames { frames, .. } => {
+                    for frame in frames {
+                        if in_tx.send(frame).await.is_err() {
+                            return;
+                        }
+                    }
+                }
             }
         }
     });
@@ -222,6 +229,7 @@ pub async fn run_over_endpoint(
             if let Ok(p) = peers.lock() {
                 for (_, tx, counters) in p.iter() {
                     tx.send(&frame, counters);
+                    tx.flush();
                 }
             }
         },
