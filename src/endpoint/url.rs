@@ -17,8 +17,39 @@ pub enum EndpointError {
     Scheme(String),
     #[error("`{url}`: {what}")]
     Address { url: String, what: String },
-    #[error("`{url}`: unknown option `{opt}`; expected sign=off|optional|required, trusted or board=forward|off")]
+    #[error("`{url}`: unknown option `{opt}`; expected sign=off|optional|required, trusted, board=forward|off or (udpin) peer_timeout=SECONDS")]
     Option { url: String, opt: String },
+    #[error("`{url}`: option `{opt}`: {what}")]
+    BadValue {
+        url: String,
+        opt: String,
+        what: String,
+    },
+}
+
+/// Longest `peer_timeout` taken: a day.
+pub const MAX_PEER_TIMEOUT: Duration = Duration::from_secs(86_400);
+
+/// Shortest `peer_timeout` taken: below a tenth of a second a ground
+/// station's 1 Hz heartbeat would not keep it.
+pub const MIN_PEER_TIMEOUT: Duration = Duration::from_millis(100);
+
+/// Parses `peer_timeout`'s seconds.
+fn peer_timeout_s(v: &str) -> Result<Duration, String> {
+    let s: f64 = v
+        .parse()
+        .map_err(|_| format!("`{v}` is not a number of seconds"))?;
+    if !s.is_finite() {
+        return Err(format!("`{v}` is not a number of seconds"));
+    }
+    let (lo, hi) = (
+        MIN_PEER_TIMEOUT.as_secs_f64(),
+        MAX_PEER_TIMEOUT.as_secs_f64(),
+    );
+    if !(lo..=hi).contains(&s) {
+        return Err(format!("{s} s is outside {lo} s to {hi} s"));
+    }
+    Ok(Duration::from_secs_f64(s))
 }
 
 /// An endpoint URL with the options for its links.
@@ -33,14 +64,29 @@ impl FromStr for Endpoint {
 
     fn from_str(url: &str) -> Result<Self, Self::Err> {
         let mut parts = url.split(',');
-        let spec: EndpointSpec = parts.next().unwrap_or("").parse()?;
+        let mut spec: EndpointSpec = parts.next().unwrap_or("").parse()?;
         let mut opts = LinkOpts::default();
         for opt in parts {
             let bad = || EndpointError::Option {
                 url: url.to_string(),
                 opt: opt.to_string(),
             };
+            let bad_value = |what: String| EndpointError::BadValue {
+                url: url.to_string(),
+                opt: opt.to_string(),
+                what,
+            };
             match opt.split_once('=') {
+                Some(("peer_timeout", v)) => match &mut spec {
+                    EndpointSpec::UdpIn { peer_timeout, .. } => {
+                        *peer_timeout = peer_timeout_s(v).map_err(bad_value)?;
+                    }
+                    _ => {
+                        return Err(bad_value(
+                            "only a udpin endpoint has peers to forget".into(),
+                        ))
+                    }
+                },
                 Some(("sign", p)) => opts.sign = Some(p.parse::<SignPolicy>().map_err(|_| bad())?),
                 Some(("board", "forward")) => opts.board_forward = true,
                 Some(("board", "off")) => opts.board_forward = false,
@@ -64,6 +110,11 @@ impl From<EndpointSpec> for Endpoint {
 impl std::fmt::Display for Endpoint {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{}", self.spec)?;
+        if let EndpointSpec::UdpIn { peer_timeout, .. } = self.spec {
+            if peer_timeout != UDP_PEER_TIMEOUT {
+                write!(f, ",peer_timeout={}", peer_timeout.as_secs_f64())?;
+            }
+        }
         if let Some(p) = self.opts.sign {
             write!(f, ",sign={p}")?;
         }
@@ -102,7 +153,8 @@ pub enum EndpointSpec {
     },
 }
 
-/// How long a UDP server remembers a peer that has gone silent.
+/// How long a UDP server remembers a peer that has gone silent, unless its
+/// URL says `peer_timeout=SECONDS`.
 pub const UDP_PEER_TIMEOUT: Duration = Duration::from_secs(30);
 
 impl FromStr for EndpointSpec {
@@ -287,6 +339,48 @@ mod tests {
             let e = bad.parse::<Endpoint>().unwrap_err().to_string();
             assert!(e.contains("option"), "{bad}: {e}");
             assert!(e.contains(bad), "the error names the URL: {e}");
+        }
+    }
+
+    #[test]
+    fn peer_timeout_is_a_udpin_option_in_seconds() {
+        let e: Endpoint = "udpin:127.0.0.1:14550,peer_timeout=5".parse().unwrap();
+        assert_eq!(
+            e.spec,
+            EndpointSpec::UdpIn {
+                addr: "127.0.0.1:14550".parse().unwrap(),
+                peer_timeout: Duration::from_secs(5)
+            }
+        );
+        assert_eq!(e.to_string(), "udpin:127.0.0.1:14550,peer_timeout=5");
+        let half: Endpoint = "udpin:14550,peer_timeout=0.5,sign=off".parse().unwrap();
+        assert!(
+            matches!(half.spec, EndpointSpec::UdpIn { peer_timeout, .. } if peer_timeout == Duration::from_millis(500))
+        );
+        assert_eq!(
+            half.to_string(),
+            "udpin:127.0.0.1:14550,peer_timeout=0.5,sign=off"
+        );
+        let plain: Endpoint = "udpin:14550".parse().unwrap();
+        assert_eq!(plain.to_string(), "udpin:127.0.0.1:14550");
+        for (bad, why) in [
+            ("udpin:1,peer_timeout=", "not a number"),
+            ("udpin:1,peer_timeout=five", "not a number"),
+            ("udpin:1,peer_timeout=NaN", "not a number"),
+            ("udpin:1,peer_timeout=inf", "not a number"),
+            ("udpin:1,peer_timeout=0", "outside"),
+            ("udpin:1,peer_timeout=-3", "outside"),
+            ("udpin:1,peer_timeout=1e9", "outside"),
+            ("udpout:127.0.0.1:1,peer_timeout=5", "only a udpin"),
+            ("tcpin:1,peer_timeout=5", "only a udpin"),
+        ] {
+            let e = bad.parse::<Endpoint>().unwrap_err().to_string();
+            assert!(e.contains(why), "{bad}: {e}");
+            assert!(e.contains(bad), "the error names the URL: {e}");
+            assert!(
+                e.contains("peer_timeout"),
+                "the error names the option: {e}"
+            );
         }
     }
 
