@@ -4,7 +4,7 @@
 //! | URL | what it is |
 //! | --- | --- |
 //! | `serial:/dev/ttyUSB0:115200` | a serial port (baud optional, 115200); reopened when it comes back |
-//! | `udpin:0.0.0.0:14550` | a UDP server; every peer that sends to it is a link, forgotten after a silence |
+//! | `udpin:0.0.0.0:14550` | a UDP server; every peer that sends to it is a link, forgotten after a silence (`peer_timeout=SECONDS`, 30 by default) or 3 s after the kernel reports it unreachable |
 //! | `udpout:127.0.0.1:14550` | a UDP client sending to one address (QGroundControl listens there) |
 //! | `tcpin:127.0.0.1:5760` | a TCP server; every client is a link |
 //! | `tcpout:HOST:PORT` | a TCP client; reconnects when the connection drops |
@@ -14,8 +14,9 @@
 //! station elsewhere on the network must be named with its address.
 //! Options follow the URL after commas: `sign=off|optional|required` (the
 //! MAVLink 2 signing policy of its links, see [`crate::signing`]) and
-//! `trusted` (SETUP_SIGNING is accepted from it), as in
-//! `tcpin:127.0.0.1:5760,sign=required`.
+//! `trusted` (SETUP_SIGNING is accepted from it), `board=forward`, and for
+//! `udpin` `peer_timeout=SECONDS`, as in `tcpin:127.0.0.1:5760,sign=required`.
+//! UDP sockets are read and written in batches (`udp_io.rs`).
 //!
 //! Each driver turns its transport into links: it announces a link to the hub
 //! with [`HubEvent::LinkUp`], feeds it the frames it reads, writes the frames

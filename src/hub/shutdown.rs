@@ -74,7 +74,7 @@ impl Hub {
         // A queue link's writer has written what the hub queued once the
         // queue is empty again: stream writers take a batch and write it in
         // the same poll, and they flush when the hub lets go of the queue
-        // (UDP links have no queue: their frames left with `send`).
+        // (UDP links have no writer: their frames left at the last `flush_links`).
         let queues: Vec<_> = self
             .links
             .drain(..)
