@@ -1,32 +1,72 @@
-//! Routing benchmark, rovpilot and MAVProxy side by side in one run.
+//! Routing benchmark: a rate sweep through rovpilot and MAVProxy in one run.
 //!
-//! Each router gets the same stream on loopback UDP: a ground station sends
-//! frames to the router's `udpin` port and a second one listens where the
-//! router forwards them (`--gcs udpout:` for rovpilot, `--out udpout:` for
-//! MAVProxy). Two measurements per router:
-//! - throughput: the sender sends as fast as it can for a few seconds; the
-//!   receiver counts the frames that come out per second;
-//! - latency: 2,000 frames at 500 per second, each numbered, timed from send
-//!   to receive; p50 and p99.
+//! Each router gets the same stream on loopback UDP: a paced ground station
+//! sends numbered broadcast frames (NAMED_VALUE_INT: its sequence number and
+//! its send time) to the router's `udpin` port, and a second ground station
+//! receives them where the router forwards them (`--gcs udpout:` for
+//! rovpilot, `--out udpout:` for MAVProxy). For each offered rate (20k, 50k,
+//! 100k, 150k, 200k, 300k frames/s, 2 s each; 3 runs, the routers and rates
+//! interleaved) it reports:
+//! - delivered: distinct sequence numbers received / frames sent;
+//! - p50 and p99 latency, send to receive, over every frame received;
+//! - the router process's CPU (utime + stime from /proc/PID/stat over the run);
+//! - datagrams the kernel dropped on the router's receive socket
+//!   (/proc/net/udp), to tell the router's losses from the receiver's.
 //!
-//! Run with `cargo bench --bench router`. MAVProxy is taken from `.venv`
-//! (scripts/setup-venv.sh) and skipped with a note when it is not there.
+//! Routers: rovpilot; rovpilot with five stale peers on its `udpin` endpoint
+//! (five ground stations that sent a frame and closed their socket, made
+//! anew before each run, as five restarted stations leave behind); MAVProxy
+//! (only at 20k and 50k: it forwards a few thousand frames per second, so
+//! higher rates only measure its backlog). Sender and receiver batch their
+//! own system calls (sendmmsg, recvmmsg) so that the two cores go to the
+//! router.
+//!
+//! `cargo bench --bench router`; MAVProxy is `$MAVPROXY` (the path of
+//! mavproxy.py, run by the `python` beside it) or `.venv/bin/mavproxy.py`,
+//! skipped with a note when absent. `ROUTER_BENCH_RUNS=1` for a quick look.
 
+use std::io::IoSlice;
 use std::net::UdpSocket;
+use std::os::fd::AsRawFd;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use mavlink::dialects::ardupilotmega::*;
+use nix::sys::socket::{sendmmsg, setsockopt, sockopt, MsgFlags, MultiHeaders, SockaddrStorage};
 use rovpilot::mav::{Encoder, Splitter};
 
 const SENDER_SYS: u8 = 77;
+const RATES_HZ: [u32; 6] = [20_000, 50_000, 100_000, 150_000, 200_000, 300_000];
+const MAVPROXY_MAX_RATE_HZ: u32 = 50_000;
+const RUN: Duration = Duration::from_secs(2);
+const STALE_PEERS: usize = 5;
+/// Linux's USER_HZ, the unit of /proc/PID/stat's times.
+const CLOCK_TICKS_PER_S: f64 = 100.0;
+
+#[derive(Clone, Copy, PartialEq)]
+enum Kind {
+    Rovpilot,
+    RovpilotStale,
+    MavProxy,
+}
+
+impl Kind {
+    fn name(self) -> &'static str {
+        match self {
+            Kind::Rovpilot => "rovpilot",
+            Kind::RovpilotStale => "rovpilot, 5 stale peers",
+            Kind::MavProxy => "MAVProxy",
+        }
+    }
+}
 
 struct Router {
-    name: &'static str,
+    kind: Kind,
     child: Child,
     in_port: u16,
+    /// The receiving ground station's socket.
     out_sock: UdpSocket,
 }
 
@@ -45,9 +85,16 @@ fn free_port() -> u16 {
         .port()
 }
 
-fn start_rovpilot(dir: &std::path::Path) -> Router {
+fn receiver() -> UdpSocket {
+    let s = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let _ = setsockopt(&s, sockopt::RcvBuf, &(8 << 20));
+    s.set_read_timeout(Some(Duration::from_millis(20))).unwrap();
+    s
+}
+
+fn start_rovpilot(dir: &std::path::Path, kind: Kind) -> Router {
     let in_port = free_port();
-    let out_sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let out_sock = receiver();
     let out_port = out_sock.local_addr().unwrap().port();
     let child = Command::new(env!("CARGO_BIN_EXE_rovpilot"))
         .args([
@@ -57,7 +104,9 @@ fn start_rovpilot(dir: &std::path::Path) -> Router {
             "--gcs",
             &format!("udpout:127.0.0.1:{out_port}"),
             "--params",
-            &dir.join("bench.parm").display().to_string(),
+            &dir.join(format!("bench-{in_port}.parm"))
+                .display()
+                .to_string(),
             "--log-level",
             "warn",
         ])
@@ -66,7 +115,7 @@ fn start_rovpilot(dir: &std::path::Path) -> Router {
         .spawn()
         .expect("start rovpilot");
     Router {
-        name: "rovpilot",
+        kind,
         child,
         in_port,
         out_sock,
@@ -74,18 +123,19 @@ fn start_rovpilot(dir: &std::path::Path) -> Router {
 }
 
 fn start_mavproxy(dir: &std::path::Path) -> Option<Router> {
-    let venv = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".venv/bin");
-    let py = venv.join("python");
-    let mp = venv.join("mavproxy.py");
-    if !mp.exists() {
+    let mp = std::env::var_os("MAVPROXY")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/mavproxy.py"));
+    let py = mp.with_file_name("python");
+    if !mp.exists() || !py.exists() {
         eprintln!(
-            "MAVProxy not found at {} (run scripts/setup-venv.sh); skipped",
+            "MAVProxy not found at {} (set MAVPROXY or run scripts/setup-venv.sh); skipped",
             mp.display()
         );
         return None;
     }
     let in_port = free_port();
-    let out_sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let out_sock = receiver();
     let out_port = out_sock.local_addr().unwrap().port();
     let child = Command::new(py)
         .arg(mp)
@@ -101,17 +151,17 @@ fn start_mavproxy(dir: &std::path::Path) -> Option<Router> {
         .spawn()
         .ok()?;
     Some(Router {
-        name: "MAVProxy",
+        kind: Kind::MavProxy,
         child,
         in_port,
         out_sock,
     })
 }
 
-/// A numbered frame from the sending ground station.
-fn probe(enc: &mut Encoder, n: u32) -> Vec<u8> {
+/// A numbered frame: its sequence number and its send time (µs).
+fn probe(enc: &mut Encoder, n: u32, sent_us: u32) -> Vec<u8> {
     enc.encode(&MavMessage::NAMED_VALUE_INT(NAMED_VALUE_INT_DATA {
-        time_boot_ms: n,
+        time_boot_ms: sent_us,
         name: "bench".into(),
         value: n as i32,
     }))
@@ -119,171 +169,277 @@ fn probe(enc: &mut Encoder, n: u32) -> Vec<u8> {
     .to_vec()
 }
 
-/// Reads forwarded probes until `stop`; calls `seen` with each probe's number.
-fn receive(sock: &UdpSocket, stop: &AtomicBool, mut seen: impl FnMut(u32)) {
-    sock.set_read_timeout(Some(Duration::from_millis(50)))
-        .unwrap();
-    let mut buf = [0u8; 65536];
+/// CPU time of a process so far, in seconds.
+fn cpu_s(pid: u32) -> f64 {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+    // Fields after the command name, which is in parentheses.
+    let rest = s.rsplit_once(')').map_or("", |(_, r)| r);
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let t = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    // utime and stime are fields 14 and 15; `rest` starts at field 3.
+    (t(11) + t(12)) / CLOCK_TICKS_PER_S
+}
+
+/// Datagrams the kernel dropped so far on the loopback UDP socket bound to `port`.
+fn kernel_drops(port: u16) -> u64 {
+    let s = std::fs::read_to_string("/proc/net/udp").unwrap_or_default();
+    s.lines()
+        .skip(1)
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split_whitespace().collect();
+            let local = f.get(1)?;
+            let p = u16::from_str_radix(local.rsplit_once(':')?.1, 16).ok()?;
+            (p == port).then(|| f.last()?.parse::<u64>().ok())?
+        })
+        .sum()
+}
+
+/// What the receiving station saw of one run.
+#[derive(Default)]
+struct Seen {
+    distinct: u64,
+    lat_us: Vec<f64>,
+}
+
+/// Receives until `stop`: marks each probe's number, times it.
+fn receive(sock: &UdpSocket, stop: &AtomicBool, origin: Instant, max_n: u32) -> Seen {
+    let mut got = vec![false; max_n as usize];
+    let mut seen = Seen::default();
+    let mut buf = vec![0u8; 65536];
     let mut split = Splitter::new();
     while !stop.load(Ordering::Relaxed) {
-        if let Ok(n) = sock.recv(&mut buf) {
-            split.push(&buf[..n], |f| {
-                if f.sys_id() == SENDER_SYS && f.msg_id() == 252 {
-                    let p = f.payload();
-                    let mut b = [0u8; 4];
-                    b[..p.len().min(4)].copy_from_slice(&p[..p.len().min(4)]);
-                    seen(u32::from_le_bytes(b));
+        let Ok(n) = sock.recv(&mut buf) else { continue };
+        let now_us = origin.elapsed().as_micros() as f64;
+        split.push(&buf[..n], |f| {
+            if f.sys_id() != SENDER_SYS || f.msg_id() != 252 {
+                return;
+            }
+            let mut p = [0u8; 18];
+            let k = f.payload().len().min(18);
+            p[..k].copy_from_slice(&f.payload()[..k]);
+            let sent_us = u32::from_le_bytes([p[0], p[1], p[2], p[3]]) as f64;
+            let i = i32::from_le_bytes([p[4], p[5], p[6], p[7]]);
+            if let Some(slot) = usize::try_from(i).ok().and_then(|i| got.get_mut(i)) {
+                if !*slot {
+                    *slot = true;
+                    seen.distinct += 1;
+                    seen.lat_us.push(now_us - sent_us);
                 }
-            });
+            }
+        });
+    }
+    seen
+}
+
+/// Sends `frames` (already encoded) in one sendmmsg on a connected socket.
+fn send_batch(sock: &UdpSocket, frames: &[Vec<u8>]) {
+    let slices: Vec<[IoSlice<'_>; 1]> = frames.iter().map(|f| [IoSlice::new(f)]).collect();
+    let addrs: Vec<Option<SockaddrStorage>> = vec![None; frames.len()];
+    let mut done = 0;
+    while done < frames.len() {
+        let mut hdrs = MultiHeaders::<SockaddrStorage>::preallocate(frames.len() - done, None);
+        match sendmmsg(
+            sock.as_raw_fd(),
+            &mut hdrs,
+            slices[done..].iter(),
+            &addrs[done..],
+            [],
+            MsgFlags::empty(),
+        ) {
+            Ok(r) => done += r.count().max(1),
+            Err(_) => done += 1,
         }
     }
 }
 
-fn wait_ready(r: &Router, send: &UdpSocket, enc: &mut Encoder) -> bool {
-    let stop = AtomicBool::new(false);
-    let got = AtomicU64::new(0);
-    let end = Instant::now() + Duration::from_secs(30);
-    std::thread::scope(|s| {
-        s.spawn(|| {
-            receive(&r.out_sock, &stop, |_| {
-                got.fetch_add(1, Ordering::Relaxed);
-            })
-        });
-        while Instant::now() < end && got.load(Ordering::Relaxed) == 0 {
-            let _ = send.send_to(&probe(enc, 0), ("127.0.0.1", r.in_port));
-            std::thread::sleep(Duration::from_millis(100));
-        }
-        // Let the warm-up traffic drain.
-        std::thread::sleep(Duration::from_millis(500));
-        stop.store(true, Ordering::Relaxed);
-    });
-    got.load(Ordering::Relaxed) > 0
+struct Point {
+    delivered_pct: f64,
+    p50_us: f64,
+    p99_us: f64,
+    cpu_pct: f64,
+    router_drops: u64,
+    receiver_drops: u64,
 }
 
-/// Frames forwarded per second while the sender sends flat out for `dur`.
-fn throughput(r: &Router, send: &UdpSocket, enc: &mut Encoder, dur: Duration) -> (f64, f64) {
-    let stop = AtomicBool::new(false);
-    let got = AtomicU64::new(0);
-    let mut sent = 0u64;
-    let frame = probe(enc, 1);
-    let t0 = Instant::now();
-    std::thread::scope(|s| {
-        s.spawn(|| {
-            receive(&r.out_sock, &stop, |_| {
-                got.fetch_add(1, Ordering::Relaxed);
-            })
-        });
-        while t0.elapsed() < dur {
-            for _ in 0..64 {
-                if send.send_to(&frame, ("127.0.0.1", r.in_port)).is_ok() {
-                    sent += 1;
-                }
-            }
+/// One run at `rate_hz`: paced sender, counting receiver, CPU of the router.
+fn run_at(r: &Router, rate_hz: u32) -> Point {
+    if r.kind == Kind::RovpilotStale {
+        // Five stations that spoke once and closed their sockets.
+        let mut enc = Encoder::new(200, 190);
+        for _ in 0..STALE_PEERS {
+            let s = UdpSocket::bind("127.0.0.1:0").unwrap();
+            let hb = enc.encode(&MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()));
+            let _ = s.send_to(hb.bytes(), ("127.0.0.1", r.in_port));
         }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let send = UdpSocket::bind("127.0.0.1:0").unwrap();
+    send.connect(("127.0.0.1", r.in_port)).unwrap();
+    let total = (rate_hz as f64 * RUN.as_secs_f64()) as u32;
+    let stop = AtomicBool::new(false);
+    let origin = Instant::now();
+    let pid = r.child.id();
+    let drops0 = kernel_drops(r.in_port);
+    let out_port = r.out_sock.local_addr().unwrap().port();
+    let rx_drops0 = kernel_drops(out_port);
+    let cpu0 = cpu_s(pid);
+    let mut enc = Encoder::new(SENDER_SYS, 190);
+    let (seen, wall_s, cpu1) = std::thread::scope(|s| {
+        let rx = s.spawn(|| receive(&r.out_sock, &stop, origin, total));
+        let t0 = Instant::now();
+        let mut sent = 0u32;
+        let mut batch = Vec::with_capacity(1024);
+        while sent < total {
+            let due = ((t0.elapsed().as_secs_f64() * rate_hz as f64) as u32).min(total);
+            while sent < due {
+                let chunk = (due - sent).min(512);
+                batch.clear();
+                let now_us = origin.elapsed().as_micros() as u32;
+                batch.extend((sent..sent + chunk).map(|n| probe(&mut enc, n, now_us)));
+                send_batch(&send, &batch);
+                sent += chunk;
+            }
+            // Sleep, not spin: the cores are for the router.
+            std::thread::sleep(Duration::from_micros(100));
+        }
+        let wall_s = t0.elapsed().as_secs_f64();
+        let cpu1 = cpu_s(pid);
         std::thread::sleep(Duration::from_millis(300));
         stop.store(true, Ordering::Relaxed);
+        (rx.join().unwrap(), wall_s, cpu1)
     });
-    let secs = dur.as_secs_f64();
-    (
-        got.load(Ordering::Relaxed) as f64 / secs,
-        sent as f64 / secs,
-    )
+    let mut lat = seen.lat_us;
+    lat.sort_by(|a, b| a.total_cmp(b));
+    let pct = |p: f64| {
+        if lat.is_empty() {
+            f64::NAN
+        } else {
+            lat[((lat.len() as f64 - 1.0) * p).round() as usize]
+        }
+    };
+    Point {
+        delivered_pct: 100.0 * seen.distinct as f64 / total as f64,
+        p50_us: pct(0.5),
+        p99_us: pct(0.99),
+        cpu_pct: 100.0 * (cpu1 - cpu0) / wall_s,
+        router_drops: kernel_drops(r.in_port).saturating_sub(drops0),
+        receiver_drops: kernel_drops(out_port).saturating_sub(rx_drops0),
+    }
 }
 
-/// Send-to-receive latency of `n` numbered frames sent at `rate_hz`.
-fn latency(
-    r: &Router,
-    send: &UdpSocket,
-    enc: &mut Encoder,
-    n: u32,
-    rate_hz: f64,
-) -> Option<(f64, f64, usize)> {
-    let stop = AtomicBool::new(false);
-    let sent_at: Vec<AtomicU64> = (0..n).map(|_| AtomicU64::new(0)).collect();
-    let lat = std::sync::Mutex::new(Vec::with_capacity(n as usize));
-    let origin = Instant::now();
-    let frames: Vec<Vec<u8>> = (0..n).map(|i| probe(enc, 1000 + i)).collect();
-    std::thread::scope(|s| {
-        s.spawn(|| {
-            receive(&r.out_sock, &stop, |k| {
-                let now = origin.elapsed().as_nanos() as u64;
-                if let Some(i) = k.checked_sub(1000).filter(|i| *i < n) {
-                    let t = sent_at[i as usize].load(Ordering::Relaxed);
-                    if t > 0 {
-                        if let Ok(mut l) = lat.lock() {
-                            l.push((now - t) as f64 / 1000.0);
-                        }
-                    }
-                }
-            })
-        });
-        let period = Duration::from_secs_f64(1.0 / rate_hz);
-        let mut next = Instant::now();
-        for (i, f) in frames.iter().enumerate() {
-            // Sleep, not spin: on two cores a spinning sender would take
-            // the CPU the router and the receiver need.
-            if let Some(wait) = next.checked_duration_since(Instant::now()) {
-                std::thread::sleep(wait);
+fn wait_ready(r: &Router) -> bool {
+    let send = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let mut enc = Encoder::new(SENDER_SYS, 190);
+    let end = Instant::now() + Duration::from_secs(30);
+    let mut buf = vec![0u8; 65536];
+    let mut split = Splitter::new();
+    let mut ready = false;
+    while Instant::now() < end && !ready {
+        let _ = send.send_to(&probe(&mut enc, 0, 0), ("127.0.0.1", r.in_port));
+        for _ in 0..5 {
+            if let Ok(n) = r.out_sock.recv(&mut buf) {
+                split.push(&buf[..n], |f| ready |= f.sys_id() == SENDER_SYS);
             }
-            sent_at[i].store(origin.elapsed().as_nanos() as u64, Ordering::Relaxed);
-            let _ = send.send_to(f, ("127.0.0.1", r.in_port));
-            next += period;
         }
-        std::thread::sleep(Duration::from_millis(500));
-        stop.store(true, Ordering::Relaxed);
-    });
-    let mut l = lat.into_inner().ok()?;
-    if l.is_empty() {
-        return None;
     }
-    l.sort_by(|a, b| a.total_cmp(b));
-    let pct = |p: f64| l[((l.len() as f64 - 1.0) * p).round() as usize];
-    Some((pct(0.50), pct(0.99), l.len()))
+    // Let the warm-up traffic drain.
+    let drain = Instant::now();
+    while drain.elapsed() < Duration::from_millis(300) {
+        let _ = r.out_sock.recv(&mut buf);
+    }
+    ready
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
 }
 
 fn main() {
     let dir = std::env::temp_dir().join(format!("rovpilot-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let send = UdpSocket::bind("127.0.0.1:0").unwrap();
-    let mut enc = Encoder::new(SENDER_SYS, 190);
-    let mut rows = Vec::new();
-    let routers: Vec<Box<dyn Fn() -> Option<Router>>> = vec![
-        Box::new(|| Some(start_rovpilot(&dir))),
-        Box::new(|| start_mavproxy(&dir)),
+    let runs: usize = std::env::var("ROUTER_BENCH_RUNS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3);
+    let mut routers = vec![
+        start_rovpilot(&dir, Kind::Rovpilot),
+        start_rovpilot(&dir, Kind::RovpilotStale),
     ];
-    for start in routers {
-        let Some(r) = start() else { continue };
-        if !wait_ready(&r, &send, &mut enc) {
-            eprintln!("{}: never forwarded a frame; skipped", r.name);
-            continue;
+    routers.extend(start_mavproxy(&dir));
+    routers.retain(|r| {
+        let ok = wait_ready(r);
+        if !ok {
+            eprintln!("{}: never forwarded a frame; skipped", r.kind.name());
         }
-        let (fps, offered) = throughput(&r, &send, &mut enc, Duration::from_secs(3));
-        // Let the flood drain before timing single frames.
-        std::thread::sleep(Duration::from_secs(1));
-        let lat = latency(&r, &send, &mut enc, 2000, 500.0);
-        rows.push((r.name, fps, offered, lat));
+        ok
+    });
+    // (router, rate) -> one point per run.
+    let mut points: Vec<(Kind, u32, Vec<Point>)> = Vec::new();
+    for run in 0..runs {
+        for &rate in &RATES_HZ {
+            for r in &routers {
+                if r.kind == Kind::MavProxy && rate > MAVPROXY_MAX_RATE_HZ {
+                    continue;
+                }
+                let p = run_at(r, rate);
+                eprintln!(
+                    "run {} {:>24} {rate:>6}/s: {:7.3} % p50 {:6.0} µs p99 {:7.0} µs CPU {:5.1} % kernel drops at router {} at receiver {}",
+                    run + 1,
+                    r.kind.name(),
+                    p.delivered_pct,
+                    p.p50_us,
+                    p.p99_us,
+                    p.cpu_pct,
+                    p.router_drops,
+                    p.receiver_drops
+                );
+                match points
+                    .iter_mut()
+                    .find(|(k, q, _)| *k == r.kind && *q == rate)
+                {
+                    Some((_, _, v)) => v.push(p),
+                    None => points.push((r.kind, rate, vec![p])),
+                }
+                std::thread::sleep(Duration::from_millis(200));
+            }
+        }
     }
     println!();
-    println!("| router | forwarded frames/s | offered frames/s | p50 latency (µs) | p99 latency (µs) | probes back |");
-    println!("| --- | ---: | ---: | ---: | ---: | ---: |");
-    for (name, fps, offered, lat) in &rows {
-        match lat {
-            Some((p50, p99, k)) => {
-                println!("| {name} | {fps:.0} | {offered:.0} | {p50:.0} | {p99:.0} | {k}/2000 |")
-            }
-            None => println!("| {name} | {fps:.0} | {offered:.0} | - | - | 0/2000 |"),
-        }
-    }
-    if rows.len() == 2 {
-        let (a, b) = (&rows[0], &rows[1]);
-        println!();
+    println!("| router | offered frames/s | delivered % (each run) | p50 µs (median) | p99 µs (each run) | CPU % (median) | kernel drops at router / receiver (sum) |");
+    println!("| --- | ---: | ---: | ---: | ---: | ---: | ---: |");
+    points.sort_by_key(|(k, rate, _)| (*k as u8, *rate));
+    for (kind, rate, ps) in &points {
+        let each = |f: &dyn Fn(&Point) -> String| ps.iter().map(f).collect::<Vec<_>>().join(" / ");
+        let med = |f: &dyn Fn(&Point) -> f64| median(&mut ps.iter().map(f).collect::<Vec<_>>());
         println!(
-            "throughput ratio rovpilot/MAVProxy: {:.1}x",
-            a.1 / b.1.max(1.0)
+            "| {} | {rate} | {} | {:.0} | {} | {:.1} | {} / {} |",
+            kind.name(),
+            each(&|p| format!("{:.2}", p.delivered_pct)),
+            med(&|p| p.p50_us),
+            each(&|p| format!("{:.0}", p.p99_us)),
+            med(&|p| p.cpu_pct),
+            ps.iter().map(|p| p.router_drops).sum::<u64>(),
+            ps.iter().map(|p| p.receiver_drops).sum::<u64>()
         );
-        if let (Some(la), Some(lb)) = (a.3, b.3) {
-            println!("p99 latency ratio MAVProxy/rovpilot: {:.1}x", lb.1 / la.1);
-        }
     }
+    println!();
+    for kind in [Kind::Rovpilot, Kind::RovpilotStale] {
+        let Some((_, _, ps)) = points.iter().find(|(k, r, _)| *k == kind && *r == 200_000) else {
+            continue;
+        };
+        let ok = ps.iter().filter(|p| p.delivered_pct >= 99.9).count();
+        let p99_ok = points
+            .iter()
+            .filter(|(k, r, _)| *k == kind && *r <= 100_000)
+            .all(|(_, _, ps)| ps.iter().all(|p| p.p99_us < 1000.0));
+        println!(
+            "{}: >= 99.9 % delivered at 200,000/s in {ok} of {} runs; p99 < 1 ms in every run up to 100,000/s: {}",
+            kind.name(),
+            ps.len(),
+            if p99_ok { "yes" } else { "no" }
+        );
+    }
+    drop(routers);
     let _ = std::fs::remove_dir_all(&dir);
 }
