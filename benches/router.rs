@@ -21,11 +21,13 @@
 //! own system calls (sendmmsg, recvmmsg) so that the two cores go to the
 //! router.
 //!
+//! mavlink-router (C++) joins when `$MAVLINK_ROUTERD` names its binary.
+//!
 //! `cargo bench --bench router`; MAVProxy is `$MAVPROXY` (the path of
 //! mavproxy.py, run by the `python` beside it) or `.venv/bin/mavproxy.py`,
 //! skipped with a note when absent. `ROUTER_BENCH_RUNS=1` for a quick look.
 
-use std::io::IoSlice;
+use std::io::{IoSlice, IoSliceMut};
 use std::net::UdpSocket;
 use std::os::fd::AsRawFd;
 use std::path::PathBuf;
@@ -34,7 +36,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use mavlink::dialects::ardupilotmega::*;
-use nix::sys::socket::{sendmmsg, setsockopt, sockopt, MsgFlags, MultiHeaders, SockaddrStorage};
+use nix::sys::signal::{kill, Signal};
+use nix::sys::socket::{
+    recvmmsg, sendmmsg, setsockopt, sockopt, MsgFlags, MultiHeaders, SockaddrStorage,
+};
+use nix::unistd::Pid;
 use rovpilot::mav::{Encoder, Splitter};
 
 const SENDER_SYS: u8 = 77;
@@ -50,6 +56,7 @@ enum Kind {
     Rovpilot,
     RovpilotStale,
     MavProxy,
+    MavlinkRouter,
 }
 
 impl Kind {
@@ -58,6 +65,7 @@ impl Kind {
             Kind::Rovpilot => "rovpilot",
             Kind::RovpilotStale => "rovpilot, 5 stale peers",
             Kind::MavProxy => "MAVProxy",
+            Kind::MavlinkRouter => "mavlink-router",
         }
     }
 }
@@ -158,6 +166,34 @@ fn start_mavproxy(dir: &std::path::Path) -> Option<Router> {
     })
 }
 
+/// mavlink-router (C++), when `$MAVLINK_ROUTERD` names its binary (built
+/// from its sources outside this repository): server mode on the input
+/// port, a normal-mode endpoint towards the receiver, no TCP listener.
+fn start_mavlink_router() -> Option<Router> {
+    let bin = PathBuf::from(std::env::var_os("MAVLINK_ROUTERD")?);
+    let in_port = free_port();
+    let out_sock = receiver();
+    let out_port = out_sock.local_addr().unwrap().port();
+    let child = Command::new(bin)
+        .args([
+            &format!("127.0.0.1:{in_port}"),
+            "-e",
+            &format!("127.0.0.1:{out_port}"),
+            "-t",
+            "0",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .ok()?;
+    Some(Router {
+        kind: Kind::MavlinkRouter,
+        child,
+        in_port,
+        out_sock,
+    })
+}
+
 /// A numbered frame: its sequence number and its send time (µs).
 fn probe(enc: &mut Encoder, n: u32, sent_us: u32) -> Vec<u8> {
     enc.encode(&MavMessage::NAMED_VALUE_INT(NAMED_VALUE_INT_DATA {
@@ -205,28 +241,53 @@ struct Seen {
 fn receive(sock: &UdpSocket, stop: &AtomicBool, origin: Instant, max_n: u32) -> Seen {
     let mut got = vec![false; max_n as usize];
     let mut seen = Seen::default();
-    let mut buf = vec![0u8; 65536];
+    const SLOTS: usize = 64;
+    const SLOT_BYTES: usize = 2048;
+    let mut bufs = vec![0u8; SLOTS * SLOT_BYTES];
+    let mut lens = Vec::with_capacity(SLOTS);
     let mut split = Splitter::new();
     while !stop.load(Ordering::Relaxed) {
-        let Ok(n) = sock.recv(&mut buf) else { continue };
+        lens.clear();
+        {
+            let mut hdrs = MultiHeaders::<()>::preallocate(SLOTS, None);
+            let mut iovs: Vec<[IoSliceMut<'_>; 1]> = bufs
+                .chunks_mut(SLOT_BYTES)
+                .map(|c| [IoSliceMut::new(c)])
+                .collect();
+            // Blocks for the first (up to the socket's 20 ms timeout), then
+            // takes what else is there.
+            match recvmmsg(
+                sock.as_raw_fd(),
+                &mut hdrs,
+                iovs.iter_mut(),
+                MsgFlags::MSG_WAITFORONE,
+                None,
+            ) {
+                Ok(res) => lens.extend(res.map(|m| m.bytes)),
+                Err(_) => continue,
+            }
+        }
         let now_us = origin.elapsed().as_micros() as f64;
-        split.push(&buf[..n], |f| {
-            if f.sys_id() != SENDER_SYS || f.msg_id() != 252 {
-                return;
-            }
-            let mut p = [0u8; 18];
-            let k = f.payload().len().min(18);
-            p[..k].copy_from_slice(&f.payload()[..k]);
-            let sent_us = u32::from_le_bytes([p[0], p[1], p[2], p[3]]) as f64;
-            let i = i32::from_le_bytes([p[4], p[5], p[6], p[7]]);
-            if let Some(slot) = usize::try_from(i).ok().and_then(|i| got.get_mut(i)) {
-                if !*slot {
-                    *slot = true;
-                    seen.distinct += 1;
-                    seen.lat_us.push(now_us - sent_us);
+        for (i, &n) in lens.iter().enumerate() {
+            let d = &bufs[i * SLOT_BYTES..i * SLOT_BYTES + n.min(SLOT_BYTES)];
+            split.push(d, |f| {
+                if f.sys_id() != SENDER_SYS || f.msg_id() != 252 {
+                    return;
                 }
-            }
-        });
+                let mut p = [0u8; 18];
+                let k = f.payload().len().min(18);
+                p[..k].copy_from_slice(&f.payload()[..k]);
+                let sent_us = u32::from_le_bytes([p[0], p[1], p[2], p[3]]) as f64;
+                let n = i32::from_le_bytes([p[4], p[5], p[6], p[7]]);
+                if let Some(slot) = usize::try_from(n).ok().and_then(|n| got.get_mut(n)) {
+                    if !*slot {
+                        *slot = true;
+                        seen.distinct += 1;
+                        seen.lat_us.push(now_us - sent_us);
+                    }
+                }
+            });
+        }
     }
     seen
 }
@@ -350,6 +411,12 @@ fn wait_ready(r: &Router) -> bool {
     ready
 }
 
+fn pause_others(routers: &[Router], running: &Router, sig: Signal) {
+    for o in routers.iter().filter(|o| o.kind != running.kind) {
+        let _ = kill(Pid::from_raw(o.child.id() as i32), sig);
+    }
+}
+
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
     v[v.len() / 2]
@@ -367,6 +434,7 @@ fn main() {
         start_rovpilot(&dir, Kind::RovpilotStale),
     ];
     routers.extend(start_mavproxy(&dir));
+    routers.extend(start_mavlink_router());
     routers.retain(|r| {
         let ok = wait_ready(r);
         if !ok {
@@ -382,7 +450,12 @@ fn main() {
                 if r.kind == Kind::MavProxy && rate > MAVPROXY_MAX_RATE_HZ {
                     continue;
                 }
+                // The other routers are stopped (SIGSTOP) meanwhile, so
+                // that their idle loops take nothing from this one.
+                pause_others(&routers, r, Signal::SIGSTOP);
+                std::thread::sleep(Duration::from_millis(200));
                 let p = run_at(r, rate);
+                pause_others(&routers, r, Signal::SIGCONT);
                 eprintln!(
                     "run {} {:>24} {rate:>6}/s: {:7.3} % p50 {:6.0} µs p99 {:7.0} µs CPU {:5.1} % kernel drops at router {} at receiver {}",
                     run + 1,
