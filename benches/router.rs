@@ -15,7 +15,10 @@
 //!
 //! Routers: rovpilot; rovpilot with five stale peers on its `udpin` endpoint
 //! (five ground stations that sent a frame and closed their socket, made
-//! anew before each run, as five restarted stations leave behind); MAVProxy
+//! anew before each run, as five restarted stations leave behind); rovpilot
+//! with five deaf peers (they sent a frame and never read again, their
+//! sockets open: no ICMP comes back, so only `peer_timeout` would end them);
+//! MAVProxy
 //! (only at 20k and 50k: it forwards a few thousand frames per second, so
 //! higher rates only measure its backlog). Sender and receiver batch their
 //! own system calls (sendmmsg, recvmmsg) so that the two cores go to the
@@ -55,6 +58,7 @@ const CLOCK_TICKS_PER_S: f64 = 100.0;
 enum Kind {
     Rovpilot,
     RovpilotStale,
+    RovpilotDeaf,
     MavProxy,
     MavlinkRouter,
 }
@@ -64,6 +68,7 @@ impl Kind {
         match self {
             Kind::Rovpilot => "rovpilot",
             Kind::RovpilotStale => "rovpilot, 5 stale peers",
+            Kind::RovpilotDeaf => "rovpilot, 5 deaf peers",
             Kind::MavProxy => "MAVProxy",
             Kind::MavlinkRouter => "mavlink-router",
         }
@@ -324,13 +329,19 @@ struct Point {
 
 /// One run at `rate_hz`: paced sender, counting receiver, CPU of the router.
 fn run_at(r: &Router, rate_hz: u32) -> Point {
-    if r.kind == Kind::RovpilotStale {
-        // Five stations that spoke once and closed their sockets.
+    // Stale: five stations that spoke once and closed their sockets. Deaf:
+    // five that spoke once and never read again, their sockets still open
+    // (as a station gone from a network that sends no ICMP back).
+    let mut deaf = Vec::new();
+    if matches!(r.kind, Kind::RovpilotStale | Kind::RovpilotDeaf) {
         let mut enc = Encoder::new(200, 190);
         for _ in 0..STALE_PEERS {
             let s = UdpSocket::bind("127.0.0.1:0").unwrap();
             let hb = enc.encode(&MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()));
             let _ = s.send_to(hb.bytes(), ("127.0.0.1", r.in_port));
+            if r.kind == Kind::RovpilotDeaf {
+                deaf.push(s);
+            }
         }
         std::thread::sleep(Duration::from_millis(100));
     }
@@ -378,6 +389,7 @@ fn run_at(r: &Router, rate_hz: u32) -> Point {
             lat[((lat.len() as f64 - 1.0) * p).round() as usize]
         }
     };
+    drop(deaf);
     Point {
         delivered_pct: 100.0 * seen.distinct as f64 / total as f64,
         p50_us: pct(0.5),
@@ -432,6 +444,7 @@ fn main() {
     let mut routers = vec![
         start_rovpilot(&dir, Kind::Rovpilot),
         start_rovpilot(&dir, Kind::RovpilotStale),
+        start_rovpilot(&dir, Kind::RovpilotDeaf),
     ];
     routers.extend(start_mavproxy(&dir));
     routers.extend(start_mavlink_router());
@@ -497,7 +510,7 @@ fn main() {
         );
     }
     println!();
-    for kind in [Kind::Rovpilot, Kind::RovpilotStale] {
+    for kind in [Kind::Rovpilot, Kind::RovpilotStale, Kind::RovpilotDeaf] {
         let Some((_, _, ps)) = points.iter().find(|(k, r, _)| *k == kind && *r == 200_000) else {
             continue;
         };
