@@ -8,7 +8,8 @@
 //! same link) it is forgotten. The client (`udpout`) is one
 //! link to a fixed address and accepts replies from it; while the kernel
 //! reports that address unreachable (nobody listens yet) frames for it are
-//! dropped unsent for a second at a time.
+//! dropped unsent for 200 ms at a time (a station that starts listening
+//! waits at most that for its first frame).
 //!
 //! In: datagrams, read [`RECV_BATCH`](super::udp_io::RECV_BATCH) per system
 //! call; each batch goes to the hub as one [`HubEvent::Frames`] per peer.
@@ -40,7 +41,7 @@ pub const UNREACHABLE_GRACE: Duration = Duration::from_secs(3);
 
 /// How long a `udpout` destination the kernel reported unreachable gets no
 /// frames before it is tried again.
-const CLIENT_QUIET: Duration = Duration::from_secs(1);
+const CLIENT_QUIET: Duration = Duration::from_millis(200);
 
 /// One remote address of a UDP server.
 struct Peer {

@@ -171,6 +171,9 @@ class MavProxy:
 def components(port, secs=2.0):
     """Frames per second by source component on the daemon's UDP link."""
     m = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}")
+    # The daemon sends to this port before anyone listens there; count from
+    # the first frame on.
+    m.recv_match(blocking=True, timeout=3)
     counts, end = {}, time.time() + secs
     while time.time() < end:
         msg = m.recv_match(blocking=True, timeout=0.5)
