@@ -71,8 +71,25 @@ fn unix_us() -> u64 {
         .unwrap_or(0)
 }
 
+/// A ground station's HEARTBEAT, as QGroundControl and MAVProxy send it.
+pub fn gcs_heartbeat() -> MavMessage {
+    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        mavtype: MavType::MAV_TYPE_GCS,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+        mavlink_version: 3,
+        ..Default::default()
+    })
+}
+
+/// The result of `f` if it is the autopilot's COMMAND_ACK for `cmd`.
+pub fn ack_result(f: &Frame, cmd: MavCmd) -> Option<u8> {
+    let id = (cmd as u16).to_le_bytes();
+    (f.msg_id() == COMMAND_ACK_DATA::ID && f.payload().get(..2) == Some(&id[..]))
+        .then(|| f.payload().get(2).copied().unwrap_or(0))
+}
+
 /// Keeps the text of an autopilot STATUSTEXT.
-fn note_text(f: &Frame, out: &mut Vec<String>) {
+pub fn note_text(f: &Frame, out: &mut Vec<String>) {
     if f.msg_id() == STATUSTEXT_DATA::ID && f.comp_id() == 1 {
         if let Ok(MavMessage::STATUSTEXT(t)) = f.decode() {
             if let Ok(text) = t.text.to_str() {
@@ -101,12 +118,7 @@ impl Client {
     /// Says hello (a GCS heartbeat, so a daemon's `udpin:` learns us) and
     /// waits for the autopilot's heartbeat.
     pub fn wait_vehicle(&mut self, timeout: Duration) -> Result<(), ClientError> {
-        self.send(&MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-            mavtype: MavType::MAV_TYPE_GCS,
-            autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
-            mavlink_version: 3,
-            ..Default::default()
-        }))?;
+        self.send(&gcs_heartbeat())?;
         let hb = self
             .wait(timeout, |f| {
                 f.msg_id() == HEARTBEAT_DATA::ID && f.comp_id() == 1
@@ -255,12 +267,9 @@ impl Client {
     pub fn command(&mut self, cmd: MavCmd, p: [f32; 4]) -> Result<u8, ClientError> {
         self.drain();
         self.send(&crate::vehicle::commands::command_long(self.sys_id, cmd, p))?;
-        let id = (cmd as u16).to_le_bytes();
-        self.wait(Duration::from_secs(2), |f| {
-            f.msg_id() == COMMAND_ACK_DATA::ID && f.payload().get(..2) == Some(&id[..])
-        })?
-        .map(|f| f.payload().get(2).copied().unwrap_or(0))
-        .ok_or_else(|| ClientError::NoAck(format!("{cmd:?}")))
+        self.wait(Duration::from_secs(2), |f| ack_result(f, cmd).is_some())?
+            .and_then(|f| ack_result(&f, cmd))
+            .ok_or_else(|| ClientError::NoAck(format!("{cmd:?}")))
     }
 
     /// Reads until `pred` accepts a frame or `timeout` passes.

@@ -8,7 +8,7 @@ use anyhow::{bail, Context};
 use mavlink::dialects::ardupilotmega::*;
 
 use super::args::{ExperimentArgs, IdentModel, IdentifyArgs};
-use rovpilot::gcs_client::Client;
+use rovpilot::gcs_client::{gcs_heartbeat, Client};
 use rovpilot::ident::signal::Excitation;
 use rovpilot::ident::{self, data, Kind, Options};
 
@@ -21,15 +21,6 @@ fn sticks(r: i16) -> MavMessage {
         target: 1,
         r,
         z: 500,
-        ..Default::default()
-    })
-}
-
-fn gcs_heartbeat() -> MavMessage {
-    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-        mavtype: MavType::MAV_TYPE_GCS,
-        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
-        mavlink_version: 3,
         ..Default::default()
     })
 }

@@ -22,6 +22,7 @@ use tokio::sync::mpsc;
 
 use super::run::RunError;
 use crate::daemon::{self, BoardSpec, RunConfig};
+use crate::gcs_client::{ack_result, gcs_heartbeat, note_text};
 use crate::link::{new_link_id, HubEvent, HubTx, LinkCounters, LinkId, LinkTx, Role, LINK_QUEUE};
 use crate::mav::{Encoder, Frame};
 use crate::sitl::board::SitlBoard;
@@ -94,17 +95,6 @@ pub(super) fn error_chain(e: &dyn std::error::Error) -> String {
         src = s.source();
     }
     why
-}
-
-/// Keeps the text of an autopilot STATUSTEXT.
-fn note_text(f: &Frame, out: &mut Vec<String>) {
-    if f.msg_id() == STATUSTEXT_DATA::ID && f.comp_id() == 1 {
-        if let Ok(MavMessage::STATUSTEXT(t)) = f.decode() {
-            if let Ok(text) = t.text.to_str() {
-                out.push(text.to_string());
-            }
-        }
-    }
 }
 
 /// The in-process player: the daemon on a runtime this player owns, driven
@@ -253,12 +243,7 @@ impl Player for HubPlayer {
     }
 
     fn wait_vehicle(&mut self) -> Result<(), RunError> {
-        self.send(&MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-            mavtype: MavType::MAV_TYPE_GCS,
-            autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
-            mavlink_version: 3,
-            ..Default::default()
-        }))?;
+        self.send(&gcs_heartbeat())?;
         // The daemon's first heartbeat went out before this link was up, and
         // the next is a second away: ask for one (any system id).
         self.send(&crate::vehicle::commands::command_long(
@@ -290,12 +275,9 @@ impl Player for HubPlayer {
     fn command(&mut self, cmd: MavCmd, p: [f32; 4]) -> Result<u8, RunError> {
         self.drain();
         self.send(&crate::vehicle::commands::command_long(self.sys_id, cmd, p))?;
-        let id = (cmd as u16).to_le_bytes();
-        self.wait_gcs(2 * ANSWER_TIMEOUT, |f| {
-            f.msg_id() == COMMAND_ACK_DATA::ID && f.payload().get(..2) == Some(&id[..])
-        })
-        .map(|f| f.payload().get(2).copied().unwrap_or(0))
-        .ok_or_else(|| RunError::NoAnswer(format!("no COMMAND_ACK for {cmd:?}")))
+        self.wait_gcs(2 * ANSWER_TIMEOUT, |f| ack_result(f, cmd).is_some())
+            .and_then(|f| ack_result(&f, cmd))
+            .ok_or_else(|| RunError::NoAnswer(format!("no COMMAND_ACK for {cmd:?}")))
     }
 
     fn drain(&mut self) {

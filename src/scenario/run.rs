@@ -27,6 +27,7 @@ use super::report::{self, Report, Sample};
 use super::wire::{pin_to_current_cpu, WirePlayer};
 use super::{Action, Scenario};
 use crate::daemon::{BoardSpec, RunConfig};
+use crate::gcs_client::gcs_heartbeat;
 use crate::params::{file as param_file, ParamStore};
 use crate::sitl::board::{BoardConfig, SitlBoard};
 
@@ -145,16 +146,6 @@ fn start(scn: &Scenario, dir: &Path, link: BoardLink) -> Result<Box<dyn Player>,
     Ok(match link {
         BoardLink::Hub => Box::new(HubPlayer::start(cfg, sim)?),
         BoardLink::Pty | BoardLink::Unix => Box::new(WirePlayer::start(cfg, sim, link)?),
-    })
-}
-
-/// The ground station's heartbeat.
-fn gcs_heartbeat() -> MavMessage {
-    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-        mavtype: MavType::MAV_TYPE_GCS,
-        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
-        mavlink_version: 3,
-        ..Default::default()
     })
 }
 

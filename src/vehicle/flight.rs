@@ -102,14 +102,16 @@ impl Vehicle {
                 return MavResult::MAV_RESULT_FAILED;
             }
         }
-        let needs_attitude =
-            self.params.value(Param::ARMING_CHECK) != 0.0 || self.mode.holds_heading();
-        if arm && !force && needs_attitude && !self.attitude_fresh(now_us) {
-            self.status_text(
-                MavSeverity::MAV_SEVERITY_CRITICAL,
-                "PreArm: no fresh attitude from the board",
-            );
-            return MavResult::MAV_RESULT_FAILED;
+        // The same checks SYS_STATUS's pre-arm bit reports (the broken file,
+        // refused even when forced, is handled above).
+        if arm && !force {
+            if let Some(why) = self.prearm_failure(now_us) {
+                self.status_text(
+                    MavSeverity::MAV_SEVERITY_CRITICAL,
+                    &format!("PreArm: {why}"),
+                );
+                return MavResult::MAV_RESULT_FAILED;
+            }
         }
         self.armed = arm;
         self.armed_at_us = Some(now_us);
