@@ -24,11 +24,15 @@
 //! own system calls (sendmmsg, recvmmsg) so that the two cores go to the
 //! router.
 //!
-//! mavlink-router (C++) joins when `$MAVLINK_ROUTERD` names its binary.
+//! mavlink-router (C++) joins when `$MAVLINK_ROUTERD` names its binary,
+//! mavlink-server (Rust, Blue Robotics) when `$MAVLINK_SERVER` names its.
 //!
 //! `cargo bench --bench router`; MAVProxy is `$MAVPROXY` (the path of
 //! mavproxy.py, run by the `python` beside it) or `.venv/bin/mavproxy.py`,
-//! skipped with a note when absent. `ROUTER_BENCH_RUNS=1` for a quick look.
+//! skipped with a note when absent. `ROUTER_BENCH_RUNS=1` for a quick look;
+//! `ROUTER_BENCH_RATES=50000,100000` and `ROUTER_BENCH_ONLY=rovpilot,mavlink-router`
+//! (of rovpilot, stale, deaf, mavproxy, mavlink-router, mavlink-server) narrow the sweep,
+//! e.g. to attach a profiler to one router.
 
 use std::io::{IoSlice, IoSliceMut};
 use std::net::UdpSocket;
@@ -61,9 +65,22 @@ enum Kind {
     RovpilotDeaf,
     MavProxy,
     MavlinkRouter,
+    MavlinkServer,
 }
 
 impl Kind {
+    /// Its name in `ROUTER_BENCH_ONLY`.
+    fn key(self) -> &'static str {
+        match self {
+            Kind::Rovpilot => "rovpilot",
+            Kind::RovpilotStale => "stale",
+            Kind::RovpilotDeaf => "deaf",
+            Kind::MavProxy => "mavproxy",
+            Kind::MavlinkRouter => "mavlink-router",
+            Kind::MavlinkServer => "mavlink-server",
+        }
+    }
+
     fn name(self) -> &'static str {
         match self {
             Kind::Rovpilot => "rovpilot",
@@ -71,6 +88,7 @@ impl Kind {
             Kind::RovpilotDeaf => "rovpilot, 5 deaf peers",
             Kind::MavProxy => "MAVProxy",
             Kind::MavlinkRouter => "mavlink-router",
+            Kind::MavlinkServer => "mavlink-server",
         }
     }
 }
@@ -84,7 +102,19 @@ struct Router {
 }
 
 impl Drop for Router {
+    /// SIGTERM (so that a profiler wrapping the router writes its report),
+    /// then SIGKILL after 5 s.
     fn drop(&mut self) {
+        let pid = Pid::from_raw(self.child.id() as i32);
+        let _ = kill(pid, Signal::SIGCONT);
+        let _ = kill(pid, Signal::SIGTERM);
+        let end = Instant::now() + Duration::from_secs(5);
+        while Instant::now() < end {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
@@ -109,7 +139,19 @@ fn start_rovpilot(dir: &std::path::Path, kind: Kind) -> Router {
     let in_port = free_port();
     let out_sock = receiver();
     let out_port = out_sock.local_addr().unwrap().port();
-    let child = Command::new(env!("CARGO_BIN_EXE_rovpilot"))
+    // `ROUTER_BENCH_WRAPPER="valgrind --tool=callgrind"` runs rovpilot
+    // under a profiler (with a low `ROUTER_BENCH_RATES`).
+    let wrapper = std::env::var("ROUTER_BENCH_WRAPPER").unwrap_or_default();
+    let mut words = wrapper.split_whitespace();
+    let mut cmd = match words.next() {
+        Some(w) => {
+            let mut c = Command::new(w);
+            c.args(words).arg(env!("CARGO_BIN_EXE_rovpilot"));
+            c
+        }
+        None => Command::new(env!("CARGO_BIN_EXE_rovpilot")),
+    };
+    let child = cmd
         .args([
             "run",
             "--gcs",
@@ -199,6 +241,45 @@ fn start_mavlink_router() -> Option<Router> {
     })
 }
 
+/// mavlink-server (Blue Robotics, Rust), when `$MAVLINK_SERVER` names its
+/// binary (built from its sources outside this repository): a UDP server
+/// on the input port, a UDP client towards the receiver, its web server on
+/// a free loopback port (it cannot be turned off) and its own heartbeat
+/// all but silenced (0 stops its heartbeat task with a division by zero).
+fn start_mavlink_server(dir: &std::path::Path) -> Option<Router> {
+    let bin = PathBuf::from(std::env::var_os("MAVLINK_SERVER")?);
+    let in_port = free_port();
+    let out_sock = receiver();
+    let out_port = out_sock.local_addr().unwrap().port();
+    let web_port = std::net::TcpListener::bind("127.0.0.1:0")
+        .ok()?
+        .local_addr()
+        .ok()?
+        .port();
+    let logs = dir.join(format!("mavlink-server-{in_port}"));
+    let child = Command::new(bin)
+        .args([
+            &format!("udpin:127.0.0.1:{in_port}"),
+            &format!("udpout:127.0.0.1:{out_port}"),
+            "--web-server",
+            &format!("127.0.0.1:{web_port}"),
+            "--log-path",
+            &logs.display().to_string(),
+            "--mavlink-heartbeat-frequency",
+            "0.001",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .ok()?;
+    Some(Router {
+        kind: Kind::MavlinkServer,
+        child,
+        in_port,
+        out_sock,
+    })
+}
+
 /// A numbered frame: its sequence number and its send time (µs).
 fn probe(enc: &mut Encoder, n: u32, sent_us: u32) -> Vec<u8> {
     enc.encode(&MavMessage::NAMED_VALUE_INT(NAMED_VALUE_INT_DATA {
@@ -210,15 +291,30 @@ fn probe(enc: &mut Encoder, n: u32, sent_us: u32) -> Vec<u8> {
     .to_vec()
 }
 
-/// CPU time of a process so far, in seconds.
-fn cpu_s(pid: u32) -> f64 {
+/// On-CPU time of all of a process's threads so far, in seconds, from
+/// /proc/PID/task/*/schedstat (nanoseconds, unlike /proc/PID/stat's 10 ms
+/// ticks).
+fn cpu_total_s(pid: u32) -> f64 {
+    let Ok(tasks) = std::fs::read_dir(format!("/proc/{pid}/task")) else {
+        return 0.0;
+    };
+    tasks
+        .flatten()
+        .filter_map(|t| std::fs::read_to_string(t.path().join("schedstat")).ok())
+        .filter_map(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .sum::<f64>()
+        / 1e9
+}
+
+/// CPU time of a process so far, in seconds: (user, system), in 10 ms ticks.
+fn cpu_s(pid: u32) -> (f64, f64) {
     let s = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
     // Fields after the command name, which is in parentheses.
     let rest = s.rsplit_once(')').map_or("", |(_, r)| r);
     let f: Vec<&str> = rest.split_whitespace().collect();
     let t = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
     // utime and stime are fields 14 and 15; `rest` starts at field 3.
-    (t(11) + t(12)) / CLOCK_TICKS_PER_S
+    (t(11) / CLOCK_TICKS_PER_S, t(12) / CLOCK_TICKS_PER_S)
 }
 
 /// Datagrams the kernel dropped so far on the loopback UDP socket bound to `port`.
@@ -323,6 +419,10 @@ struct Point {
     p50_us: f64,
     p99_us: f64,
     cpu_pct: f64,
+    /// The system (kernel) part of `cpu_pct`.
+    sys_pct: f64,
+    /// CPU time per frame delivered.
+    cpu_us_per_frame: f64,
     router_drops: u64,
     receiver_drops: u64,
 }
@@ -354,7 +454,7 @@ fn run_at(r: &Router, rate_hz: u32) -> Point {
     let drops0 = kernel_drops(r.in_port);
     let out_port = r.out_sock.local_addr().unwrap().port();
     let rx_drops0 = kernel_drops(out_port);
-    let cpu0 = cpu_s(pid);
+    let cpu0 = (cpu_total_s(pid), cpu_s(pid));
     let mut enc = Encoder::new(SENDER_SYS, 190);
     let (seen, wall_s, cpu1) = std::thread::scope(|s| {
         let rx = s.spawn(|| receive(&r.out_sock, &stop, origin, total));
@@ -375,7 +475,7 @@ fn run_at(r: &Router, rate_hz: u32) -> Point {
             std::thread::sleep(Duration::from_micros(100));
         }
         let wall_s = t0.elapsed().as_secs_f64();
-        let cpu1 = cpu_s(pid);
+        let cpu1 = (cpu_total_s(pid), cpu_s(pid));
         std::thread::sleep(Duration::from_millis(300));
         stop.store(true, Ordering::Relaxed);
         (rx.join().unwrap(), wall_s, cpu1)
@@ -394,7 +494,9 @@ fn run_at(r: &Router, rate_hz: u32) -> Point {
         delivered_pct: 100.0 * seen.distinct as f64 / total as f64,
         p50_us: pct(0.5),
         p99_us: pct(0.99),
-        cpu_pct: 100.0 * (cpu1 - cpu0) / wall_s,
+        cpu_pct: 100.0 * (cpu1.0 - cpu0.0) / wall_s,
+        sys_pct: 100.0 * ((cpu1.1).1 - (cpu0.1).1) / wall_s,
+        cpu_us_per_frame: 1e6 * (cpu1.0 - cpu0.0) / seen.distinct.max(1) as f64,
         router_drops: kernel_drops(r.in_port).saturating_sub(drops0),
         receiver_drops: kernel_drops(out_port).saturating_sub(rx_drops0),
     }
@@ -441,13 +543,36 @@ fn main() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(3);
-    let mut routers = vec![
-        start_rovpilot(&dir, Kind::Rovpilot),
-        start_rovpilot(&dir, Kind::RovpilotStale),
-        start_rovpilot(&dir, Kind::RovpilotDeaf),
-    ];
-    routers.extend(start_mavproxy(&dir));
-    routers.extend(start_mavlink_router());
+    let rates: Vec<u32> = match std::env::var("ROUTER_BENCH_RATES") {
+        Ok(v) => v
+            .split(',')
+            .map(|r| {
+                r.trim()
+                    .parse()
+                    .expect("ROUTER_BENCH_RATES: frames/s, comma-separated")
+            })
+            .collect(),
+        Err(_) => RATES_HZ.to_vec(),
+    };
+    let only: Option<Vec<String>> = std::env::var("ROUTER_BENCH_ONLY")
+        .ok()
+        .map(|v| v.split(',').map(|n| n.trim().to_string()).collect());
+    let wanted = |k: Kind| only.as_ref().is_none_or(|o| o.iter().any(|n| n == k.key()));
+    let mut routers = Vec::new();
+    for kind in [Kind::Rovpilot, Kind::RovpilotStale, Kind::RovpilotDeaf] {
+        if wanted(kind) {
+            routers.push(start_rovpilot(&dir, kind));
+        }
+    }
+    if wanted(Kind::MavProxy) {
+        routers.extend(start_mavproxy(&dir));
+    }
+    if wanted(Kind::MavlinkRouter) {
+        routers.extend(start_mavlink_router());
+    }
+    if wanted(Kind::MavlinkServer) {
+        routers.extend(start_mavlink_server(&dir));
+    }
     routers.retain(|r| {
         let ok = wait_ready(r);
         if !ok {
@@ -458,7 +583,7 @@ fn main() {
     // (router, rate) -> one point per run.
     let mut points: Vec<(Kind, u32, Vec<Point>)> = Vec::new();
     for run in 0..runs {
-        for &rate in &RATES_HZ {
+        for &rate in &rates {
             for r in &routers {
                 if r.kind == Kind::MavProxy && rate > MAVPROXY_MAX_RATE_HZ {
                     continue;
@@ -470,13 +595,15 @@ fn main() {
                 let p = run_at(r, rate);
                 pause_others(&routers, r, Signal::SIGCONT);
                 eprintln!(
-                    "run {} {:>24} {rate:>6}/s: {:7.3} % p50 {:6.0} µs p99 {:7.0} µs CPU {:5.1} % kernel drops at router {} at receiver {}",
+                    "run {} {:>24} {rate:>6}/s: {:7.3} % p50 {:6.0} µs p99 {:7.0} µs CPU {:5.1} % (system {:4.1} %) {:5.2} µs/frame kernel drops at router {} at receiver {}",
                     run + 1,
                     r.kind.name(),
                     p.delivered_pct,
                     p.p50_us,
                     p.p99_us,
                     p.cpu_pct,
+                    p.sys_pct,
+                    p.cpu_us_per_frame,
                     p.router_drops,
                     p.receiver_drops
                 );
@@ -492,19 +619,20 @@ fn main() {
         }
     }
     println!();
-    println!("| router | offered frames/s | delivered % (each run) | p50 µs (median) | p99 µs (each run) | CPU % (median) | kernel drops at router / receiver (sum) |");
-    println!("| --- | ---: | ---: | ---: | ---: | ---: | ---: |");
+    println!("| router | offered frames/s | delivered % (each run) | p50 µs (median) | p99 µs (each run) | CPU % (median) | CPU µs per delivered frame (median) | kernel drops at router / receiver (sum) |");
+    println!("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
     points.sort_by_key(|(k, rate, _)| (*k as u8, *rate));
     for (kind, rate, ps) in &points {
         let each = |f: &dyn Fn(&Point) -> String| ps.iter().map(f).collect::<Vec<_>>().join(" / ");
         let med = |f: &dyn Fn(&Point) -> f64| median(&mut ps.iter().map(f).collect::<Vec<_>>());
         println!(
-            "| {} | {rate} | {} | {:.0} | {} | {:.1} | {} / {} |",
+            "| {} | {rate} | {} | {:.0} | {} | {:.1} | {:.2} | {} / {} |",
             kind.name(),
             each(&|p| format!("{:.2}", p.delivered_pct)),
             med(&|p| p.p50_us),
             each(&|p| format!("{:.0}", p.p99_us)),
             med(&|p| p.cpu_pct),
+            med(&|p| p.cpu_us_per_frame),
             ps.iter().map(|p| p.router_drops).sum::<u64>(),
             ps.iter().map(|p| p.receiver_drops).sum::<u64>()
         );

@@ -17,7 +17,8 @@ use std::sync::Arc;
 
 use tokio::sync::mpsc;
 
-pub use crate::endpoint::udp_io::{Reach, UdpOut};
+pub use crate::endpoint::udp_io::Reach;
+pub use crate::endpoint::udp_out::UdpOut;
 use crate::mav::{Frame, SplitStats};
 pub use crate::router::LinkId;
 use crate::signing::SignPolicy;
@@ -85,7 +86,13 @@ impl LinkCounters {
     }
 
     pub fn sent(&self, bytes: usize) {
-        self.frames_out.fetch_add(1, Ordering::Relaxed);
+        self.sent_frames(1, bytes);
+    }
+
+    /// `frames` frames of `bytes` in all went out (one datagram may carry
+    /// several).
+    pub fn sent_frames(&self, frames: u64, bytes: usize) {
+        self.frames_out.fetch_add(frames, Ordering::Relaxed);
         self.bytes_out.fetch_add(bytes as u64, Ordering::Relaxed);
     }
 
@@ -141,6 +148,13 @@ pub struct LinkOpts {
     /// (`board=forward`). Off by default: ground stations see one vehicle,
     /// component 1, which reports the board's IMU in its own SCALED_IMU.
     pub board_forward: bool,
+    /// UDP only: each frame goes in a datagram of its own (`pack=off`).
+    /// By default the frames of one hub batch for the same peer share
+    /// datagrams of up to [`MAX_PACKED_DATAGRAM_BYTES`], as ArduPilot's own
+    /// UDP ports send them.
+    ///
+    /// [`MAX_PACKED_DATAGRAM_BYTES`]: crate::endpoint::udp_out::MAX_PACKED_DATAGRAM_BYTES
+    pub one_frame_per_datagram: bool,
 }
 
 impl LinkOpts {

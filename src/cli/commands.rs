@@ -52,9 +52,18 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
     };
     runtime()?.block_on(async {
         let signals = Signals::new().context("listening for SIGTERM and SIGINT")?;
-        daemon::run(cfg, signals.first())
-            .await
-            .map_err(anyhow::Error::from)
+        // The hub polls its shutdown future on every turn of its loop: a
+        // oneshot costs less to poll than the two signal streams.
+        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+        tokio::spawn(async move {
+            signals.first().await;
+            let _ = stop_tx.send(());
+        });
+        daemon::run(cfg, async {
+            let _ = stop_rx.await;
+        })
+        .await
+        .map_err(anyhow::Error::from)
     })
 }
 

@@ -27,6 +27,7 @@ mod stream;
 mod tcp;
 mod udp;
 pub mod udp_io;
+pub mod udp_out;
 mod unix;
 pub mod url;
 
@@ -50,8 +51,7 @@ pub async fn spawn(ep: Endpoint, role: Role, hub: HubTx) -> std::io::Result<()> 
             tokio::spawn(serial::run(path, baud, role, hub));
         }
         EndpointSpec::UdpIn { addr, peer_timeout } => {
-            let sock = tokio::net::UdpSocket::bind(addr).await?;
-            udp_io::prepare(&sock, &format!("udpin:{addr}"));
+            let sock = udp_io::UdpSock::bind(addr, &format!("udpin:{addr}"))?;
             tokio::spawn(udp::run_server(sock, peer_timeout, role, hub));
         }
         EndpointSpec::UdpOut { addr } => {
@@ -60,8 +60,7 @@ pub async fn spawn(ep: Endpoint, role: Role, hub: HubTx) -> std::io::Result<()> 
             } else {
                 "[::]:0".parse().expect("literal address")
             };
-            let sock = tokio::net::UdpSocket::bind(bind).await?;
-            udp_io::prepare(&sock, &format!("udpout:{addr}"));
+            let sock = udp_io::UdpSock::bind(bind, &format!("udpout:{addr}"))?;
             tokio::spawn(udp::run_client(sock, addr, role, hub));
         }
         EndpointSpec::TcpIn { addr } => {

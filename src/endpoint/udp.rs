@@ -25,12 +25,11 @@ use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use nix::errno::Errno;
-use tokio::net::UdpSocket;
-
-use super::udp_io::{recv_errors, Reach, RecvBatch, UdpOut};
+use super::udp_io::{Reach, RecvBatch, UdpSock};
+use super::udp_out::UdpOut;
 use crate::link::{new_link_id, HubEvent, HubTx, LinkConfig, LinkCounters, LinkId, LinkTx};
 use crate::mav::{Frame, Splitter};
+use nix::errno::Errno;
 
 /// Peers a UDP server keeps at once.
 pub const MAX_UDP_PEERS: usize = 64;
@@ -90,9 +89,9 @@ fn sweep_period(peer_timeout: Duration) -> Duration {
     (peer_timeout / 4).clamp(Duration::from_millis(50), Duration::from_secs(1))
 }
 
-pub async fn run_server(sock: UdpSocket, peer_timeout: Duration, cfg: LinkConfig, hub: HubTx) {
+pub async fn run_server(sock: UdpSock, peer_timeout: Duration, cfg: LinkConfig, hub: HubTx) {
     let sock = Arc::new(sock);
-    let out = Arc::new(UdpOut::new(sock.clone()));
+    let out = Arc::new(UdpOut::new(sock.clone(), !cfg.opts.one_frame_per_datagram));
     let local = sock.local_addr().map(|a| a.to_string()).unwrap_or_default();
     let mut peers: HashMap<SocketAddr, Peer> = HashMap::new();
     let mut batch = RecvBatch::default();
@@ -103,21 +102,12 @@ pub async fn run_server(sock: UdpSocket, peer_timeout: Duration, cfg: LinkConfig
     let grace = UNREACHABLE_GRACE.min(peer_timeout);
     loop {
         tokio::select! {
-            r = RecvBatch::wait(&sock) => {
-                match r {
-                    Ok(true) => recv_errors(&sock, &mut errors),
-                    Ok(false) => {}
+            r = batch.recv(&sock, &mut errors) => {
+                let n = match r {
+                    Ok(n) => n,
                     Err(e) => {
                         tracing::error!("udpin {local}: {e}; endpoint stopped");
                         return;
-                    }
-                }
-                let n = match batch.recv(&sock) {
-                    Ok(n) => n,
-                    // An ICMP report that arrived since the last read.
-                    Err(_) => {
-                        recv_errors(&sock, &mut errors);
-                        0
                     }
                 };
                 for (addr, e) in errors.drain(..) {
@@ -225,7 +215,7 @@ fn split(
     }
 }
 
-pub async fn run_client(sock: UdpSocket, to: SocketAddr, cfg: LinkConfig, hub: HubTx) {
+pub async fn run_client(sock: UdpSock, to: SocketAddr, cfg: LinkConfig, hub: HubTx) {
     let sock = Arc::new(sock);
     let id = new_link_id();
     let counters = Arc::new(LinkCounters::default());
@@ -235,7 +225,7 @@ pub async fn run_client(sock: UdpSocket, to: SocketAddr, cfg: LinkConfig, hub: H
         name: format!("udpout:{to}"),
         cfg,
         tx: LinkTx::Udp {
-            out: Arc::new(UdpOut::new(sock.clone())),
+            out: Arc::new(UdpOut::new(sock.clone(), !cfg.opts.one_frame_per_datagram)),
             to,
             reach: reach.clone(),
         },
@@ -250,18 +240,13 @@ pub async fn run_client(sock: UdpSocket, to: SocketAddr, cfg: LinkConfig, hub: H
     let mut errors = Vec::new();
     let mut warned = false;
     loop {
-        match RecvBatch::wait(&sock).await {
-            Ok(true) => recv_errors(&sock, &mut errors),
-            Ok(false) => {}
+        let n = match batch.recv(&sock, &mut errors).await {
+            Ok(n) => n,
             Err(e) => {
                 tracing::error!("udpout {to}: {e}; endpoint stopped");
                 return;
             }
-        }
-        let n = batch.recv(&sock).unwrap_or_else(|_| {
-            recv_errors(&sock, &mut errors);
-            0
-        });
+        };
         for (addr, e) in errors.drain(..) {
             if addr == to && unreachable(e) {
                 reach.quiet_for(CLIENT_QUIET);

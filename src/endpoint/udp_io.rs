@@ -2,10 +2,11 @@
 //! each way (`recvmmsg`, `sendmmsg`), socket buffers sized for bursts, and
 //! the kernel's reports of peers it found unreachable.
 //!
-//! In: a bound tokio socket. Out: batches of received datagrams with their
-//! source addresses ([`RecvBatch`]); a send queue per socket ([`UdpOut`])
-//! that the hub fills frame by frame and flushes once per batch of events;
-//! the destinations the kernel reported unreachable ([`recv_errors`]).
+//! In: an address to bind ([`UdpSock`]). Out: batches of received
+//! datagrams with their source addresses ([`RecvBatch`]) and the
+//! destinations the kernel reported unreachable ([`recv_errors`]); the send
+//! side, a queue per socket that the hub fills frame by frame and flushes
+//! once per batch of events, is `udp_out.rs` ([`UdpOut`]).
 //!
 //! Unreachable peers: an unconnected UDP socket hears of an ICMP "port
 //! unreachable" only with `IP_RECVERR` set, through its error queue
@@ -16,21 +17,19 @@
 //! Each peer's [`Reach`] is marked when the kernel reports it, and from
 //! then on frames for it are dropped before any system call.
 
+use std::io::{self, IoSliceMut};
+use std::mem::{size_of, MaybeUninit};
 use std::net::SocketAddr;
-use std::os::fd::AsRawFd;
+use std::os::fd::{AsFd, AsRawFd, RawFd};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use nix::errno::Errno;
-use nix::sys::socket::{
-    recvmmsg, recvmsg, sendmmsg, setsockopt, sockopt, MsgFlags, MultiHeaders, SockaddrStorage,
-};
-use std::io::{IoSlice, IoSliceMut};
-use tokio::io::Interest;
-use tokio::net::UdpSocket;
-
-use crate::link::LinkCounters;
+use nix::libc;
+use nix::sys::socket::{recvmsg, setsockopt, sockopt, MsgFlags, SockaddrLike, SockaddrStorage};
+use tokio::io::unix::AsyncFd;
+use tokio::io::{Interest, Ready};
 
 /// Datagrams taken per `recvmmsg`.
 pub const RECV_BATCH: usize = 32;
@@ -46,31 +45,70 @@ pub const MAX_DATAGRAM_BYTES: usize = 8192;
 /// value is logged.
 pub const SOCKET_BUFFER_BYTES: usize = 4 << 20;
 
-/// Datagrams queued on a [`UdpOut`] before it flushes by itself.
-pub const SEND_BATCH: usize = 256;
+/// A bound, non-blocking UDP socket registered with the runtime for reads
+/// and error reports only. Unlike `tokio::net::UdpSocket`, which also
+/// registers for writability, it is not woken each time the kernel frees
+/// room in its send buffer, which happens after every datagram sent: the
+/// hub sends without waiting (a datagram with no room is dropped), so those
+/// wake-ups would only cost a spare turn of the event loop per batch.
+pub struct UdpSock {
+    fd: AsyncFd<std::net::UdpSocket>,
+}
+
+impl std::fmt::Debug for UdpSock {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "UdpSock({:?})", self.local_addr().ok())
+    }
+}
+
+impl UdpSock {
+    /// Binds `addr`, sizes the buffers and asks for error reports
+    /// ([`prepare`], logged under `name`). Must run inside the runtime.
+    pub fn bind(addr: SocketAddr, name: &str) -> io::Result<UdpSock> {
+        let sock = std::net::UdpSocket::bind(addr)?;
+        sock.set_nonblocking(true)?;
+        prepare(&sock, name);
+        // SAFETY: the AsyncFd owns the socket, so its descriptor stays open
+        // and names the same socket until the AsyncFd (and the socket with
+        // it) is dropped.
+        let fd =
+            unsafe { AsyncFd::register_with_interest(sock, Interest::READABLE | Interest::ERROR)? };
+        Ok(UdpSock { fd })
+    }
+
+    pub fn local_addr(&self) -> io::Result<SocketAddr> {
+        self.fd.get_ref().local_addr()
+    }
+
+    pub(super) fn raw_fd(&self) -> RawFd {
+        self.fd.get_ref().as_raw_fd()
+    }
+}
 
 /// Sizes the socket's buffers and asks for error reports (`IP_RECVERR`);
 /// logs at info what the kernel granted. Failures are logged, not fatal:
 /// the socket still works with the kernel's defaults.
-pub fn prepare(sock: &UdpSocket, name: &str) {
-    let fd = sock;
+pub fn prepare(sock: &impl AsFd, name: &str) {
+    let fd = sock.as_fd();
     let want = SOCKET_BUFFER_BYTES;
-    if let Err(e) = setsockopt(fd, sockopt::RcvBuf, &want) {
+    if let Err(e) = setsockopt(&fd, sockopt::RcvBuf, &want) {
         tracing::warn!("{name}: SO_RCVBUF {want}: {e}");
     }
-    if let Err(e) = setsockopt(fd, sockopt::SndBuf, &want) {
+    if let Err(e) = setsockopt(&fd, sockopt::SndBuf, &want) {
         tracing::warn!("{name}: SO_SNDBUF {want}: {e}");
     }
-    let rcv = nix::sys::socket::getsockopt(fd, sockopt::RcvBuf).unwrap_or(0);
-    let snd = nix::sys::socket::getsockopt(fd, sockopt::SndBuf).unwrap_or(0);
+    let rcv = nix::sys::socket::getsockopt(&fd, sockopt::RcvBuf).unwrap_or(0);
+    let snd = nix::sys::socket::getsockopt(&fd, sockopt::SndBuf).unwrap_or(0);
     tracing::info!(
         "{name}: receive buffer {rcv} bytes, send buffer {snd} bytes (asked {want}; the kernel caps at net.core.rmem_max/wmem_max and counts double)"
     );
-    let v6 = sock.local_addr().map(|a| a.is_ipv6()).unwrap_or(false);
+    let v6 = nix::sys::socket::getsockname::<SockaddrStorage>(fd.as_raw_fd())
+        .map(|a| a.family() == Some(nix::sys::socket::AddressFamily::Inet6))
+        .unwrap_or(false);
     let r = if v6 {
-        setsockopt(fd, sockopt::Ipv6RecvErr, &true)
+        setsockopt(&fd, sockopt::Ipv6RecvErr, &true)
     } else {
-        setsockopt(fd, sockopt::Ipv4RecvErr, &true)
+        setsockopt(&fd, sockopt::Ipv4RecvErr, &true)
     };
     if let Err(e) = r {
         tracing::warn!("{name}: IP_RECVERR: {e}; unreachable peers are found by silence only");
@@ -102,44 +140,46 @@ impl Default for RecvBatch {
 }
 
 impl RecvBatch {
-    /// Waits until the socket has datagrams or error reports; `Ok(true)`
-    /// when there are error reports to read with [`recv_errors`].
-    pub async fn wait(sock: &UdpSocket) -> std::io::Result<bool> {
-        let r = sock.ready(Interest::READABLE | Interest::ERROR).await?;
-        Ok(r.is_error())
-    }
-
-    /// Takes up to [`RECV_BATCH`] datagrams without waiting: `Ok(0)` when
-    /// there are none. A pending error report (`ECONNREFUSED` from an ICMP
-    /// that arrived since the last call) is returned as the error.
-    pub fn recv(&mut self, sock: &UdpSocket) -> std::io::Result<usize> {
-        self.got.clear();
-        let fd = sock.as_raw_fd();
-        let got = &mut self.got;
-        let bufs = &mut self.bufs;
-        let r = sock.try_io(Interest::READABLE, || {
-            // The headers hold raw pointers (not Send), so they live only
-            // for this call, never across an await.
-            let mut hdrs = MultiHeaders::<SockaddrStorage>::preallocate(RECV_BATCH, None);
-            let mut iovs: Vec<[IoSliceMut<'_>; 1]> = bufs
-                .chunks_mut(MAX_DATAGRAM_BYTES)
-                .map(|c| [IoSliceMut::new(c)])
-                .collect();
-            let res = recvmmsg(fd, &mut hdrs, iovs.iter_mut(), MsgFlags::MSG_DONTWAIT, None)
-                .map_err(std::io::Error::from)?;
-            for m in res {
-                let Some(from) = m.address.as_ref().and_then(to_std) else {
-                    continue;
-                };
-                let trunc = m.flags.contains(MsgFlags::MSG_TRUNC);
-                got.push((m.bytes.min(MAX_DATAGRAM_BYTES), from, trunc));
+    /// Waits until the socket has datagrams or error reports, then takes
+    /// up to [`RECV_BATCH`] datagrams (the count is returned; 0 when there
+    /// were only reports) and appends every error report to `errors`
+    /// (see [`recv_errors`]).
+    ///
+    /// One system call per wake-up in the common case: a `recvmmsg` that
+    /// returns fewer datagrams than asked has emptied the socket, so the
+    /// readiness is cleared then, without a second call to see `EAGAIN`
+    /// (a datagram arriving meanwhile raises a new edge, so none is missed).
+    pub async fn recv(
+        &mut self,
+        sock: &UdpSock,
+        errors: &mut Vec<(SocketAddr, Errno)>,
+    ) -> io::Result<usize> {
+        loop {
+            let mut guard = sock.fd.ready(Interest::READABLE | Interest::ERROR).await?;
+            if guard.ready().is_error() {
+                recv_errors(sock, errors);
+                guard.clear_ready_matching(Ready::ERROR);
             }
-            Ok(())
-        });
-        match r {
-            Ok(()) => Ok(self.got.len()),
-            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => Ok(0),
-            Err(e) => Err(e),
+            if !guard.ready().is_readable() {
+                if errors.is_empty() {
+                    continue;
+                }
+                return Ok(0);
+            }
+            self.got.clear();
+            let bufs = &mut self.bufs;
+            let got = &mut self.got;
+            match guard.try_io(|s| recv_mmsg(s.get_ref().as_raw_fd(), bufs, got)) {
+                Ok(Ok(n)) => return Ok(n),
+                // A pending ICMP report (ECONNREFUSED): the error queue names the peer.
+                Ok(Err(_)) => {
+                    recv_errors(sock, errors);
+                    return Ok(0);
+                }
+                Err(_drained) if !self.got.is_empty() => return Ok(self.got.len()),
+                Err(_empty) if !errors.is_empty() => return Ok(0),
+                Err(_empty) => continue,
+            }
         }
     }
 
@@ -153,39 +193,100 @@ impl RecvBatch {
     }
 }
 
+/// One `recvmmsg` into `bufs` ([`RECV_BATCH`] slots), headers on the stack.
+/// `Ok(n)` for a full batch (more may be waiting); `Err(WouldBlock)` once
+/// the socket is empty, with what was read (possibly nothing) in `got`.
+fn recv_mmsg(
+    fd: RawFd,
+    bufs: &mut [u8],
+    got: &mut Vec<(usize, SocketAddr, bool)>,
+) -> io::Result<usize> {
+    debug_assert!(bufs.len() >= RECV_BATCH * MAX_DATAGRAM_BYTES);
+    // Only the kernel writes the addresses: no need to clear them first.
+    let mut addrs = [MaybeUninit::<libc::sockaddr_storage>::uninit(); RECV_BATCH];
+    let mut slots = bufs.chunks_mut(MAX_DATAGRAM_BYTES);
+    let mut iovs: [IoSliceMut<'_>; RECV_BATCH] =
+        std::array::from_fn(|_| IoSliceMut::new(slots.next().unwrap_or_default()));
+    let mut iov_ptrs = iovs.iter_mut();
+    let mut addr_ptrs = addrs.iter_mut();
+    let mut hdrs: [libc::mmsghdr; RECV_BATCH] = std::array::from_fn(|_| {
+        let iov: *mut IoSliceMut<'_> = iov_ptrs.next().expect("one per header");
+        let addr = addr_ptrs.next().expect("one per header");
+        libc::mmsghdr {
+            msg_hdr: libc::msghdr {
+                msg_name: addr.as_mut_ptr().cast(),
+                msg_namelen: size_of::<libc::sockaddr_storage>() as libc::socklen_t,
+                // IoSliceMut is guaranteed to have the layout of `struct iovec`.
+                msg_iov: iov.cast(),
+                msg_iovlen: 1,
+                msg_control: std::ptr::null_mut(),
+                msg_controllen: 0,
+                msg_flags: 0,
+            },
+            msg_len: 0,
+        }
+    });
+    // SAFETY: every header points at its own address slot and buffer,
+    // which outlive the call; the count is the length of `hdrs`.
+    let n = unsafe {
+        libc::recvmmsg(
+            fd,
+            hdrs.as_mut_ptr(),
+            RECV_BATCH as libc::c_uint,
+            libc::MSG_DONTWAIT,
+            std::ptr::null_mut(),
+        )
+    };
+    let n = match n {
+        n if n >= 0 => n as usize,
+        _ => return Err(io::Error::last_os_error()),
+    };
+    for (h, addr) in hdrs.iter().zip(addrs.iter()).take(n) {
+        // SAFETY: the kernel wrote a socket address of `msg_namelen` bytes
+        // (from_raw reads no more than that).
+        let from =
+            unsafe { SockaddrStorage::from_raw(addr.as_ptr().cast(), Some(h.msg_hdr.msg_namelen)) };
+        let Some(from) = from.as_ref().and_then(to_std) else {
+            continue;
+        };
+        let trunc = h.msg_hdr.msg_flags & libc::MSG_TRUNC != 0;
+        got.push(((h.msg_len as usize).min(MAX_DATAGRAM_BYTES), from, trunc));
+    }
+    if n < RECV_BATCH {
+        return Err(io::ErrorKind::WouldBlock.into());
+    }
+    Ok(n)
+}
+
 /// Reads the socket's error queue without waiting: the destinations the
 /// kernel reported, with the error (`ECONNREFUSED` for an ICMP port
 /// unreachable, `EHOSTUNREACH`, `ENETUNREACH`).
-pub fn recv_errors(sock: &UdpSocket, out: &mut Vec<(SocketAddr, Errno)>) {
-    let fd = sock.as_raw_fd();
+pub fn recv_errors(sock: &UdpSock, out: &mut Vec<(SocketAddr, Errno)>) {
+    let fd = sock.raw_fd();
     loop {
-        let r = sock.try_io(Interest::ERROR, || {
-            let mut data = [0u8; 64];
-            let mut iov = [IoSliceMut::new(&mut data)];
-            let mut cmsg = nix::cmsg_space!(nix::libc::sock_extended_err, nix::libc::sockaddr_in6);
-            let m = recvmsg::<SockaddrStorage>(
-                fd,
-                &mut iov,
-                Some(&mut cmsg),
-                MsgFlags::MSG_ERRQUEUE | MsgFlags::MSG_DONTWAIT,
-            )
-            .map_err(std::io::Error::from)?;
-            let to = m.address.as_ref().and_then(to_std);
-            let mut errno = None;
-            if let Ok(cmsgs) = m.cmsgs() {
-                for c in cmsgs {
-                    use nix::sys::socket::ControlMessageOwned as C;
-                    if let C::Ipv4RecvErr(e, _) | C::Ipv6RecvErr(e, _) = c {
-                        errno = Some(Errno::from_raw(e.ee_errno as i32));
-                    }
+        let mut data = [0u8; 64];
+        let mut iov = [IoSliceMut::new(&mut data)];
+        let mut cmsg = nix::cmsg_space!(nix::libc::sock_extended_err, nix::libc::sockaddr_in6);
+        let Ok(m) = recvmsg::<SockaddrStorage>(
+            fd,
+            &mut iov,
+            Some(&mut cmsg),
+            MsgFlags::MSG_ERRQUEUE | MsgFlags::MSG_DONTWAIT,
+        ) else {
+            return;
+        };
+        let to = m.address.as_ref().and_then(to_std);
+        let mut errno = None;
+        if let Ok(cmsgs) = m.cmsgs() {
+            for c in cmsgs {
+                use nix::sys::socket::ControlMessageOwned as C;
+                if let C::Ipv4RecvErr(e, _) | C::Ipv6RecvErr(e, _) = c {
+                    errno = Some(Errno::from_raw(e.ee_errno as i32));
                 }
             }
-            Ok(to.zip(errno))
-        });
-        match r {
-            Ok(Some(x)) => out.push(x),
-            Ok(None) => {}
-            Err(_) => return,
+        }
+        if let Some(x) = to.zip(errno) {
+            out.push(x);
         }
     }
 }
@@ -233,182 +334,6 @@ impl Reach {
     }
 }
 
-/// One datagram waiting in a [`UdpOut`].
-struct Queued {
-    start: usize,
-    len: usize,
-    to: SocketAddr,
-    counters: Arc<LinkCounters>,
-}
-
-/// The datagrams of one socket waiting to be sent.
-#[derive(Default)]
-struct OutQueue {
-    bytes: Vec<u8>,
-    msgs: Vec<Queued>,
-}
-
-/// A UDP socket's send side: datagrams queued by the hub, sent together by
-/// one `sendmmsg` when the hub flushes (after each batch of events) or when
-/// [`SEND_BATCH`] are waiting. A datagram the kernel has no room for is
-/// dropped and counted on its link, so a slow peer never holds up the hub.
-pub struct UdpOut {
-    sock: Arc<UdpSocket>,
-    /// Locked by the hub alone in practice (a short, uncontended lock).
-    queue: Mutex<OutQueue>,
-}
-
-impl std::fmt::Debug for UdpOut {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "UdpOut({:?})", self.sock.local_addr().ok())
-    }
-}
-
-impl UdpOut {
-    pub fn new(sock: Arc<UdpSocket>) -> UdpOut {
-        UdpOut {
-            sock,
-            queue: Mutex::default(),
-        }
-    }
-
-    /// Queues one datagram for `to`; counted on `counters` when it is sent
-    /// or dropped.
-    pub fn push(&self, to: SocketAddr, bytes: &[u8], counters: &Arc<LinkCounters>) {
-        let Ok(mut q) = self.queue.lock() else {
-            return;
-        };
-        let start = q.bytes.len();
-        q.bytes.extend_from_slice(bytes);
-        q.msgs.push(Queued {
-            start,
-            len: bytes.len(),
-            to,
-            counters: counters.clone(),
-        });
-        if q.msgs.len() >= SEND_BATCH {
-            self.send_all(&mut q);
-        }
-    }
-
-    /// Sends everything queued.
-    pub fn flush(&self) {
-        if let Ok(mut q) = self.queue.lock() {
-            if !q.msgs.is_empty() {
-                self.send_all(&mut q);
-            }
-        }
-    }
-
-    fn send_all(&self, q: &mut OutQueue) {
-        let fd = self.sock.as_raw_fd();
-        let slices: Vec<[IoSlice<'_>; 1]> = q
-            .msgs
-            .iter()
-            .map(|m| [IoSlice::new(&q.bytes[m.start..m.start + m.len])])
-            .collect();
-        let addrs: Vec<Option<SockaddrStorage>> = q
-            .msgs
-            .iter()
-            .map(|m| Some(SockaddrStorage::from(m.to)))
-            .collect();
-        let mut i = 0;
-        // A stale error report may fail one call before anything is sent;
-        // it is about an earlier datagram, so the same one is tried again.
-        let mut retries = 0;
-        while i < q.msgs.len() {
-            let mut hdrs = MultiHeaders::<SockaddrStorage>::preallocate(q.msgs.len() - i, None);
-            let r = sendmmsg(
-                fd,
-                &mut hdrs,
-                slices[i..].iter(),
-                &addrs[i..],
-                [],
-                MsgFlags::MSG_DONTWAIT,
-            )
-            .map(|res| res.count());
-            match r {
-                Ok(n) if n > 0 => {
-                    for m in &q.msgs[i..i + n] {
-                        m.counters.sent(m.len);
-                    }
-                    i += n;
-                }
-                Err(Errno::ECONNREFUSED) if retries < 4 => retries += 1,
-                // No room in the kernel's buffer: the rest is dropped.
-                Ok(_) | Err(Errno::EAGAIN) => break,
-                // Refused for this destination alone (no route, too long):
-                // that one is dropped, the rest go on.
-                Err(_) => {
-                    q.msgs[i].counters.drops.fetch_add(1, Ordering::Relaxed);
-                    i += 1;
-                }
-            }
-        }
-        for m in &q.msgs[i..] {
-            m.counters.drops.fetch_add(1, Ordering::Relaxed);
-        }
-        drop(slices);
-        q.msgs.clear();
-        q.bytes.clear();
-    }
-}
-
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn reach_goes_quiet_and_comes_back() {
-        let r = Reach::default();
-        assert!(!r.is_quiet());
-        r.quiet_for(Duration::from_millis(30));
-        assert!(r.is_quiet());
-        std::thread::sleep(Duration::from_millis(40));
-        assert!(!r.is_quiet());
-        r.gone();
-        assert!(r.is_quiet());
-        r.back();
-        assert!(!r.is_quiet());
-    }
-
-    #[tokio::test]
-    async fn batches_go_out_and_come_in_and_dead_peers_are_reported() {
-        let a = Arc::new(UdpSocket::bind("127.0.0.1:0").await.unwrap());
-        let b = UdpSocket::bind("127.0.0.1:0").await.unwrap();
-        prepare(&a, "a");
-        prepare(&b, "b");
-        let to = b.local_addr().unwrap();
-        let out = UdpOut::new(a.clone());
-        let c = Arc::new(LinkCounters::default());
-        for i in 0..100u8 {
-            out.push(to, &[i; 20], &c);
-        }
-        out.flush();
-        assert_eq!(c.frames_out.load(Ordering::Relaxed), 100);
-        let mut batch = RecvBatch::default();
-        let mut seen = Vec::new();
-        while seen.len() < 100 {
-            RecvBatch::wait(&b).await.unwrap();
-            batch.recv(&b).unwrap();
-            seen.extend(batch.iter().map(|(from, d, _)| {
-                assert_eq!(from, a.local_addr().unwrap());
-                d[0]
-            }));
-        }
-        assert_eq!(seen, (0..100).collect::<Vec<u8>>());
-        // Nobody listens there any more: the kernel says so.
-        drop(b);
-        out.push(to, b"hello", &c);
-        out.flush();
-        let mut errs = Vec::new();
-        for _ in 0..100 {
-            recv_errors(&a, &mut errs);
-            if !errs.is_empty() {
-                break;
-            }
-            tokio::time::sleep(Duration::from_millis(10)).await;
-        }
-        assert_eq!(errs, vec![(to, Errno::ECONNREFUSED)]);
-    }
-}
+#[path = "udp_io_tests.rs"]
+mod tests;

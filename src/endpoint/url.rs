@@ -17,7 +17,7 @@ pub enum EndpointError {
     Scheme(String),
     #[error("`{url}`: {what}")]
     Address { url: String, what: String },
-    #[error("`{url}`: unknown option `{opt}`; expected sign=off|optional|required, trusted, board=forward|off or (udpin) peer_timeout=SECONDS")]
+    #[error("`{url}`: unknown option `{opt}`; expected sign=off|optional|required, trusted, board=forward|off, (udp) pack=on|off or (udpin) peer_timeout=SECONDS")]
     Option { url: String, opt: String },
     #[error("`{url}`: option `{opt}`: {what}")]
     BadValue {
@@ -90,6 +90,22 @@ impl FromStr for Endpoint {
                 Some(("sign", p)) => opts.sign = Some(p.parse::<SignPolicy>().map_err(|_| bad())?),
                 Some(("board", "forward")) => opts.board_forward = true,
                 Some(("board", "off")) => opts.board_forward = false,
+                Some(("pack", v)) => {
+                    if !matches!(
+                        spec,
+                        EndpointSpec::UdpIn { .. } | EndpointSpec::UdpOut { .. }
+                    ) {
+                        return Err(bad_value(
+                            "only UDP endpoints send datagrams; streams carry frames back to back"
+                                .into(),
+                        ));
+                    }
+                    opts.one_frame_per_datagram = match v {
+                        "on" => false,
+                        "off" => true,
+                        _ => return Err(bad_value(format!("`{v}`: expected on or off"))),
+                    };
+                }
                 None if opt == "trusted" => opts.trusted = true,
                 _ => return Err(bad()),
             }
@@ -123,6 +139,9 @@ impl std::fmt::Display for Endpoint {
         }
         if self.opts.board_forward {
             write!(f, ",board=forward")?;
+        }
+        if self.opts.one_frame_per_datagram {
+            write!(f, ",pack=off")?;
         }
         Ok(())
     }
@@ -340,6 +359,24 @@ mod tests {
             assert!(e.contains("option"), "{bad}: {e}");
             assert!(e.contains(bad), "the error names the URL: {e}");
         }
+    }
+
+    #[test]
+    fn pack_is_a_udp_option() {
+        let e: Endpoint = "udpin:127.0.0.1:14550,pack=off".parse().unwrap();
+        assert!(e.opts.one_frame_per_datagram);
+        assert_eq!(e.to_string(), "udpin:127.0.0.1:14550,pack=off");
+        let e: Endpoint = "udpout:127.0.0.1:14550,pack=on".parse().unwrap();
+        assert!(!e.opts.one_frame_per_datagram);
+        assert_eq!(e.to_string(), "udpout:127.0.0.1:14550");
+        let e = "tcpin:127.0.0.1:5760,pack=off"
+            .parse::<Endpoint>()
+            .unwrap_err();
+        assert!(e.to_string().contains("only UDP endpoints"), "{e}");
+        let e = "udpin:127.0.0.1:1,pack=yes"
+            .parse::<Endpoint>()
+            .unwrap_err();
+        assert!(e.to_string().contains("expected on or off"), "{e}");
     }
 
     #[test]

@@ -15,6 +15,7 @@
 //! signing links are signed. The status file is `status.rs`; the clean stop
 //! on the shutdown signal is `shutdown.rs`.
 
+mod batch;
 mod shutdown;
 mod signing;
 mod status;
@@ -42,27 +43,15 @@ use crate::router::{Router, VEHICLE_LINK};
 use crate::signing::Signer;
 use crate::tlog::TlogWriter;
 use crate::vehicle::{Vehicle, AUTOPILOT_COMP_ID};
+use batch::fill_batch;
 
 /// Frames the hub takes from its queue before it handles them as one batch:
 /// the bound on how long a board frame that arrives behind a ground-station
 /// flood waits (a few hundred microseconds).
 const BATCH_FRAMES: usize = 256;
 
-/// Moves `first` and what else is queued into `batch`, until the batch
-/// holds [`BATCH_FRAMES`] frames or the queue is empty.
-fn fill_batch(first: HubEvent, rx: &mut mpsc::Receiver<HubEvent>, batch: &mut Vec<HubEvent>) {
-    let mut frames = first.frame_count();
-    batch.push(first);
-    while frames < BATCH_FRAMES {
-        match rx.try_recv() {
-            Ok(ev) => {
-                frames += ev.frame_count().max(1);
-                batch.push(ev);
-            }
-            Err(_) => break,
-        }
-    }
-}
+/// How often the status file is rewritten (and the `.tlog` flushed).
+const STATUS_PERIOD: Duration = Duration::from_secs(1);
 
 /// The next event of an optional queue (`None` when it is closed).
 async fn recv_some(rx: &mut Option<mpsc::Receiver<HubEvent>>) -> Option<HubEvent> {
@@ -133,6 +122,8 @@ pub struct Hub {
     signing: signing::Signing,
     /// Frames routed since start.
     pub routed: u64,
+    /// While a batch is handled: its time (see [`Hub::frame_time_us`]).
+    batch_now_us: Option<u64>,
 }
 
 impl Hub {
@@ -155,11 +146,18 @@ impl Hub {
             board_rx: None,
             reply_to: None,
             routed: 0,
+            batch_now_us: None,
         }
     }
 
     fn now_us(&self) -> u64 {
         self.start.elapsed().as_micros() as u64
+    }
+
+    /// The time of the batch being handled (one clock read per batch, not
+    /// per frame), or now.
+    fn frame_time_us(&self) -> u64 {
+        self.batch_now_us.unwrap_or_else(|| self.now_us())
     }
 
     /// Gives the board's links a queue of their own, read before the
@@ -184,11 +182,14 @@ impl Hub {
     ) {
         // The vehicle's periodic work wakes the hub only when something is
         // due (a stream, the heartbeat, or a failsafe check every 100 ms),
-        // not on a fixed fast tick: idle, the daemon sleeps.
+        // not on a fixed fast tick: idle, the daemon sleeps. The status file
+        // and the counters in the log ride on the same timer (one timer is
+        // polled per turn of the loop, not three).
         let next_tick = tokio::time::sleep(Duration::ZERO);
         tokio::pin!(next_tick);
-        let mut stats = tokio::time::interval(self.config.stats_interval);
-        let mut status = tokio::time::interval(Duration::from_secs(1));
+        // Both are due at once, as the intervals they replace were.
+        let mut next_status = Instant::now();
+        let mut next_stats = Instant::now();
         let mut batch = Vec::with_capacity(BATCH_FRAMES);
         let mut board_rx = self.board_rx.take();
         let mut open = (true, board_rx.is_some());
@@ -212,22 +213,28 @@ impl Hub {
                     self.vehicle.tick(now);
                     self.flush_vehicle();
                     self.flush_links();
-                    let wait = self.vehicle.next_tick_us(self.now_us()).saturating_sub(self.now_us());
-                    next_tick.as_mut().reset(tokio::time::Instant::now() + Duration::from_micros(wait));
+                    let now = Instant::now();
+                    if now >= next_status {
+                        next_status = now + STATUS_PERIOD;
+                        self.write_status();
+                        if let Some(t) = self.config.tlog.as_mut() {
+                            if let Err(e) = t.flush() {
+                                tracing::error!("{e}");
+                            }
+                        }
+                    }
+                    if now >= next_stats {
+                        next_stats = now + self.config.stats_interval;
+                        self.log_stats();
+                    }
+                    let vehicle_wait = self.vehicle.next_tick_us(self.now_us()).saturating_sub(self.now_us());
+                    let due = (now + Duration::from_micros(vehicle_wait)).min(next_status).min(next_stats);
+                    next_tick.as_mut().reset(tokio::time::Instant::from_std(due));
                 }
                 Some(w) = self.persister.recv() => {
                     self.on_written(w);
                     self.flush_vehicle();
                     self.flush_links();
-                }
-                _ = stats.tick() => self.log_stats(),
-                _ = status.tick() => {
-                    self.write_status();
-                    if let Some(t) = self.config.tlog.as_mut() {
-                        if let Err(e) = t.flush() {
-                            tracing::error!("{e}");
-                        }
-                    }
                 }
                 ev = rx.recv(), if open.0 => {
                     let Some(ev) = ev else {
@@ -241,40 +248,6 @@ impl Hub {
             }
         }
         self.log_stats();
-    }
-
-    /// Handles a batch of events with the board's frames first, so that a
-    /// flood from ground stations does not delay a control cycle: links
-    /// coming up and the board's frames, then the vehicle's answers go out
-    /// (UDP links' queues flushed), then ground-station frames, then links
-    /// going down (so that nothing a link sent just before it closed is
-    /// lost), then everything queued on UDP links goes out. Order within a
-    /// link is kept.
-    fn on_batch(&mut self, batch: &mut Vec<HubEvent>) {
-        let is_board = |hub: &Hub, id: LinkId| {
-            hub.links
-                .iter()
-                .any(|l| l.id == id && l.role == Role::Board)
-        };
-        let mut later = std::mem::take(&mut self.deferred);
-        let mut downs = Vec::new();
-        for ev in batch.drain(..) {
-            match ev {
-                HubEvent::Frame { id, .. } | HubEvent::Frames { id, .. } if !is_board(self, id) => {
-                    later.push(ev)
-                }
-                HubEvent::LinkDown { .. } => downs.push(ev),
-                ev => self.on_event(ev),
-            }
-        }
-        self.flush_vehicle();
-        self.flush_links();
-        for ev in later.drain(..).chain(downs) {
-            self.on_event(ev);
-        }
-        self.flush_vehicle();
-        self.flush_links();
-        self.deferred = later;
     }
 
     /// Sends what is queued on UDP links (one `sendmmsg` per socket).
@@ -368,7 +341,7 @@ impl Hub {
         self.router.learn(from, &frame);
         let to_vehicle = self.route(from, &frame);
         if to_vehicle || from_board {
-            let now = self.now_us();
+            let now = self.frame_time_us();
             let asks_params = !from_board
                 && matches!(
                     frame.msg_id(),

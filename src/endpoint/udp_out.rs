@@ -1,0 +1,230 @@
+//! The send side of a UDP socket: datagrams queued by the hub frame by
+//! frame, packed per peer, and sent by `sendmmsg` once per batch of hub
+//! events.
+//!
+//! In: frames with their destination and link counters ([`UdpOut::push`]),
+//! and the hub's flush after each batch. Out: datagrams on the socket;
+//! frames sent and frames dropped (no room in the kernel's buffer, or a
+//! destination refused) counted on their links.
+
+use std::mem::MaybeUninit;
+use std::net::SocketAddr;
+use std::os::fd::RawFd;
+use std::sync::atomic::Ordering;
+use std::sync::{Arc, Mutex};
+
+use nix::errno::Errno;
+use nix::libc;
+use nix::sys::socket::{SockaddrLike, SockaddrStorage};
+
+use super::udp_io::UdpSock;
+use crate::link::LinkCounters;
+
+/// Datagrams queued on a [`UdpOut`] before it flushes by itself.
+pub const SEND_BATCH: usize = 256;
+
+/// Datagrams handed to one `sendmmsg` (its headers live on the stack).
+const SEND_CHUNK: usize = 64;
+
+/// Longest datagram that frames are packed into: 1200 bytes, the size QUIC
+/// assumes every path carries unfragmented (RFC 9000, 14), so a tether
+/// behind a VPN or a PPP link never sees IP fragments. A frame (at most 280
+/// bytes) is never split; one that does not fit starts a new datagram.
+pub const MAX_PACKED_DATAGRAM_BYTES: usize = 1200;
+
+/// One datagram waiting in a [`UdpOut`]: one frame, or several for the
+/// same peer back to back.
+struct Queued {
+    start: usize,
+    len: usize,
+    frames: u64,
+    to: SocketAddr,
+    to_raw: SockaddrStorage,
+    /// Index of its link's counters in [`OutQueue::counters`].
+    link: usize,
+}
+
+/// The datagrams of one socket waiting to be sent.
+#[derive(Default)]
+struct OutQueue {
+    bytes: Vec<u8>,
+    msgs: Vec<Queued>,
+    /// The counters of the links in `msgs`, each once (a batch usually
+    /// holds one or two links).
+    counters: Vec<Arc<LinkCounters>>,
+}
+
+impl OutQueue {
+    fn link_index(&mut self, counters: &Arc<LinkCounters>) -> usize {
+        match self.counters.iter().rposition(|c| Arc::ptr_eq(c, counters)) {
+            Some(i) => i,
+            None => {
+                self.counters.push(counters.clone());
+                self.counters.len() - 1
+            }
+        }
+    }
+
+    fn clear(&mut self) {
+        self.bytes.clear();
+        self.msgs.clear();
+        self.counters.clear();
+    }
+}
+
+/// A UDP socket's send side: datagrams queued by the hub, sent together by
+/// `sendmmsg` when the hub flushes (after each batch of events) or when
+/// [`SEND_BATCH`] are waiting. A datagram the kernel has no room for is
+/// dropped and counted on its link, so a slow peer never holds up the hub.
+///
+/// Packing: frames queued for the peer of the datagram at the end of the
+/// queue join it while it stays within [`MAX_PACKED_DATAGRAM_BYTES`] (the
+/// receiver's MAVLink parser reads a datagram as a stream, as it does
+/// ArduPilot's). Nothing waits to be packed: only frames of the same hub
+/// batch share a datagram. Each datagram costs the kernel a route lookup,
+/// a buffer and a wake-up of the receiver, so under load this is most of
+/// the cost of routing a frame.
+pub struct UdpOut {
+    sock: Arc<UdpSock>,
+    /// Frames share datagrams (see above).
+    pack: bool,
+    /// Locked by the hub alone in practice (a short, uncontended lock).
+    queue: Mutex<OutQueue>,
+}
+
+impl std::fmt::Debug for UdpOut {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "UdpOut({:?})", self.sock.local_addr().ok())
+    }
+}
+
+impl UdpOut {
+    /// The send side of `sock`; frames share datagrams if `pack`.
+    pub fn new(sock: Arc<UdpSock>, pack: bool) -> UdpOut {
+        UdpOut {
+            sock,
+            pack,
+            queue: Mutex::default(),
+        }
+    }
+
+    /// Queues one datagram for `to`; counted on `counters` when it is sent
+    /// or dropped.
+    pub fn push(&self, to: SocketAddr, bytes: &[u8], counters: &Arc<LinkCounters>) {
+        let Ok(mut q) = self.queue.lock() else {
+            return;
+        };
+        let start = q.bytes.len();
+        q.bytes.extend_from_slice(bytes);
+        let link = q.link_index(counters);
+        if self.pack {
+            if let Some(last) = q.msgs.last_mut() {
+                // The last datagram ends where these bytes start.
+                if last.to == to
+                    && last.link == link
+                    && last.len + bytes.len() <= MAX_PACKED_DATAGRAM_BYTES
+                {
+                    last.len += bytes.len();
+                    last.frames += 1;
+                    return;
+                }
+            }
+        }
+        q.msgs.push(Queued {
+            start,
+            len: bytes.len(),
+            frames: 1,
+            to,
+            to_raw: SockaddrStorage::from(to),
+            link,
+        });
+        if q.msgs.len() >= SEND_BATCH {
+            self.send_all(&mut q);
+        }
+    }
+
+    /// Sends everything queued.
+    pub fn flush(&self) {
+        if let Ok(mut q) = self.queue.lock() {
+            if !q.msgs.is_empty() {
+                self.send_all(&mut q);
+            }
+        }
+    }
+
+    fn send_all(&self, q: &mut OutQueue) {
+        let fd = self.sock.raw_fd();
+        let mut i = 0;
+        // A stale error report may fail one call before anything is sent;
+        // it is about an earlier datagram, so the same one is tried again.
+        let mut retries = 0;
+        while i < q.msgs.len() {
+            let end = q.msgs.len().min(i + SEND_CHUNK);
+            match send_mmsg(fd, &q.bytes, &q.msgs[i..end]) {
+                Ok(n) if n > 0 => {
+                    for m in &q.msgs[i..i + n] {
+                        q.counters[m.link].sent_frames(m.frames, m.len);
+                    }
+                    i += n;
+                }
+                Err(Errno::ECONNREFUSED) if retries < 4 => retries += 1,
+                // No room in the kernel's buffer: the rest is dropped.
+                Ok(_) | Err(Errno::EAGAIN) => break,
+                // Refused for this destination alone (no route, too long):
+                // that one is dropped, the rest go on.
+                Err(_) => {
+                    let m = &q.msgs[i];
+                    q.counters[m.link]
+                        .drops
+                        .fetch_add(m.frames, Ordering::Relaxed);
+                    i += 1;
+                }
+            }
+        }
+        for m in &q.msgs[i..] {
+            q.counters[m.link]
+                .drops
+                .fetch_add(m.frames, Ordering::Relaxed);
+        }
+        q.clear();
+    }
+}
+
+/// One `sendmmsg` of up to [`SEND_CHUNK`] queued datagrams (slices of
+/// `bytes`), headers on the stack: how many the kernel took.
+fn send_mmsg(fd: RawFd, bytes: &[u8], msgs: &[Queued]) -> Result<usize, Errno> {
+    let msgs = &msgs[..msgs.len().min(SEND_CHUNK)];
+    let mut iovs = [MaybeUninit::<libc::iovec>::uninit(); SEND_CHUNK];
+    let mut hdrs = [MaybeUninit::<libc::mmsghdr>::uninit(); SEND_CHUNK];
+    for ((h, iov), m) in hdrs.iter_mut().zip(iovs.iter_mut()).zip(msgs) {
+        let data = &bytes[m.start..m.start + m.len];
+        let iov = iov.write(libc::iovec {
+            iov_base: data.as_ptr() as *mut libc::c_void,
+            iov_len: data.len(),
+        });
+        h.write(libc::mmsghdr {
+            msg_hdr: libc::msghdr {
+                msg_name: m.to_raw.as_ptr() as *mut libc::c_void,
+                msg_namelen: m.to_raw.len(),
+                msg_iov: iov,
+                msg_iovlen: 1,
+                msg_control: std::ptr::null_mut(),
+                msg_controllen: 0,
+                msg_flags: 0,
+            },
+            msg_len: 0,
+        });
+    }
+    // SAFETY: the first `msgs.len()` headers are written and point at live
+    // slices of `bytes` (only read by the kernel) and at the queued
+    // addresses; the kernel reads no further header.
+    let n = unsafe {
+        libc::sendmmsg(
+            fd,
+            hdrs.as_mut_ptr().cast::<libc::mmsghdr>(),
+            msgs.len() as libc::c_uint,
+            libc::MSG_DONTWAIT,
+        )
+    };
+    Errno::result(n).map(|n| n as usize)
+}

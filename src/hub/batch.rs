@@ -1,0 +1,92 @@
+//! One batch of hub events: taken from a queue up to [`BATCH_FRAMES`]
+//! frames, then handled with the board's frames first.
+//!
+//! In: the events queued since the hub last woke. Out: frames queued on
+//! their links and flushed (one `sendmmsg` per UDP socket), the vehicle's
+//! answers among them.
+
+use tokio::sync::mpsc;
+
+use super::{Hub, BATCH_FRAMES};
+use crate::link::{HubEvent, LinkId, Role};
+
+/// Moves `first` and what else is queued into `batch`, until the batch
+/// holds [`BATCH_FRAMES`] frames or the queue is empty.
+pub(super) fn fill_batch(
+    first: HubEvent,
+    rx: &mut mpsc::Receiver<HubEvent>,
+    batch: &mut Vec<HubEvent>,
+) {
+    let mut frames = first.frame_count();
+    batch.push(first);
+    while frames < BATCH_FRAMES {
+        match rx.try_recv() {
+            Ok(ev) => {
+                frames += ev.frame_count().max(1);
+                batch.push(ev);
+            }
+            Err(_) => break,
+        }
+    }
+}
+
+impl Hub {
+    /// Handles a batch of events with the board's frames first, so that a
+    /// flood from ground stations does not delay a control cycle: links
+    /// coming up and the board's frames, then the vehicle's answers go out
+    /// (UDP links' queues flushed), then ground-station frames, then links
+    /// going down (so that nothing a link sent just before it closed is
+    /// lost), then everything queued on UDP links goes out. Order within a
+    /// link is kept.
+    pub(super) fn on_batch(&mut self, batch: &mut Vec<HubEvent>) {
+        let is_board = |hub: &Hub, id: LinkId| {
+            hub.links
+                .iter()
+                .any(|l| l.id == id && l.role == Role::Board)
+        };
+        self.batch_now_us = Some(self.now_us());
+        let board_first = batch.iter().any(|ev| match ev {
+            HubEvent::Frame { id, .. } | HubEvent::Frames { id, .. } => is_board(self, *id),
+            _ => false,
+        });
+        if !board_first {
+            // The common case under load (ground-station traffic only): in
+            // order, without moving the events again; links going down last.
+            let mut downs = Vec::new();
+            for ev in batch.drain(..) {
+                match ev {
+                    HubEvent::LinkDown { .. } => downs.push(ev),
+                    ev => self.on_event(ev),
+                }
+            }
+            self.flush_vehicle();
+            for ev in downs {
+                self.on_event(ev);
+            }
+            self.flush_vehicle();
+            self.flush_links();
+            self.batch_now_us = None;
+            return;
+        }
+        let mut later = std::mem::take(&mut self.deferred);
+        let mut downs = Vec::new();
+        for ev in batch.drain(..) {
+            match ev {
+                HubEvent::Frame { id, .. } | HubEvent::Frames { id, .. } if !is_board(self, id) => {
+                    later.push(ev)
+                }
+                HubEvent::LinkDown { .. } => downs.push(ev),
+                ev => self.on_event(ev),
+            }
+        }
+        self.flush_vehicle();
+        self.flush_links();
+        for ev in later.drain(..).chain(downs) {
+            self.on_event(ev);
+        }
+        self.flush_vehicle();
+        self.flush_links();
+        self.deferred = later;
+        self.batch_now_us = None;
+    }
+}
