@@ -155,7 +155,10 @@ fn warn_if_open(gcs: &[Endpoint]) {
 
 /// Starts everything and runs until `shutdown` completes (a signal, in the
 /// binary; whatever a test likes), then stops cleanly and returns.
-pub async fn run(cfg: RunConfig, shutdown: impl Future<Output = ()>) -> Result<(), DaemonError> {
+pub async fn run(
+    cfg: RunConfig,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> Result<(), DaemonError> {
     // A broken parameter file does not stop the daemon: it runs on defaults,
     // refuses to arm and to change parameters, and leaves the file as it is.
     let (params, problem) = match param_file::load(&cfg.params_path) {
@@ -254,8 +257,16 @@ pub async fn run(cfg: RunConfig, shutdown: impl Future<Output = ()>) -> Result<(
     }
     drop(tx);
     drop(board_tx);
-    hub.run(rx, shutdown).await;
-    Ok(())
+    // The hub is a task of its own, like the endpoints, not the future
+    // this one is awaited in: on a current-thread runtime, an endpoint
+    // waking the `block_on` future costs a turn of the event loop (an extra
+    // `epoll_wait`) before the hub runs, while waking a task puts it on the
+    // run queue at once.
+    match tokio::spawn(hub.run(rx, shutdown)).await {
+        Ok(()) => Ok(()),
+        Err(e) if e.is_panic() => std::panic::resume_unwind(e.into_panic()),
+        Err(_) => Ok(()),
+    }
 }
 
 #[cfg(test)]
