@@ -84,7 +84,8 @@ async fn frames_for_one_peer_share_datagrams_up_to_the_limit() {
     );
     let (to_b, to_c) = (b.local_addr().unwrap(), c2.local_addr().unwrap());
     // 100 frames of 20 bytes for b: 60 fill the first datagram (1200
-    // bytes). One for c between them starts a datagram of its own.
+    // bytes), 40 the second. One for c among them goes in a datagram of
+    // its own and splits nothing.
     for i in 0..100u8 {
         out.push(to_b, &[i; 20], &cb);
         if i == 69 {
@@ -106,8 +107,7 @@ async fn frames_for_one_peer_share_datagrams_up_to_the_limit() {
             bytes.extend_from_slice(d);
         }
     }
-    // 60, then the 10 before c's frame, then the last 30.
-    assert_eq!(sizes, vec![MAX_PACKED_DATAGRAM_BYTES, 200, 600]);
+    assert_eq!(sizes, vec![MAX_PACKED_DATAGRAM_BYTES, 800]);
     let firsts: Vec<u8> = bytes.chunks(20).map(|f| f[0]).collect();
     assert_eq!(firsts, (0..100).collect::<Vec<u8>>(), "order kept");
     // Without packing, a datagram per frame.
@@ -129,16 +129,10 @@ async fn frames_for_one_peer_share_datagrams_up_to_the_limit() {
 #[tokio::test]
 async fn a_datagram_longer_than_a_slot_is_marked_truncated() {
     let any: SocketAddr = "127.0.0.1:0".parse().unwrap();
-    let a = Arc::new(UdpSock::bind(any, "a").unwrap());
     let b = UdpSock::bind(any, "b").unwrap();
-    let out = UdpOut::new(a.clone(), false);
-    let c = Arc::new(LinkCounters::default());
-    out.push(
-        b.local_addr().unwrap(),
-        &vec![7u8; MAX_DATAGRAM_BYTES + 10],
-        &c,
-    );
-    out.flush();
+    let a = std::net::UdpSocket::bind(any).unwrap();
+    a.send_to(&vec![7u8; MAX_DATAGRAM_BYTES + 10], b.local_addr().unwrap())
+        .unwrap();
     let mut batch = RecvBatch::default();
     let mut errs = Vec::new();
     assert_eq!(batch.recv(&b, &mut errs).await.unwrap(), 1);

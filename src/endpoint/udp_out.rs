@@ -38,20 +38,27 @@ struct Queued {
     start: usize,
     len: usize,
     frames: u64,
-    to: SocketAddr,
     to_raw: SockaddrStorage,
     /// Index of its link's counters in [`OutQueue::counters`].
     link: usize,
 }
 
+/// Bytes kept for each queued datagram: room for a packed datagram, and
+/// more than the longest MAVLink frame (280 bytes), so one frame always fits.
+const SLOT_BYTES: usize = MAX_PACKED_DATAGRAM_BYTES;
+
 /// The datagrams of one socket waiting to be sent.
 #[derive(Default)]
 struct OutQueue {
+    /// [`SLOT_BYTES`] for each datagram of `msgs`, in order; kept allocated
+    /// from one flush to the next.
     bytes: Vec<u8>,
     msgs: Vec<Queued>,
     /// The counters of the links in `msgs`, each once (a batch usually
     /// holds one or two links).
     counters: Vec<Arc<LinkCounters>>,
+    /// Each peer's datagram still open to more frames (an index in `msgs`).
+    open: Vec<(SocketAddr, usize)>,
 }
 
 impl OutQueue {
@@ -65,10 +72,50 @@ impl OutQueue {
         }
     }
 
+    /// Adds `bytes` to the open datagram for `to` if it has room; false if
+    /// a new datagram is needed.
+    fn pack(&mut self, to: SocketAddr, bytes: &[u8]) -> bool {
+        let Some(&(_, i)) = self.open.iter().find(|(a, _)| *a == to) else {
+            return false;
+        };
+        let m = &mut self.msgs[i];
+        if m.len + bytes.len() > SLOT_BYTES {
+            return false;
+        }
+        let at = m.start + m.len;
+        self.bytes[at..at + bytes.len()].copy_from_slice(bytes);
+        m.len += bytes.len();
+        m.frames += 1;
+        true
+    }
+
+    /// Queues a new datagram holding `bytes` (at most [`SLOT_BYTES`]).
+    fn push_datagram(&mut self, to: SocketAddr, bytes: &[u8], link: usize, keep_open: bool) {
+        let i = self.msgs.len();
+        let start = i * SLOT_BYTES;
+        if self.bytes.len() < start + SLOT_BYTES {
+            self.bytes.resize(start + SLOT_BYTES, 0);
+        }
+        self.bytes[start..start + bytes.len()].copy_from_slice(bytes);
+        self.msgs.push(Queued {
+            start,
+            len: bytes.len(),
+            frames: 1,
+            to_raw: SockaddrStorage::from(to),
+            link,
+        });
+        if keep_open {
+            match self.open.iter_mut().find(|(a, _)| *a == to) {
+                Some(o) => o.1 = i,
+                None => self.open.push((to, i)),
+            }
+        }
+    }
+
     fn clear(&mut self) {
-        self.bytes.clear();
         self.msgs.clear();
         self.counters.clear();
+        self.open.clear();
     }
 }
 
@@ -77,11 +124,12 @@ impl OutQueue {
 /// [`SEND_BATCH`] are waiting. A datagram the kernel has no room for is
 /// dropped and counted on its link, so a slow peer never holds up the hub.
 ///
-/// Packing: frames queued for the peer of the datagram at the end of the
-/// queue join it while it stays within [`MAX_PACKED_DATAGRAM_BYTES`] (the
-/// receiver's MAVLink parser reads a datagram as a stream, as it does
-/// ArduPilot's). Nothing waits to be packed: only frames of the same hub
-/// batch share a datagram. Each datagram costs the kernel a route lookup,
+/// Packing: a frame for a peer joins that peer's last queued datagram
+/// while it stays within [`MAX_PACKED_DATAGRAM_BYTES`] (the receiver's
+/// MAVLink parser reads a datagram as a stream, as it does ArduPilot's), so
+/// a batch broadcast to several peers still makes one datagram per peer;
+/// each peer's frames keep their order. Nothing waits to be packed: only
+/// frames of the same hub batch share a datagram. Each datagram costs the kernel a route lookup,
 /// a buffer and a wake-up of the receiver, so under load this is most of
 /// the cost of routing a frame.
 pub struct UdpOut {
@@ -114,30 +162,16 @@ impl UdpOut {
         let Ok(mut q) = self.queue.lock() else {
             return;
         };
-        let start = q.bytes.len();
-        q.bytes.extend_from_slice(bytes);
-        let link = q.link_index(counters);
-        if self.pack {
-            if let Some(last) = q.msgs.last_mut() {
-                // The last datagram ends where these bytes start.
-                if last.to == to
-                    && last.link == link
-                    && last.len + bytes.len() <= MAX_PACKED_DATAGRAM_BYTES
-                {
-                    last.len += bytes.len();
-                    last.frames += 1;
-                    return;
-                }
-            }
+        if bytes.len() > SLOT_BYTES {
+            // Not a MAVLink frame (those are at most 280 bytes).
+            counters.drops.fetch_add(1, Ordering::Relaxed);
+            return;
         }
-        q.msgs.push(Queued {
-            start,
-            len: bytes.len(),
-            frames: 1,
-            to,
-            to_raw: SockaddrStorage::from(to),
-            link,
-        });
+        if self.pack && q.pack(to, bytes) {
+            return;
+        }
+        let link = q.link_index(counters);
+        q.push_datagram(to, bytes, link, self.pack);
         if q.msgs.len() >= SEND_BATCH {
             self.send_all(&mut q);
         }
