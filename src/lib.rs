@@ -43,7 +43,7 @@
 //! - [`link`]: the messages between endpoints and the hub, and link counters.
 //! - [`endpoint`]: endpoint URLs (parsed purely), and the serial, UDP, TCP
 //!   and Unix-socket transports they name; reconnection; batched UDP I/O
-//!   (`recvmmsg`, and `sendmmsg` of frames packed per peer) and unreachable
+//!   (`recvmmsg` in, frames packed per peer out) and unreachable
 //!   peers.
 //! - [`sitl`]: the simulated board (pure: sensor models around a plant from
 //!   [`model`]) and its runners: in-process, on a pseudo-terminal, or behind

@@ -195,7 +195,7 @@ pub enum LinkTx {
     /// A queue drained by the link's own writer task (TCP, serial, in-process).
     Queue(mpsc::Sender<Frame>),
     /// A UDP peer: each frame becomes a datagram on the socket's send queue,
-    /// without a task hop; the queue goes out in one `sendmmsg` when the hub
+    /// without a task hop; the queue goes out, packed per peer, when the hub
     /// flushes ([`LinkTx::flush`]). When the socket's buffer is full the
     /// frame is dropped; while the kernel says the peer is unreachable
     /// (`reach`) frames for it are dropped before any system call.

@@ -8,8 +8,6 @@
 //! link; nothing goes back to the link it came from; a targeted frame whose
 //! system was never seen goes nowhere (and is counted).
 
-use std::collections::HashMap;
-
 use crate::mav::Frame;
 
 /// Identifies one link: a serial port, a UDP peer, a TCP client, or the vehicle.
@@ -18,17 +16,39 @@ pub type LinkId = u32;
 /// The vehicle's own component, handled in-process.
 pub const VEHICLE_LINK: LinkId = 0;
 
+/// No route: a (system, component) not heard yet.
+const NO_LINK: LinkId = LinkId::MAX;
+
+/// The slot of a (system, component) in the table.
+fn slot((sys, comp): (u8, u8)) -> usize {
+    (sys as usize) << 8 | comp as usize
+}
+
 /// The routing table.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub struct Router {
-    /// Link on which each (system, component) was last heard.
-    routes: HashMap<(u8, u8), LinkId>,
+    /// Link on which each (system, component) was last heard, indexed by
+    /// [`slot`]: 65,536 entries (256 KiB), so learning and looking up a
+    /// route is one index, with no hashing, on every frame; a system's
+    /// components are 256 entries side by side.
+    routes: Vec<LinkId>,
     /// Identities that belong to this process and must never be learned from outside.
     local: Vec<(u8, u8)>,
     /// Frames from outside claiming a local identity.
     pub spoofed: u64,
     /// Targeted frames with no known route.
     pub unroutable: u64,
+}
+
+impl Default for Router {
+    fn default() -> Router {
+        Router {
+            routes: vec![NO_LINK; 1 << 16],
+            local: Vec::new(),
+            spoofed: 0,
+            unroutable: 0,
+        }
+    }
 }
 
 impl Router {
@@ -39,30 +59,35 @@ impl Router {
     /// Declares an identity living in this process on `link`.
     pub fn add_local(&mut self, id: (u8, u8), link: LinkId) {
         self.local.push(id);
-        self.routes.insert(id, link);
+        self.routes[slot(id)] = link;
     }
 
     /// Learns the source of a frame that arrived on `link`.
     pub fn learn(&mut self, link: LinkId, frame: &Frame) {
         let id = (frame.sys_id(), frame.comp_id());
-        if self.local.contains(&id) {
-            if self.routes.get(&id) != Some(&link) {
-                self.spoofed += 1;
-            }
+        let r = &mut self.routes[slot(id)];
+        if *r == link {
             return;
         }
-        self.routes.insert(id, link);
+        if self.local.contains(&id) {
+            self.spoofed += 1;
+            return;
+        }
+        *r = link;
     }
 
     /// Forgets every route through a link that went away.
     pub fn forget_link(&mut self, link: LinkId) {
-        let local = &self.local;
-        self.routes.retain(|id, l| *l != link || local.contains(id));
+        for (i, l) in self.routes.iter_mut().enumerate() {
+            if *l == link && !self.local.contains(&((i >> 8) as u8, i as u8)) {
+                *l = NO_LINK;
+            }
+        }
     }
 
     /// The link a (system, component) was heard on.
     pub fn route(&self, id: (u8, u8)) -> Option<LinkId> {
-        self.routes.get(&id).copied()
+        Some(self.routes[slot(id)]).filter(|&l| l != NO_LINK)
     }
 
     /// Calls `send` once for every link `frame` must go to. `links` lists every
@@ -84,7 +109,7 @@ impl Router {
             return;
         }
         if tc != 0 {
-            if let Some(&l) = self.routes.get(&(ts, tc)) {
+            if let Some(l) = self.route((ts, tc)) {
                 if l != from {
                     send(l);
                 }
@@ -92,9 +117,10 @@ impl Router {
             }
         }
         // Component 0 or not yet heard: every link where the system lives.
+        let system = &self.routes[slot((ts, 0))..slot((ts, 255)) + 1];
         let mut any = false;
         for &l in links {
-            if l != from && self.routes.iter().any(|(&(s, _), &rl)| s == ts && rl == l) {
+            if l != from && system.contains(&l) {
                 send(l);
                 any = true;
             }

@@ -1,6 +1,6 @@
 //! Batched UDP I/O under the UDP endpoints: many datagrams per system call
-//! each way (`recvmmsg`, `sendmmsg`), socket buffers sized for bursts, and
-//! the kernel's reports of peers it found unreachable.
+//! in (`recvmmsg`), socket buffers sized for bursts, and the kernel's
+//! reports of peers it found unreachable.
 //!
 //! In: an address to bind ([`UdpSock`]). Out: batches of received
 //! datagrams with their source addresses ([`RecvBatch`]) and the
@@ -122,19 +122,65 @@ fn to_std(a: &SockaddrStorage) -> Option<SocketAddr> {
     a.as_sockaddr_in6().map(|v6| SocketAddr::V6((*v6).into()))
 }
 
-/// One `recvmmsg`'s datagrams.
+/// One `recvmmsg`'s datagrams, and the headers the kernel fills, set up
+/// once: each header points at its own slot of `bufs`, its own iovec and
+/// its own address slot.
 pub struct RecvBatch {
-    /// `RECV_BATCH` slots of `MAX_DATAGRAM_BYTES`.
+    /// `RECV_BATCH` slots of `MAX_DATAGRAM_BYTES` (never resized: the
+    /// headers point into it).
     bufs: Vec<u8>,
-    /// Length, source and whether truncated, of each datagram received.
-    got: Vec<(usize, SocketAddr, bool)>,
+    /// Slot, length, source and whether truncated, of each datagram
+    /// received.
+    got: Vec<(usize, usize, SocketAddr, bool)>,
+    hdrs: Box<[libc::mmsghdr; RECV_BATCH]>,
+    /// Read by the kernel through `hdrs` only.
+    _iovs: Box<[libc::iovec; RECV_BATCH]>,
+    addrs: Box<[MaybeUninit<libc::sockaddr_storage>; RECV_BATCH]>,
 }
+
+// SAFETY: the raw pointers in `hdrs` and `iovs` point only into the batch's
+// own heap allocations (`bufs`, `iovs`, `addrs`), which move with it; they
+// are written through only by `recv_mmsg`, which takes `&mut self`, so a
+// shared `&RecvBatch` (reading the datagrams) never races with the kernel.
+unsafe impl Send for RecvBatch {}
+unsafe impl Sync for RecvBatch {}
 
 impl Default for RecvBatch {
     fn default() -> Self {
+        let mut bufs = vec![0u8; RECV_BATCH * MAX_DATAGRAM_BYTES];
+        let mut addrs = Box::new([MaybeUninit::<libc::sockaddr_storage>::uninit(); RECV_BATCH]);
+        let mut slots = bufs.chunks_mut(MAX_DATAGRAM_BYTES);
+        let mut iovs: Box<[libc::iovec; RECV_BATCH]> = Box::new(std::array::from_fn(|_| {
+            let slot = slots.next().expect("RECV_BATCH slots");
+            libc::iovec {
+                iov_base: slot.as_mut_ptr().cast(),
+                iov_len: slot.len(),
+            }
+        }));
+        let mut iov_ptrs = iovs.iter_mut();
+        let mut addr_ptrs = addrs.iter_mut();
+        let hdrs = Box::new(std::array::from_fn(|_| libc::mmsghdr {
+            msg_hdr: libc::msghdr {
+                msg_name: addr_ptrs
+                    .next()
+                    .expect("one per header")
+                    .as_mut_ptr()
+                    .cast(),
+                msg_namelen: 0,
+                msg_iov: iov_ptrs.next().expect("one per header"),
+                msg_iovlen: 1,
+                msg_control: std::ptr::null_mut(),
+                msg_controllen: 0,
+                msg_flags: 0,
+            },
+            msg_len: 0,
+        }));
         RecvBatch {
-            bufs: vec![0u8; RECV_BATCH * MAX_DATAGRAM_BYTES],
+            bufs,
             got: Vec::with_capacity(RECV_BATCH),
+            hdrs,
+            _iovs: iovs,
+            addrs,
         }
     }
 }
@@ -167,9 +213,7 @@ impl RecvBatch {
                 return Ok(0);
             }
             self.got.clear();
-            let bufs = &mut self.bufs;
-            let got = &mut self.got;
-            match guard.try_io(|s| recv_mmsg(s.get_ref().as_raw_fd(), bufs, got)) {
+            match guard.try_io(|s| self.recv_mmsg(s.get_ref().as_raw_fd())) {
                 Ok(Ok(n)) => return Ok(n),
                 // A pending ICMP report (ECONNREFUSED): the error queue names the peer.
                 Ok(Err(_)) => {
@@ -186,76 +230,54 @@ impl RecvBatch {
     /// The datagrams of the last [`RecvBatch::recv`]: source, bytes, and
     /// whether the datagram was longer than [`MAX_DATAGRAM_BYTES`].
     pub fn iter(&self) -> impl Iterator<Item = (SocketAddr, &[u8], bool)> {
-        self.got.iter().enumerate().map(|(i, &(n, from, trunc))| {
-            let start = i * MAX_DATAGRAM_BYTES;
+        self.got.iter().map(|&(slot, n, from, trunc)| {
+            let start = slot * MAX_DATAGRAM_BYTES;
             (from, &self.bufs[start..start + n], trunc)
         })
     }
-}
 
-/// One `recvmmsg` into `bufs` ([`RECV_BATCH`] slots), headers on the stack.
-/// `Ok(n)` for a full batch (more may be waiting); `Err(WouldBlock)` once
-/// the socket is empty, with what was read (possibly nothing) in `got`.
-fn recv_mmsg(
-    fd: RawFd,
-    bufs: &mut [u8],
-    got: &mut Vec<(usize, SocketAddr, bool)>,
-) -> io::Result<usize> {
-    debug_assert!(bufs.len() >= RECV_BATCH * MAX_DATAGRAM_BYTES);
-    // Only the kernel writes the addresses: no need to clear them first.
-    let mut addrs = [MaybeUninit::<libc::sockaddr_storage>::uninit(); RECV_BATCH];
-    let mut slots = bufs.chunks_mut(MAX_DATAGRAM_BYTES);
-    let mut iovs: [IoSliceMut<'_>; RECV_BATCH] =
-        std::array::from_fn(|_| IoSliceMut::new(slots.next().unwrap_or_default()));
-    let mut iov_ptrs = iovs.iter_mut();
-    let mut addr_ptrs = addrs.iter_mut();
-    let mut hdrs: [libc::mmsghdr; RECV_BATCH] = std::array::from_fn(|_| {
-        let iov: *mut IoSliceMut<'_> = iov_ptrs.next().expect("one per header");
-        let addr = addr_ptrs.next().expect("one per header");
-        libc::mmsghdr {
-            msg_hdr: libc::msghdr {
-                msg_name: addr.as_mut_ptr().cast(),
-                msg_namelen: size_of::<libc::sockaddr_storage>() as libc::socklen_t,
-                // IoSliceMut is guaranteed to have the layout of `struct iovec`.
-                msg_iov: iov.cast(),
-                msg_iovlen: 1,
-                msg_control: std::ptr::null_mut(),
-                msg_controllen: 0,
-                msg_flags: 0,
-            },
-            msg_len: 0,
+    /// One `recvmmsg` into the slots. `Ok(n)` for a full batch (more may
+    /// be waiting); `Err(WouldBlock)` once the socket is empty, with what
+    /// was read (possibly nothing) in `got`.
+    fn recv_mmsg(&mut self, fd: RawFd) -> io::Result<usize> {
+        for h in self.hdrs.iter_mut() {
+            // In: the room for the address; out: its length.
+            h.msg_hdr.msg_namelen = size_of::<libc::sockaddr_storage>() as libc::socklen_t;
         }
-    });
-    // SAFETY: every header points at its own address slot and buffer,
-    // which outlive the call; the count is the length of `hdrs`.
-    let n = unsafe {
-        libc::recvmmsg(
-            fd,
-            hdrs.as_mut_ptr(),
-            RECV_BATCH as libc::c_uint,
-            libc::MSG_DONTWAIT,
-            std::ptr::null_mut(),
-        )
-    };
-    let n = match n {
-        n if n >= 0 => n as usize,
-        _ => return Err(io::Error::last_os_error()),
-    };
-    for (h, addr) in hdrs.iter().zip(addrs.iter()).take(n) {
-        // SAFETY: the kernel wrote a socket address of `msg_namelen` bytes
-        // (from_raw reads no more than that).
-        let from =
-            unsafe { SockaddrStorage::from_raw(addr.as_ptr().cast(), Some(h.msg_hdr.msg_namelen)) };
-        let Some(from) = from.as_ref().and_then(to_std) else {
-            continue;
+        // SAFETY: every header points at its own address slot, iovec and
+        // buffer slot, all owned by `self` and alive for the call; the count
+        // is the number of headers.
+        let n = unsafe {
+            libc::recvmmsg(
+                fd,
+                self.hdrs.as_mut_ptr(),
+                RECV_BATCH as libc::c_uint,
+                libc::MSG_DONTWAIT,
+                std::ptr::null_mut(),
+            )
         };
-        let trunc = h.msg_hdr.msg_flags & libc::MSG_TRUNC != 0;
-        got.push(((h.msg_len as usize).min(MAX_DATAGRAM_BYTES), from, trunc));
+        let n = match n {
+            n if n >= 0 => n as usize,
+            _ => return Err(io::Error::last_os_error()),
+        };
+        for (slot, (h, addr)) in self.hdrs.iter().zip(self.addrs.iter()).take(n).enumerate() {
+            // SAFETY: the kernel wrote a socket address of `msg_namelen`
+            // bytes (from_raw reads no more than that).
+            let from = unsafe {
+                SockaddrStorage::from_raw(addr.as_ptr().cast(), Some(h.msg_hdr.msg_namelen))
+            };
+            let Some(from) = from.as_ref().and_then(to_std) else {
+                continue;
+            };
+            let trunc = h.msg_hdr.msg_flags & libc::MSG_TRUNC != 0;
+            let len = (h.msg_len as usize).min(MAX_DATAGRAM_BYTES);
+            self.got.push((slot, len, from, trunc));
+        }
+        if n < RECV_BATCH {
+            return Err(io::ErrorKind::WouldBlock.into());
+        }
+        Ok(n)
     }
-    if n < RECV_BATCH {
-        return Err(io::ErrorKind::WouldBlock.into());
-    }
-    Ok(n)
 }
 
 /// Reads the socket's error queue without waiting: the destinations the

@@ -1,13 +1,11 @@
 //! The send side of a UDP socket: datagrams queued by the hub frame by
-//! frame, packed per peer, and sent by `sendmmsg` once per batch of hub
-//! events.
+//! frame, packed per peer, and sent once per batch of hub events.
 //!
 //! In: frames with their destination and link counters ([`UdpOut::push`]),
 //! and the hub's flush after each batch. Out: datagrams on the socket;
 //! frames sent and frames dropped (no room in the kernel's buffer, or a
 //! destination refused) counted on their links.
 
-use std::mem::MaybeUninit;
 use std::net::SocketAddr;
 use std::os::fd::RawFd;
 use std::sync::atomic::Ordering;
@@ -22,9 +20,6 @@ use crate::link::LinkCounters;
 
 /// Datagrams queued on a [`UdpOut`] before it flushes by itself.
 pub const SEND_BATCH: usize = 256;
-
-/// Datagrams handed to one `sendmmsg` (its headers live on the stack).
-const SEND_CHUNK: usize = 64;
 
 /// Longest datagram that frames are packed into: 1200 bytes, the size QUIC
 /// assumes every path carries unfragmented (RFC 9000, 14), so a tether
@@ -119,8 +114,8 @@ impl OutQueue {
     }
 }
 
-/// A UDP socket's send side: datagrams queued by the hub, sent together by
-/// `sendmmsg` when the hub flushes (after each batch of events) or when
+/// A UDP socket's send side: datagrams queued by the hub, sent together
+/// when the hub flushes (after each batch of events) or when
 /// [`SEND_BATCH`] are waiting. A datagram the kernel has no room for is
 /// dropped and counted on its link, so a slow peer never holds up the hub.
 ///
@@ -193,21 +188,18 @@ impl UdpOut {
         // it is about an earlier datagram, so the same one is tried again.
         let mut retries = 0;
         while i < q.msgs.len() {
-            let end = q.msgs.len().min(i + SEND_CHUNK);
-            match send_mmsg(fd, &q.bytes, &q.msgs[i..end]) {
-                Ok(n) if n > 0 => {
-                    for m in &q.msgs[i..i + n] {
-                        q.counters[m.link].sent_frames(m.frames, m.len);
-                    }
-                    i += n;
+            let m = &q.msgs[i];
+            match send_one(fd, &q.bytes[m.start..m.start + m.len], &m.to_raw) {
+                Ok(()) => {
+                    q.counters[m.link].sent_frames(m.frames, m.len);
+                    i += 1;
                 }
                 Err(Errno::ECONNREFUSED) if retries < 4 => retries += 1,
                 // No room in the kernel's buffer: the rest is dropped.
-                Ok(_) | Err(Errno::EAGAIN) => break,
+                Err(Errno::EAGAIN) => break,
                 // Refused for this destination alone (no route, too long):
                 // that one is dropped, the rest go on.
                 Err(_) => {
-                    let m = &q.msgs[i];
                     q.counters[m.link]
                         .drops
                         .fetch_add(m.frames, Ordering::Relaxed);
@@ -224,41 +216,24 @@ impl UdpOut {
     }
 }
 
-/// One `sendmmsg` of up to [`SEND_CHUNK`] queued datagrams (slices of
-/// `bytes`), headers on the stack: how many the kernel took.
-fn send_mmsg(fd: RawFd, bytes: &[u8], msgs: &[Queued]) -> Result<usize, Errno> {
-    let msgs = &msgs[..msgs.len().min(SEND_CHUNK)];
-    let mut iovs = [MaybeUninit::<libc::iovec>::uninit(); SEND_CHUNK];
-    let mut hdrs = [MaybeUninit::<libc::mmsghdr>::uninit(); SEND_CHUNK];
-    for ((h, iov), m) in hdrs.iter_mut().zip(iovs.iter_mut()).zip(msgs) {
-        let data = &bytes[m.start..m.start + m.len];
-        let iov = iov.write(libc::iovec {
-            iov_base: data.as_ptr() as *mut libc::c_void,
-            iov_len: data.len(),
-        });
-        h.write(libc::mmsghdr {
-            msg_hdr: libc::msghdr {
-                msg_name: m.to_raw.as_ptr() as *mut libc::c_void,
-                msg_namelen: m.to_raw.len(),
-                msg_iov: iov,
-                msg_iovlen: 1,
-                msg_control: std::ptr::null_mut(),
-                msg_controllen: 0,
-                msg_flags: 0,
-            },
-            msg_len: 0,
-        });
-    }
-    // SAFETY: the first `msgs.len()` headers are written and point at live
-    // slices of `bytes` (only read by the kernel) and at the queued
-    // addresses; the kernel reads no further header.
+/// One datagram, by `sendto`. Not `sendmmsg`: with frames packed there are
+/// few datagrams per flush (one per peer, or per 1,200 bytes), and
+/// `sendmmsg` calls `cond_resched()` after each datagram, where a receiver
+/// it has just woken on the same CPU takes over before the call returns
+/// (measured: 1,900 such preemptions a second at 20,000 frames/s through
+/// one peer, and 650 with `sendto`, which returns first).
+fn send_one(fd: RawFd, data: &[u8], to: &SockaddrStorage) -> Result<(), Errno> {
+    // SAFETY: `data` and the address are live for the call; the kernel
+    // only reads them.
     let n = unsafe {
-        libc::sendmmsg(
+        libc::sendto(
             fd,
-            hdrs.as_mut_ptr().cast::<libc::mmsghdr>(),
-            msgs.len() as libc::c_uint,
+            data.as_ptr().cast(),
+            data.len(),
             libc::MSG_DONTWAIT,
+            to.as_ptr(),
+            to.len(),
         )
     };
-    Errno::result(n).map(|n| n as usize)
+    Errno::result(n).map(|_| ())
 }

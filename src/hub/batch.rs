@@ -2,7 +2,7 @@
 //! frames, then handled with the board's frames first.
 //!
 //! In: the events queued since the hub last woke. Out: frames queued on
-//! their links and flushed (one `sendmmsg` per UDP socket), the vehicle's
+//! their links and flushed (UDP datagrams packed per peer), the vehicle's
 //! answers among them.
 
 use tokio::sync::mpsc;

@@ -250,7 +250,7 @@ impl Hub {
         self.log_stats();
     }
 
-    /// Sends what is queued on UDP links (one `sendmmsg` per socket).
+    /// Sends what is queued on UDP links (a datagram per peer, or per 1,200 bytes).
     fn flush_links(&self) {
         for l in &self.links {
             l.tx.flush();

@@ -33,7 +33,7 @@ fn item_count(t: MavMissionType) -> Option<u16> {
 }
 
 /// Message ids of the mission protocol the vehicle answers.
-const MISSION_IDS: [u32; 7] = [
+pub(super) const MISSION_IDS: [u32; 7] = [
     MISSION_REQUEST_LIST_DATA::ID,
     MISSION_COUNT_DATA::ID,
     MISSION_REQUEST_INT_DATA::ID,

@@ -38,6 +38,7 @@ mod tests_msgs;
 
 use crate::params::Param;
 use mavlink::dialects::ardupilotmega::*;
+use mavlink::MessageData;
 
 use crate::estimator::{Attitude, Estimator, EstimatorConfig, ImuSample};
 use crate::mav::{Encoder, Frame};
@@ -136,6 +137,28 @@ pub struct Vehicle {
     /// Why the parameters are not the user's (a broken file): arming and
     /// PARAM_SET are refused while this is set.
     params_problem: Option<String>,
+}
+
+/// Whether the vehicle reads a ground station's message of id `id`
+/// (commands aside, which are parsed by hand): the messages `handle_frame`
+/// and its services match on. Others are not decoded at all.
+// SET_MODE and REQUEST_DATA_STREAM are deprecated but still answered.
+#[allow(deprecated)]
+fn reads(id: u32) -> bool {
+    matches!(
+        id,
+        HEARTBEAT_DATA::ID
+            | MANUAL_CONTROL_DATA::ID
+            | SET_ATTITUDE_TARGET_DATA::ID
+            | RC_CHANNELS_OVERRIDE_DATA::ID
+            | SET_MODE_DATA::ID
+            | REQUEST_DATA_STREAM_DATA::ID
+            | PARAM_REQUEST_LIST_DATA::ID
+            | PARAM_REQUEST_READ_DATA::ID
+            | PARAM_SET_DATA::ID
+            | FILE_TRANSFER_PROTOCOL_DATA::ID
+            | MISSION_ACK_DATA::ID
+    ) || mission::MISSION_IDS.contains(&id)
 }
 
 impl Vehicle {
@@ -286,6 +309,15 @@ impl Vehicle {
         // Commands are parsed by hand so that unknown command numbers still get an ack.
         if let Some(cmd) = commands::Command::parse(frame) {
             self.handle_command(cmd, sender, now_us);
+            return;
+        }
+        if !reads(frame.msg_id()) {
+            // Routed past the vehicle undecoded (telemetry between ground
+            // stations, say); a message id the dialect does not know is
+            // still counted as rejected.
+            if crate::mav::info(frame.msg_id()).is_none() {
+                self.rejected_frames += 1;
+            }
             return;
         }
         let msg = match frame.decode() {

@@ -212,3 +212,63 @@ fn gamepad_buttons_arm_switch_modes_and_scale_the_thrust() {
     buttons(&mut l, 1 << 4, 0);
     assert!(!l.v.armed());
 }
+
+/// `reads` lists every message a ground station's frame is decoded for: each
+/// `MavMessage::X(..) =>` arm of `handle_frame`, `handle_service` and
+/// `handle_mission` names a message it reads, so no arm is starved of frames.
+#[test]
+fn every_message_the_vehicle_matches_on_is_read() {
+    // The bodies of the three functions (each ends at its first line `    }`).
+    let body = |src: &'static str, f: &str| -> &'static str {
+        let start = src.find(f).unwrap_or_else(|| panic!("{f} not found"));
+        let len = src[start..].find("\n    }\n").expect("end of function");
+        &src[start..start + len]
+    };
+    let sources = [
+        body(include_str!("mod.rs"), "fn handle_frame("),
+        body(include_str!("services.rs"), "fn handle_service("),
+        body(include_str!("mission.rs"), "fn handle_mission("),
+    ];
+    let mut arms = Vec::new();
+    for src in sources {
+        for line in src.lines() {
+            let t = line.trim_start();
+            let Some(rest) = t.strip_prefix("MavMessage::") else {
+                continue;
+            };
+            if !t.contains("=>") && !t.ends_with("(f)") {
+                continue;
+            }
+            let name: String = rest
+                .chars()
+                .take_while(|c| *c == '_' || c.is_ascii_alphanumeric())
+                .collect();
+            arms.push(name);
+        }
+    }
+    // The board's frames (SCALED_IMU, ATTITUDE, POWER_STATUS) are decoded on
+    // their own path, whatever `reads` says.
+    let board_only = ["SCALED_IMU", "ATTITUDE", "POWER_STATUS"];
+    let arms: Vec<String> = arms
+        .into_iter()
+        .filter(|n| !board_only.contains(&n.as_str()))
+        .collect();
+    assert!(arms.len() >= 15, "found only {arms:?}");
+    for name in &arms {
+        let id = <MavMessage as mavlink::Message>::message_id_from_name(name)
+            .unwrap_or_else(|| panic!("{name} is not a message"));
+        assert!(super::reads(id), "{name} is matched on but not in reads()");
+    }
+    // And what it does not read, it does not decode or answer.
+    let mut v = Vehicle::new(ParamStore::default());
+    let f = crate::mav::Encoder::new(255, 190).encode(&MavMessage::NAMED_VALUE_INT(
+        NAMED_VALUE_INT_DATA {
+            time_boot_ms: 1,
+            name: "x".into(),
+            value: 3,
+        },
+    ));
+    v.handle_frame(&f, false, 1_000);
+    assert_eq!(v.take_frames().count(), 0);
+    assert_eq!(v.rejected_frames, 0);
+}
