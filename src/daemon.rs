@@ -155,10 +155,7 @@ fn warn_if_open(gcs: &[Endpoint]) {
 
 /// Starts everything and runs until `shutdown` completes (a signal, in the
 /// binary; whatever a test likes), then stops cleanly and returns.
-pub async fn run(
-    cfg: RunConfig,
-    shutdown: impl Future<Output = ()> + Send + 'static,
-) -> Result<(), DaemonError> {
+pub async fn run(cfg: RunConfig, shutdown: impl Future<Output = ()>) -> Result<(), DaemonError> {
     // A broken parameter file does not stop the daemon: it runs on defaults,
     // refuses to arm and to change parameters, and leaves the file as it is.
     let (params, problem) = match param_file::load(&cfg.params_path) {
@@ -257,16 +254,13 @@ pub async fn run(
     }
     drop(tx);
     drop(board_tx);
-    // The hub is a task of its own, like the endpoints, not the future
-    // this one is awaited in: on a current-thread runtime, an endpoint
-    // waking the `block_on` future costs a turn of the event loop (an extra
-    // `epoll_wait`) before the hub runs, while waking a task puts it on the
-    // run queue at once.
-    match tokio::spawn(hub.run(rx, shutdown)).await {
-        Ok(()) => Ok(()),
-        Err(e) if e.is_panic() => std::panic::resume_unwind(e.into_panic()),
-        Err(_) => Ok(()),
-    }
+    // The hub runs in this future, which the binary's current-thread
+    // runtime polls ahead of the endpoint tasks whenever it is woken. As a
+    // task of its own it saves a turn of the event loop per wake-up (an
+    // `epoll_wait` that returns at once), but the flood bench's p99 under
+    // load was then 1.40-2.00x idle against 1.03-1.49x: priority wins.
+    hub.run(rx, shutdown).await;
+    Ok(())
 }
 
 #[cfg(test)]
