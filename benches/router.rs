@@ -5,11 +5,14 @@
 //! its send time) to the router's `udpin` port, and a second ground station
 //! receives them where the router forwards them (`--gcs udpout:` for
 //! rovpilot, `--out udpout:` for MAVProxy). For each offered rate (20k, 50k,
-//! 100k, 150k, 200k, 300k frames/s, 2 s each; 3 runs, the routers and rates
-//! interleaved) it reports:
+//! 100k, 150k, 200k, 300k frames/s, 2 s each; 3 runs unless
+//! `ROUTER_BENCH_RUNS` says otherwise, the routers and rates interleaved) it
+//! reports:
 //! - delivered: distinct sequence numbers received / frames sent;
 //! - p50 and p99 latency, send to receive, over every frame received;
-//! - the router process's CPU (utime + stime from /proc/PID/stat over the run);
+//! - the router process's CPU: on-CPU time of all its threads over the run
+//!   (/proc/PID/task/*/schedstat, in nanoseconds), its system part (from
+//!   /proc/PID/stat, in 10 ms ticks), and the CPU time per frame delivered;
 //! - datagrams the kernel dropped on the router's receive socket
 //!   (/proc/net/udp), to tell the router's losses from the receiver's.
 //!
@@ -31,8 +34,11 @@
 //! mavproxy.py, run by the `python` beside it) or `.venv/bin/mavproxy.py`,
 //! skipped with a note when absent. `ROUTER_BENCH_RUNS=1` for a quick look;
 //! `ROUTER_BENCH_RATES=50000,100000` and `ROUTER_BENCH_ONLY=rovpilot,mavlink-router`
-//! (of rovpilot, stale, deaf, mavproxy, mavlink-router, mavlink-server) narrow the sweep,
-//! e.g. to attach a profiler to one router.
+//! (of rovpilot, stale, deaf, mavproxy, mavlink-router, mavlink-server)
+//! narrow the sweep, e.g. to attach a profiler to one router;
+//! `ROUTER_BENCH_WRAPPER="valgrind --tool=callgrind"` runs rovpilot under a
+//! profiler (each router is stopped with SIGTERM, so the profiler writes
+//! its report).
 
 use std::io::{IoSlice, IoSliceMut};
 use std::net::UdpSocket;
