@@ -20,6 +20,7 @@
 //! grow the daemon's memory or its routing table.
 
 use std::collections::hash_map::{Entry, HashMap};
+use std::hash::{BuildHasherDefault, Hasher};
 use std::net::SocketAddr;
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
@@ -41,6 +42,32 @@ pub const UNREACHABLE_GRACE: Duration = Duration::from_secs(3);
 /// How long a `udpout` destination the kernel reported unreachable gets no
 /// frames before it is tried again.
 const CLIENT_QUIET: Duration = Duration::from_millis(200);
+
+/// FNV-1a, for the peer table: it is looked up once per datagram and holds
+/// at most [`MAX_UDP_PEERS`] entries, so SipHash's protection against
+/// crafted collisions buys nothing there and costs more than the lookup.
+#[derive(Default)]
+struct Fnv(u64);
+
+impl Hasher for Fnv {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        let mut h = if self.0 == 0 {
+            0xcbf2_9ce4_8422_2325
+        } else {
+            self.0
+        };
+        for b in bytes {
+            h = (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+        self.0 = h;
+    }
+}
+
+type PeerMap = HashMap<SocketAddr, Peer, BuildHasherDefault<Fnv>>;
 
 /// One remote address of a UDP server.
 struct Peer {
@@ -93,7 +120,7 @@ pub async fn run_server(sock: UdpSock, peer_timeout: Duration, cfg: LinkConfig, 
     let sock = Arc::new(sock);
     let out = Arc::new(UdpOut::new(sock.clone(), !cfg.opts.one_frame_per_datagram));
     let local = sock.local_addr().map(|a| a.to_string()).unwrap_or_default();
-    let mut peers: HashMap<SocketAddr, Peer> = HashMap::new();
+    let mut peers = PeerMap::default();
     let mut batch = RecvBatch::default();
     let mut frames = Outgoing::default();
     let mut errors = Vec::new();

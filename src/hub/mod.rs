@@ -283,9 +283,9 @@ impl Hub {
                 self.link_ids.retain(|l| *l != id);
                 self.router.forget_link(id);
             }
-            HubEvent::Frame { id, frame } => self.on_frame(id, frame),
+            HubEvent::Frame { id, frame } => self.on_frame(id, &frame),
             HubEvent::Frames { id, frames } => {
-                for frame in frames {
+                for frame in &frames {
                     self.on_frame(id, frame);
                 }
             }
@@ -315,7 +315,7 @@ impl Hub {
         }
     }
 
-    fn on_frame(&mut self, from: LinkId, frame: Frame) {
+    fn on_frame(&mut self, from: LinkId, frame: &Frame) {
         let key_set = self.signing.key_set();
         let Some(link) = self.links.iter().find(|l| l.id == from) else {
             return;
@@ -323,7 +323,7 @@ impl Hub {
         let policy = link.opts.policy(link.role, key_set);
         if !self
             .signing
-            .admit(policy, &frame, &link.counters, &link.name)
+            .admit(policy, frame, &link.counters, &link.name)
         {
             return;
         }
@@ -333,13 +333,13 @@ impl Hub {
         {
             // Never routed: the key must not reach other links.
             let (trusted, name) = (link.opts.trusted, link.name.clone());
-            let (severity, text) = self.signing.setup(&frame, trusted, &name);
+            let (severity, text) = self.signing.setup(frame, trusted, &name);
             self.vehicle.status_text(severity, &text);
             return;
         }
-        self.record(&frame);
-        self.router.learn(from, &frame);
-        let to_vehicle = self.route(from, &frame);
+        self.record(frame);
+        self.router.learn(from, frame);
+        let to_vehicle = self.route(from, frame);
         if to_vehicle || from_board {
             let now = self.frame_time_us();
             let asks_params = !from_board
@@ -352,7 +352,7 @@ impl Hub {
                 self.flush_vehicle();
                 self.reply_to = Some(from);
             }
-            self.vehicle.handle_frame(&frame, from_board, now);
+            self.vehicle.handle_frame(frame, from_board, now);
             if asks_params {
                 self.flush_vehicle();
                 self.reply_to = None;
