@@ -219,32 +219,48 @@ fn start_mavproxy(dir: &std::path::Path) -> Option<Router> {
     })
 }
 
-/// mavlink-router (C++), when `$MAVLINK_ROUTERD` names its binary (built
-/// from its sources outside this repository): server mode on the input
-/// port, a normal-mode endpoint towards the receiver, no TCP listener.
-fn start_mavlink_router() -> Option<Router> {
-    let bin = PathBuf::from(std::env::var_os("MAVLINK_ROUTERD")?);
+/// A router built outside this repository, from the binary `$var` names:
+/// started with `args(in_port, out_port)`, its output quiet.
+fn start_external(
+    kind: Kind,
+    var: &str,
+    args: impl FnOnce(u16, u16) -> Option<Vec<String>>,
+) -> Option<Router> {
+    let bin = PathBuf::from(std::env::var_os(var)?);
     let in_port = free_port();
     let out_sock = receiver();
     let out_port = out_sock.local_addr().unwrap().port();
     let child = Command::new(bin)
-        .args([
-            &format!("127.0.0.1:{in_port}"),
-            "-e",
-            &format!("127.0.0.1:{out_port}"),
-            "-t",
-            "0",
-        ])
+        .args(args(in_port, out_port)?)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
         .ok()?;
     Some(Router {
-        kind: Kind::MavlinkRouter,
+        kind,
         child,
         in_port,
         out_sock,
     })
+}
+
+/// mavlink-router (C++), when `$MAVLINK_ROUTERD` names its binary (built
+/// from its sources outside this repository): server mode on the input
+/// port, a normal-mode endpoint towards the receiver, no TCP listener.
+fn start_mavlink_router() -> Option<Router> {
+    start_external(
+        Kind::MavlinkRouter,
+        "MAVLINK_ROUTERD",
+        |in_port, out_port| {
+            Some(vec![
+                format!("127.0.0.1:{in_port}"),
+                "-e".into(),
+                format!("127.0.0.1:{out_port}"),
+                "-t".into(),
+                "0".into(),
+            ])
+        },
+    )
 }
 
 /// mavlink-server (Blue Robotics, Rust), when `$MAVLINK_SERVER` names its
@@ -253,37 +269,28 @@ fn start_mavlink_router() -> Option<Router> {
 /// a free loopback port (it cannot be turned off) and its own heartbeat
 /// all but silenced (0 stops its heartbeat task with a division by zero).
 fn start_mavlink_server(dir: &std::path::Path) -> Option<Router> {
-    let bin = PathBuf::from(std::env::var_os("MAVLINK_SERVER")?);
-    let in_port = free_port();
-    let out_sock = receiver();
-    let out_port = out_sock.local_addr().unwrap().port();
-    let web_port = std::net::TcpListener::bind("127.0.0.1:0")
-        .ok()?
-        .local_addr()
-        .ok()?
-        .port();
-    let logs = dir.join(format!("mavlink-server-{in_port}"));
-    let child = Command::new(bin)
-        .args([
-            &format!("udpin:127.0.0.1:{in_port}"),
-            &format!("udpout:127.0.0.1:{out_port}"),
-            "--web-server",
-            &format!("127.0.0.1:{web_port}"),
-            "--log-path",
-            &logs.display().to_string(),
-            "--mavlink-heartbeat-frequency",
-            "0.001",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .ok()?;
-    Some(Router {
-        kind: Kind::MavlinkServer,
-        child,
-        in_port,
-        out_sock,
-    })
+    start_external(
+        Kind::MavlinkServer,
+        "MAVLINK_SERVER",
+        |in_port, out_port| {
+            let web_port = std::net::TcpListener::bind("127.0.0.1:0")
+                .ok()?
+                .local_addr()
+                .ok()?
+                .port();
+            let logs = dir.join(format!("mavlink-server-{in_port}"));
+            Some(vec![
+                format!("udpin:127.0.0.1:{in_port}"),
+                format!("udpout:127.0.0.1:{out_port}"),
+                "--web-server".into(),
+                format!("127.0.0.1:{web_port}"),
+                "--log-path".into(),
+                logs.display().to_string(),
+                "--mavlink-heartbeat-frequency".into(),
+                "0.001".into(),
+            ])
+        },
+    )
 }
 
 /// A numbered frame: its sequence number and its send time (µs).
