@@ -53,24 +53,6 @@ fn start_board(mpu_present: bool, link: &Path) -> Board {
     (h, tx)
 }
 
-fn start_daemon(dir: &Path, link: &Path, udp: u16) -> Daemon {
-    std::fs::write(dir.join("p.parm"), "BRD_TIMEOUT_MS 200\n").unwrap();
-    Daemon::start(
-        &[
-            "--log-level",
-            "warn",
-            "run",
-            "--board",
-            &format!("serial:{}:115200", link.display()),
-            "--gcs",
-            &format!("udpin:127.0.0.1:{udp}"),
-            "--params",
-            "p.parm",
-        ],
-        dir,
-    )
-}
-
 /// The pilot's view of the vehicle.
 struct Gcs {
     c: Client,
@@ -150,7 +132,7 @@ fn the_daemon_flies_the_firmware_step_latency_and_unplug() {
     let link = dir.join("board-tty");
     let board = start_board(true, &link);
     let udp = free_udp_port();
-    let _d = start_daemon(&dir, &link, udp);
+    let _d = start_with_board(&dir, &link, udp, &[]);
     let mut g = Gcs::open(udp);
     // Arm (the firmware boots in about 0.7 s: gyro bias while still).
     let armed = g.pump(Duration::from_secs(10), |g| {
@@ -315,7 +297,7 @@ fn without_its_mpu_the_board_is_reported_and_heading_hold_refused() {
     let link = dir.join("board-tty");
     let board = start_board(false, &link);
     let udp = free_udp_port();
-    let _d = start_daemon(&dir, &link, udp);
+    let _d = start_with_board(&dir, &link, udp, &[]);
     let mut g = Gcs::open(udp);
     g.pump(Duration::from_secs(1), |_| false);
     let r = u8::from(g.mode != Some(STABILIZE));

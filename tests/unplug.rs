@@ -208,27 +208,11 @@ fn run_until(
 #[test]
 fn heading_hold_survives_100_unplugs_of_the_board_port() {
     let dir = temp_dir("unplug");
-    std::fs::write(dir.join("p.parm"), "BRD_TIMEOUT_MS 200\n").unwrap();
     let link = dir.join("board-tty");
     let t0 = Instant::now();
     let mut board = Some(Board::plug(&link, Encoder::new(1, 158), t0));
     let udp = free_udp_port();
-    let mut d = Daemon::start(
-        &[
-            "--log-level",
-            "warn",
-            "run",
-            "--board",
-            &format!("serial:{}:115200", link.display()),
-            "--gcs",
-            &format!("udpin:127.0.0.1:{udp}"),
-            "--params",
-            "p.parm",
-            "--status",
-            "status.json",
-        ],
-        &dir,
-    );
+    let mut d = start_with_board(&dir, &link, udp, &["--status", "status.json"]);
     let pid = d.child.id();
     let mut c = Client::open(&format!("udpout:127.0.0.1:{udp}")).unwrap();
     assert!((0..10).any(|_| {

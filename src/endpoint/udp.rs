@@ -111,6 +111,36 @@ fn unreachable(e: Errno) -> bool {
     )
 }
 
+/// A new link to the UDP peer `to`, sent through `out`: its id, counters
+/// and reachability, and the event that tells the hub.
+fn udp_link(
+    name: String,
+    cfg: LinkConfig,
+    out: &Arc<UdpOut>,
+    to: SocketAddr,
+) -> (LinkId, Arc<LinkCounters>, Arc<Reach>, HubEvent) {
+    let id = new_link_id();
+    let counters = Arc::new(LinkCounters::default());
+    let reach = Arc::new(Reach::default());
+    let up = HubEvent::LinkUp {
+        id,
+        name,
+        cfg,
+        tx: LinkTx::Udp {
+            out: out.clone(),
+            to,
+            reach: reach.clone(),
+        },
+        counters: counters.clone(),
+    };
+    (id, counters, reach, up)
+}
+
+/// The send side of an endpoint's socket, packing unless its URL says `pack=off`.
+fn udp_out(sock: &Arc<UdpSock>, cfg: LinkConfig) -> Arc<UdpOut> {
+    Arc::new(UdpOut::new(sock.clone(), !cfg.opts.one_frame_per_datagram))
+}
+
 /// What a server does between batches: how often it looks for silent peers.
 fn sweep_period(peer_timeout: Duration) -> Duration {
     (peer_timeout / 4).clamp(Duration::from_millis(50), Duration::from_secs(1))
@@ -118,7 +148,7 @@ fn sweep_period(peer_timeout: Duration) -> Duration {
 
 pub async fn run_server(sock: UdpSock, peer_timeout: Duration, cfg: LinkConfig, hub: HubTx) {
     let sock = Arc::new(sock);
-    let out = Arc::new(UdpOut::new(sock.clone(), !cfg.opts.one_frame_per_datagram));
+    let out = udp_out(&sock, cfg);
     let local = sock.local_addr().map(|a| a.to_string()).unwrap_or_default();
     let mut peers = PeerMap::default();
     let mut batch = RecvBatch::default();
@@ -165,16 +195,8 @@ pub async fn run_server(sock: UdpSock, peer_timeout: Duration, cfg: LinkConfig, 
                             continue;
                         }
                         Entry::Vacant(v) => {
-                            let id = new_link_id();
-                            let counters = Arc::new(LinkCounters::default());
-                            let reach = Arc::new(Reach::default());
-                            let up = HubEvent::LinkUp {
-                                id,
-                                name: format!("udpin:{local}<-{from}"),
-                                cfg,
-                                tx: LinkTx::Udp { out: out.clone(), to: from, reach: reach.clone() },
-                                counters: counters.clone(),
-                            };
+                            let (id, counters, reach, up) =
+                                udp_link(format!("udpin:{local}<-{from}"), cfg, &out, from);
                             if hub.send(up).await.is_err() {
                                 return;
                             }
@@ -244,20 +266,7 @@ fn split(
 
 pub async fn run_client(sock: UdpSock, to: SocketAddr, cfg: LinkConfig, hub: HubTx) {
     let sock = Arc::new(sock);
-    let id = new_link_id();
-    let counters = Arc::new(LinkCounters::default());
-    let reach = Arc::new(Reach::default());
-    let up = HubEvent::LinkUp {
-        id,
-        name: format!("udpout:{to}"),
-        cfg,
-        tx: LinkTx::Udp {
-            out: Arc::new(UdpOut::new(sock.clone(), !cfg.opts.one_frame_per_datagram)),
-            to,
-            reach: reach.clone(),
-        },
-        counters: counters.clone(),
-    };
+    let (id, counters, reach, up) = udp_link(format!("udpout:{to}"), cfg, &udp_out(&sock, cfg), to);
     if hub.send(up).await.is_err() {
         return;
     }

@@ -45,42 +45,32 @@ impl Hub {
                 .any(|l| l.id == id && l.role == Role::Board)
         };
         self.batch_now_us = Some(self.now_us());
+        // Ground-station frames wait only when the batch has board frames
+        // to go first; under a ground-station flood alone they are handled
+        // in order, without moving the events again.
         let board_first = batch.iter().any(|ev| match ev {
             HubEvent::Frame { id, .. } | HubEvent::Frames { id, .. } => is_board(self, *id),
             _ => false,
         });
-        if !board_first {
-            // The common case under load (ground-station traffic only): in
-            // order, without moving the events again; links going down last.
-            let mut downs = Vec::new();
-            for ev in batch.drain(..) {
-                match ev {
-                    HubEvent::LinkDown { .. } => downs.push(ev),
-                    ev => self.on_event(ev),
-                }
-            }
-            self.flush_vehicle();
-            for ev in downs {
-                self.on_event(ev);
-            }
-            self.flush_vehicle();
-            self.flush_links();
-            self.batch_now_us = None;
-            return;
-        }
         let mut later = std::mem::take(&mut self.deferred);
         let mut downs = Vec::new();
         for ev in batch.drain(..) {
             match ev {
-                HubEvent::Frame { id, .. } | HubEvent::Frames { id, .. } if !is_board(self, id) => {
+                HubEvent::Frame { id, .. } | HubEvent::Frames { id, .. }
+                    if board_first && !is_board(self, id) =>
+                {
                     later.push(ev)
                 }
                 HubEvent::LinkDown { .. } => downs.push(ev),
                 ev => self.on_event(ev),
             }
         }
-        self.flush_vehicle();
-        self.flush_links();
+        if !later.is_empty() || !downs.is_empty() {
+            // What the board's frames (and those of links now closing) made
+            // goes out before the rest.
+            self.flush_vehicle();
+            self.flush_links();
+        }
         for ev in later.drain(..).chain(downs) {
             self.on_event(ev);
         }

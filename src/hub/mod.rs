@@ -339,7 +339,7 @@ impl Hub {
         }
         self.record(frame);
         self.router.learn(from, frame);
-        let to_vehicle = self.route(from, frame);
+        let to_vehicle = self.route(from, from_board, frame);
         if to_vehicle || from_board {
             let now = self.frame_time_us();
             let asks_params = !from_board
@@ -360,9 +360,9 @@ impl Hub {
         }
     }
 
-    /// Queues `frame` on every destination link; returns whether the vehicle
-    /// is one of them.
-    fn route(&mut self, from: LinkId, frame: &Frame) -> bool {
+    /// Queues `frame` (from link `from`, a board link if `from_board`) on
+    /// every destination link; returns whether the vehicle is one of them.
+    fn route(&mut self, from: LinkId, from_board: bool, frame: &Frame) -> bool {
         let mut dests = std::mem::take(&mut self.dests);
         dests.clear();
         self.router
@@ -375,10 +375,6 @@ impl Hub {
             }
         }
         let chatter = frame.target().0 == 0 && frame.msg_id() != HEARTBEAT_DATA::ID;
-        let from_board = self
-            .links
-            .iter()
-            .any(|l| l.id == from && l.role == Role::Board);
         for &d in &dests {
             if d == VEHICLE_LINK {
                 to_vehicle = true;
@@ -426,7 +422,7 @@ impl Hub {
         let frames: Vec<Frame> = self.vehicle.take_frames().collect();
         for f in frames {
             self.record(&f);
-            self.route(VEHICLE_LINK, &f);
+            self.route(VEHICLE_LINK, false, &f);
         }
         for p in self.vehicle.take_persist() {
             if !self.persister.submit(p.seq, p.store) {

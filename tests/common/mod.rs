@@ -38,6 +38,29 @@ impl Daemon {
     }
 }
 
+/// The daemon with its board on the serial port `link` (a pty the test
+/// plays), told of a silent board after 200 ms, one ground station on
+/// `udpin:127.0.0.1:UDP`, and `extra` arguments after those.
+pub fn start_with_board(dir: &Path, link: &Path, udp: u16, extra: &[&str]) -> Daemon {
+    std::fs::create_dir_all(dir).unwrap();
+    std::fs::write(dir.join("p.parm"), "BRD_TIMEOUT_MS 200\n").unwrap();
+    let board = format!("serial:{}:115200", link.display());
+    let gcs = format!("udpin:127.0.0.1:{udp}");
+    let mut args = vec![
+        "--log-level",
+        "warn",
+        "run",
+        "--board",
+        &board,
+        "--gcs",
+        &gcs,
+        "--params",
+        "p.parm",
+    ];
+    args.extend_from_slice(extra);
+    Daemon::start(&args, dir)
+}
+
 impl Drop for Daemon {
     fn drop(&mut self) {
         let _ = self.child.kill();
