@@ -219,15 +219,23 @@ pub async fn run(cfg: RunConfig, shutdown: impl Future<Output = ()>) -> Result<(
         persister,
     )
     .with_board_queue(board_rx);
+    // Ground stations' UDP endpoints are read by the hub itself; the other
+    // transports run as tasks that queue to it.
+    let mut udp = Vec::new();
     for spec in &cfg.gcs {
-        endpoint::spawn(spec.clone(), Role::Gcs, tx.clone())
-            .await
-            .map_err(|e| DaemonError::Endpoint {
-                spec: spec.to_string(),
-                err: e,
-            })?;
+        let bad = |e| DaemonError::Endpoint {
+            spec: spec.to_string(),
+            err: e,
+        };
+        match endpoint::bind_udp(spec, Role::Gcs).map_err(bad)? {
+            Some(u) => udp.push(u),
+            None => endpoint::spawn(spec.clone(), Role::Gcs, tx.clone())
+                .await
+                .map_err(bad)?,
+        }
         tracing::info!("ground stations on {spec}");
     }
+    let hub = hub.with_udp(udp);
     match &cfg.board {
         BoardSpec::Sitl(bc, pace) => {
             // The built-in board belongs to this vehicle's system.

@@ -51,7 +51,7 @@
 //!   real firmware in an emulated ATmega2560 (simavr) with an MPU-9250
 //!   register model, its pins driving the same plant.
 //! - [`hub`]: the task every frame passes through: signing gate, record,
-//!   route, vehicle.
+//!   route, vehicle; it reads ground stations' UDP sockets itself.
 //! - [`daemon`]: `rovpilot run`, everything started in order and stopped
 //!   cleanly.
 //!

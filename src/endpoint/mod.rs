@@ -16,7 +16,8 @@
 //! MAVLink 2 signing policy of its links, see [`crate::signing`]) and
 //! `trusted` (SETUP_SIGNING is accepted from it), `board=forward`, and for
 //! `udpin` `peer_timeout=SECONDS`, as in `tcpin:127.0.0.1:5760,sign=required`.
-//! UDP sockets are read and written in batches (`udp_io.rs`).
+//! UDP sockets are read and written in batches (`udp_io.rs`); the hub reads
+//! a ground station's UDP endpoints in its own future ([`bind_udp`]).
 //!
 //! Each driver turns its transport into links: it announces a link to the hub
 //! with [`HubEvent::LinkUp`], feeds it the frames it reads, writes the frames
@@ -37,22 +38,20 @@ use crate::link::{HubTx, LinkConfig, Role};
 pub use url::{Endpoint, EndpointError, EndpointSpec, UDP_PEER_TIMEOUT};
 
 pub use stream::run_stream;
-pub use udp::MAX_UDP_PEERS;
+pub use udp::{UdpEndpoint, MAX_UDP_PEERS};
 
-/// Binds or opens an endpoint and runs it in the background. Listening
-/// sockets are bound before this returns, so a bad address is reported at once.
-pub async fn spawn(ep: Endpoint, role: Role, hub: HubTx) -> std::io::Result<()> {
-    let role = LinkConfig {
+/// Binds a UDP endpoint (`udpin`, `udpout`) without running it: the hub
+/// reads a ground station's UDP endpoints itself
+/// ([`crate::hub::Hub::with_udp`]). `None` for the other transports.
+pub fn bind_udp(ep: &Endpoint, role: Role) -> std::io::Result<Option<UdpEndpoint>> {
+    let cfg = LinkConfig {
         role,
         opts: ep.opts,
     };
-    match ep.spec {
-        EndpointSpec::Serial { path, baud } => {
-            tokio::spawn(serial::run(path, baud, role, hub));
-        }
+    Ok(match ep.spec {
         EndpointSpec::UdpIn { addr, peer_timeout } => {
             let sock = udp_io::UdpSock::bind(addr, &format!("udpin:{addr}"))?;
-            tokio::spawn(udp::run_server(sock, peer_timeout, role, hub));
+            Some(UdpEndpoint::server(sock, peer_timeout, cfg))
         }
         EndpointSpec::UdpOut { addr } => {
             let bind: SocketAddr = if addr.is_ipv4() {
@@ -61,7 +60,26 @@ pub async fn spawn(ep: Endpoint, role: Role, hub: HubTx) -> std::io::Result<()> 
                 "[::]:0".parse().expect("literal address")
             };
             let sock = udp_io::UdpSock::bind(bind, &format!("udpout:{addr}"))?;
-            tokio::spawn(udp::run_client(sock, addr, role, hub));
+            Some(UdpEndpoint::client(sock, addr, cfg))
+        }
+        _ => None,
+    })
+}
+
+/// Binds or opens an endpoint and runs it in the background. Listening
+/// sockets are bound before this returns, so a bad address is reported at once.
+pub async fn spawn(ep: Endpoint, role: Role, hub: HubTx) -> std::io::Result<()> {
+    if let Some(udp) = bind_udp(&ep, role)? {
+        tokio::spawn(udp::run(udp, hub));
+        return Ok(());
+    }
+    let role = LinkConfig {
+        role,
+        opts: ep.opts,
+    };
+    match ep.spec {
+        EndpointSpec::Serial { path, baud } => {
+            tokio::spawn(serial::run(path, baud, role, hub));
         }
         EndpointSpec::TcpIn { addr } => {
             let l = tokio::net::TcpListener::bind(addr).await?;
@@ -72,6 +90,9 @@ pub async fn spawn(ep: Endpoint, role: Role, hub: HubTx) -> std::io::Result<()> 
         }
         EndpointSpec::Unix { path } => {
             tokio::spawn(unix::run_client(path, role, hub));
+        }
+        EndpointSpec::UdpIn { .. } | EndpointSpec::UdpOut { .. } => {
+            unreachable!("bound by bind_udp above")
         }
     }
     Ok(())

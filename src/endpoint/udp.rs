@@ -12,7 +12,11 @@
 //! waits at most that for its first frame).
 //!
 //! In: datagrams, read [`RECV_BATCH`](super::udp_io::RECV_BATCH) per system
-//! call; each batch goes to the hub as one [`HubEvent::Frames`] per peer.
+//! call; each batch becomes one [`HubEvent::Frames`] per peer. An endpoint
+//! ([`UdpEndpoint`]) is a synchronous state machine around its socket: the
+//! hub polls a ground station's endpoints itself, in its own future, with
+//! no task or queue between ([`UdpEndpoint::poll_read`]); a board's runs as
+//! a task of its own that queues the events ([`run`]).
 //! Out: frames go from the hub straight onto the socket's send queue
 //! ([`LinkTx::Udp`], see `udp_io.rs`). A server keeps at most
 //! [`MAX_UDP_PEERS`] peers: datagrams from further addresses are dropped
@@ -24,6 +28,7 @@ use std::hash::{BuildHasherDefault, Hasher};
 use std::net::SocketAddr;
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
+use std::task::{ready, Context, Poll};
 use std::time::{Duration, Instant};
 
 use super::udp_io::{Reach, RecvBatch, UdpSock};
@@ -80,26 +85,19 @@ struct Peer {
     unreachable_since: Option<Instant>,
 }
 
-/// Frames of one batch, grouped by link in arrival order.
-#[derive(Default)]
-struct Outgoing(Vec<(LinkId, Vec<Frame>)>);
-
-impl Outgoing {
-    fn frames_for(&mut self, id: LinkId) -> &mut Vec<Frame> {
-        if self.0.last().is_none_or(|(l, _)| *l != id) {
-            self.0.push((id, Vec::new()));
-        }
-        &mut self.0.last_mut().expect("just pushed").1
+/// The frames of `id` at the end of `events`: appended to its last event
+/// when that is already this link's, so one read makes one event per peer.
+fn frames_for(events: &mut Vec<HubEvent>, id: LinkId) -> &mut Vec<Frame> {
+    let open = matches!(events.last(), Some(HubEvent::Frames { id: l, .. }) if *l == id);
+    if !open {
+        events.push(HubEvent::Frames {
+            id,
+            frames: Vec::new(),
+        });
     }
-
-    /// Hands the batch to the hub; false when the hub is gone.
-    async fn send(&mut self, hub: &HubTx) -> bool {
-        for (id, frames) in self.0.drain(..) {
-            if !frames.is_empty() && hub.send(HubEvent::Frames { id, frames }).await.is_err() {
-                return false;
-            }
-        }
-        true
+    match events.last_mut() {
+        Some(HubEvent::Frames { frames, .. }) => frames,
+        _ => unreachable!("a Frames event was just made the last"),
     }
 }
 
@@ -136,127 +134,286 @@ fn udp_link(
     (id, counters, reach, up)
 }
 
-/// The send side of an endpoint's socket, packing unless its URL says `pack=off`.
-fn udp_out(sock: &Arc<UdpSock>, cfg: LinkConfig) -> Arc<UdpOut> {
-    Arc::new(UdpOut::new(sock.clone(), !cfg.opts.one_frame_per_datagram))
-}
-
 /// What a server does between batches: how often it looks for silent peers.
 fn sweep_period(peer_timeout: Duration) -> Duration {
     (peer_timeout / 4).clamp(Duration::from_millis(50), Duration::from_secs(1))
 }
 
-pub async fn run_server(sock: UdpSock, peer_timeout: Duration, cfg: LinkConfig, hub: HubTx) {
-    let sock = Arc::new(sock);
-    let out = udp_out(&sock, cfg);
-    let local = sock.local_addr().map(|a| a.to_string()).unwrap_or_default();
-    let mut peers = PeerMap::default();
-    let mut batch = RecvBatch::default();
-    let mut frames = Outgoing::default();
-    let mut errors = Vec::new();
-    let mut sweep = tokio::time::interval(sweep_period(peer_timeout));
-    let mut refused: u64 = 0;
-    let grace = UNREACHABLE_GRACE.min(peer_timeout);
-    loop {
-        tokio::select! {
-            r = batch.recv(&sock, &mut errors) => {
-                let n = match r {
-                    Ok(n) => n,
-                    Err(e) => {
-                        tracing::error!("udpin {local}: {e}; endpoint stopped");
-                        return;
-                    }
-                };
-                for (addr, e) in errors.drain(..) {
-                    if !unreachable(e) {
-                        continue;
-                    }
-                    if let Some(p) = peers.get_mut(&addr) {
-                        if p.unreachable_since.is_none() {
-                            p.reach.gone();
-                            p.unreachable_since = Some(Instant::now());
-                            tracing::info!("udp peer {addr} on {local} unreachable ({}); no more frames sent to it, forgotten in {grace:?} unless it speaks", e.desc());
-                        }
-                    }
-                }
-                if n == 0 {
-                    continue;
-                }
-                let now = Instant::now();
-                for (from, data, truncated) in batch.iter() {
-                    let full = peers.len() >= MAX_UDP_PEERS;
-                    let p = match peers.entry(from) {
-                        Entry::Occupied(o) => o.into_mut(),
-                        Entry::Vacant(_) if full => {
-                            if refused == 0 {
-                                tracing::warn!("udpin {local}: {MAX_UDP_PEERS} peers already; datagrams from {from} and other new peers dropped");
-                            }
-                            refused += 1;
-                            continue;
-                        }
-                        Entry::Vacant(v) => {
-                            let (id, counters, reach, up) =
-                                udp_link(format!("udpin:{local}<-{from}"), cfg, &out, from);
-                            if hub.send(up).await.is_err() {
-                                return;
-                            }
-                            tracing::info!("udp peer {from} on {local}");
-                            v.insert(Peer { id, splitter: Splitter::new(), counters, reach, last_seen: now, unreachable_since: None })
-                        }
-                    };
-                    p.last_seen = now;
-                    if p.unreachable_since.take().is_some() {
-                        p.reach.back();
-                        tracing::info!("udp peer {from} on {local} is back");
-                    }
-                    split(&mut p.splitter, &p.counters, data, truncated, frames.frames_for(p.id));
-                }
-                if !frames.send(&hub).await {
-                    return;
+/// A UDP endpoint: its socket, the send side the hub's links share, and
+/// its peers (a server's, learnt; a client's one).
+pub struct UdpEndpoint {
+    sock: Arc<UdpSock>,
+    out: Arc<UdpOut>,
+    cfg: LinkConfig,
+    /// `udpin:ADDR` (the local address) or `udpout:ADDR`, for the log.
+    name: String,
+    batch: RecvBatch,
+    errors: Vec<(SocketAddr, Errno)>,
+    side: Side,
+}
+
+enum Side {
+    Server(Server),
+    Client(Client),
+}
+
+struct Server {
+    /// The bound address, in its links' names.
+    local: String,
+    peers: PeerMap,
+    peer_timeout: Duration,
+    grace: Duration,
+    next_sweep: Instant,
+    /// Datagrams from new peers dropped while the table was full.
+    refused: u64,
+}
+
+struct Client {
+    to: SocketAddr,
+    id: LinkId,
+    splitter: Splitter,
+    counters: Arc<LinkCounters>,
+    reach: Arc<Reach>,
+    /// Its link's LinkUp, until the first read hands it over.
+    up: Option<HubEvent>,
+    /// Whether "unreachable" was logged since it last answered.
+    warned: bool,
+}
+
+impl UdpEndpoint {
+    /// A server: every address that sends to `sock` becomes a link.
+    pub fn server(sock: UdpSock, peer_timeout: Duration, cfg: LinkConfig) -> UdpEndpoint {
+        let local = sock.local_addr().map(|a| a.to_string()).unwrap_or_default();
+        UdpEndpoint::new(sock, cfg, format!("udpin {local}"), |_| {
+            Side::Server(Server {
+                local,
+                peers: PeerMap::default(),
+                peer_timeout,
+                grace: UNREACHABLE_GRACE.min(peer_timeout),
+                next_sweep: Instant::now() + sweep_period(peer_timeout),
+                refused: 0,
+            })
+        })
+    }
+
+    /// A client: one link to `to`, announced by the first read.
+    pub fn client(sock: UdpSock, to: SocketAddr, cfg: LinkConfig) -> UdpEndpoint {
+        UdpEndpoint::new(sock, cfg, format!("udpout {to}"), |out| {
+            let (id, counters, reach, up) = udp_link(format!("udpout:{to}"), cfg, out, to);
+            Side::Client(Client {
+                to,
+                id,
+                splitter: Splitter::new(),
+                counters,
+                reach,
+                up: Some(up),
+                warned: false,
+            })
+        })
+    }
+
+    fn new(
+        sock: UdpSock,
+        cfg: LinkConfig,
+        name: String,
+        side: impl FnOnce(&Arc<UdpOut>) -> Side,
+    ) -> UdpEndpoint {
+        let sock = Arc::new(sock);
+        // Packing unless its URL says `pack=off`.
+        let out = Arc::new(UdpOut::new(sock.clone(), !cfg.opts.one_frame_per_datagram));
+        UdpEndpoint {
+            side: side(&out),
+            sock,
+            out,
+            cfg,
+            name,
+            batch: RecvBatch::default(),
+            errors: Vec::new(),
+        }
+    }
+
+    /// `udpin ADDR` or `udpout ADDR`.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Waits for the socket, then reads one batch of datagrams into
+    /// `events`: a LinkUp for each new peer, then its frames. `Ready(Ok)`
+    /// once something was read (`events` may gain nothing, e.g. for a
+    /// datagram with no whole frame); `Ready(Err)` when the socket failed
+    /// and the endpoint is done.
+    pub fn poll_read(
+        &mut self,
+        cx: &mut Context<'_>,
+        events: &mut Vec<HubEvent>,
+    ) -> Poll<std::io::Result<()>> {
+        if let Side::Client(c) = &mut self.side {
+            if let Some(up) = c.up.take() {
+                events.push(up);
+                return Poll::Ready(Ok(()));
+            }
+        }
+        let n = ready!(self.batch.poll_recv(&self.sock, &mut self.errors, cx))?;
+        let now = Instant::now();
+        match &mut self.side {
+            Side::Server(s) => {
+                s.on_errors(self.errors.drain(..), now);
+                if n > 0 {
+                    s.on_batch(self.cfg, &self.out, &self.batch, now, events);
                 }
             }
-            _ = sweep.tick() => {
-                let now = Instant::now();
-                let gone: Vec<SocketAddr> = peers
-                    .iter()
-                    .filter(|(_, p)| {
-                        now.duration_since(p.last_seen) > peer_timeout
-                            || p.unreachable_since.is_some_and(|t| now.duration_since(t) > grace)
-                    })
-                    .map(|(a, _)| *a)
-                    .collect();
-                if refused > 0 && !gone.is_empty() {
-                    tracing::info!("udpin {local}: {refused} datagrams from new peers were dropped while full");
-                    refused = 0;
-                }
-                for a in gone {
-                    if let Some(p) = peers.remove(&a) {
-                        p.reach.gone();
-                        match p.unreachable_since {
-                            Some(_) => tracing::info!("udp peer {a} unreachable for {grace:?}; forgotten"),
-                            None => tracing::info!("udp peer {a} silent for {peer_timeout:?}; forgotten"),
-                        }
-                        let _ = hub.send(HubEvent::LinkDown { id: p.id }).await;
+            Side::Client(c) => {
+                c.on_errors(self.errors.drain(..));
+                if n > 0 {
+                    c.warned = false;
+                    for (_, data, truncated) in self.batch.iter() {
+                        split(&mut c.splitter, &c.counters, data, truncated, events, c.id);
                     }
                 }
-                if hub.is_closed() {
-                    return;
+            }
+        }
+        Poll::Ready(Ok(()))
+    }
+
+    /// When [`UdpEndpoint::sweep`] is next due (a server's look for silent
+    /// peers; never for a client).
+    pub fn next_sweep(&self) -> Option<Instant> {
+        match &self.side {
+            Side::Server(s) => Some(s.next_sweep),
+            Side::Client(_) => None,
+        }
+    }
+
+    /// Forgets the peers silent for their timeout, or unreachable for the
+    /// grace: a LinkDown each into `events`.
+    pub fn sweep(&mut self, now: Instant, events: &mut Vec<HubEvent>) {
+        if let Side::Server(s) = &mut self.side {
+            s.sweep(now, events);
+        }
+    }
+}
+
+impl Server {
+    fn on_errors(&mut self, errors: impl Iterator<Item = (SocketAddr, Errno)>, now: Instant) {
+        let (local, grace) = (&self.local, self.grace);
+        for (addr, e) in errors.filter(|(_, e)| unreachable(*e)) {
+            if let Some(p) = self.peers.get_mut(&addr) {
+                if p.unreachable_since.is_none() {
+                    p.reach.gone();
+                    p.unreachable_since = Some(now);
+                    tracing::info!("udp peer {addr} on {local} unreachable ({}); no more frames sent to it, forgotten in {grace:?} unless it speaks", e.desc());
+                }
+            }
+        }
+    }
+
+    fn on_batch(
+        &mut self,
+        cfg: LinkConfig,
+        out: &Arc<UdpOut>,
+        batch: &RecvBatch,
+        now: Instant,
+        events: &mut Vec<HubEvent>,
+    ) {
+        let local = &self.local;
+        for (from, data, truncated) in batch.iter() {
+            let full = self.peers.len() >= MAX_UDP_PEERS;
+            let p = match self.peers.entry(from) {
+                Entry::Occupied(o) => o.into_mut(),
+                Entry::Vacant(_) if full => {
+                    if self.refused == 0 {
+                        tracing::warn!("udpin {local}: {MAX_UDP_PEERS} peers already; datagrams from {from} and other new peers dropped");
+                    }
+                    self.refused += 1;
+                    continue;
+                }
+                Entry::Vacant(v) => {
+                    let name = format!("udpin:{local}<-{from}");
+                    let (id, counters, reach, up) = udp_link(name, cfg, out, from);
+                    events.push(up);
+                    tracing::info!("udp peer {from} on {local}");
+                    v.insert(Peer {
+                        id,
+                        splitter: Splitter::new(),
+                        counters,
+                        reach,
+                        last_seen: now,
+                        unreachable_since: None,
+                    })
+                }
+            };
+            p.last_seen = now;
+            if p.unreachable_since.take().is_some() {
+                p.reach.back();
+                tracing::info!("udp peer {from} on {local} is back");
+            }
+            split(&mut p.splitter, &p.counters, data, truncated, events, p.id);
+        }
+    }
+
+    fn sweep(&mut self, now: Instant, events: &mut Vec<HubEvent>) {
+        if now < self.next_sweep {
+            return;
+        }
+        self.next_sweep = now + sweep_period(self.peer_timeout);
+        let (timeout, grace) = (self.peer_timeout, self.grace);
+        let gone: Vec<SocketAddr> = self
+            .peers
+            .iter()
+            .filter(|(_, p)| {
+                now.duration_since(p.last_seen) > timeout
+                    || p.unreachable_since
+                        .is_some_and(|t| now.duration_since(t) > grace)
+            })
+            .map(|(a, _)| *a)
+            .collect();
+        if self.refused > 0 && !gone.is_empty() {
+            tracing::info!(
+                "udpin {}: {} datagrams from new peers were dropped while full",
+                self.local,
+                self.refused
+            );
+            self.refused = 0;
+        }
+        for a in gone {
+            if let Some(p) = self.peers.remove(&a) {
+                p.reach.gone();
+                match p.unreachable_since {
+                    Some(_) => tracing::info!("udp peer {a} unreachable for {grace:?}; forgotten"),
+                    None => tracing::info!("udp peer {a} silent for {timeout:?}; forgotten"),
+                }
+                events.push(HubEvent::LinkDown { id: p.id });
+            }
+        }
+    }
+}
+
+impl Client {
+    fn on_errors(&mut self, errors: impl Iterator<Item = (SocketAddr, Errno)>) {
+        for (addr, e) in errors {
+            if addr == self.to && unreachable(e) {
+                self.reach.quiet_for(CLIENT_QUIET);
+                if !self.warned {
+                    tracing::info!("udpout {}: unreachable ({}); frames for it dropped unsent, tried again every {CLIENT_QUIET:?}", self.to, e.desc());
+                    self.warned = true;
                 }
             }
         }
     }
 }
 
-/// Splits one datagram's frames into `out`, counting on the link.
+/// Splits one datagram's frames into `events` (as frames of link `id`),
+/// counting on the link.
 fn split(
     splitter: &mut Splitter,
     counters: &LinkCounters,
     data: &[u8],
     truncated: bool,
-    out: &mut Vec<Frame>,
+    events: &mut Vec<HubEvent>,
+    id: LinkId,
 ) {
     let before = splitter.stats;
-    splitter.push(data, |f| out.push(f));
+    splitter.push(data, |f| frames_for(events, id).push(f));
     counters.add_split(before, splitter.stats, data.len());
     if truncated {
         // The end of the datagram is lost: what was cut is garbage.
@@ -264,49 +421,39 @@ fn split(
     }
 }
 
-pub async fn run_client(sock: UdpSock, to: SocketAddr, cfg: LinkConfig, hub: HubTx) {
-    let sock = Arc::new(sock);
-    let (id, counters, reach, up) = udp_link(format!("udpout:{to}"), cfg, &udp_out(&sock, cfg), to);
-    if hub.send(up).await.is_err() {
-        return;
-    }
-    let mut splitter = Splitter::new();
-    let mut batch = RecvBatch::default();
-    let mut frames = Outgoing::default();
-    let mut errors = Vec::new();
-    let mut warned = false;
+/// Runs an endpoint as a task of its own, queueing its events to the hub
+/// (a board's UDP endpoint, which must use the board's queue, and the SITL
+/// board's link).
+pub async fn run(mut ep: UdpEndpoint, hub: HubTx) {
+    let mut events = Vec::new();
     loop {
-        let n = match batch.recv(&sock, &mut errors).await {
-            Ok(n) => n,
-            Err(e) => {
-                tracing::error!("udpout {to}: {e}; endpoint stopped");
-                return;
+        let sweep_at = ep.next_sweep();
+        tokio::select! {
+            r = std::future::poll_fn(|cx| ep.poll_read(cx, &mut events)) => {
+                if let Err(e) = r {
+                    tracing::error!("{}: {e}; endpoint stopped", ep.name());
+                    return;
+                }
             }
-        };
-        for (addr, e) in errors.drain(..) {
-            if addr == to && unreachable(e) {
-                reach.quiet_for(CLIENT_QUIET);
-                if !warned {
-                    tracing::info!("udpout {to}: unreachable ({}); frames for it dropped unsent, tried again every {CLIENT_QUIET:?}", e.desc());
-                    warned = true;
+            _ = sleep_until(sweep_at) => {
+                ep.sweep(Instant::now(), &mut events);
+                if hub.is_closed() {
+                    return;
                 }
             }
         }
-        if n == 0 {
-            continue;
+        for ev in events.drain(..) {
+            if hub.send(ev).await.is_err() {
+                return;
+            }
         }
-        warned = false;
-        for (_, data, truncated) in batch.iter() {
-            split(
-                &mut splitter,
-                &counters,
-                data,
-                truncated,
-                frames.frames_for(id),
-            );
-        }
-        if !frames.send(&hub).await {
-            return;
-        }
+    }
+}
+
+/// Sleeps until `at`, or for ever.
+async fn sleep_until(at: Option<Instant>) {
+    match at {
+        Some(at) => tokio::time::sleep_until(at.into()).await,
+        None => std::future::pending().await,
     }
 }

@@ -23,13 +23,14 @@ use std::net::SocketAddr;
 use std::os::fd::{AsFd, AsRawFd, RawFd};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::OnceLock;
+use std::task::{ready, Context, Poll};
 use std::time::{Duration, Instant};
 
 use nix::errno::Errno;
 use nix::libc;
 use nix::sys::socket::{recvmsg, setsockopt, sockopt, MsgFlags, SockaddrLike, SockaddrStorage};
 use tokio::io::unix::AsyncFd;
-use tokio::io::{Interest, Ready};
+use tokio::io::Interest;
 
 /// Datagrams taken per `recvmmsg`.
 pub const RECV_BATCH: usize = 32;
@@ -71,8 +72,12 @@ impl UdpSock {
         // SAFETY: the AsyncFd owns the socket, so its descriptor stays open
         // and names the same socket until the AsyncFd (and the socket with
         // it) is dropped.
-        let fd =
-            unsafe { AsyncFd::register_with_interest(sock, Interest::READABLE | Interest::ERROR)? };
+        // Error reports raise EPOLLPRI (`SO_SELECT_ERR_QUEUE`, set in
+        // [`prepare`]), which the runtime counts as readable: one readiness
+        // covers datagrams and reports.
+        let fd = unsafe {
+            AsyncFd::register_with_interest(sock, Interest::READABLE | Interest::PRIORITY)?
+        };
         Ok(UdpSock { fd })
     }
 
@@ -112,6 +117,31 @@ pub fn prepare(sock: &impl AsFd, name: &str) {
     };
     if let Err(e) = r {
         tracing::warn!("{name}: IP_RECVERR: {e}; unreachable peers are found by silence only");
+    }
+    if let Err(e) = select_err_queue(fd.as_raw_fd()) {
+        tracing::warn!("{name}: SO_SELECT_ERR_QUEUE: {e}; unreachable peers are found when a datagram comes in, or by silence");
+    }
+}
+
+/// Asks the kernel to signal a report in the error queue as EPOLLPRI as
+/// well as EPOLLERR, so that a reader waiting for readability is woken by it.
+fn select_err_queue(fd: RawFd) -> io::Result<()> {
+    let on: libc::c_int = 1;
+    // SAFETY: `on` is a live c_int and the length passed is its size; the
+    // kernel only reads it.
+    let r = unsafe {
+        libc::setsockopt(
+            fd,
+            libc::SOL_SOCKET,
+            libc::SO_SELECT_ERR_QUEUE,
+            (&on as *const libc::c_int).cast(),
+            size_of::<libc::c_int>() as libc::socklen_t,
+        )
+    };
+    if r == 0 {
+        Ok(())
+    } else {
+        Err(io::Error::last_os_error())
     }
 }
 
@@ -190,39 +220,48 @@ impl RecvBatch {
     /// up to [`RECV_BATCH`] datagrams (the count is returned; 0 when there
     /// were only reports) and appends every error report to `errors`
     /// (see [`recv_errors`]).
-    ///
-    /// One system call per wake-up in the common case: a `recvmmsg` that
-    /// returns fewer datagrams than asked has emptied the socket, so the
-    /// readiness is cleared then, without a second call to see `EAGAIN`
-    /// (a datagram arriving meanwhile raises a new edge, so none is missed).
     pub async fn recv(
         &mut self,
         sock: &UdpSock,
         errors: &mut Vec<(SocketAddr, Errno)>,
     ) -> io::Result<usize> {
+        std::future::poll_fn(|cx| self.poll_recv(sock, errors, cx)).await
+    }
+
+    /// [`RecvBatch::recv`] as a poll, for a reader that waits on several
+    /// sources in one future (the hub): `Pending` with the waker kept
+    /// until the socket has datagrams or reports.
+    ///
+    /// One system call per wake-up in the common case: a `recvmmsg` that
+    /// returns fewer datagrams than asked has emptied the socket, so the
+    /// readiness is cleared then, without a second call to see `EAGAIN`
+    /// (a datagram arriving meanwhile raises a new edge, so none is missed).
+    pub fn poll_recv(
+        &mut self,
+        sock: &UdpSock,
+        errors: &mut Vec<(SocketAddr, Errno)>,
+        cx: &mut Context<'_>,
+    ) -> Poll<io::Result<usize>> {
         loop {
-            let mut guard = sock.fd.ready(Interest::READABLE | Interest::ERROR).await?;
-            if guard.ready().is_error() {
-                recv_errors(sock, errors);
-                guard.clear_ready_matching(Ready::ERROR);
-            }
-            if !guard.ready().is_readable() {
-                if errors.is_empty() {
-                    continue;
-                }
-                return Ok(0);
-            }
+            let mut guard = ready!(sock.fd.poll_read_ready(cx))?;
             self.got.clear();
             match guard.try_io(|s| self.recv_mmsg(s.get_ref().as_raw_fd())) {
-                Ok(Ok(n)) => return Ok(n),
-                // A pending ICMP report (ECONNREFUSED): the error queue names the peer.
+                Ok(Ok(n)) => return Poll::Ready(Ok(n)),
+                // A pending report (ECONNREFUSED): the error queue names the
+                // peer; the datagrams behind it are read by the next call.
                 Ok(Err(_)) => {
                     recv_errors(sock, errors);
-                    return Ok(0);
+                    return Poll::Ready(Ok(0));
                 }
-                Err(_drained) if !self.got.is_empty() => return Ok(self.got.len()),
-                Err(_empty) if !errors.is_empty() => return Ok(0),
-                Err(_empty) => continue,
+                Err(_drained) if !self.got.is_empty() => return Poll::Ready(Ok(self.got.len())),
+                Err(_empty) => {
+                    // Woken with no datagram: a report whose pending error
+                    // was already taken may still be queued.
+                    recv_errors(sock, errors);
+                    if !errors.is_empty() {
+                        return Poll::Ready(Ok(0));
+                    }
+                }
             }
         }
     }

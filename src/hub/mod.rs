@@ -1,6 +1,8 @@
 //! The hub: the one task every frame passes through.
 //!
-//! In: [`HubEvent`]s from endpoints (links up and down, frames), completions
+//! In: [`HubEvent`]s from endpoints (links up and down, frames): a ground
+//! station's UDP endpoints are read in the hub's own future (`input.rs`),
+//! the others queue their events from tasks of their own; completions
 //! of parameter writes from the [`Persister`], and the daemon's shutdown
 //! signal. It records every frame to the `.tlog`, lets the
 //! [`Router`] pick destinations (broadcasts other than heartbeats skip board
@@ -16,6 +18,7 @@
 //! on the shutdown signal is `shutdown.rs`.
 
 mod batch;
+mod input;
 mod shutdown;
 mod signing;
 mod status;
@@ -36,6 +39,7 @@ use mavlink::dialects::ardupilotmega::{
 use mavlink::MessageData;
 use tokio::sync::mpsc;
 
+use crate::endpoint::UdpEndpoint;
 use crate::link::{HubEvent, LinkCounters, LinkId, LinkOpts, LinkTx, Role, COUNTER_NAMES};
 use crate::mav::Frame;
 use crate::params::persist::{Persister, Written};
@@ -44,6 +48,7 @@ use crate::signing::Signer;
 use crate::tlog::TlogWriter;
 use crate::vehicle::{Vehicle, AUTOPILOT_COMP_ID};
 use batch::fill_batch;
+use input::GcsInput;
 
 /// Frames the hub takes from its queue before it handles them as one batch:
 /// the bound on how long a board frame that arrives behind a ground-station
@@ -114,6 +119,8 @@ pub struct Hub {
     deferred: Vec<HubEvent>,
     /// The board's own event queue, if it has one ([`Hub::with_board_queue`]).
     board_rx: Option<mpsc::Receiver<HubEvent>>,
+    /// Ground stations' UDP endpoints the hub reads itself ([`Hub::with_udp`]).
+    udp: Vec<UdpEndpoint>,
     /// While set, the vehicle's PARAM_VALUEs go only to this link: the
     /// answers to its PARAM_REQUEST_LIST or _READ, as ArduPilot answers on
     /// the channel that asked (a list is 180 frames; a station that asks
@@ -144,6 +151,7 @@ impl Hub {
             dests: Vec::new(),
             deferred: Vec::new(),
             board_rx: None,
+            udp: Vec::new(),
             reply_to: None,
             routed: 0,
             batch_now_us: None,
@@ -168,18 +176,23 @@ impl Hub {
         self
     }
 
+    /// Ground-station UDP endpoints the hub reads in its own future, beside
+    /// the queue of [`Hub::run`]: a datagram is routed in the same wake-up
+    /// that brought it, with no task or queue between.
+    pub fn with_udp(mut self, udp: Vec<UdpEndpoint>) -> Hub {
+        self.udp = udp;
+        self
+    }
+
     /// Runs until `shutdown` completes, then stops cleanly (see `shutdown.rs`);
-    /// or until every event sender (of both queues) is gone.
+    /// or until every source of events is gone (the senders of both queues,
+    /// the UDP endpoints).
     ///
     /// Priorities, highest first: the shutdown signal, the board's queue, the
     /// vehicle's periodic work, parameter writes done, the status timers,
     /// then ground-station traffic, which thus gets what is left and never
     /// holds up a control cycle or a heartbeat.
-    pub async fn run(
-        mut self,
-        mut rx: mpsc::Receiver<HubEvent>,
-        shutdown: impl Future<Output = ()>,
-    ) {
+    pub async fn run(mut self, rx: mpsc::Receiver<HubEvent>, shutdown: impl Future<Output = ()>) {
         // The vehicle's periodic work wakes the hub only when something is
         // due (a stream, the heartbeat, or a failsafe check every 100 ms),
         // not on a fixed fast tick: idle, the daemon sleeps. The status file
@@ -192,15 +205,16 @@ impl Hub {
         let mut next_stats = Instant::now();
         let mut batch = Vec::with_capacity(BATCH_FRAMES);
         let mut board_rx = self.board_rx.take();
-        let mut open = (true, board_rx.is_some());
+        let mut board_open = board_rx.is_some();
+        let mut gcs = GcsInput::new(rx, std::mem::take(&mut self.udp));
         tokio::pin!(shutdown);
-        while open.0 || open.1 {
+        while gcs.is_open() || board_open {
             tokio::select! {
                 biased;
-                _ = &mut shutdown => return self.shutdown(rx, board_rx).await,
-                ev = recv_some(&mut board_rx), if open.1 => {
+                _ = &mut shutdown => return self.shutdown(gcs.into_queue(), board_rx).await,
+                ev = recv_some(&mut board_rx), if board_open => {
                     let Some(ev) = ev else {
-                        open.1 = false;
+                        board_open = false;
                         continue;
                     };
                     if let Some(b) = board_rx.as_mut() {
@@ -227,8 +241,15 @@ impl Hub {
                         next_stats = now + self.config.stats_interval;
                         self.log_stats();
                     }
+                    if gcs.next_sweep().is_some_and(|t| t <= now) {
+                        gcs.sweep(now, &mut batch);
+                        self.on_batch(&mut batch);
+                    }
                     let vehicle_wait = self.vehicle.next_tick_us(self.now_us()).saturating_sub(self.now_us());
-                    let due = (now + Duration::from_micros(vehicle_wait)).min(next_status).min(next_stats);
+                    let mut due = (now + Duration::from_micros(vehicle_wait)).min(next_status).min(next_stats);
+                    if let Some(t) = gcs.next_sweep() {
+                        due = due.min(t);
+                    }
                     next_tick.as_mut().reset(tokio::time::Instant::from_std(due));
                 }
                 Some(w) = self.persister.recv() => {
@@ -236,12 +257,7 @@ impl Hub {
                     self.flush_vehicle();
                     self.flush_links();
                 }
-                ev = rx.recv(), if open.0 => {
-                    let Some(ev) = ev else {
-                        open.0 = false;
-                        continue;
-                    };
-                    fill_batch(ev, &mut rx, &mut batch);
+                _ = std::future::poll_fn(|cx| gcs.poll_batch(cx, &mut batch)), if gcs.is_open() => {
                     self.on_batch(&mut batch);
                     self.signing.reserve();
                 }

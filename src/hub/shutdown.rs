@@ -1,6 +1,7 @@
 //! The hub's clean stop, run once the daemon's shutdown signal fires.
 //!
-//! In: the event queue (kept empty, its frames dropped unread), the
+//! In: the event queue (kept empty, its frames dropped unread; the UDP
+//! sockets the hub reads itself are read no more and close with it), the
 //! parameter write in flight, the links' outbound queues. Out: neutral
 //! thrusters on the board link, the echoes of the last durable parameter
 //! write, link queues handed to their writers, a closed `.tlog`. Every stage
@@ -26,12 +27,12 @@ impl Hub {
     /// finished and echoed, link queues written out, the `.tlog` closed.
     pub(super) async fn shutdown(
         mut self,
-        mut rx: mpsc::Receiver<HubEvent>,
+        mut rx: Option<mpsc::Receiver<HubEvent>>,
         mut board_rx: Option<mpsc::Receiver<HubEvent>>,
     ) {
         let deadline = Instant::now() + SHUTDOWN_BUDGET;
         let mut q = Drain {
-            rx: &mut rx,
+            rx: rx.as_mut(),
             board_rx: board_rx.as_mut(),
             deadline,
             dropped: 0,
@@ -111,7 +112,8 @@ impl Hub {
 
 /// The event queues while the hub stops: emptied without being read.
 struct Drain<'a> {
-    rx: &'a mut mpsc::Receiver<HubEvent>,
+    /// The endpoint tasks' queue, unless it closed before the stop.
+    rx: Option<&'a mut mpsc::Receiver<HubEvent>>,
     /// The board's queue, if it has its own.
     board_rx: Option<&'a mut mpsc::Receiver<HubEvent>>,
     /// When all waiting ends.
@@ -134,7 +136,7 @@ impl Drain<'_> {
             tokio::select! {
                 biased;
                 out = &mut fut => return Some(out),
-                n = self.rx.recv_many(&mut batch, 256), if self.open.0 => {
+                n = recv_many_some(&mut self.rx, &mut batch), if self.open.0 => {
                     self.open.0 = n > 0;
                     self.dropped += batch
                         .drain(..)

@@ -1,0 +1,126 @@
+//! Ground-station input: where the hub's ground-station frames come from.
+//!
+//! In: the UDP endpoints the hub reads itself (their sockets are polled in
+//! the hub's own future: no task, no queue and no second wake-up between a
+//! datagram and the router) and the queue of the endpoint tasks (TCP,
+//! serial, Unix sockets). Out: one batch of [`HubEvent`]s of at most
+//! [`BATCH_FRAMES`] frames, taken from every source that is ready, the
+//! first source turning at each batch so that no source starves another.
+
+use std::task::{Context, Poll};
+use std::time::Instant;
+
+use tokio::sync::mpsc;
+
+use super::BATCH_FRAMES;
+use crate::endpoint::UdpEndpoint;
+use crate::link::HubEvent;
+
+/// The hub's ground-station sources.
+pub(super) struct GcsInput {
+    /// The endpoint tasks' queue, while a sender is left.
+    rx: Option<mpsc::Receiver<HubEvent>>,
+    udp: Vec<UdpEndpoint>,
+    /// The source polled first next time (`udp.len()` is the queue).
+    first: usize,
+}
+
+impl GcsInput {
+    pub(super) fn new(rx: mpsc::Receiver<HubEvent>, udp: Vec<UdpEndpoint>) -> GcsInput {
+        GcsInput {
+            rx: Some(rx),
+            udp,
+            first: 0,
+        }
+    }
+
+    /// Whether any source can still bring frames.
+    pub(super) fn is_open(&self) -> bool {
+        self.rx.is_some() || !self.udp.is_empty()
+    }
+
+    /// The endpoint tasks' queue, for the clean stop to drain.
+    pub(super) fn into_queue(self) -> Option<mpsc::Receiver<HubEvent>> {
+        self.rx
+    }
+
+    /// Waits until a source has something, then fills `batch` from each
+    /// ready source in turn. `Ready` also when a source closed (the batch
+    /// may then be empty), so that the hub sees [`GcsInput::is_open`] change.
+    pub(super) fn poll_batch(
+        &mut self,
+        cx: &mut Context<'_>,
+        batch: &mut Vec<HubEvent>,
+    ) -> Poll<()> {
+        let sources = self.udp.len() + 1;
+        let start = self.first % sources;
+        self.first = start + 1;
+        let mut frames = 0;
+        let mut changed = false;
+        for k in 0..sources {
+            if frames >= BATCH_FRAMES {
+                break;
+            }
+            let i = (start + k) % sources;
+            if i < self.udp.len() {
+                let before = batch.len();
+                match self.udp[i].poll_read(cx, batch) {
+                    Poll::Ready(Ok(())) => {
+                        changed = true;
+                        frames += batch[before..]
+                            .iter()
+                            .map(HubEvent::frame_count)
+                            .sum::<usize>();
+                    }
+                    Poll::Ready(Err(e)) => {
+                        tracing::error!("{}: {e}; endpoint stopped", self.udp[i].name());
+                        self.udp.remove(i);
+                        // The sources after it moved down one; the turn
+                        // starts afresh next time.
+                        return Poll::Ready(());
+                    }
+                    Poll::Pending => {}
+                }
+            } else if let Some(rx) = self.rx.as_mut() {
+                match rx.poll_recv(cx) {
+                    Poll::Ready(Some(ev)) => {
+                        changed = true;
+                        frames += ev.frame_count().max(1);
+                        batch.push(ev);
+                        while frames < BATCH_FRAMES {
+                            match rx.try_recv() {
+                                Ok(ev) => {
+                                    frames += ev.frame_count().max(1);
+                                    batch.push(ev);
+                                }
+                                Err(_) => break,
+                            }
+                        }
+                    }
+                    Poll::Ready(None) => {
+                        self.rx = None;
+                        changed = true;
+                    }
+                    Poll::Pending => {}
+                }
+            }
+        }
+        if changed {
+            Poll::Ready(())
+        } else {
+            Poll::Pending
+        }
+    }
+
+    /// When the next UDP server's look for silent peers is due.
+    pub(super) fn next_sweep(&self) -> Option<Instant> {
+        self.udp.iter().filter_map(UdpEndpoint::next_sweep).min()
+    }
+
+    /// Lets the UDP servers forget silent peers (LinkDowns into `batch`).
+    pub(super) fn sweep(&mut self, now: Instant, batch: &mut Vec<HubEvent>) {
+        for u in &mut self.udp {
+            u.sweep(now, batch);
+        }
+    }
+}
