@@ -279,5 +279,30 @@ impl HubEvent {
     }
 }
 
+/// Emptied frame lists kept for reuse: the hub gives back the list of each
+/// [`HubEvent::Frames`] it has handled, and the UDP endpoints it reads take
+/// them again, so a read allocates nothing (a list of frames is over
+/// 1 KiB as soon as it holds one, past the allocator's fast path).
+#[derive(Debug, Default)]
+pub struct FramePool(Vec<Vec<Frame>>);
+
+impl FramePool {
+    /// Lists kept at most: one per UDP peer of a batch is the usual need.
+    const KEEP: usize = 64;
+
+    /// An empty list, reused when one is kept.
+    pub fn take(&mut self) -> Vec<Frame> {
+        self.0.pop().unwrap_or_default()
+    }
+
+    /// Keeps `frames`' room for a later [`FramePool::take`].
+    pub fn give(&mut self, mut frames: Vec<Frame>) {
+        if self.0.len() < Self::KEEP && frames.capacity() > 0 {
+            frames.clear();
+            self.0.push(frames);
+        }
+    }
+}
+
 /// Sender half of the hub's event queue.
 pub type HubTx = mpsc::Sender<HubEvent>;

@@ -33,7 +33,9 @@ use std::time::{Duration, Instant};
 
 use super::udp_io::{Reach, RecvBatch, UdpSock};
 use super::udp_out::UdpOut;
-use crate::link::{new_link_id, HubEvent, HubTx, LinkConfig, LinkCounters, LinkId, LinkTx};
+use crate::link::{
+    new_link_id, FramePool, HubEvent, HubTx, LinkConfig, LinkCounters, LinkId, LinkTx,
+};
 use crate::mav::{Frame, Splitter};
 use nix::errno::Errno;
 
@@ -87,12 +89,16 @@ struct Peer {
 
 /// The frames of `id` at the end of `events`: appended to its last event
 /// when that is already this link's, so one read makes one event per peer.
-fn frames_for(events: &mut Vec<HubEvent>, id: LinkId) -> &mut Vec<Frame> {
+fn frames_for<'a>(
+    events: &'a mut Vec<HubEvent>,
+    pool: &mut FramePool,
+    id: LinkId,
+) -> &'a mut Vec<Frame> {
     let open = matches!(events.last(), Some(HubEvent::Frames { id: l, .. }) if *l == id);
     if !open {
         events.push(HubEvent::Frames {
             id,
-            frames: Vec::new(),
+            frames: pool.take(),
         });
     }
     match events.last_mut() {
@@ -238,7 +244,8 @@ impl UdpEndpoint {
     }
 
     /// Waits for the socket, then reads one batch of datagrams into
-    /// `events`: a LinkUp for each new peer, then its frames. `Ready(Ok)`
+    /// `events` (frame lists taken from `pool`): a LinkUp for each new
+    /// peer, then its frames. `Ready(Ok)`
     /// once something was read (`events` may gain nothing, e.g. for a
     /// datagram with no whole frame); `Ready(Err)` when the socket failed
     /// and the endpoint is done.
@@ -246,6 +253,7 @@ impl UdpEndpoint {
         &mut self,
         cx: &mut Context<'_>,
         events: &mut Vec<HubEvent>,
+        pool: &mut FramePool,
     ) -> Poll<std::io::Result<()>> {
         if let Side::Client(c) = &mut self.side {
             if let Some(up) = c.up.take() {
@@ -259,7 +267,7 @@ impl UdpEndpoint {
             Side::Server(s) => {
                 s.on_errors(self.errors.drain(..), now);
                 if n > 0 {
-                    s.on_batch(self.cfg, &self.out, &self.batch, now, events);
+                    s.on_batch(self.cfg, &self.out, &self.batch, now, events, pool);
                 }
             }
             Side::Client(c) => {
@@ -267,7 +275,8 @@ impl UdpEndpoint {
                 if n > 0 {
                     c.warned = false;
                     for (_, data, truncated) in self.batch.iter() {
-                        split(&mut c.splitter, &c.counters, data, truncated, events, c.id);
+                        let to = (&mut *events, &mut *pool, c.id);
+                        split(&mut c.splitter, &c.counters, data, truncated, to);
                     }
                 }
             }
@@ -314,6 +323,7 @@ impl Server {
         batch: &RecvBatch,
         now: Instant,
         events: &mut Vec<HubEvent>,
+        pool: &mut FramePool,
     ) {
         let local = &self.local;
         for (from, data, truncated) in batch.iter() {
@@ -347,7 +357,8 @@ impl Server {
                 p.reach.back();
                 tracing::info!("udp peer {from} on {local} is back");
             }
-            split(&mut p.splitter, &p.counters, data, truncated, events, p.id);
+            let to = (&mut *events, &mut *pool, p.id);
+            split(&mut p.splitter, &p.counters, data, truncated, to);
         }
     }
 
@@ -402,18 +413,17 @@ impl Client {
     }
 }
 
-/// Splits one datagram's frames into `events` (as frames of link `id`),
-/// counting on the link.
+/// Splits one datagram's frames into events (as frames of link `id`, in
+/// lists from the pool), counting on the link.
 fn split(
     splitter: &mut Splitter,
     counters: &LinkCounters,
     data: &[u8],
     truncated: bool,
-    events: &mut Vec<HubEvent>,
-    id: LinkId,
+    (events, pool, id): (&mut Vec<HubEvent>, &mut FramePool, LinkId),
 ) {
     let before = splitter.stats;
-    splitter.push(data, |f| frames_for(events, id).push(f));
+    splitter.push(data, |f| frames_for(events, pool, id).push(f));
     counters.add_split(before, splitter.stats, data.len());
     if truncated {
         // The end of the datagram is lost: what was cut is garbage.
@@ -426,10 +436,12 @@ fn split(
 /// board's link).
 pub async fn run(mut ep: UdpEndpoint, hub: HubTx) {
     let mut events = Vec::new();
+    // Its lists go to the hub and do not come back: the pool stays empty.
+    let mut pool = FramePool::default();
     loop {
         let sweep_at = ep.next_sweep();
         tokio::select! {
-            r = std::future::poll_fn(|cx| ep.poll_read(cx, &mut events)) => {
+            r = std::future::poll_fn(|cx| ep.poll_read(cx, &mut events, &mut pool)) => {
                 if let Err(e) = r {
                     tracing::error!("{}: {e}; endpoint stopped", ep.name());
                     return;

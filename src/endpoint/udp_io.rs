@@ -166,6 +166,8 @@ pub struct RecvBatch {
     /// Read by the kernel through `hdrs` only.
     _iovs: Box<[libc::iovec; RECV_BATCH]>,
     addrs: Box<[MaybeUninit<libc::sockaddr_storage>; RECV_BATCH]>,
+    /// Headers the last call filled in (their `msg_namelen` to reset).
+    written: usize,
 }
 
 // SAFETY: the raw pointers in `hdrs` and `iovs` point only into the batch's
@@ -211,6 +213,8 @@ impl Default for RecvBatch {
             hdrs,
             _iovs: iovs,
             addrs,
+            // The first call gives every header its room.
+            written: RECV_BATCH,
         }
     }
 }
@@ -279,10 +283,13 @@ impl RecvBatch {
     /// be waiting); `Err(WouldBlock)` once the socket is empty, with what
     /// was read (possibly nothing) in `got`.
     fn recv_mmsg(&mut self, fd: RawFd) -> io::Result<usize> {
-        for h in self.hdrs.iter_mut() {
-            // In: the room for the address; out: its length.
+        // In: the room for the address; out: its length. Only the headers
+        // of the datagrams last received were changed by the kernel (and a
+        // header is 64 bytes: resetting all 32 would touch 2 KiB per call).
+        for h in self.hdrs.iter_mut().take(self.written) {
             h.msg_hdr.msg_namelen = size_of::<libc::sockaddr_storage>() as libc::socklen_t;
         }
+        self.written = 0;
         // SAFETY: every header points at its own address slot, iovec and
         // buffer slot, all owned by `self` and alive for the call; the count
         // is the number of headers.
@@ -299,6 +306,7 @@ impl RecvBatch {
             n if n >= 0 => n as usize,
             _ => return Err(io::Error::last_os_error()),
         };
+        self.written = n;
         for (slot, (h, addr)) in self.hdrs.iter().zip(self.addrs.iter()).take(n).enumerate() {
             // SAFETY: the kernel wrote a socket address of `msg_namelen`
             // bytes (from_raw reads no more than that).

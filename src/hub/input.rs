@@ -14,7 +14,7 @@ use tokio::sync::mpsc;
 
 use super::BATCH_FRAMES;
 use crate::endpoint::UdpEndpoint;
-use crate::link::HubEvent;
+use crate::link::{FramePool, HubEvent};
 
 /// The hub's ground-station sources.
 pub(super) struct GcsInput {
@@ -45,12 +45,13 @@ impl GcsInput {
     }
 
     /// Waits until a source has something, then fills `batch` from each
-    /// ready source in turn. `Ready` also when a source closed (the batch
+    /// ready source in turn (UDP frames in lists from `pool`). `Ready` also when a source closed (the batch
     /// may then be empty), so that the hub sees [`GcsInput::is_open`] change.
     pub(super) fn poll_batch(
         &mut self,
         cx: &mut Context<'_>,
         batch: &mut Vec<HubEvent>,
+        pool: &mut FramePool,
     ) -> Poll<()> {
         let sources = self.udp.len() + 1;
         let start = self.first % sources;
@@ -64,7 +65,7 @@ impl GcsInput {
             let i = (start + k) % sources;
             if i < self.udp.len() {
                 let before = batch.len();
-                match self.udp[i].poll_read(cx, batch) {
+                match self.udp[i].poll_read(cx, batch, pool) {
                     Poll::Ready(Ok(())) => {
                         changed = true;
                         frames += batch[before..]

@@ -40,7 +40,9 @@ use mavlink::MessageData;
 use tokio::sync::mpsc;
 
 use crate::endpoint::UdpEndpoint;
-use crate::link::{HubEvent, LinkCounters, LinkId, LinkOpts, LinkTx, Role, COUNTER_NAMES};
+use crate::link::{
+    FramePool, HubEvent, LinkCounters, LinkId, LinkOpts, LinkTx, Role, COUNTER_NAMES,
+};
 use crate::mav::Frame;
 use crate::params::persist::{Persister, Written};
 use crate::router::{Router, VEHICLE_LINK};
@@ -121,6 +123,8 @@ pub struct Hub {
     board_rx: Option<mpsc::Receiver<HubEvent>>,
     /// Ground stations' UDP endpoints the hub reads itself ([`Hub::with_udp`]).
     udp: Vec<UdpEndpoint>,
+    /// Frame lists of handled events, for the UDP endpoints to fill again.
+    pool: FramePool,
     /// While set, the vehicle's PARAM_VALUEs go only to this link: the
     /// answers to its PARAM_REQUEST_LIST or _READ, as ArduPilot answers on
     /// the channel that asked (a list is 180 frames; a station that asks
@@ -152,6 +156,7 @@ impl Hub {
             deferred: Vec::new(),
             board_rx: None,
             udp: Vec::new(),
+            pool: FramePool::default(),
             reply_to: None,
             routed: 0,
             batch_now_us: None,
@@ -257,7 +262,7 @@ impl Hub {
                     self.flush_vehicle();
                     self.flush_links();
                 }
-                _ = std::future::poll_fn(|cx| gcs.poll_batch(cx, &mut batch)), if gcs.is_open() => {
+                _ = std::future::poll_fn(|cx| gcs.poll_batch(cx, &mut batch, &mut self.pool)), if gcs.is_open() => {
                     self.on_batch(&mut batch);
                     self.signing.reserve();
                 }
@@ -304,6 +309,7 @@ impl Hub {
                 for frame in &frames {
                     self.on_frame(id, frame);
                 }
+                self.pool.give(frames);
             }
         }
     }

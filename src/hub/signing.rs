@@ -66,7 +66,14 @@ impl Signing {
         counters: &LinkCounters,
         name: &str,
     ) -> bool {
-        let verdict = self.signer.admit(policy, frame, now_ticks());
+        // The clock matters only for a signed frame on a link that checks
+        // signatures: most frames are not read against it.
+        let now = if policy != SignPolicy::Off && frame.is_signed() {
+            now_ticks()
+        } else {
+            0
+        };
+        let verdict = self.signer.admit(policy, frame, now);
         let counter = match verdict {
             Verdict::Accept => return true,
             Verdict::Unsigned => &counters.unsigned,

@@ -47,33 +47,18 @@ impl Splitter {
 
     /// Feeds bytes; calls `out` for every complete frame, in order.
     pub fn push(&mut self, data: &[u8], mut out: impl FnMut(Frame)) {
-        self.buf.extend_from_slice(data);
-        loop {
-            let rest = &self.buf[self.start..];
-            let Some(pos) = rest.iter().position(|&b| b == STX_V1 || b == STX_V2) else {
-                self.stats.garbage_bytes += rest.len() as u64;
-                self.start = self.buf.len();
-                break;
-            };
-            self.stats.garbage_bytes += pos as u64;
-            self.start += pos;
-            let rest = &self.buf[self.start..];
-            match examine(rest) {
-                Candidate::Incomplete => break,
-                Candidate::Reject { crc_error } => {
-                    if crc_error {
-                        self.stats.crc_errors += 1;
-                    }
-                    self.stats.garbage_bytes += 1;
-                    self.start += 1;
-                }
-                Candidate::Frame(n) => {
-                    out(Frame::from_wire(&rest[..n]));
-                    self.stats.frames += 1;
-                    self.start += n;
-                }
-            }
+        if self.start == self.buf.len() {
+            // Nothing pending (a UDP datagram, a stream read that ended on a
+            // frame boundary): split `data` where it lies and keep only an
+            // unfinished frame at its end.
+            let used = split(data, &mut self.stats, &mut out);
+            self.buf.clear();
+            self.start = 0;
+            self.buf.extend_from_slice(&data[used..]);
+            return;
         }
+        self.buf.extend_from_slice(data);
+        self.start += split(&self.buf[self.start..], &mut self.stats, &mut out);
         if self.start == self.buf.len() {
             self.buf.clear();
             self.start = 0;
@@ -96,6 +81,38 @@ impl Splitter {
     /// Bytes held while waiting for the rest of a frame.
     pub fn pending(&self) -> usize {
         self.buf.len() - self.start
+    }
+}
+
+/// Hands every whole frame at the front of `bytes` to `out`, skipping and
+/// counting garbage; returns how many bytes were used up (all but an
+/// unfinished frame at the end).
+fn split(bytes: &[u8], stats: &mut SplitStats, out: &mut impl FnMut(Frame)) -> usize {
+    let mut start = 0;
+    loop {
+        let rest = &bytes[start..];
+        let Some(pos) = rest.iter().position(|&b| b == STX_V1 || b == STX_V2) else {
+            stats.garbage_bytes += rest.len() as u64;
+            return bytes.len();
+        };
+        stats.garbage_bytes += pos as u64;
+        start += pos;
+        let rest = &bytes[start..];
+        match examine(rest) {
+            Candidate::Incomplete => return start,
+            Candidate::Reject { crc_error } => {
+                if crc_error {
+                    stats.crc_errors += 1;
+                }
+                stats.garbage_bytes += 1;
+                start += 1;
+            }
+            Candidate::Frame(n) => {
+                out(Frame::from_wire(&rest[..n]));
+                stats.frames += 1;
+                start += n;
+            }
+        }
     }
 }
 
