@@ -180,8 +180,9 @@ struct Client {
     splitter: Splitter,
     counters: Arc<LinkCounters>,
     reach: Arc<Reach>,
-    /// Its link's LinkUp, until the first read hands it over.
-    up: Option<HubEvent>,
+    /// Its link's LinkUp, until the first read hands it over (boxed: an
+    /// event has room for a frame).
+    up: Option<Box<HubEvent>>,
     /// Whether "unreachable" was logged since it last answered.
     warned: bool,
 }
@@ -212,7 +213,7 @@ impl UdpEndpoint {
                 splitter: Splitter::new(),
                 counters,
                 reach,
-                up: Some(up),
+                up: Some(Box::new(up)),
                 warned: false,
             })
         })
@@ -243,6 +244,11 @@ impl UdpEndpoint {
         &self.name
     }
 
+    /// The address its socket is bound to.
+    pub fn local_addr(&self) -> std::io::Result<SocketAddr> {
+        self.sock.local_addr()
+    }
+
     /// Waits for the socket, then reads one batch of datagrams into
     /// `events` (frame lists taken from `pool`): a LinkUp for each new
     /// peer, then its frames. `Ready(Ok)`
@@ -257,7 +263,7 @@ impl UdpEndpoint {
     ) -> Poll<std::io::Result<()>> {
         if let Side::Client(c) = &mut self.side {
             if let Some(up) = c.up.take() {
-                events.push(up);
+                events.push(*up);
                 return Poll::Ready(Ok(()));
             }
         }

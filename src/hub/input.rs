@@ -125,3 +125,74 @@ impl GcsInput {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::endpoint::udp_io::UdpSock;
+    use crate::link::{LinkId, Role};
+    use crate::mav::Encoder;
+    use mavlink::dialects::ardupilotmega::{MavMessage, HEARTBEAT_DATA};
+    use std::time::Duration;
+
+    /// Frames per link in `batch`, LinkUps left out.
+    fn frames_by_link(batch: &[HubEvent]) -> Vec<(LinkId, usize)> {
+        batch
+            .iter()
+            .filter_map(|ev| match ev {
+                HubEvent::Frames { id, frames } => Some((*id, frames.len())),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[tokio::test]
+    async fn one_batch_takes_from_every_ready_source_and_the_queue_closing_is_seen() {
+        let any = "127.0.0.1:0".parse().unwrap();
+        let servers: Vec<UdpEndpoint> = (0..2)
+            .map(|i| {
+                let sock = UdpSock::bind(any, &format!("test {i}")).unwrap();
+                UdpEndpoint::server(sock, Duration::from_secs(30), Role::Gcs.into())
+            })
+            .collect();
+        let addrs: Vec<_> = servers.iter().map(|s| s.local_addr().unwrap()).collect();
+        let (tx, rx) = mpsc::channel(8);
+        let mut input = GcsInput::new(rx, servers);
+        let hb = Encoder::new(255, 190).encode(&MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()));
+        let peer = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+        for a in &addrs {
+            for _ in 0..3 {
+                peer.send_to(hb.bytes(), a).unwrap();
+            }
+        }
+        tx.send(HubEvent::Frame {
+            id: 7,
+            frame: hb.clone(),
+        })
+        .await
+        .unwrap();
+        // Loopback delivers at once, but give the runtime its turn to see it.
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        let (mut batch, mut pool) = (Vec::new(), FramePool::default());
+        std::future::poll_fn(|cx| input.poll_batch(cx, &mut batch, &mut pool)).await;
+        let ups = batch
+            .iter()
+            .filter(|ev| matches!(ev, HubEvent::LinkUp { .. }))
+            .count();
+        assert_eq!(ups, 2, "each server met its peer");
+        let per_link = frames_by_link(&batch);
+        assert_eq!(per_link.len(), 2, "both servers read: {per_link:?}");
+        assert!(per_link.iter().all(|(_, n)| *n == 3), "{per_link:?}");
+        assert!(
+            batch
+                .iter()
+                .any(|ev| matches!(ev, HubEvent::Frame { id: 7, .. })),
+            "the queue was read in the same batch"
+        );
+        drop(tx);
+        batch.clear();
+        std::future::poll_fn(|cx| input.poll_batch(cx, &mut batch, &mut pool)).await;
+        assert!(input.is_open(), "the UDP servers are still there");
+        assert!(input.into_queue().is_none(), "the closed queue was let go");
+    }
+}
