@@ -32,20 +32,67 @@ pub enum Version {
     V2,
 }
 
+/// Ids below this are looked up by index ([`INFO_INDEX`]); the dialect's
+/// all are.
+const INDEXED_IDS: usize = 1 << 16;
+
+/// For each message id below [`INDEXED_IDS`], its place in `MSG_TABLE`
+/// plus one (0: not in the dialect). A lookup reads one entry, where a
+/// binary search of the table reads about nine of its cache lines: every
+/// frame is looked up as it is split and again as it is routed.
+static INFO_INDEX: [u16; INDEXED_IDS] = {
+    let mut index = [0u16; INDEXED_IDS];
+    let mut i = 0;
+    while i < MSG_TABLE.len() {
+        let id = MSG_TABLE[i].id as usize;
+        if id < INDEXED_IDS {
+            index[id] = (i + 1) as u16;
+        }
+        i += 1;
+    }
+    index
+};
+
 /// Looks up a message's wire facts by id.
 pub fn info(id: u32) -> Option<&'static MsgInfo> {
-    MSG_TABLE
-        .binary_search_by_key(&id, |m| m.id)
-        .ok()
-        .map(|i| &MSG_TABLE[i])
+    match INFO_INDEX.get(id as usize) {
+        Some(0) => None,
+        Some(&i) => Some(&MSG_TABLE[i as usize - 1]),
+        // Beyond the index (none of the dialect's ids are).
+        None => MSG_TABLE
+            .binary_search_by_key(&id, |m| m.id)
+            .ok()
+            .map(|i| &MSG_TABLE[i]),
+    }
 }
 
-/// CRC-16/MCRF4XX ("X.25") as MAVLink uses it, accumulated over `data`.
+/// CRC-16/MCRF4XX of each byte value, for [`crc_x25`] (reflected
+/// polynomial 0x8408).
+static CRC_TABLE: [u16; 256] = {
+    let mut table = [0u16; 256];
+    let mut i = 0;
+    while i < 256 {
+        let mut c = i as u16;
+        let mut bit = 0;
+        while bit < 8 {
+            c = if c & 1 != 0 {
+                (c >> 1) ^ 0x8408
+            } else {
+                c >> 1
+            };
+            bit += 1;
+        }
+        table[i] = c;
+        i += 1;
+    }
+    table
+};
+
+/// CRC-16/MCRF4XX ("X.25") as MAVLink uses it, accumulated over `data`,
+/// a byte per table lookup.
 pub fn crc_x25(mut crc: u16, data: &[u8]) -> u16 {
     for &b in data {
-        let mut tmp = b ^ (crc & 0xff) as u8;
-        tmp ^= tmp << 4;
-        crc = (crc >> 8) ^ ((tmp as u16) << 8) ^ ((tmp as u16) << 3) ^ ((tmp as u16) >> 4);
+        crc = (crc >> 8) ^ CRC_TABLE[((crc ^ b as u16) & 0xff) as usize];
     }
     crc
 }
@@ -289,6 +336,41 @@ mod tests {
     fn crc_of_known_vector() {
         // CRC-16/MCRF4XX check value for "123456789".
         assert_eq!(crc_x25(0xFFFF, b"123456789"), 0x6F91);
+    }
+
+    /// MAVLink's own byte-at-a-time formula (`crc_accumulate` of its C
+    /// library), the reference for the table.
+    fn crc_accumulate(mut crc: u16, data: &[u8]) -> u16 {
+        for &b in data {
+            let mut tmp = b ^ (crc & 0xff) as u8;
+            tmp ^= tmp << 4;
+            crc = (crc >> 8) ^ ((tmp as u16) << 8) ^ ((tmp as u16) << 3) ^ ((tmp as u16) >> 4);
+        }
+        crc
+    }
+
+    #[test]
+    fn crc_table_agrees_with_mavlinks_formula_for_every_byte_and_state() {
+        for crc in (0..=u16::MAX).step_by(251) {
+            for b in 0..=u8::MAX {
+                assert_eq!(crc_x25(crc, &[b]), crc_accumulate(crc, &[b]));
+            }
+        }
+        let data: Vec<u8> = (0..1000u32)
+            .map(|i| (i.wrapping_mul(2654435761) >> 13) as u8)
+            .collect();
+        assert_eq!(crc_x25(0xFFFF, &data), crc_accumulate(0xFFFF, &data));
+    }
+
+    #[test]
+    fn every_message_is_found_by_its_id_and_no_other_id_is() {
+        for m in MSG_TABLE {
+            assert_eq!(info(m.id).map(|i| i.id), Some(m.id));
+        }
+        for id in [1u32, 3, 65_535, 65_536, 52_002, 1 << 23] {
+            let known = MSG_TABLE.iter().any(|m| m.id == id);
+            assert_eq!(info(id).is_some(), known, "id {id}");
+        }
     }
 
     #[test]
