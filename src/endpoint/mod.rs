@@ -69,10 +69,7 @@ pub fn bind_udp(ep: &Endpoint, role: Role) -> std::io::Result<Option<UdpEndpoint
 /// Binds or opens an endpoint and runs it in the background. Listening
 /// sockets are bound before this returns, so a bad address is reported at once.
 pub async fn spawn(ep: Endpoint, role: Role, hub: HubTx) -> std::io::Result<()> {
-    if let Some(udp) = bind_udp(&ep, role)? {
-        tokio::spawn(udp::run(udp, hub));
-        return Ok(());
-    }
+    let udp = bind_udp(&ep, role)?;
     let role = LinkConfig {
         role,
         opts: ep.opts,
@@ -92,7 +89,9 @@ pub async fn spawn(ep: Endpoint, role: Role, hub: HubTx) -> std::io::Result<()> 
             tokio::spawn(unix::run_client(path, role, hub));
         }
         EndpointSpec::UdpIn { .. } | EndpointSpec::UdpOut { .. } => {
-            unreachable!("bound by bind_udp above")
+            if let Some(udp) = udp {
+                tokio::spawn(udp::run(udp, hub));
+            }
         }
     }
     Ok(())

@@ -10,24 +10,27 @@ use tokio::sync::mpsc;
 use super::{Hub, BATCH_FRAMES};
 use crate::link::{HubEvent, LinkId, Role};
 
-/// Moves `first` and what else is queued into `batch`, until the batch
-/// holds [`BATCH_FRAMES`] frames or the queue is empty.
+/// Moves `first` and what else is queued into `batch`, which holds `frames`
+/// frames already, until it holds [`BATCH_FRAMES`] or the queue is empty;
+/// returns how many frames it holds then (an event without frames counts
+/// as one).
 pub(super) fn fill_batch(
     first: HubEvent,
     rx: &mut mpsc::Receiver<HubEvent>,
     batch: &mut Vec<HubEvent>,
-) {
-    let mut frames = first.frame_count();
-    batch.push(first);
-    while frames < BATCH_FRAMES {
-        match rx.try_recv() {
-            Ok(ev) => {
-                frames += ev.frame_count().max(1);
-                batch.push(ev);
-            }
-            Err(_) => break,
-        }
+    mut frames: usize,
+) -> usize {
+    let mut next = Some(first);
+    while let Some(ev) = next {
+        frames += ev.frame_count().max(1);
+        batch.push(ev);
+        next = if frames < BATCH_FRAMES {
+            rx.try_recv().ok()
+        } else {
+            None
+        };
     }
+    frames
 }
 
 impl Hub {

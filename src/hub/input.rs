@@ -12,6 +12,7 @@ use std::time::Instant;
 
 use tokio::sync::mpsc;
 
+use super::batch::fill_batch;
 use super::BATCH_FRAMES;
 use crate::endpoint::UdpEndpoint;
 use crate::link::{FramePool, HubEvent};
@@ -86,17 +87,7 @@ impl GcsInput {
                 match rx.poll_recv(cx) {
                     Poll::Ready(Some(ev)) => {
                         changed = true;
-                        frames += ev.frame_count().max(1);
-                        batch.push(ev);
-                        while frames < BATCH_FRAMES {
-                            match rx.try_recv() {
-                                Ok(ev) => {
-                                    frames += ev.frame_count().max(1);
-                                    batch.push(ev);
-                                }
-                                Err(_) => break,
-                            }
-                        }
+                        frames = fill_batch(ev, rx, batch, frames);
                     }
                     Poll::Ready(None) => {
                         self.rx = None;

@@ -223,7 +223,7 @@ impl Hub {
                         continue;
                     };
                     if let Some(b) = board_rx.as_mut() {
-                        fill_batch(ev, b, &mut batch);
+                        fill_batch(ev, b, &mut batch, 0);
                     }
                     self.on_batch(&mut batch);
                 }
@@ -246,8 +246,9 @@ impl Hub {
                         next_stats = now + self.config.stats_interval;
                         self.log_stats();
                     }
-                    if gcs.next_sweep().is_some_and(|t| t <= now) {
-                        gcs.sweep(now, &mut batch);
+                    // Each UDP server looks for silent peers when its turn is due.
+                    gcs.sweep(now, &mut batch);
+                    if !batch.is_empty() {
                         self.on_batch(&mut batch);
                     }
                     let vehicle_wait = self.vehicle.next_tick_us(self.now_us()).saturating_sub(self.now_us());
