@@ -255,9 +255,14 @@ impl UdpEndpoint {
     /// once something was read (`events` may gain nothing, e.g. for a
     /// datagram with no whole frame); `Ready(Err)` when the socket failed
     /// and the endpoint is done.
+    ///
+    /// `clock` is the time of the read: taken from it if set, else read
+    /// once and kept there, so that the sources of one batch (and the hub
+    /// handling it) share a single clock read.
     pub fn poll_read(
         &mut self,
         cx: &mut Context<'_>,
+        clock: &mut Option<Instant>,
         events: &mut Vec<HubEvent>,
         pool: &mut FramePool,
     ) -> Poll<std::io::Result<()>> {
@@ -268,7 +273,7 @@ impl UdpEndpoint {
             }
         }
         let n = ready!(self.batch.poll_recv(&self.sock, &mut self.errors, cx))?;
-        let now = Instant::now();
+        let now = *clock.get_or_insert_with(Instant::now);
         match &mut self.side {
             Side::Server(s) => {
                 s.on_errors(self.errors.drain(..), now);
@@ -447,7 +452,7 @@ pub async fn run(mut ep: UdpEndpoint, hub: HubTx) {
     loop {
         let sweep_at = ep.next_sweep();
         tokio::select! {
-            r = std::future::poll_fn(|cx| ep.poll_read(cx, &mut events, &mut pool)) => {
+            r = std::future::poll_fn(|cx| ep.poll_read(cx, &mut None, &mut events, &mut pool)) => {
                 if let Err(e) = r {
                     tracing::error!("{}: {e}; endpoint stopped", ep.name());
                     return;

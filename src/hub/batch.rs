@@ -5,6 +5,8 @@
 //! their links and flushed (UDP datagrams packed per peer), the vehicle's
 //! answers among them.
 
+use std::time::Instant;
+
 use tokio::sync::mpsc;
 
 use super::{Hub, BATCH_FRAMES};
@@ -41,13 +43,19 @@ impl Hub {
     /// going down (so that nothing a link sent just before it closed is
     /// lost), then everything queued on UDP links goes out. Order within a
     /// link is kept.
-    pub(super) fn on_batch(&mut self, batch: &mut Vec<HubEvent>) {
+    ///
+    /// `read_at` is when the batch was read, if known (else the clock is
+    /// read here): the vehicle's time for its frames.
+    pub(super) fn on_batch(&mut self, batch: &mut Vec<HubEvent>, read_at: Option<Instant>) {
         let is_board = |hub: &Hub, id: LinkId| {
             hub.links
                 .iter()
                 .any(|l| l.id == id && l.role == Role::Board)
         };
-        self.batch_now_us = Some(self.now_us());
+        self.batch_now_us = Some(match read_at {
+            Some(t) => t.saturating_duration_since(self.start).as_micros() as u64,
+            None => self.now_us(),
+        });
         // Ground-station frames wait only when the batch has board frames
         // to go first; under a ground-station flood alone they are handled
         // in order, without moving the events again.

@@ -7,12 +7,13 @@
 //! [`BATCH_FRAMES`] frames, taken from every source that is ready, the
 //! first source turning at each batch so that no source starves another.
 
-use std::task::{Context, Poll};
+use std::task::Poll;
 use std::time::Instant;
 
 use tokio::sync::mpsc;
 
 use super::batch::fill_batch;
+use super::wake::Wakers;
 use super::BATCH_FRAMES;
 use crate::endpoint::UdpEndpoint;
 use crate::link::{FramePool, HubEvent};
@@ -24,6 +25,8 @@ pub(super) struct GcsInput {
     udp: Vec<UdpEndpoint>,
     /// The source polled first next time (`udp.len()` is the queue).
     first: usize,
+    /// When the last batch was read, if a UDP endpoint read the clock.
+    read_at: Option<Instant>,
 }
 
 impl GcsInput {
@@ -32,7 +35,13 @@ impl GcsInput {
             rx: Some(rx),
             udp,
             first: 0,
+            read_at: None,
         }
+    }
+
+    /// How many sources it polls (for [`Wakers::new`]).
+    pub(super) fn sources(&self) -> usize {
+        self.udp.len() + 1
     }
 
     /// Whether any source can still bring frames.
@@ -46,11 +55,15 @@ impl GcsInput {
     }
 
     /// Waits until a source has something, then fills `batch` from each
-    /// ready source in turn (UDP frames in lists from `pool`). `Ready` also when a source closed (the batch
-    /// may then be empty), so that the hub sees [`GcsInput::is_open`] change.
+    /// ready source in turn (UDP frames in lists from `pool`). `Ready` also
+    /// when a source closed (the batch may then be empty), so that the hub
+    /// sees [`GcsInput::is_open`] change. Source `i` (the UDP endpoints,
+    /// then the queue) is polled through `wake`'s source `base + i`, and
+    /// only when it is due.
     pub(super) fn poll_batch(
         &mut self,
-        cx: &mut Context<'_>,
+        wake: &mut Wakers,
+        base: usize,
         batch: &mut Vec<HubEvent>,
         pool: &mut FramePool,
     ) -> Poll<()> {
@@ -59,6 +72,7 @@ impl GcsInput {
         self.first = start + 1;
         let mut frames = 0;
         let mut changed = false;
+        self.read_at = None;
         for k in 0..sources {
             if frames >= BATCH_FRAMES {
                 break;
@@ -66,7 +80,8 @@ impl GcsInput {
             let i = (start + k) % sources;
             if i < self.udp.len() {
                 let before = batch.len();
-                match self.udp[i].poll_read(cx, batch, pool) {
+                let (udp, clock) = (&mut self.udp[i], &mut self.read_at);
+                match wake.poll(base + i, |cx| udp.poll_read(cx, clock, batch, pool)) {
                     Poll::Ready(Ok(())) => {
                         changed = true;
                         frames += batch[before..]
@@ -77,14 +92,16 @@ impl GcsInput {
                     Poll::Ready(Err(e)) => {
                         tracing::error!("{}: {e}; endpoint stopped", self.udp[i].name());
                         self.udp.remove(i);
-                        // The sources after it moved down one; the turn
-                        // starts afresh next time.
+                        // The sources after it moved down one: each is
+                        // polled with its new waker, and the turn starts
+                        // afresh.
+                        wake.all_due();
                         return Poll::Ready(());
                     }
                     Poll::Pending => {}
                 }
             } else if let Some(rx) = self.rx.as_mut() {
-                match rx.poll_recv(cx) {
+                match wake.poll(base + i, |cx| rx.poll_recv(cx)) {
                     Poll::Ready(Some(ev)) => {
                         changed = true;
                         frames = fill_batch(ev, rx, batch, frames);
@@ -102,6 +119,12 @@ impl GcsInput {
         } else {
             Poll::Pending
         }
+    }
+
+    /// When the batch of the last [`GcsInput::poll_batch`] was read, if a
+    /// UDP endpoint had to know (the hub's time for that batch).
+    pub(super) fn read_at(&self) -> Option<Instant> {
+        self.read_at
     }
 
     /// When the next UDP server's look for silent peers is due.
@@ -137,6 +160,19 @@ mod tests {
             .collect()
     }
 
+    async fn next_batch(
+        input: &mut GcsInput,
+        wake: &mut Wakers,
+        batch: &mut Vec<HubEvent>,
+        pool: &mut FramePool,
+    ) {
+        std::future::poll_fn(|cx| {
+            wake.begin(cx);
+            input.poll_batch(wake, 0, batch, pool)
+        })
+        .await
+    }
+
     #[tokio::test]
     async fn one_batch_takes_from_every_ready_source_and_the_queue_closing_is_seen() {
         let any = "127.0.0.1:0".parse().unwrap();
@@ -165,7 +201,8 @@ mod tests {
         // Loopback delivers at once, but give the runtime its turn to see it.
         tokio::time::sleep(Duration::from_millis(50)).await;
         let (mut batch, mut pool) = (Vec::new(), FramePool::default());
-        std::future::poll_fn(|cx| input.poll_batch(cx, &mut batch, &mut pool)).await;
+        let mut wake = Wakers::new(input.sources());
+        next_batch(&mut input, &mut wake, &mut batch, &mut pool).await;
         let ups = batch
             .iter()
             .filter(|ev| matches!(ev, HubEvent::LinkUp { .. }))
@@ -182,7 +219,7 @@ mod tests {
         );
         drop(tx);
         batch.clear();
-        std::future::poll_fn(|cx| input.poll_batch(cx, &mut batch, &mut pool)).await;
+        next_batch(&mut input, &mut wake, &mut batch, &mut pool).await;
         assert!(input.is_open(), "the UDP servers are still there");
         assert!(input.into_queue().is_none(), "the closed queue was let go");
     }

@@ -22,6 +22,7 @@ mod input;
 mod shutdown;
 mod signing;
 mod status;
+mod wake;
 
 pub use signing::SigningFiles;
 
@@ -30,6 +31,7 @@ pub use shutdown::SHUTDOWN_BUDGET;
 use std::future::Future;
 use std::path::PathBuf;
 use std::sync::Arc;
+use std::task::{Context, Poll};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use mavlink::dialects::ardupilotmega::{
@@ -51,6 +53,7 @@ use crate::tlog::TlogWriter;
 use crate::vehicle::{Vehicle, AUTOPILOT_COMP_ID};
 use batch::fill_batch;
 use input::GcsInput;
+use wake::Wakers;
 
 /// Frames the hub takes from its queue before it handles them as one batch:
 /// the bound on how long a board frame that arrives behind a ground-station
@@ -60,11 +63,35 @@ const BATCH_FRAMES: usize = 256;
 /// How often the status file is rewritten (and the `.tlog` flushed).
 const STATUS_PERIOD: Duration = Duration::from_secs(1);
 
+/// The hub's sources, in priority order: their indices in its [`Wakers`].
+const SHUTDOWN: usize = 0;
+const BOARD: usize = 1;
+const TICK: usize = 2;
+const WRITTEN: usize = 3;
+/// The first of the ground stations' sources ([`GcsInput`]).
+const GCS: usize = 4;
+
+/// What woke the hub, with what it brought.
+enum Turn {
+    Shutdown,
+    /// The board's events, in the batch.
+    Board,
+    BoardClosed,
+    Tick,
+    /// A parameter write done, or `None` once the writer stopped.
+    Written(Option<Written>),
+    /// Ground-station events, in the batch.
+    Gcs,
+}
+
 /// The next event of an optional queue (`None` when it is closed).
-async fn recv_some(rx: &mut Option<mpsc::Receiver<HubEvent>>) -> Option<HubEvent> {
+fn poll_some(
+    rx: &mut Option<mpsc::Receiver<HubEvent>>,
+    cx: &mut Context<'_>,
+) -> Poll<Option<HubEvent>> {
     match rx {
-        Some(rx) => rx.recv().await,
-        None => None,
+        Some(rx) => rx.poll_recv(cx),
+        None => Poll::Ready(None),
     }
 }
 
@@ -212,22 +239,54 @@ impl Hub {
         let mut board_rx = self.board_rx.take();
         let mut board_open = board_rx.is_some();
         let mut gcs = GcsInput::new(rx, std::mem::take(&mut self.udp));
+        let mut wake = Wakers::new(GCS + gcs.sources());
+        let mut written_open = true;
         tokio::pin!(shutdown);
         while gcs.is_open() || board_open {
-            tokio::select! {
-                biased;
-                _ = &mut shutdown => return self.shutdown(gcs.into_queue(), board_rx).await,
-                ev = recv_some(&mut board_rx), if board_open => {
-                    let Some(ev) = ev else {
-                        board_open = false;
-                        continue;
-                    };
-                    if let Some(b) = board_rx.as_mut() {
-                        fill_batch(ev, b, &mut batch, 0);
-                    }
-                    self.on_batch(&mut batch);
+            // The sources in priority order, each polled only when it is
+            // due (`wake.rs`): a wake-up polls what woke the hub, not all.
+            let turn = std::future::poll_fn(|cx| {
+                wake.begin(cx);
+                if wake
+                    .poll(SHUTDOWN, |cx| shutdown.as_mut().poll(cx))
+                    .is_ready()
+                {
+                    return Poll::Ready(Turn::Shutdown);
                 }
-                _ = &mut next_tick => {
+                if board_open {
+                    match wake.poll(BOARD, |cx| poll_some(&mut board_rx, cx)) {
+                        Poll::Ready(Some(ev)) => {
+                            if let Some(b) = board_rx.as_mut() {
+                                fill_batch(ev, b, &mut batch, 0);
+                            }
+                            return Poll::Ready(Turn::Board);
+                        }
+                        Poll::Ready(None) => return Poll::Ready(Turn::BoardClosed),
+                        Poll::Pending => {}
+                    }
+                }
+                if wake.poll(TICK, |cx| next_tick.as_mut().poll(cx)).is_ready() {
+                    return Poll::Ready(Turn::Tick);
+                }
+                if written_open {
+                    if let Poll::Ready(w) = wake.poll(WRITTEN, |cx| self.persister.poll_recv(cx)) {
+                        return Poll::Ready(Turn::Written(w));
+                    }
+                }
+                if gcs.is_open() {
+                    let polled = gcs.poll_batch(&mut wake, GCS, &mut batch, &mut self.pool);
+                    if polled.is_ready() {
+                        return Poll::Ready(Turn::Gcs);
+                    }
+                }
+                Poll::Pending
+            })
+            .await;
+            match turn {
+                Turn::Shutdown => return self.shutdown(gcs.into_queue(), board_rx).await,
+                Turn::BoardClosed => board_open = false,
+                Turn::Board => self.on_batch(&mut batch, None),
+                Turn::Tick => {
                     let now = self.now_us();
                     self.vehicle.tick(now);
                     self.flush_vehicle();
@@ -249,22 +308,30 @@ impl Hub {
                     // Each UDP server looks for silent peers when its turn is due.
                     gcs.sweep(now, &mut batch);
                     if !batch.is_empty() {
-                        self.on_batch(&mut batch);
+                        self.on_batch(&mut batch, None);
                     }
-                    let vehicle_wait = self.vehicle.next_tick_us(self.now_us()).saturating_sub(self.now_us());
-                    let mut due = (now + Duration::from_micros(vehicle_wait)).min(next_status).min(next_stats);
+                    let vehicle_wait = self
+                        .vehicle
+                        .next_tick_us(self.now_us())
+                        .saturating_sub(self.now_us());
+                    let mut due = (now + Duration::from_micros(vehicle_wait))
+                        .min(next_status)
+                        .min(next_stats);
                     if let Some(t) = gcs.next_sweep() {
                         due = due.min(t);
                     }
-                    next_tick.as_mut().reset(tokio::time::Instant::from_std(due));
+                    next_tick
+                        .as_mut()
+                        .reset(tokio::time::Instant::from_std(due));
                 }
-                Some(w) = self.persister.recv() => {
+                Turn::Written(None) => written_open = false,
+                Turn::Written(Some(w)) => {
                     self.on_written(w);
                     self.flush_vehicle();
                     self.flush_links();
                 }
-                _ = std::future::poll_fn(|cx| gcs.poll_batch(cx, &mut batch, &mut self.pool)), if gcs.is_open() => {
-                    self.on_batch(&mut batch);
+                Turn::Gcs => {
+                    self.on_batch(&mut batch, gcs.read_at());
                     self.signing.reserve();
                 }
             }

@@ -10,6 +10,7 @@
 //! folder), so a power cut leaves the old file or the new one.
 
 use std::path::PathBuf;
+use std::task::{Context, Poll};
 
 use tokio::sync::mpsc;
 
@@ -79,9 +80,16 @@ impl Persister {
 
     /// The next completion; `None` once the writer has stopped. Cancel-safe.
     pub async fn recv(&mut self) -> Option<Written> {
-        let w = self.done.recv().await?;
-        self.finished = self.finished.max(w.seq);
-        Some(w)
+        std::future::poll_fn(|cx| self.poll_recv(cx)).await
+    }
+
+    /// [`Persister::recv`] as a poll: `cx` is woken when a write is done.
+    pub fn poll_recv(&mut self, cx: &mut Context<'_>) -> Poll<Option<Written>> {
+        let w = std::task::ready!(self.done.poll_recv(cx));
+        if let Some(w) = &w {
+            self.finished = self.finished.max(w.seq);
+        }
+        Poll::Ready(w)
     }
 }
 
