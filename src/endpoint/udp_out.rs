@@ -8,7 +8,7 @@
 
 use std::net::SocketAddr;
 use std::os::fd::RawFd;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
 use nix::errno::Errno;
@@ -133,6 +133,9 @@ pub struct UdpOut {
     pack: bool,
     /// Locked by the hub alone in practice (a short, uncontended lock).
     queue: Mutex<OutQueue>,
+    /// Whether `queue` may hold datagrams: an empty flush (most links, most
+    /// batches) reads this and takes no lock.
+    queued: AtomicBool,
 }
 
 impl std::fmt::Debug for UdpOut {
@@ -148,6 +151,7 @@ impl UdpOut {
             sock,
             pack,
             queue: Mutex::default(),
+            queued: AtomicBool::new(false),
         }
     }
 
@@ -167,6 +171,7 @@ impl UdpOut {
         }
         let link = q.link_index(counters);
         q.push_datagram(to, bytes, link, self.pack);
+        self.queued.store(true, Ordering::Release);
         if q.msgs.len() >= SEND_BATCH {
             self.send_all(&mut q);
         }
@@ -174,7 +179,11 @@ impl UdpOut {
 
     /// Sends everything queued.
     pub fn flush(&self) {
+        if !self.queued.load(Ordering::Acquire) {
+            return;
+        }
         if let Ok(mut q) = self.queue.lock() {
+            self.queued.store(false, Ordering::Release);
             if !q.msgs.is_empty() {
                 self.send_all(&mut q);
             }
