@@ -14,11 +14,15 @@
 //! an fsync never delays a control cycle) and its completions back to the
 //! vehicle, which echoes a set only once it is on disk. Before anything else
 //! a frame passes the link's signing policy ([`signing`]); frames out to
-//! signing links are signed. The status file is `status.rs`; the clean stop
-//! on the shutdown signal is `shutdown.rs`.
+//! signing links are signed. The loop that waits on all the sources is
+//! `run.rs`, each source polled through a waker of its own (`wake.rs`) so
+//! that a wake-up polls what woke the hub; a batch is handled in
+//! `batch.rs`. The status file is `status.rs`; the clean stop on the
+//! shutdown signal is `shutdown.rs`.
 
 mod batch;
 mod input;
+mod run;
 mod shutdown;
 mod signing;
 mod status;
@@ -28,10 +32,8 @@ pub use signing::SigningFiles;
 
 pub use shutdown::SHUTDOWN_BUDGET;
 
-use std::future::Future;
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::task::{Context, Poll};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use mavlink::dialects::ardupilotmega::{
@@ -51,49 +53,11 @@ use crate::router::{Router, VEHICLE_LINK};
 use crate::signing::Signer;
 use crate::tlog::TlogWriter;
 use crate::vehicle::{Vehicle, AUTOPILOT_COMP_ID};
-use batch::fill_batch;
-use input::GcsInput;
-use wake::Wakers;
 
 /// Frames the hub takes from its queue before it handles them as one batch:
 /// the bound on how long a board frame that arrives behind a ground-station
 /// flood waits (a few hundred microseconds).
 const BATCH_FRAMES: usize = 256;
-
-/// How often the status file is rewritten (and the `.tlog` flushed).
-const STATUS_PERIOD: Duration = Duration::from_secs(1);
-
-/// The hub's sources, in priority order: their indices in its [`Wakers`].
-const SHUTDOWN: usize = 0;
-const BOARD: usize = 1;
-const TICK: usize = 2;
-const WRITTEN: usize = 3;
-/// The first of the ground stations' sources ([`GcsInput`]).
-const GCS: usize = 4;
-
-/// What woke the hub, with what it brought.
-enum Turn {
-    Shutdown,
-    /// The board's events, in the batch.
-    Board,
-    BoardClosed,
-    Tick,
-    /// A parameter write done, or `None` once the writer stopped.
-    Written(Option<Written>),
-    /// Ground-station events, in the batch.
-    Gcs,
-}
-
-/// The next event of an optional queue (`None` when it is closed).
-fn poll_some(
-    rx: &mut Option<mpsc::Receiver<HubEvent>>,
-    cx: &mut Context<'_>,
-) -> Poll<Option<HubEvent>> {
-    match rx {
-        Some(rx) => rx.poll_recv(cx),
-        None => Poll::Ready(None),
-    }
-}
 
 /// One link as the hub knows it.
 struct LinkEntry {
@@ -214,129 +178,6 @@ impl Hub {
     pub fn with_udp(mut self, udp: Vec<UdpEndpoint>) -> Hub {
         self.udp = udp;
         self
-    }
-
-    /// Runs until `shutdown` completes, then stops cleanly (see `shutdown.rs`);
-    /// or until every source of events is gone (the senders of both queues,
-    /// the UDP endpoints).
-    ///
-    /// Priorities, highest first: the shutdown signal, the board's queue, the
-    /// vehicle's periodic work, parameter writes done, the status timers,
-    /// then ground-station traffic, which thus gets what is left and never
-    /// holds up a control cycle or a heartbeat.
-    pub async fn run(mut self, rx: mpsc::Receiver<HubEvent>, shutdown: impl Future<Output = ()>) {
-        // The vehicle's periodic work wakes the hub only when something is
-        // due (a stream, the heartbeat, or a failsafe check every 100 ms),
-        // not on a fixed fast tick: idle, the daemon sleeps. The status file
-        // and the counters in the log ride on the same timer (one timer is
-        // polled per turn of the loop, not three).
-        let next_tick = tokio::time::sleep(Duration::ZERO);
-        tokio::pin!(next_tick);
-        // Both are due at once, as the intervals they replace were.
-        let mut next_status = Instant::now();
-        let mut next_stats = Instant::now();
-        let mut batch = Vec::with_capacity(BATCH_FRAMES);
-        let mut board_rx = self.board_rx.take();
-        let mut board_open = board_rx.is_some();
-        let mut gcs = GcsInput::new(rx, std::mem::take(&mut self.udp));
-        let mut wake = Wakers::new(GCS + gcs.sources());
-        let mut written_open = true;
-        tokio::pin!(shutdown);
-        while gcs.is_open() || board_open {
-            // The sources in priority order, each polled only when it is
-            // due (`wake.rs`): a wake-up polls what woke the hub, not all.
-            let turn = std::future::poll_fn(|cx| {
-                wake.begin(cx);
-                if wake
-                    .poll(SHUTDOWN, |cx| shutdown.as_mut().poll(cx))
-                    .is_ready()
-                {
-                    return Poll::Ready(Turn::Shutdown);
-                }
-                if board_open {
-                    match wake.poll(BOARD, |cx| poll_some(&mut board_rx, cx)) {
-                        Poll::Ready(Some(ev)) => {
-                            if let Some(b) = board_rx.as_mut() {
-                                fill_batch(ev, b, &mut batch, 0);
-                            }
-                            return Poll::Ready(Turn::Board);
-                        }
-                        Poll::Ready(None) => return Poll::Ready(Turn::BoardClosed),
-                        Poll::Pending => {}
-                    }
-                }
-                if wake.poll(TICK, |cx| next_tick.as_mut().poll(cx)).is_ready() {
-                    return Poll::Ready(Turn::Tick);
-                }
-                if written_open {
-                    if let Poll::Ready(w) = wake.poll(WRITTEN, |cx| self.persister.poll_recv(cx)) {
-                        return Poll::Ready(Turn::Written(w));
-                    }
-                }
-                if gcs.is_open() {
-                    let polled = gcs.poll_batch(&mut wake, GCS, &mut batch, &mut self.pool);
-                    if polled.is_ready() {
-                        return Poll::Ready(Turn::Gcs);
-                    }
-                }
-                Poll::Pending
-            })
-            .await;
-            match turn {
-                Turn::Shutdown => return self.shutdown(gcs.into_queue(), board_rx).await,
-                Turn::BoardClosed => board_open = false,
-                Turn::Board => self.on_batch(&mut batch, None),
-                Turn::Tick => {
-                    let now = self.now_us();
-                    self.vehicle.tick(now);
-                    self.flush_vehicle();
-                    self.flush_links();
-                    let now = Instant::now();
-                    if now >= next_status {
-                        next_status = now + STATUS_PERIOD;
-                        self.write_status();
-                        if let Some(t) = self.config.tlog.as_mut() {
-                            if let Err(e) = t.flush() {
-                                tracing::error!("{e}");
-                            }
-                        }
-                    }
-                    if now >= next_stats {
-                        next_stats = now + self.config.stats_interval;
-                        self.log_stats();
-                    }
-                    // Each UDP server looks for silent peers when its turn is due.
-                    gcs.sweep(now, &mut batch);
-                    if !batch.is_empty() {
-                        self.on_batch(&mut batch, None);
-                    }
-                    let vehicle_wait = self
-                        .vehicle
-                        .next_tick_us(self.now_us())
-                        .saturating_sub(self.now_us());
-                    let mut due = (now + Duration::from_micros(vehicle_wait))
-                        .min(next_status)
-                        .min(next_stats);
-                    if let Some(t) = gcs.next_sweep() {
-                        due = due.min(t);
-                    }
-                    next_tick
-                        .as_mut()
-                        .reset(tokio::time::Instant::from_std(due));
-                }
-                Turn::Written(None) => written_open = false,
-                Turn::Written(Some(w)) => {
-                    self.on_written(w);
-                    self.flush_vehicle();
-                    self.flush_links();
-                }
-                Turn::Gcs => {
-                    self.on_batch(&mut batch, gcs.read_at());
-                    self.signing.reserve();
-                }
-            }
-        }
-        self.log_stats();
     }
 
     /// Sends what is queued on UDP links (a datagram per peer, or per 1,200 bytes).
