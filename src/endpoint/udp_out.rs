@@ -166,12 +166,12 @@ impl UdpOut {
             counters.drops.fetch_add(1, Ordering::Relaxed);
             return;
         }
+        self.queued.store(true, Ordering::Release);
         if self.pack && q.pack(to, bytes) {
             return;
         }
         let link = q.link_index(counters);
         q.push_datagram(to, bytes, link, self.pack);
-        self.queued.store(true, Ordering::Release);
         if q.msgs.len() >= SEND_BATCH {
             self.send_all(&mut q);
         }

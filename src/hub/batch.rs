@@ -52,10 +52,7 @@ impl Hub {
                 .iter()
                 .any(|l| l.id == id && l.role == Role::Board)
         };
-        self.batch_now_us = Some(match read_at {
-            Some(t) => t.saturating_duration_since(self.start).as_micros() as u64,
-            None => self.now_us(),
-        });
+        self.batch_now_us = Some(self.us_at(read_at.unwrap_or_else(Instant::now)));
         // Ground-station frames wait only when the batch has board frames
         // to go first; under a ground-station flood alone they are handled
         // in order, without moving the events again.

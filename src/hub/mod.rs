@@ -155,7 +155,12 @@ impl Hub {
     }
 
     fn now_us(&self) -> u64 {
-        self.start.elapsed().as_micros() as u64
+        self.us_at(Instant::now())
+    }
+
+    /// `t` on the vehicle's clock (microseconds since the daemon started).
+    fn us_at(&self, t: Instant) -> u64 {
+        t.saturating_duration_since(self.start).as_micros() as u64
     }
 
     /// The time of the batch being handled (one clock read per batch, not

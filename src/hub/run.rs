@@ -54,6 +54,12 @@ fn poll_some(
     }
 }
 
+/// When the status file and the counters in the log are next due.
+struct Timers {
+    status: Instant,
+    stats: Instant,
+}
+
 impl Hub {
     /// Runs until `shutdown` completes, then stops cleanly (see `shutdown.rs`);
     /// or until every source of events is gone (the senders of both queues,
@@ -72,8 +78,10 @@ impl Hub {
         let next_tick = tokio::time::sleep(Duration::ZERO);
         tokio::pin!(next_tick);
         // Both are due at once, as the intervals they replace were.
-        let mut next_status = Instant::now();
-        let mut next_stats = Instant::now();
+        let mut timers = Timers {
+            status: Instant::now(),
+            stats: Instant::now(),
+        };
         let mut batch = Vec::with_capacity(BATCH_FRAMES);
         let mut board_rx = self.board_rx.take();
         let mut board_open = board_rx.is_some();
@@ -126,39 +134,7 @@ impl Hub {
                 Turn::BoardClosed => board_open = false,
                 Turn::Board => self.on_batch(&mut batch, None),
                 Turn::Tick => {
-                    let now = self.now_us();
-                    self.vehicle.tick(now);
-                    self.flush_vehicle();
-                    self.flush_links();
-                    let now = Instant::now();
-                    if now >= next_status {
-                        next_status = now + STATUS_PERIOD;
-                        self.write_status();
-                        if let Some(t) = self.config.tlog.as_mut() {
-                            if let Err(e) = t.flush() {
-                                tracing::error!("{e}");
-                            }
-                        }
-                    }
-                    if now >= next_stats {
-                        next_stats = now + self.config.stats_interval;
-                        self.log_stats();
-                    }
-                    // Each UDP server looks for silent peers when its turn is due.
-                    gcs.sweep(now, &mut batch);
-                    if !batch.is_empty() {
-                        self.on_batch(&mut batch, None);
-                    }
-                    let vehicle_wait = self
-                        .vehicle
-                        .next_tick_us(self.now_us())
-                        .saturating_sub(self.now_us());
-                    let mut due = (now + Duration::from_micros(vehicle_wait))
-                        .min(next_status)
-                        .min(next_stats);
-                    if let Some(t) = gcs.next_sweep() {
-                        due = due.min(t);
-                    }
+                    let due = self.on_tick(&mut timers, &mut gcs, &mut batch);
                     next_tick
                         .as_mut()
                         .reset(tokio::time::Instant::from_std(due));
@@ -176,5 +152,44 @@ impl Hub {
             }
         }
         self.log_stats();
+    }
+
+    /// The vehicle's periodic work, the status file, the counters in the
+    /// log and the UDP servers' looks for silent peers, all at one time;
+    /// returns when the hub's timer is next due.
+    fn on_tick(
+        &mut self,
+        timers: &mut Timers,
+        gcs: &mut GcsInput,
+        batch: &mut Vec<HubEvent>,
+    ) -> Instant {
+        let now = Instant::now();
+        let now_us = self.us_at(now);
+        self.vehicle.tick(now_us);
+        self.flush_vehicle();
+        self.flush_links();
+        if now >= timers.status {
+            timers.status = now + STATUS_PERIOD;
+            self.write_status();
+            if let Some(t) = self.config.tlog.as_mut() {
+                if let Err(e) = t.flush() {
+                    tracing::error!("{e}");
+                }
+            }
+        }
+        if now >= timers.stats {
+            timers.stats = now + self.config.stats_interval;
+            self.log_stats();
+        }
+        // Each UDP server looks for silent peers when its turn is due.
+        gcs.sweep(now, batch);
+        if !batch.is_empty() {
+            self.on_batch(batch, Some(now));
+        }
+        let vehicle_wait_us = self.vehicle.next_tick_us(now_us).saturating_sub(now_us);
+        let due = (now + Duration::from_micros(vehicle_wait_us))
+            .min(timers.status)
+            .min(timers.stats);
+        gcs.next_sweep().map_or(due, |t| due.min(t))
     }
 }
