@@ -16,8 +16,8 @@
 //! a frame passes the link's signing policy ([`signing`]); frames out to
 //! signing links are signed. The loop that waits on all the sources is
 //! `run.rs`, each source polled through a waker of its own (`wake.rs`) so
-//! that a wake-up polls what woke the hub; a batch is handled in
-//! `batch.rs`. The status file is `status.rs`; the clean stop on the
+//! that a wake-up polls what woke the hub, and its periodic work on a
+//! timerfd of its own (`timer.rs`); a batch is handled in `batch.rs`. The status file is `status.rs`; the clean stop on the
 //! shutdown signal is `shutdown.rs`.
 
 mod batch;
@@ -26,6 +26,7 @@ mod run;
 mod shutdown;
 mod signing;
 mod status;
+mod timer;
 mod wake;
 
 pub use signing::SigningFiles;
@@ -355,6 +356,10 @@ impl Hub {
 
     /// Sends what the vehicle produced, and hands its writes to the writer.
     fn flush_vehicle(&mut self) {
+        // Routing alone leaves the vehicle silent: most batches end here.
+        if !self.vehicle.has_output() {
+            return;
+        }
         let frames: Vec<Frame> = self.vehicle.take_frames().collect();
         for f in frames {
             self.record(&f);

@@ -14,6 +14,7 @@ use tokio::sync::mpsc;
 
 use super::batch::fill_batch;
 use super::input::GcsInput;
+use super::timer::HubTimer;
 use super::wake::Wakers;
 use super::{Hub, BATCH_FRAMES};
 use crate::link::HubEvent;
@@ -75,8 +76,7 @@ impl Hub {
         // not on a fixed fast tick: idle, the daemon sleeps. The status file
         // and the counters in the log ride on the same timer (one timer is
         // polled per turn of the loop, not three).
-        let next_tick = tokio::time::sleep(Duration::ZERO);
-        tokio::pin!(next_tick);
+        let mut next_tick = HubTimer::new();
         // Both are due at once, as the intervals they replace were.
         let mut timers = Timers {
             status: Instant::now(),
@@ -112,7 +112,7 @@ impl Hub {
                         Poll::Pending => {}
                     }
                 }
-                if wake.poll(TICK, |cx| next_tick.as_mut().poll(cx)).is_ready() {
+                if wake.poll(TICK, |cx| next_tick.poll_due(cx)).is_ready() {
                     return Poll::Ready(Turn::Tick);
                 }
                 if written_open {
@@ -135,9 +135,7 @@ impl Hub {
                 Turn::Board => self.on_batch(&mut batch, None),
                 Turn::Tick => {
                     let due = self.on_tick(&mut timers, &mut gcs, &mut batch);
-                    next_tick
-                        .as_mut()
-                        .reset(tokio::time::Instant::from_std(due));
+                    next_tick.reset(due);
                 }
                 Turn::Written(None) => written_open = false,
                 Turn::Written(Some(w)) => {

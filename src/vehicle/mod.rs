@@ -233,6 +233,11 @@ impl Vehicle {
         self.outputs
     }
 
+    /// Whether frames or parameter snapshots wait to be taken.
+    pub fn has_output(&self) -> bool {
+        !self.out.is_empty() || !self.persist.is_empty()
+    }
+
     /// Frames produced since the last call, in order.
     pub fn take_frames(&mut self) -> std::vec::Drain<'_, Frame> {
         self.out.drain(..)
