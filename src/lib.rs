@@ -51,8 +51,8 @@
 //!   real firmware in an emulated ATmega2560 (simavr) with an MPU-9250
 //!   register model, its pins driving the same plant.
 //! - [`hub`]: the task every frame passes through: signing gate, record,
-//!   route, vehicle; it reads ground stations' UDP sockets itself, and
-//!   polls only the sources that woke it.
+//!   route, vehicle; it reads ground stations' UDP sockets itself, polls
+//!   only the sources that woke it, and keeps its own timer (a timerfd).
 //! - [`daemon`]: `rovpilot run`, everything started in order and stopped
 //!   cleanly.
 //!
