@@ -17,8 +17,9 @@
 //! signing links are signed. The loop that waits on all the sources is
 //! `run.rs`, each source polled through a waker of its own (`wake.rs`) so
 //! that a wake-up polls what woke the hub, and its periodic work on a
-//! timerfd of its own (`timer.rs`); a batch is handled in `batch.rs`. The status file is `status.rs`; the clean stop on the
-//! shutdown signal is `shutdown.rs`.
+//! timerfd of its own (`timer.rs`); a batch is handled in `batch.rs`. The
+//! status file is `status.rs`; the clean stop on the shutdown signal is
+//! `shutdown.rs`.
 
 mod batch;
 mod input;
