@@ -190,7 +190,23 @@ pub fn sitl(a: SitlArgs) -> anyhow::Result<()> {
     })
 }
 
+/// `rovpilot sitl --firmware ELF` in a build without the emulator.
+#[cfg(not(feature = "emulator"))]
+fn firmware(
+    _elf: &std::path::Path,
+    _board: BoardConfig,
+    _pace: Pace,
+    _link: &str,
+) -> anyhow::Result<()> {
+    bail!(
+        "this rovpilot was built without the AVR emulator: `--firmware` needs the `emulator` \
+         feature (its build needs libclang and libelf: scripts/setup-system.sh installs them); \
+         build it with `cargo run --release --features emulator -- sitl --firmware ...`"
+    )
+}
+
 /// `rovpilot sitl --firmware ELF`: the real firmware on a pty, in real time.
+#[cfg(feature = "emulator")]
 fn firmware(
     elf: &std::path::Path,
     board: BoardConfig,

@@ -7,8 +7,10 @@
 //! (`rovpilot run --sitl`), over a pseudo-terminal the daemon opens as a serial
 //! port, or over any endpoint URL (`rovpilot sitl --link ...`).
 
+#[cfg(feature = "emulator")]
 pub mod avr;
 pub mod board;
+#[cfg(feature = "emulator")]
 pub mod firmware;
 pub mod mpu9250;
 pub mod pty;
