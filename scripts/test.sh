@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite: formatting, lints, Rust unit and integration tests
-# (real sockets and pseudo-terminals), then the interop tests against real
+# (real sockets and pseudo-terminals; with the `emulator` feature, so the
+# firmware tests run too), then the interop tests against real
 # clients (pymavlink, MAVProxy, MAVSDK) in a local venv. The board firmware
 # is built first and runs in an emulated ATmega2560 against the daemon.
 set -euo pipefail
@@ -12,7 +13,10 @@ scripts/setup-fonts.sh
 # in the emulator.
 scripts/build-firmware.sh
 cargo fmt --all -- --check
+# The default build (what `cargo run --release -- run --sitl` compiles, with
+# no system package) and the full one, with the AVR emulator (`emulator`).
 cargo clippy --all-targets -- -D warnings
-cargo test
-cargo build --bin rovpilot
+cargo clippy --all-targets --features emulator -- -D warnings
+cargo test --features emulator
+cargo build --features emulator --bin rovpilot
 ROVPILOT_BIN="$PWD/target/debug/rovpilot" .venv/bin/python -m pytest tests/interop -v

@@ -38,7 +38,13 @@ fn default_features_pull_in_no_system_library_build() {
         .filter_map(|l| l.split_whitespace().next())
         .collect();
     assert!(names.contains(&"tokio"), "no tokio in the tree?\n{tree}");
-    for banned in ["simavr-ffi", "bindgen", "clang-sys", "libudev-sys", "pkg-config"] {
+    for banned in [
+        "simavr-ffi",
+        "bindgen",
+        "clang-sys",
+        "libudev-sys",
+        "pkg-config",
+    ] {
         assert!(
             !names.contains(&banned),
             "`{banned}` is in the default build's dependency tree:\n{tree}"
@@ -50,7 +56,16 @@ fn default_features_pull_in_no_system_library_build() {
 fn the_emulator_feature_brings_the_emulator() {
     let out = Command::new(env!("CARGO"))
         .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(["tree", "--offline", "--features", "emulator", "--prefix", "none", "-i", "simavr-ffi"])
+        .args([
+            "tree",
+            "--offline",
+            "--features",
+            "emulator",
+            "--prefix",
+            "none",
+            "-i",
+            "simavr-ffi",
+        ])
         .output()
         .expect("run cargo tree");
     let text = String::from_utf8_lossy(&out.stdout);

@@ -324,9 +324,9 @@ pub struct AnalyzeArgs {
 
 #[derive(Args)]
 pub struct TuneArgs {
-    /// Design method.
-    #[arg(long, value_enum)]
-    pub method: TuneMethod,
+    /// Design method (the tuner registry, `src/tune/registry.rs`).
+    #[arg(long, value_parser = tune_methods())]
+    pub method: String,
     /// Root locus: largest overshoot, percent (equation 22).
     #[arg(long, default_value_t = 20.0)]
     pub overshoot: f64,
@@ -372,12 +372,13 @@ pub struct TuneArgs {
     pub json: bool,
 }
 
-#[derive(Clone, Copy, clap::ValueEnum)]
-pub enum TuneMethod {
-    RootLocus,
-    Ga,
-    Mpa,
-    Lqr,
+/// `--method`'s accepted values and their help, from the tuner registry.
+fn tune_methods() -> clap::builder::PossibleValuesParser {
+    clap::builder::PossibleValuesParser::new(
+        rovpilot::tune::registry::TUNERS
+            .iter()
+            .map(|m| clap::builder::PossibleValue::new(m.name).help(m.summary)),
+    )
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -423,11 +424,17 @@ pub struct SitlArgs {
 
 #[derive(Subcommand)]
 pub enum ParamsCmd {
-    /// Print every parameter: value, range, units, description (Markdown table).
+    /// Print every parameter: value, range, units, description.
     List {
         #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
         params: PathBuf,
+        /// `markdown`: a Markdown table; `text`: aligned columns for a terminal.
+        #[arg(long, value_enum, default_value_t = ListFormat::Markdown)]
+        format: ListFormat,
     },
+    /// Print the parameter reference page (docs/parameters.md): every
+    /// parameter's type, default, range, units and meaning, from the table.
+    Reference,
     /// Write the current parameters (defaults where the file has none) to FILE.
     Export {
         file: PathBuf,
@@ -440,6 +447,13 @@ pub enum ParamsCmd {
         #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
         params: PathBuf,
     },
+}
+
+/// How `params list` prints.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ListFormat {
+    Markdown,
+    Text,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

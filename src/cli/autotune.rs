@@ -119,7 +119,7 @@ pub fn autotune(a: AutotuneArgs) -> anyhow::Result<()> {
         if !super::ident::board_frames_reach(&mut c)? {
             bail!(
                 "the board's frames do not reach {}: autotune identifies from this client's own \
-                 log, so the daemon's endpoint for it needs ,board=forward (README: Endpoints)",
+                 log, so the daemon's endpoint for it needs ,board=forward (docs/running.md, Endpoints)",
                 exp.connect
             );
         }

@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use anyhow::{bail, Context};
 
-use super::args::{ParamsCmd, RunArgs, SitlArgs};
+use super::args::{ListFormat, ParamsCmd, RunArgs, SitlArgs};
 use rovpilot::daemon::{self, BoardSpec, RunConfig};
 use rovpilot::endpoint::EndpointSpec;
 use rovpilot::params::file as param_file;
@@ -232,17 +232,35 @@ fn firmware(
 
 pub fn params(cmd: ParamsCmd) -> anyhow::Result<()> {
     match cmd {
-        ParamsCmd::List { params } => {
+        ParamsCmd::List { params, format } => {
             let store = param_file::load(&params)?;
-            println!("| name | value | range | units | description |");
-            println!("| --- | --- | --- | --- | --- |");
+            if format == ListFormat::Markdown {
+                println!("| name | value | range | units | description |");
+                println!("| --- | --- | --- | --- | --- |");
+            }
             for (d, v) in store.iter() {
-                println!(
-                    "| `{}` | {} | {} .. {} | {} | {} |",
-                    d.name, v, d.min, d.max, d.units, d.description
-                );
+                match format {
+                    ListFormat::Markdown => println!(
+                        "| `{}` | {} | {} .. {} | {} | {} |",
+                        d.name,
+                        v,
+                        d.min,
+                        d.max,
+                        d.units,
+                        d.description.replace('|', "\\|")
+                    ),
+                    ListFormat::Text => println!(
+                        "{:<16} {:>10} {:>18} {:<10} {}",
+                        d.name,
+                        v,
+                        format!("{} .. {}", d.min, d.max),
+                        d.units,
+                        d.description
+                    ),
+                }
             }
         }
+        ParamsCmd::Reference => print!("{}", rovpilot::params::reference::reference_markdown()),
         ParamsCmd::Export { file, params } => {
             let store = param_file::load(&params)?;
             param_file::save(&store, &file)?;

@@ -1,13 +1,13 @@
 //! The design subcommands (binary only): `analyze` (a controller's figures
 //! on a plant, its inertia sweep and disturbance rejection), `analyze
 //! compare` (the paper's table 6 layout) and `tune` (a table from
-//! `--method` to a [`Tuner`] constructor, then one report, JSON and
+//! `--method` to a [`Tuner`] through the tuner registry, then one report, JSON and
 //! `--apply` for all; the progress bar is an observer attached here).
 
 use anyhow::{bail, Context};
 use rovpilot::tune::{Cost, CostConfig, Outcome, Problem, Progress, TuneError, Tuner};
 
-use super::args::{AnalyzeArgs, AnalyzeCmd, CompareArgs, CostArg, TuneArgs, TuneMethod};
+use super::args::{AnalyzeArgs, AnalyzeCmd, CompareArgs, CostArg, TuneArgs};
 
 pub fn analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     use rovpilot::control::{sim::simulate_step, PiConfig};
@@ -265,27 +265,20 @@ fn compare(c: CompareArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The tuners, one line per method: a new tuner is its file in `src/tune/`
-/// plus a line here (and its name in [`TuneMethod`]).
+/// The tuner `--method` names, from the registry, with the settings the
+/// command line gathers.
 fn tuner(a: &TuneArgs) -> Result<Box<dyn Tuner>, TuneError> {
-    use rovpilot::tune::{ga, lqr, mpa, root_locus as rl};
-    Ok(match a.method {
-        TuneMethod::RootLocus => Box::new(rl::RootLocus::new(rl::RootLocusConfig {
-            overshoot_pct: a.overshoot,
-            settling_s: a.settling,
-            wn_rad_s: a.wn,
-            kp_set: a.kp_set.clone(),
-            ..rl::RootLocusConfig::default()
-        })?),
-        TuneMethod::Ga => Box::new(ga::Ga::new(ga::GaConfig::default())?),
-        TuneMethod::Mpa => Box::new(mpa::Mpa::new(mpa::MpaConfig::default())?),
-        TuneMethod::Lqr => Box::new(lqr::Lqr::new(lqr::LqrConfig {
-            q_yaw: a.q_yaw,
-            q_rate: a.q_rate,
-            r: a.r,
-            ..lqr::LqrConfig::default()
-        })?),
-    })
+    use rovpilot::tune::registry::{build, DesignSettings};
+    let settings = DesignSettings {
+        overshoot_pct: a.overshoot,
+        settling_s: a.settling,
+        wn_rad_s: a.wn,
+        kp_set: a.kp_set.clone(),
+        q_yaw: a.q_yaw,
+        q_rate: a.q_rate,
+        r: a.r,
+    };
+    build(&a.method, &settings)
 }
 
 pub fn tune(a: TuneArgs) -> anyhow::Result<()> {

@@ -77,7 +77,7 @@ pub fn experiment(a: ExperimentArgs) -> anyhow::Result<()> {
         eprintln!(
             "note: the board's frames do not reach this link, so this client's log holds only the \
              vehicle's telemetry; identify from the daemon's --log, or add ,board=forward to the \
-             daemon's endpoint for this client (README: Endpoints)"
+             daemon's endpoint for this client (docs/running.md, Endpoints)"
         );
     }
     if !armed {

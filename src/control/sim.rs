@@ -8,6 +8,24 @@ use super::pi::{PiConfig, YawPi};
 use crate::model::lti::PlantError;
 use crate::model::plants::PlantSpec;
 
+/// How the closed loop is simulated for the figures.
+#[derive(Debug, Clone, Copy)]
+pub struct SimSettings {
+    pub step_rad: f64,
+    pub dt_s: f64,
+    pub horizon_s: f64,
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        SimSettings {
+            step_rad: 0.5,
+            dt_s: 0.02,
+            horizon_s: 30.0,
+        }
+    }
+}
+
 /// A simulated run's time series.
 #[derive(Debug, Clone, Default)]
 pub struct StepResponse {

@@ -1,6 +1,7 @@
 //! Vehicle parameters: the typed table ([`table`]), the live store, the
 //! `.parm` file it persists to ([`file`]), and the thread that writes it
-//! durably off the control path ([`persist`]).
+//! durably off the control path ([`persist`]), and the
+//! reference page generated from the table ([`reference`]).
 //!
 //! Values come in from PARAM_SET frames, `.parm` files and `rovpilot params
 //! import`; they go out as PARAM_VALUE frames and to the file. Every value is
@@ -10,6 +11,7 @@
 
 pub mod file;
 pub mod persist;
+pub mod reference;
 #[macro_use]
 mod table_ardusub;
 pub mod table;

@@ -26,131 +26,131 @@ macro_rules! with_ardusub_params {
     JS_THR_GAIN, Float, 1.0, 0.5, 4.0, "",
         "Heave stick scale on top of the pilot gain (ArduSub's throttle gain)";
     BTN0_FUNCTION, Int8, 0.0, 0.0, 111.0, "",
-        "Gamepad button 0: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 0: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN0_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 0: function while a shift button is held";
     BTN1_FUNCTION, Int8, 5.0, 0.0, 111.0, "",
-        "Gamepad button 1: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 1: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN1_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 1: function while a shift button is held";
     BTN2_FUNCTION, Int8, 7.0, 0.0, 111.0, "",
-        "Gamepad button 2: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 2: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN2_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 2: function while a shift button is held";
     BTN3_FUNCTION, Int8, 6.0, 0.0, 111.0, "",
-        "Gamepad button 3: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 3: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN3_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 3: function while a shift button is held";
     BTN4_FUNCTION, Int8, 4.0, 0.0, 111.0, "",
-        "Gamepad button 4: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 4: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN4_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 4: function while a shift button is held";
     BTN5_FUNCTION, Int8, 1.0, 0.0, 111.0, "",
-        "Gamepad button 5: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 5: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN5_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 5: function while a shift button is held";
     BTN6_FUNCTION, Int8, 3.0, 0.0, 111.0, "",
-        "Gamepad button 6: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 6: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN6_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 6: function while a shift button is held";
     BTN7_FUNCTION, Int8, 21.0, 0.0, 111.0, "",
-        "Gamepad button 7: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 7: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN7_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 7: function while a shift button is held";
     BTN8_FUNCTION, Int8, 48.0, 0.0, 111.0, "",
-        "Gamepad button 8: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 8: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN8_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 8: function while a shift button is held";
     BTN9_FUNCTION, Int8, 23.0, 0.0, 111.0, "",
-        "Gamepad button 9: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 9: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN9_SFUNCTION, Int8, 27.0, 0.0, 111.0, "",
         "Gamepad button 9: function while a shift button is held";
     BTN10_FUNCTION, Int8, 22.0, 0.0, 111.0, "",
-        "Gamepad button 10: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 10: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN10_SFUNCTION, Int8, 26.0, 0.0, 111.0, "",
         "Gamepad button 10: function while a shift button is held";
     BTN11_FUNCTION, Int8, 42.0, 0.0, 111.0, "",
-        "Gamepad button 11: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 11: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN11_SFUNCTION, Int8, 47.0, 0.0, 111.0, "",
         "Gamepad button 11: function while a shift button is held";
     BTN12_FUNCTION, Int8, 43.0, 0.0, 111.0, "",
-        "Gamepad button 12: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 12: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN12_SFUNCTION, Int8, 46.0, 0.0, 111.0, "",
         "Gamepad button 12: function while a shift button is held";
     BTN13_FUNCTION, Int8, 33.0, 0.0, 111.0, "",
-        "Gamepad button 13: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 13: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN13_SFUNCTION, Int8, 45.0, 0.0, 111.0, "",
         "Gamepad button 13: function while a shift button is held";
     BTN14_FUNCTION, Int8, 32.0, 0.0, 111.0, "",
-        "Gamepad button 14: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 14: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN14_SFUNCTION, Int8, 44.0, 0.0, 111.0, "",
         "Gamepad button 14: function while a shift button is held";
     BTN15_FUNCTION, Int8, 0.0, 0.0, 111.0, "",
-        "Gamepad button 15: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 15: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN15_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 15: function while a shift button is held";
     BTN16_FUNCTION, Int8, 0.0, 0.0, 111.0, "",
-        "Gamepad button 16: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 16: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN16_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 16: function while a shift button is held";
     BTN17_FUNCTION, Int8, 0.0, 0.0, 111.0, "",
-        "Gamepad button 17: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 17: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN17_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 17: function while a shift button is held";
     BTN18_FUNCTION, Int8, 0.0, 0.0, 111.0, "",
-        "Gamepad button 18: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 18: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN18_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 18: function while a shift button is held";
     BTN19_FUNCTION, Int8, 0.0, 0.0, 111.0, "",
-        "Gamepad button 19: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 19: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN19_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 19: function while a shift button is held";
     BTN20_FUNCTION, Int8, 0.0, 0.0, 111.0, "",
-        "Gamepad button 20: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 20: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN20_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 20: function while a shift button is held";
     BTN21_FUNCTION, Int8, 0.0, 0.0, 111.0, "",
-        "Gamepad button 21: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 21: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN21_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 21: function while a shift button is held";
     BTN22_FUNCTION, Int8, 0.0, 0.0, 111.0, "",
-        "Gamepad button 22: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 22: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN22_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 22: function while a shift button is held";
     BTN23_FUNCTION, Int8, 0.0, 0.0, 111.0, "",
-        "Gamepad button 23: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 23: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN23_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 23: function while a shift button is held";
     BTN24_FUNCTION, Int8, 0.0, 0.0, 111.0, "",
-        "Gamepad button 24: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 24: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN24_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 24: function while a shift button is held";
     BTN25_FUNCTION, Int8, 0.0, 0.0, 111.0, "",
-        "Gamepad button 25: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 25: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN25_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 25: function while a shift button is held";
     BTN26_FUNCTION, Int8, 0.0, 0.0, 111.0, "",
-        "Gamepad button 26: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 26: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN26_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 26: function while a shift button is held";
     BTN27_FUNCTION, Int8, 0.0, 0.0, 111.0, "",
-        "Gamepad button 27: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 27: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN27_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 27: function while a shift button is held";
     BTN28_FUNCTION, Int8, 0.0, 0.0, 111.0, "",
-        "Gamepad button 28: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 28: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN28_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 28: function while a shift button is held";
     BTN29_FUNCTION, Int8, 0.0, 0.0, 111.0, "",
-        "Gamepad button 29: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 29: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN29_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 29: function while a shift button is held";
     BTN30_FUNCTION, Int8, 0.0, 0.0, 111.0, "",
-        "Gamepad button 30: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 30: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN30_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 30: function while a shift button is held";
     BTN31_FUNCTION, Int8, 0.0, 0.0, 111.0, "",
-        "Gamepad button 31: function (ArduSub's JSButton numbers; see README, Gamepad)";
+        "Gamepad button 31: function (ArduSub's JSButton numbers; see docs/vehicle.md, Gamepad)";
     BTN31_SFUNCTION, Int8, 0.0, 0.0, 111.0, "",
         "Gamepad button 31: function while a shift button is held";
     // ACRO: the yaw rate loop (ArduSub's names; rovpilot's units).

@@ -344,7 +344,7 @@ mod tests {
         assert_eq!(p.len(), 2);
         let ga = series(&p[0], "GA 260/70");
         let peak = ga.points.iter().fold(0.0f64, |m, q| m.max(q.1));
-        // 19.6 % overshoot of 0.5 rad (README table 6).
+        // 19.6 % overshoot of 0.5 rad (docs/design.md, table 6).
         assert!((peak - 0.598).abs() < 0.001, "{peak}");
         let lqr_u = series(&p[1], "LQR");
         assert!(
@@ -378,7 +378,7 @@ mod tests {
             l[i - 1].0,
             l[i].0
         );
-        // Phase margin in the legend: 49.6 degrees (README).
+        // Phase margin in the legend: 49.6 degrees (docs/design.md).
         assert!(series(&p[1], "GA: phase margin 49.6").style == Style::Marker);
     }
 

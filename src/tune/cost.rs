@@ -11,7 +11,7 @@
 
 use std::cell::Cell;
 
-use super::tuner::{check, TuneError};
+use super::error::{check, TuneError};
 use crate::control::metrics::StepMetrics;
 use crate::control::{PiConfig, YawPi};
 use crate::model::plants::{Plant, PlantSpec};

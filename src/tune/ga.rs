@@ -11,12 +11,12 @@
 //! gains, stopping on the generation budget, the stall test or a target
 //! cost. Seeded (ChaCha8): the same seed gives the same run.
 
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::tuner::{
-    check, check_bounds, Gains, Observer, Outcome, Problem, Progress, Termination, TuneError, Tuner,
-};
+use super::cost::Objective;
+use super::search::{self, Iteration, Limits, Search, Stall};
+use super::tuner::{check, check_bounds, Observer, Outcome, Problem, TuneError, Tuner};
 
 /// GA settings (defaults: table 4, MATLAB's defaults elsewhere).
 #[derive(Debug, Clone, PartialEq)]
@@ -144,12 +144,37 @@ impl Tuner for Ga {
         observer: &mut dyn Observer,
     ) -> Result<Outcome, TuneError> {
         let cfg = &self.cfg;
-        let objective = problem.objective()?;
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let limits = Limits {
+            max_iterations: cfg.max_generations,
+            target_cost: cfg.target_cost,
+            stall: Some(Stall {
+                iterations: cfg.stall_generations,
+                tolerance: cfg.tolerance,
+            }),
+        };
+        search::run(problem, seed, limits, observer, |objective, rng| {
+            let pop = self.first_population(rng);
+            let costs = evaluate(objective, &pop);
+            GaSearch {
+                ga: self,
+                pop,
+                costs,
+                order: Vec::new(),
+                step: 0.1,
+            }
+        })
+    }
+}
+
+impl Ga {
+    /// A fifth of the population around the seed point (when there is one),
+    /// the rest uniform within the bounds.
+    fn first_population(&self, rng: &mut ChaCha8Rng) -> Vec<(f64, f64)> {
+        let cfg = &self.cfg;
         let (kl, kh) = cfg.kp_bounds;
         let (il, ih) = cfg.ki_bounds;
         let n = cfg.population;
-        let mut pop: Vec<(f64, f64)> = (0..n)
+        (0..n)
             .map(|i| match cfg.seed_point {
                 Some((kp, ki)) if i < n / 5 => self.clamp((
                     kp + (rng.random::<f64>() - 0.5) * 0.2 * (kh - kl),
@@ -160,120 +185,92 @@ impl Tuner for Ga {
                     il + rng.random::<f64>() * (ih - il),
                 ),
             })
-            .collect();
-        let eval = |pop: &[(f64, f64)]| -> Vec<f64> {
-            pop.iter().map(|&(kp, ki)| objective.cost(kp, ki)).collect()
+            .collect()
+    }
+}
+
+fn evaluate(objective: &Objective, pop: &[(f64, f64)]) -> Vec<f64> {
+    pop.iter().map(|&(kp, ki)| objective.cost(kp, ki)).collect()
+}
+
+/// The GA's state between generations.
+struct GaSearch<'g> {
+    ga: &'g Ga,
+    pop: Vec<(f64, f64)>,
+    costs: Vec<f64>,
+    /// Indices of `pop` by cost, best first (set by `best`).
+    order: Vec<usize>,
+    /// Adaptive-feasible mutation: a step size that shrinks while the best
+    /// stops improving and grows when it improves.
+    step: f64,
+}
+
+impl Search for GaSearch<'_> {
+    fn best(&mut self) -> ((f64, f64), f64) {
+        let costs = &self.costs;
+        self.order = (0..self.pop.len()).collect();
+        self.order.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]));
+        let i = self.order[0];
+        (self.pop[i], self.costs[i])
+    }
+
+    fn step(&mut self, at: Iteration, objective: &Objective, rng: &mut ChaCha8Rng) {
+        let cfg = &self.ga.cfg;
+        let (kl, kh) = cfg.kp_bounds;
+        let (il, ih) = cfg.ki_bounds;
+        let n = cfg.population;
+        let (pop, order) = (&self.pop, &self.order);
+        self.step = if at.improved {
+            (self.step * 1.5).min(0.5)
+        } else {
+            (self.step * 0.8).max(1e-4)
         };
-        let mut costs = eval(&pop);
-        // Adaptive-feasible mutation: a step size that shrinks while the best
-        // stops improving and grows when it improves.
-        let mut step: f64 = 0.1;
-        let mut best_hist: Vec<f64> = Vec::new();
-        let mut generation = 0;
-        let mut termination = Termination::MaxIterations;
-        while generation < cfg.max_generations {
-            generation += 1;
-            let mut order: Vec<usize> = (0..n).collect();
-            order.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]));
-            let best = costs[order[0]];
-            best_hist.push(best);
-            observer.observe(&Progress {
-                iteration: generation,
-                max_iterations: cfg.max_generations,
-                best_cost: best,
-                evaluations: objective.evaluations(),
-            });
-            if cfg.target_cost.is_some_and(|t| best <= t) {
-                termination = Termination::TargetCost;
-                break;
+        let step = self.step;
+        // Rank scaling: fitness 1/sqrt(rank).
+        let fit: Vec<f64> = (0..n).map(|r| 1.0 / ((r + 1) as f64).sqrt()).collect();
+        let total: f64 = fit.iter().sum();
+        // Stochastic universal sampling of parents (in rank order).
+        let n_parents = 2 * n;
+        let spacing = total / n_parents as f64;
+        let start = rng.random::<f64>() * spacing;
+        let mut parents = Vec::with_capacity(n_parents);
+        let (mut acc, mut r) = (fit[0], 0usize);
+        for k in 0..n_parents {
+            let ptr = start + k as f64 * spacing;
+            while ptr > acc && r + 1 < n {
+                r += 1;
+                acc += fit[r];
             }
-            if best_hist.len() > cfg.stall_generations {
-                let old = best_hist[best_hist.len() - 1 - cfg.stall_generations];
-                if (old - best).abs() <= cfg.tolerance * old.abs().max(1e-12) {
-                    termination = Termination::Stall;
-                    break;
-                }
-            }
-            if best_hist.len() >= 2 && best < best_hist[best_hist.len() - 2] {
-                step = (step * 1.5).min(0.5);
-            } else {
-                step = (step * 0.8).max(1e-4);
-            }
-            // Rank scaling: fitness 1/sqrt(rank).
-            let fit: Vec<f64> = (0..n).map(|r| 1.0 / ((r + 1) as f64).sqrt()).collect();
-            let total: f64 = fit.iter().sum();
-            // Stochastic universal sampling of parents (in rank order).
-            let n_parents = 2 * n;
-            let spacing = total / n_parents as f64;
-            let start = rng.random::<f64>() * spacing;
-            let mut parents = Vec::with_capacity(n_parents);
-            let (mut acc, mut r) = (fit[0], 0usize);
-            for k in 0..n_parents {
-                let ptr = start + k as f64 * spacing;
-                while ptr > acc && r + 1 < n {
-                    r += 1;
-                    acc += fit[r];
-                }
-                parents.push(pop[order[r]]);
-            }
-            // Shuffle the parents so that pairs are random.
-            for i in (1..parents.len()).rev() {
-                let j = rng.random_range(0..=i);
-                parents.swap(i, j);
-            }
-            let mut next: Vec<(f64, f64)> = order.iter().take(cfg.elite).map(|&i| pop[i]).collect();
-            let n_cross = ((n - next.len()) as f64 * cfg.crossover_fraction).round() as usize;
-            let mut p = 0;
-            while next.len() < n {
-                let a = parents[p % parents.len()];
-                let b = parents[(p + 1) % parents.len()];
-                p += 2;
-                let child = if next.len() < cfg.elite + n_cross {
-                    // Intermediate crossover, ratio 1.
-                    let (ra, rb) = (rng.random::<f64>(), rng.random::<f64>());
-                    (a.0 + ra * (b.0 - a.0), a.1 + rb * (b.1 - a.1))
-                } else {
-                    // Mutation: a random direction scaled to the bounds and the step.
-                    let ang = rng.random::<f64>() * std::f64::consts::TAU;
-                    (
-                        a.0 + step * (kh - kl) * ang.cos(),
-                        a.1 + step * (ih - il) * ang.sin(),
-                    )
-                };
-                next.push(self.clamp(child));
-            }
-            pop = next;
-            costs = eval(&pop);
+            parents.push(pop[order[r]]);
         }
-        let (i, &c) = costs
-            .iter()
-            .enumerate()
-            .min_by(|a, b| a.1.total_cmp(b.1))
-            .ok_or(TuneError::NoCandidate("ga"))?;
-        let c_cfg = problem.cost_config();
-        let mut figures = serde_json::Map::new();
-        figures.insert("cost_function".into(), serde_json::json!(c_cfg.cost));
-        Ok(Outcome {
-            gains: Gains::Pi {
-                kp: pop[i].0,
-                ki: pop[i].1,
-            },
-            cost: c,
-            iterations: generation,
-            evaluations: objective.evaluations(),
-            termination,
-            figures,
-            lines: vec![format!(
-                "cost {:?} over {} s{}",
-                c_cfg.cost,
-                c_cfg.horizon_s,
-                if problem.has_penalty() {
-                    ", with penalties"
-                } else {
-                    ""
-                }
-            )],
-        })
+        // Shuffle the parents so that pairs are random.
+        for i in (1..parents.len()).rev() {
+            let j = rng.random_range(0..=i);
+            parents.swap(i, j);
+        }
+        let mut next: Vec<(f64, f64)> = order.iter().take(cfg.elite).map(|&i| pop[i]).collect();
+        let n_cross = ((n - next.len()) as f64 * cfg.crossover_fraction).round() as usize;
+        let mut p = 0;
+        while next.len() < n {
+            let a = parents[p % parents.len()];
+            let b = parents[(p + 1) % parents.len()];
+            p += 2;
+            let child = if next.len() < cfg.elite + n_cross {
+                // Intermediate crossover, ratio 1.
+                let (ra, rb) = (rng.random::<f64>(), rng.random::<f64>());
+                (a.0 + ra * (b.0 - a.0), a.1 + rb * (b.1 - a.1))
+            } else {
+                // Mutation: a random direction scaled to the bounds and the step.
+                let ang = rng.random::<f64>() * std::f64::consts::TAU;
+                (
+                    a.0 + step * (kh - kl) * ang.cos(),
+                    a.1 + step * (ih - il) * ang.sin(),
+                )
+            };
+            next.push(self.ga.clamp(child));
+        }
+        self.costs = evaluate(objective, &next);
+        self.pop = next;
     }
 }
 
@@ -282,7 +279,7 @@ mod tests {
     use super::*;
     use crate::model::plants::PlantSpec;
     use crate::tune::cost::{CostConfig, Evaluator};
-    use crate::tune::tuner::Quiet;
+    use crate::tune::tuner::{Progress, Quiet, Termination};
 
     fn problem() -> Problem<'static> {
         Problem::new(PlantSpec::default(), CostConfig::default()).unwrap()

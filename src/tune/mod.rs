@@ -1,12 +1,17 @@
 //! Controller design and analysis, pure maths: every tuner behind one
 //! interface ([`tuner`]: the [`Tuner`] trait, [`Problem`], [`Outcome`] with
-//! its [`Termination`], [`Observer`] and [`TuneError`]), the cost the search
-//! tuners minimise ([`cost`]: ITAE, ISE, IAE of the simulated step, plus
-//! penalties), the tuners themselves, each with its own config ([`root_locus`]
-//! of section 6, the [`ga`] of section 8, the [`mpa`] of section 10, the
-//! [`lqr`] of Annex A with its own Riccati solver), stability margins
+//! its [`Termination`], [`Observer`]; [`error`]: [`TuneError`] and the
+//! settings checks), the cost the search tuners minimise ([`cost`]: ITAE,
+//! ISE, IAE of the simulated step, plus penalties), the loop the search
+//! tuners share ([`search`]), the tuners themselves, each with its own config
+//! ([`root_locus`] of section 6, the [`ga`] of section 8, the [`mpa`] of
+//! section 10, the [`lqr`] of Annex A on its own Riccati solver
+//! [`riccati`]), the table of them by name ([`registry`]), stability margins
 //! ([`margins`]), robustness and comparisons ([`robust`]), and the
 //! closed-loop transfer function of the PI loop (equation 25).
+//!
+//! Imports inside `tune/` go one way: `riccati`, `error` at the bottom,
+//! then `cost`, `tuner`, `search`, the tuners, `robust`, `registry`.
 //!
 //! In: a plant ([`crate::model`]), settings, gains. Out: gains, poles,
 //! margins, figures. No I/O, no async: progress goes to an observer the
@@ -14,15 +19,21 @@
 //! penalties on the [`Problem`].
 //!
 //! A new tuner is one file: a config, a constructor that validates it, and
-//! `impl Tuner`; the CLI's `tune` table then gets one line.
+//! `impl Tuner` (a search tuner only its population and step, run by
+//! [`search`]); then one line in [`registry`], from which the CLI's
+//! `--method` list comes.
 
 pub mod cost;
+pub mod error;
 pub mod ga;
 pub mod lqr;
 pub mod margins;
 pub mod mpa;
+pub mod registry;
+pub mod riccati;
 pub mod robust;
 pub mod root_locus;
+pub mod search;
 pub mod tuner;
 
 pub use cost::{Cost, CostConfig};

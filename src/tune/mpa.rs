@@ -10,13 +10,13 @@
 //! gains, stopping on the iteration budget or a target cost. Seeded
 //! (ChaCha8): the same seed gives the same run.
 
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal, StandardNormal};
 
-use super::tuner::{
-    check, check_bounds, Gains, Observer, Outcome, Problem, Progress, Termination, TuneError, Tuner,
-};
+use super::cost::Objective;
+use super::search::{self, Iteration, Limits, Search};
+use super::tuner::{check, check_bounds, Observer, Outcome, Problem, TuneError, Tuner};
 
 /// MPA settings (table 5).
 #[derive(Debug, Clone, PartialEq)]
@@ -99,134 +99,129 @@ impl Tuner for Mpa {
         observer: &mut dyn Observer,
     ) -> Result<Outcome, TuneError> {
         let cfg = &self.cfg;
-        let objective = problem.objective()?;
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let (lo, hi) = cfg.bounds;
-        let n = cfg.agents;
-        let clamp = |x: f64| x.clamp(lo, hi);
-        let mut prey: Vec<[f64; 2]> = (0..n)
-            .map(|_| {
-                [
-                    lo + rng.random::<f64>() * (hi - lo),
-                    lo + rng.random::<f64>() * (hi - lo),
-                ]
-            })
-            .collect();
-        let eval = |x: &[f64; 2]| objective.cost(x[0], x[1]);
-        let mut fit: Vec<f64> = prey.iter().map(eval).collect();
-        let (mut top, mut top_fit) = (prey[0], f64::INFINITY);
-        let max_it = cfg.iterations as f64;
-        let (mut iterations, mut termination) = (0, Termination::MaxIterations);
-        for it in 0..cfg.iterations {
-            for (i, f) in fit.iter().enumerate() {
-                if *f < top_fit {
-                    top_fit = *f;
-                    top = prey[i];
-                }
+        let limits = Limits {
+            max_iterations: cfg.iterations,
+            target_cost: cfg.target_cost,
+            stall: None,
+        };
+        search::run(problem, seed, limits, observer, |objective, rng| {
+            let (lo, hi) = cfg.bounds;
+            let prey: Vec<[f64; 2]> = (0..cfg.agents)
+                .map(|_| {
+                    [
+                        lo + rng.random::<f64>() * (hi - lo),
+                        lo + rng.random::<f64>() * (hi - lo),
+                    ]
+                })
+                .collect();
+            let fit = evaluate(objective, &prey);
+            MpaSearch {
+                bounds: cfg.bounds,
+                top: prey[0],
+                top_fit: f64::INFINITY,
+                prey,
+                fit,
             }
-            observer.observe(&Progress {
-                iteration: it + 1,
-                max_iterations: cfg.iterations,
-                best_cost: top_fit,
-                evaluations: objective.evaluations(),
-            });
-            if cfg.target_cost.is_some_and(|t| top_fit <= t) {
-                termination = Termination::TargetCost;
-                break;
-            }
-            iterations = it + 1;
-            let old = prey.clone();
-            let old_fit = fit.clone();
-            let t = it as f64;
-            let cf = (1.0 - t / max_it).powf(2.0 * t / max_it);
-            for (i, x) in prey.iter_mut().enumerate() {
-                for d in 0..2 {
-                    let r: f64 = rng.random();
-                    let rb: f64 = StandardNormal.sample(&mut rng);
-                    let rl = levy(&mut rng);
-                    x[d] = if t < max_it / 3.0 {
-                        let step = rb * (top[d] - rb * x[d]);
-                        x[d] + P * r * step
-                    } else if t < 2.0 * max_it / 3.0 {
-                        if i < n / 2 {
-                            let step = rl * (top[d] - rl * x[d]);
-                            x[d] + P * r * step
-                        } else {
-                            let step = rb * (rb * top[d] - x[d]);
-                            top[d] + P * cf * step
-                        }
-                    } else {
-                        let step = rl * (rl * top[d] - x[d]);
-                        top[d] + P * cf * step
-                    };
-                    x[d] = clamp(x[d]);
-                }
-            }
-            fit = prey.iter().map(eval).collect();
-            // Marine memory.
-            for i in 0..n {
-                if old_fit[i] < fit[i] {
-                    prey[i] = old[i];
-                    fit[i] = old_fit[i];
-                }
-            }
-            // FADs effect.
-            let old = prey.clone();
-            let old_fit = fit.clone();
-            if rng.random::<f64>() < FADS {
-                for x in prey.iter_mut() {
-                    for xd in x.iter_mut() {
-                        if rng.random::<f64>() < FADS {
-                            *xd = clamp(*xd + cf * (lo + rng.random::<f64>() * (hi - lo)));
-                        }
-                    }
-                }
-            } else {
-                let r: f64 = rng.random();
-                let perm1: Vec<usize> = (0..n).map(|_| rng.random_range(0..n)).collect();
-                let perm2: Vec<usize> = (0..n).map(|_| rng.random_range(0..n)).collect();
-                for i in 0..n {
-                    for d in 0..2 {
-                        let s = (FADS * (1.0 - r) + r) * (old[perm1[i]][d] - old[perm2[i]][d]);
-                        prey[i][d] = clamp(old[i][d] + s);
-                    }
-                }
-            }
-            fit = prey.iter().map(eval).collect();
-            for i in 0..n {
-                if old_fit[i] < fit[i] {
-                    prey[i] = old[i];
-                    fit[i] = old_fit[i];
-                }
-            }
-        }
-        for (i, f) in fit.iter().enumerate() {
-            if *f < top_fit {
-                top_fit = *f;
-                top = prey[i];
-            }
-        }
-        Ok(Outcome {
-            gains: Gains::Pi {
-                kp: top[0],
-                ki: top[1],
-            },
-            cost: top_fit,
-            iterations,
-            evaluations: objective.evaluations(),
-            termination,
-            figures: [(
-                "cost_function".to_string(),
-                serde_json::json!(problem.cost_config().cost),
-            )]
-            .into_iter()
-            .collect(),
-            lines: vec![format!(
-                "cost {:?} over {} s",
-                problem.cost_config().cost,
-                problem.cost_config().horizon_s
-            )],
         })
+    }
+}
+
+fn evaluate(objective: &Objective, prey: &[[f64; 2]]) -> Vec<f64> {
+    prey.iter().map(|x| objective.cost(x[0], x[1])).collect()
+}
+
+/// The MPA's state between iterations.
+struct MpaSearch {
+    bounds: (f64, f64),
+    prey: Vec<[f64; 2]>,
+    fit: Vec<f64>,
+    /// The top predator: the best position ever found, and its cost.
+    top: [f64; 2],
+    top_fit: f64,
+}
+
+impl MpaSearch {
+    /// Marine memory: an agent keeps its old position where that was better.
+    fn remember(&mut self, old: &[[f64; 2]], old_fit: &[f64]) {
+        for i in 0..self.prey.len() {
+            if old_fit[i] < self.fit[i] {
+                self.prey[i] = old[i];
+                self.fit[i] = old_fit[i];
+            }
+        }
+    }
+}
+
+impl Search for MpaSearch {
+    fn best(&mut self) -> ((f64, f64), f64) {
+        for (i, f) in self.fit.iter().enumerate() {
+            if *f < self.top_fit {
+                self.top_fit = *f;
+                self.top = self.prey[i];
+            }
+        }
+        ((self.top[0], self.top[1]), self.top_fit)
+    }
+
+    fn step(&mut self, at: Iteration, objective: &Objective, rng: &mut ChaCha8Rng) {
+        let (lo, hi) = self.bounds;
+        let n = self.prey.len();
+        let clamp = |x: f64| x.clamp(lo, hi);
+        let top = self.top;
+        let max_it = at.max as f64;
+        let old = self.prey.clone();
+        let old_fit = self.fit.clone();
+        let t = (at.index - 1) as f64;
+        let cf = (1.0 - t / max_it).powf(2.0 * t / max_it);
+        for (i, x) in self.prey.iter_mut().enumerate() {
+            for d in 0..2 {
+                let r: f64 = rng.random();
+                let rb: f64 = StandardNormal.sample(rng);
+                let rl = levy(rng);
+                x[d] = if t < max_it / 3.0 {
+                    let step = rb * (top[d] - rb * x[d]);
+                    x[d] + P * r * step
+                } else if t < 2.0 * max_it / 3.0 {
+                    if i < n / 2 {
+                        let step = rl * (top[d] - rl * x[d]);
+                        x[d] + P * r * step
+                    } else {
+                        let step = rb * (rb * top[d] - x[d]);
+                        top[d] + P * cf * step
+                    }
+                } else {
+                    let step = rl * (rl * top[d] - x[d]);
+                    top[d] + P * cf * step
+                };
+                x[d] = clamp(x[d]);
+            }
+        }
+        self.fit = evaluate(objective, &self.prey);
+        self.remember(&old, &old_fit);
+        // FADs effect.
+        let old = self.prey.clone();
+        let old_fit = self.fit.clone();
+        if rng.random::<f64>() < FADS {
+            for x in self.prey.iter_mut() {
+                for xd in x.iter_mut() {
+                    if rng.random::<f64>() < FADS {
+                        *xd = clamp(*xd + cf * (lo + rng.random::<f64>() * (hi - lo)));
+                    }
+                }
+            }
+        } else {
+            let r: f64 = rng.random();
+            let perm1: Vec<usize> = (0..n).map(|_| rng.random_range(0..n)).collect();
+            let perm2: Vec<usize> = (0..n).map(|_| rng.random_range(0..n)).collect();
+            for (i, x) in self.prey.iter_mut().enumerate() {
+                for (d, xd) in x.iter_mut().enumerate() {
+                    let s = (FADS * (1.0 - r) + r) * (old[perm1[i]][d] - old[perm2[i]][d]);
+                    *xd = clamp(old[i][d] + s);
+                }
+            }
+        }
+        self.fit = evaluate(objective, &self.prey);
+        self.remember(&old, &old_fit);
     }
 }
 
@@ -235,7 +230,8 @@ mod tests {
     use super::*;
     use crate::model::plants::PlantSpec;
     use crate::tune::cost::CostConfig;
-    use crate::tune::tuner::Quiet;
+    use crate::tune::tuner::{Progress, Quiet, Termination};
+    use rand::SeedableRng;
 
     #[test]
     fn levy_steps_are_heavy_tailed() {
@@ -285,7 +281,7 @@ mod tests {
         let r = mpa.tune(&p, 2, &mut |p: &Progress| seen.push(*p)).unwrap();
         assert_eq!(r.termination, Termination::TargetCost, "{r:?}");
         assert!(
-            r.cost <= 0.6 && seen.len() == r.iterations + 1,
+            r.cost <= 0.6 && seen.len() == r.iterations,
             "{r:?} {seen:?}"
         );
         assert_eq!(seen[0].evaluations, 8);

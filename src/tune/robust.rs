@@ -6,30 +6,13 @@
 //! In: a plant, gains, simulation settings. Out: step figures per case.
 
 use crate::control::metrics::StepMetrics;
+pub use crate::control::sim::SimSettings;
 use crate::control::sim::{simulate, simulate_step};
 use crate::control::PiConfig;
 use crate::model::lti::PlantError;
 use crate::model::plants::PlantSpec;
 
 use super::lqr;
-
-/// How the closed loop is simulated for the figures.
-#[derive(Debug, Clone, Copy)]
-pub struct SimSettings {
-    pub step_rad: f64,
-    pub dt_s: f64,
-    pub horizon_s: f64,
-}
-
-impl Default for SimSettings {
-    fn default() -> Self {
-        SimSettings {
-            step_rad: 0.5,
-            dt_s: 0.02,
-            horizon_s: 30.0,
-        }
-    }
-}
 
 /// The inertia scales of the paper's robustness study.
 pub const PAPER_INERTIA_SCALES: [f64; 3] = [0.5, 1.0, 1.5];
@@ -266,7 +249,7 @@ mod tests {
             .unwrap()
             .metrics();
         assert_eq!(sweep[1].metrics, one);
-        // More inertia, more overshoot (README: 5.5 %, 19.6 %, 30.3 %).
+        // More inertia, more overshoot (docs/design.md: 5.5 %, 19.6 %, 30.3 %).
         let os: Vec<f64> = sweep.iter().map(|p| p.metrics.overshoot_pct).collect();
         assert!(os[0] < os[1] && os[1] < os[2], "{os:?}");
         assert!((os[1] - 19.6).abs() < 0.1, "{os:?}");
@@ -310,7 +293,7 @@ mod tests {
         .unwrap();
         let names: Vec<&str> = cols.iter().map(|c| c.name.as_str()).collect();
         assert_eq!(names, ["Root-locus", "LQR", "GA", "MPA"]);
-        // README's table 6 figures on equation 18.
+        // docs/design.md's table 6 figures on equation 18.
         let ga = &cols[2].metrics;
         assert!((ga.tp_s - 1.86).abs() < 0.011 && (ga.overshoot_pct - 19.6).abs() < 0.1);
         let lqr = &cols[1].metrics;

@@ -12,58 +12,8 @@
 use serde::Serialize;
 
 use super::cost::{CostConfig, Evaluator, Objective};
-use super::lqr::LqrError;
-use crate::model::lti::PlantError;
+pub use super::error::{check, check_bounds, TuneError};
 use crate::model::plants::PlantSpec;
-
-/// Why a tuner refused its settings or could not finish.
-#[derive(Debug, thiserror::Error, PartialEq)]
-pub enum TuneError {
-    /// A setting out of its range (nothing is clamped or adjusted).
-    #[error("{name} must be {want}, got {got}")]
-    BadSetting {
-        name: &'static str,
-        want: String,
-        got: String,
-    },
-    #[error("the cost cannot be simulated on this plant: {0}")]
-    Plant(#[from] PlantError),
-    #[error(transparent)]
-    Lqr(#[from] LqrError),
-    /// Penalties need a search tuner; an analytic design cannot honour them.
-    #[error("{0} cannot honour penalties (constraints); use a search tuner such as ga")]
-    PenaltyUnsupported(&'static str),
-    #[error("{0} found no candidate")]
-    NoCandidate(&'static str),
-}
-
-/// `Ok` when `ok`, else [`TuneError::BadSetting`] naming the setting.
-pub fn check(
-    ok: bool,
-    name: &'static str,
-    want: impl Into<String>,
-    got: impl std::fmt::Debug,
-) -> Result<(), TuneError> {
-    if ok {
-        Ok(())
-    } else {
-        Err(TuneError::BadSetting {
-            name,
-            want: want.into(),
-            got: format!("{got:?}"),
-        })
-    }
-}
-
-/// Lower below upper, both finite.
-pub fn check_bounds(name: &'static str, b: (f64, f64)) -> Result<(), TuneError> {
-    check(
-        b.0.is_finite() && b.1.is_finite() && b.0 < b.1,
-        name,
-        "finite (lower, upper) with lower < upper",
-        b,
-    )
-}
 
 /// A penalty on gains: 0 where the constraints hold, positive where not.
 pub type Penalty<'a> = &'a dyn Fn(f64, f64) -> f64;

@@ -127,7 +127,7 @@ def test_mavproxy_session(daemon, tmp_path):
 
 
 def test_mavproxy_signing_module_sets_the_key_and_keeps_control(tmp_path):
-    """The README's recipe: MAVProxy on a link marked trusted runs `signing
+    """The recipe of docs/signing.md: MAVProxy on a link marked trusted runs `signing
     setup PASSPHRASE`; rovpilot stores sha256(PASSPHRASE) as its key, signs
     what it sends, and from then on takes only signed frames from links that
     are not trusted."""
