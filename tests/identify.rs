@@ -116,7 +116,7 @@ fn experiment_then_identify_recovers_the_armax_plant() {
     // The strict 99 % cross-correlation verdict held in every run here but
     // failed once under CI's load (Q 84 against 77): a real-time experiment
     // is not deterministic. The deterministic check of the verdict is in
-    // src/ident/tests.rs; through the daemon, no lag may carry a large
+    // src/ident/ident_tests.rs; through the daemon, no lag may carry a large
     // input-residual correlation.
     let (q, limit) = (
         ax["residuals"]["ccf_q"].as_f64().unwrap(),

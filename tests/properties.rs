@@ -4,7 +4,7 @@
 
 use mavlink::dialects::ardupilotmega::*;
 use proptest::prelude::*;
-use rovpilot::control::{PiConfig, YawPi};
+use rovpilot::control::{Pi, PiConfig};
 use rovpilot::estimator::{wrap_pi, Estimator, EstimatorConfig, ImuSample};
 use rovpilot::mav::{Encoder, Splitter};
 use rovpilot::params::{ParamStore, PARAMS};
@@ -30,7 +30,7 @@ proptest! {
         kp in 0.0f32..2000.0, ki in 0.0f32..2000.0, limit in 10.0f32..400.0,
     ) {
         let cfg = PiConfig { kp, ki, imax_pwm: limit, limit_pwm: limit };
-        let mut pi = YawPi::new();
+        let mut pi = Pi::new();
         for (target, yaw, dt) in steps {
             let u = pi.update(target, yaw, dt, &cfg);
             prop_assert!(u.is_finite() && u.abs() <= limit, "u = {u}");

@@ -12,4 +12,4 @@ pub mod pi;
 pub mod sim;
 
 pub use metrics::StepMetrics;
-pub use pi::{PiConfig, YawPi};
+pub use pi::{Pi, PiConfig, PiTerms};

@@ -1,12 +1,15 @@
-//! The paper's PI controller on yaw (equation 21 of
-//! `shared/paper/yaw-rov-paper.txt`): `u = kp e + ki ∫e`, with `e` the yaw
-//! error in rad, wrapped to (-pi, pi], and `u` the differential thruster PWM.
+//! The one PI controller every loop of the vehicle uses: the paper's
+//! heading controller (equation 21 of `shared/paper/yaw-rov-paper.txt`,
+//! `u = kp e + ki ∫e` with `e` the yaw error in rad, wrapped to (-pi, pi],
+//! and `u` the differential thruster PWM: [`Pi::update`]) and ACRO's yaw
+//! rate loop (`e` in rad/s, not wrapped: [`Pi::update_error`]); the next
+//! loop (depth, say) reuses it with its own [`PiConfig`].
 //!
-//! Guarded as ArduPilot's AC_PID is: non-finite inputs give neutral output,
-//! the integral term is clamped to `imax`, the output to `limit`, and while
-//! the output is saturated in the direction of the error the integrator is
-//! frozen (anti-windup). `reset` clears it; `preload` sets it for a bumpless
-//! entry from another mode.
+//! Guarded as ArduPilot's AC_PID is: non-finite inputs or gains give neutral
+//! output, the integral term is clamped to `imax`, the output to `limit`,
+//! and while the output is saturated in the direction of the error the
+//! integrator may only shrink (anti-windup). `reset` clears it; `preload`
+//! sets it for a bumpless entry from another mode.
 
 use crate::model::wrap_pi;
 
@@ -38,8 +41,8 @@ impl PiConfig {
 /// One step's terms, for telemetry (PID_TUNING).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PiTerms {
-    /// Wrapped error used, rad.
-    pub error_rad: f32,
+    /// Error used, in the loop's units (rad for heading, wrapped; rad/s for a rate).
+    pub error: f32,
     /// Proportional term, PWM.
     pub p_pwm: f32,
     /// Integral term, PWM.
@@ -50,7 +53,7 @@ pub struct PiTerms {
 
 /// The controller's state.
 #[derive(Debug, Clone, Default)]
-pub struct YawPi {
+pub struct Pi {
     /// Integral term, kept in PWM (ki already applied) so a change of ki does
     /// not jump the output.
     i_pwm: f32,
@@ -58,9 +61,9 @@ pub struct YawPi {
     last: PiTerms,
 }
 
-impl YawPi {
-    pub fn new() -> YawPi {
-        YawPi::default()
+impl Pi {
+    pub fn new() -> Pi {
+        Pi::default()
     }
 
     /// Clears the integrator.
@@ -89,17 +92,22 @@ impl YawPi {
         self.last
     }
 
-    /// One control step: `target` and `yaw` in rad, `dt_s` since the previous
-    /// step (0 on the first). Returns the differential PWM.
+    /// One step of an angle loop: `target` and `yaw` in rad, `dt_s` since
+    /// the previous step (0 on the first); the error is wrapped the short
+    /// way. Returns the differential PWM.
     pub fn update(&mut self, target_rad: f32, yaw_rad: f32, dt_s: f32, cfg: &PiConfig) -> f32 {
+        self.update_error(wrap_pi(target_rad - yaw_rad), dt_s, cfg)
+    }
+
+    /// One step on an error already formed (a rate loop's `target - rate`).
+    pub fn update_error(&mut self, e: f32, dt_s: f32, cfg: &PiConfig) -> f32 {
         let gains_ok = [cfg.kp, cfg.ki, cfg.imax_pwm, cfg.limit_pwm]
             .iter()
             .all(|v| v.is_finite());
-        if !(target_rad.is_finite() && yaw_rad.is_finite() && dt_s.is_finite() && gains_ok) {
+        if !(e.is_finite() && dt_s.is_finite() && gains_ok) {
             self.last = PiTerms::default();
             return 0.0;
         }
-        let e = wrap_pi(target_rad - yaw_rad);
         let dt = dt_s.max(0.0);
         let limit = cfg.limit_pwm.abs();
         let imax = cfg.imax_pwm.abs();
@@ -108,17 +116,12 @@ impl YawPi {
         let candidate = (self.i_pwm + cfg.ki * e * dt).clamp(-imax, imax);
         let unsat = p + self.i_pwm;
         let saturating = (unsat >= limit && e > 0.0) || (unsat <= -limit && e < 0.0);
-        if !saturating {
+        if !saturating || candidate.abs() < self.i_pwm.abs() {
             self.i_pwm = candidate;
-        } else {
-            // Only let it shrink.
-            if candidate.abs() < self.i_pwm.abs() {
-                self.i_pwm = candidate;
-            }
         }
         let out = (p + self.i_pwm).clamp(-limit, limit);
         self.last = PiTerms {
-            error_rad: e,
+            error: e,
             p_pwm: p,
             i_pwm: self.i_pwm,
             output_pwm: out,
@@ -134,7 +137,7 @@ mod tests {
     #[test]
     fn proportional_and_integral_terms() {
         let cfg = PiConfig::paper_ga();
-        let mut pi = YawPi::new();
+        let mut pi = Pi::new();
         assert_eq!(pi.update(0.5, 0.0, 0.0, &cfg), 130.0);
         // 1 s of 0.5 rad error at ki 70 adds 35.
         let u = pi.update(0.5, 0.0, 1.0, &cfg);
@@ -144,7 +147,7 @@ mod tests {
     #[test]
     fn error_is_wrapped_the_short_way() {
         let cfg = PiConfig::paper_ga();
-        let mut pi = YawPi::new();
+        let mut pi = Pi::new();
         // Target 179 deg, yaw -179 deg: the error is -2 deg, not +358.
         let u = pi.update(179f32.to_radians(), (-179f32).to_radians(), 0.0, &cfg);
         assert!((u - 260.0 * (-2f32).to_radians()).abs() < 1e-3);
@@ -156,7 +159,7 @@ mod tests {
             limit_pwm: 100.0,
             ..PiConfig::paper_ga()
         };
-        let mut pi = YawPi::new();
+        let mut pi = Pi::new();
         for _ in 0..1000 {
             assert_eq!(pi.update(1.0, 0.0, 0.02, &cfg), 100.0);
         }
@@ -171,7 +174,7 @@ mod tests {
             imax_pwm: 50.0,
             ..PiConfig::paper_ga()
         };
-        let mut pi = YawPi::new();
+        let mut pi = Pi::new();
         for _ in 0..10_000 {
             pi.update(0.01, 0.0, 0.02, &cfg);
         }
@@ -181,7 +184,7 @@ mod tests {
     #[test]
     fn non_finite_inputs_give_neutral() {
         let cfg = PiConfig::paper_ga();
-        let mut pi = YawPi::new();
+        let mut pi = Pi::new();
         pi.update(0.3, 0.0, 0.02, &cfg);
         assert_eq!(pi.update(f32::NAN, 0.0, 0.02, &cfg), 0.0);
         assert_eq!(pi.update(0.0, f32::INFINITY, 0.02, &cfg), 0.0);
@@ -193,9 +196,28 @@ mod tests {
     }
 
     #[test]
+    fn a_rate_error_is_not_wrapped() {
+        let cfg = PiConfig {
+            limit_pwm: 2000.0,
+            ..PiConfig::paper_ga()
+        };
+        let mut pi = Pi::new();
+        // 4 rad/s of rate error is 4, where an angle error of 4 rad wraps to 4 - 2 pi.
+        assert_eq!(pi.update_error(4.0, 0.0, &cfg), 260.0 * 4.0);
+        assert_eq!(pi.last().error, 4.0);
+        let mut angle = Pi::new();
+        let u = angle.update(4.0, 0.0, 0.0, &cfg);
+        assert!(
+            (u - 260.0 * (4.0 - std::f32::consts::TAU)).abs() < 1e-3,
+            "{u}"
+        );
+        assert_eq!(pi.update_error(f32::NAN, 0.02, &cfg), 0.0);
+    }
+
+    #[test]
     fn preload_makes_entry_bumpless_and_a_gain_change_does_not_jump() {
         let cfg = PiConfig::paper_ga();
-        let mut pi = YawPi::new();
+        let mut pi = Pi::new();
         pi.preload(80.0, &cfg);
         assert_eq!(pi.update(0.2, 0.2, 0.02, &cfg), 80.0);
         // At zero error a new ki leaves the output where it was.

@@ -4,7 +4,7 @@
 //! yaw and its output is held until the next sample.
 
 use super::metrics::{step_metrics, StepMetrics};
-use super::pi::{PiConfig, YawPi};
+use super::pi::{Pi, PiConfig};
 use crate::model::lti::PlantError;
 use crate::model::plants::PlantSpec;
 
@@ -70,7 +70,7 @@ pub fn simulate(
     duration_s: f64,
 ) -> Result<StepResponse, PlantError> {
     let mut p = plant.build(dt_s, 1)?;
-    let mut pi = YawPi::new();
+    let mut pi = Pi::new();
     let n = (duration_s / dt_s).round() as usize;
     let mut r = StepResponse::default();
     for k in 0..=n {

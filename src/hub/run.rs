@@ -163,6 +163,14 @@ impl Hub {
     ) -> Instant {
         let now = Instant::now();
         let now_us = self.us_at(now);
+        if now >= timers.status {
+            // The vehicle reads no clock: it is told the wall time (for
+            // SYSTEM_TIME) once a second, so a clock step shows within one.
+            let unix_us = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_micros() as u64);
+            self.vehicle.set_wall_clock(unix_us, now_us);
+        }
         self.vehicle.tick(now_us);
         self.flush_vehicle();
         self.flush_links();

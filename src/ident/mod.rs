@@ -218,4 +218,4 @@ pub fn identify(rec: &Record, kind: Kind, o: &Options) -> Result<Identified, Ide
 }
 
 #[cfg(test)]
-mod tests;
+mod ident_tests;

@@ -18,7 +18,7 @@
 //! sensor_noise on          # off: an ideal IMU
 //! magnetometer on          # off: gyro-only heading, as the paper's board
 //! board_sends imu          # attitude: the board sends ATTITUDE, not SCALED_IMU
-//! at 1 mode GUIDED         # MANUAL | STABILIZE | GUIDED | SURFACE
+//! at 1 mode GUIDED         # any mode of the vehicle's registry, by name
 //! at 2 step 0.5            # heading step, rad, from the current target (CONDITION_YAW, rate 0)
 //! at 12 disturbance 40     # constant disturbance torque from now on, as PWM
 //! at 15 stick 0.3          # yaw stick position, -1..1 (MANUAL_CONTROL r)
@@ -242,8 +242,9 @@ impl Scenario {
                     let a = match w[2] {
                         "mode" => Action::Mode(mode_number(w[3]).ok_or_else(|| {
                             err(format!(
-                                "mode `{}`: rovpilot flies MANUAL, STABILIZE, GUIDED, SURFACE",
-                                w[3]
+                                "mode `{}`: rovpilot flies {}",
+                                w[3],
+                                crate::vehicle::modes::names(", ")
                             ))
                         })?),
                         "step" => Action::Step(num(3)?),

@@ -13,7 +13,7 @@ use std::cell::Cell;
 
 use super::error::{check, TuneError};
 use crate::control::metrics::StepMetrics;
-use crate::control::{PiConfig, YawPi};
+use crate::control::{Pi, PiConfig};
 use crate::model::plants::{Plant, PlantSpec};
 
 /// Which integral of the error is minimised.
@@ -122,7 +122,7 @@ impl Evaluator {
             limit_pwm: c.limit_pwm,
         };
         let mut p = self.base.clone();
-        let mut pi = YawPi::new();
+        let mut pi = Pi::new();
         let n = (c.horizon_s / c.dt_s).round() as usize;
         let (mut acc, mut prev) = (0.0, None::<(f64, f64)>);
         for k in 0..=n {

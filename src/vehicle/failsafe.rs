@@ -68,7 +68,7 @@ impl Vehicle {
             return Some("parameter file is broken");
         }
         let needs_attitude =
-            self.params.value(Param::ARMING_CHECK) != 0.0 || self.mode.holds_heading();
+            self.params.value(Param::ARMING_CHECK) != 0.0 || self.mode.requires_attitude();
         if needs_attitude && !self.attitude_fresh(now_us) {
             return Some("no fresh attitude from the board");
         }
@@ -154,7 +154,7 @@ impl Vehicle {
         let fresh = self.attitude_fresh(now_us);
         if !fresh && !self.fs.board && self.last_sample_us.is_some() {
             self.fs.board = true;
-            if self.mode.holds_heading() {
+            if self.mode.requires_attitude() {
                 self.enter_manual();
                 self.status_text(
                     MavSeverity::MAV_SEVERITY_CRITICAL,

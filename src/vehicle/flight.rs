@@ -26,10 +26,10 @@ impl Vehicle {
                 None
             }
             (false, None) => None,
-            (true, None) if self.mode.holds_heading() => None,
+            (true, None) if self.mode.requires_attitude() => None,
             (true, att) => {
                 let dt_s = match att {
-                    Some(a) if self.mode.holds_heading() => self.hold.advance(a.time_us),
+                    Some(a) if self.mode.requires_attitude() => self.hold.advance(a.time_us),
                     _ => 0.0,
                 };
                 let fresh = self.pilot_fresh(now_us);
@@ -145,7 +145,7 @@ impl Vehicle {
             }
             return MavResult::MAV_RESULT_DENIED;
         };
-        if m.holds_heading() && !self.attitude_fresh(now_us) {
+        if m.requires_attitude() && !self.attitude_fresh(now_us) {
             let text = format!(
                 "{} needs a fresh attitude, still {}",
                 m.name(),

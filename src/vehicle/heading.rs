@@ -5,9 +5,9 @@
 //! In: attitude samples, the yaw stick, heading commands. Out: differential
 //! thrust (PWM offset). Pure; the modes in [`super::modes`] call it.
 
-use crate::control::pi::{PiConfig, YawPi};
+use crate::control::pi::{Pi, PiConfig};
 use crate::model::wrap_pi;
-use crate::params::{Param, ParamStore};
+use crate::params::ParamStore;
 
 /// After the yaw stick returns to centre, the heading is latched this much later.
 pub const RELATCH_DELAY_US: u64 = 250_000;
@@ -24,19 +24,15 @@ pub struct HeadingHold {
     /// STABILIZE: board time the stick returned to centre.
     released_at_us: Option<u64>,
     /// The controller.
-    pub pi: YawPi,
+    pub pi: Pi,
     /// Board time of the last control cycle.
     pub(super) last_sample_us: Option<u64>,
 }
 
-/// The PI controller's settings from the parameters.
+/// The PI controller's settings from the parameters (its group,
+/// [`super::gains::HEADING`]).
 pub fn pi_config(p: &ParamStore) -> PiConfig {
-    PiConfig {
-        kp: p.value(Param::YAW_KP),
-        ki: p.value(Param::YAW_KI),
-        imax_pwm: p.value(Param::YAW_IMAX),
-        limit_pwm: p.value(Param::THR_LIMIT),
-    }
+    super::gains::HEADING.config(p)
 }
 
 impl HeadingHold {
@@ -65,13 +61,13 @@ impl HeadingHold {
     /// target and integrator carry over.
     pub fn engage(
         &mut self,
-        from_holds_heading: bool,
+        from_requires_attitude: bool,
         yaw_now: Option<(u64, f32)>,
         applied_yaw_pwm: f32,
         armed: bool,
         cfg: &PiConfig,
     ) {
-        if from_holds_heading {
+        if from_requires_attitude {
             return;
         }
         if let Some((_, yaw)) = yaw_now {

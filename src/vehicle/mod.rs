@@ -9,7 +9,8 @@
 //!
 //! Submodules: [`flight`] (the control cycle, arming, mode changes),
 //! [`modes`] (each flight mode as a unit, and their registry), [`heading`]
-//! (the heading controller the heading modes share),
+//! (the heading controller the heading modes share), [`gains`] (the
+//! parameter groups of the PI loops),
 //! [`failsafe`] (GCS, pilot and board loss), [`commands`] (COMMAND_LONG/INT
 //! and their acks), [`param_proto`]
 //! (the PARAM protocol), [`pilot`] (stick input), [`buttons`] (the gamepad's
@@ -20,21 +21,22 @@ pub mod buttons;
 pub mod commands;
 pub mod failsafe;
 pub mod flight;
+pub mod gains;
 pub mod heading;
+#[cfg(test)]
+mod hold_tests;
 pub mod mission;
 pub mod modes;
+#[cfg(test)]
+mod modes_tests;
+#[cfg(test)]
+mod msgs_tests;
 pub mod param_proto;
 pub mod pilot;
 pub mod services;
 pub mod telemetry;
 #[cfg(test)]
-mod tests;
-#[cfg(test)]
-mod tests_hold;
-#[cfg(test)]
-mod tests_modes;
-#[cfg(test)]
-mod tests_msgs;
+mod vehicle_tests;
 
 use crate::params::Param;
 use mavlink::dialects::ardupilotmega::*;
@@ -73,6 +75,10 @@ pub struct PersistRequest {
 pub struct Vehicle {
     /// Live parameters.
     params: ParamStore,
+    /// Wall time minus daemon time, us, as the daemon last told it
+    /// ([`Vehicle::set_wall_clock`]); `None` until then (SYSTEM_TIME says 0,
+    /// as ArduPilot does without a time source).
+    wall_offset_us: Option<i64>,
     /// Encoder stamping our system and component ids and sequence.
     enc: Encoder,
     /// Current mode.
@@ -167,6 +173,7 @@ impl Vehicle {
         Vehicle {
             enc: Encoder::new(sys_id, AUTOPILOT_COMP_ID),
             params,
+            wall_offset_us: None,
             mode: Mode::MANUAL,
             active: Mode::MANUAL.make(),
             armed: false,
@@ -515,6 +522,12 @@ impl Vehicle {
 
     /// Periodic work: heartbeat, telemetry streams, keep-alive of the thruster
     /// command when the board's samples stop. Call at [`Vehicle::next_tick_us`].
+    /// The wall time (Unix, us) at daemon time `now_us`: the vehicle keeps
+    /// no clock of its own, so SYSTEM_TIME reports what it is told here.
+    pub fn set_wall_clock(&mut self, unix_us: u64, now_us: u64) {
+        self.wall_offset_us = Some(unix_us as i64 - now_us as i64);
+    }
+
     pub fn tick(&mut self, now_us: u64) {
         self.check_failsafes(now_us);
         if now_us >= self.next_heartbeat_us {

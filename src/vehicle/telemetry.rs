@@ -19,7 +19,7 @@ pub enum Stream {
     VfrHud,
     ServoOutputRaw,
     SystemTime,
-    /// PID_TUNING for the yaw axis, while a heading is held.
+    /// PID_TUNING for the yaw axis, while a heading is held (or ACRO's rate loop runs).
     PidTuning,
     /// NAMED_VALUE_FLOAT "HDG_TGT" (heading target, deg), while a heading is held.
     HeadingTarget,
@@ -234,19 +234,27 @@ impl Vehicle {
                 ..Default::default()
             }),
             Stream::SystemTime => MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA {
-                time_unix_usec: std::time::SystemTime::now()
-                    .duration_since(std::time::UNIX_EPOCH)
-                    .map(|d| d.as_micros() as u64)
-                    .unwrap_or(0),
+                time_unix_usec: self
+                    .wall_offset_us
+                    .map_or(0, |o| (now_us as i64).saturating_add(o).max(0) as u64),
                 time_boot_ms,
             }),
-            Stream::PidTuning if holding => {
-                let t = self.hold.pi.last();
+            Stream::PidTuning if holding => MavMessage::PID_TUNING(PID_TUNING_DATA {
+                desired: self.hold.target_rad.to_degrees(),
+                achieved: att.yaw_rad.to_degrees(),
+                P: self.hold.pi.last().p_pwm,
+                I: self.hold.pi.last().i_pwm,
+                axis: PidTuningAxis::PID_TUNING_YAW,
+                ..Default::default()
+            }),
+            // A mode's own loop (ACRO's yaw rate), in deg/s.
+            Stream::PidTuning if self.armed && self.active.own_loop().is_some() => {
+                let l = self.active.own_loop()?;
                 MavMessage::PID_TUNING(PID_TUNING_DATA {
-                    desired: self.hold.target_rad.to_degrees(),
-                    achieved: att.yaw_rad.to_degrees(),
-                    P: t.p_pwm,
-                    I: t.i_pwm,
+                    desired: l.desired,
+                    achieved: l.achieved,
+                    P: l.terms.p_pwm,
+                    I: l.terms.i_pwm,
                     axis: PidTuningAxis::PID_TUNING_YAW,
                     ..Default::default()
                 })
@@ -359,7 +367,7 @@ impl Vehicle {
         if self.armed {
             base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
         }
-        if self.mode.holds_heading() {
+        if self.mode.requires_attitude() {
             base |= MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED;
         }
         if self.mode.info().guided {

@@ -13,6 +13,7 @@ pub static INFO: ModeInfo = ModeInfo {
     number: 4,
     name: "GUIDED",
     requires_attitude: true,
+    holds_heading: true,
     uses_pilot: false,
     auto: true,
     guided: true,

@@ -8,6 +8,7 @@ pub static INFO: ModeInfo = ModeInfo {
     number: 19,
     name: "MANUAL",
     requires_attitude: false,
+    holds_heading: false,
     uses_pilot: true,
     auto: false,
     guided: false,

@@ -73,6 +73,9 @@ pub struct ModeInfo {
     /// Closes a loop on the attitude, so it needs a fresh one to be entered
     /// and to run (ArduSub's `requires_attitude`).
     pub requires_attitude: bool,
+    /// Holds a heading with the shared heading controller (its PID_TUNING
+    /// and HDG_TGT are streamed while armed).
+    pub holds_heading: bool,
     /// The pilot's sticks drive it, so the pilot-input failsafe applies.
     pub uses_pilot: bool,
     /// Flies without the pilot (AVAILABLE_MODES' AUTO_MODE property).
@@ -95,6 +98,20 @@ pub trait FlightMode: Send {
 
     /// Called when another mode takes over.
     fn exit(&mut self, _hold: &mut HeadingHold) {}
+
+    /// A loop the mode runs of its own (ACRO's rate loop), for PID_TUNING.
+    fn own_loop(&self) -> Option<LoopTuning> {
+        None
+    }
+}
+
+/// A mode's own loop as PID_TUNING reports it (desired and achieved in the
+/// loop's units, deg or deg/s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopTuning {
+    pub desired: f32,
+    pub achieved: f32,
+    pub terms: crate::control::PiTerms,
 }
 
 /// What a mode sees when it is entered.
@@ -191,9 +208,15 @@ impl Mode {
         self.0.name
     }
 
-    /// Whether the mode closes a loop on the heading (and so needs attitude).
-    pub fn holds_heading(self) -> bool {
+    /// Whether the mode closes a loop on the attitude, and so needs a fresh
+    /// one to be entered and to run (and keeps the heading controller current).
+    pub fn requires_attitude(self) -> bool {
         self.0.requires_attitude
+    }
+
+    /// Whether the mode holds a heading with the shared heading controller.
+    pub fn holds_heading(self) -> bool {
+        self.0.holds_heading
     }
 
     /// Whether the pilot's sticks drive the mode (pilot-input failsafe applies).
@@ -211,12 +234,32 @@ impl Mode {
 fn engage_heading(ctx: &mut EnterCtx<'_>) {
     let cfg = super::heading::pi_config(ctx.params);
     ctx.hold.engage(
-        ctx.from.holds_heading(),
+        ctx.from.requires_attitude(),
         ctx.attitude.map(|a| (a.time_us, a.yaw_rad)),
         ctx.applied_yaw_pwm,
         ctx.armed,
         &cfg,
     );
+}
+
+/// The names of the modes rovpilot flies, in registry order, joined by `sep`
+/// (for messages and docs that list them).
+pub fn names(sep: &str) -> String {
+    REGISTRY
+        .iter()
+        .map(|m| m.name)
+        .collect::<Vec<_>>()
+        .join(sep)
+}
+
+/// The names of the modes the pilot's sticks drive (where the pilot-input
+/// failsafe applies), in registry order.
+pub fn pilot_mode_names() -> Vec<&'static str> {
+    REGISTRY
+        .iter()
+        .filter(|m| m.uses_pilot)
+        .map(|m| m.name)
+        .collect()
 }
 
 /// ArduSub's reason for refusing mode `n`, if it is one this vehicle cannot fly.

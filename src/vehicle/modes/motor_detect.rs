@@ -22,6 +22,7 @@ pub static INFO: ModeInfo = ModeInfo {
     number: 20,
     name: "MOTOR_DETECT",
     requires_attitude: true,
+    holds_heading: false,
     uses_pilot: false,
     auto: true,
     guided: false,

@@ -10,6 +10,7 @@ pub static INFO: ModeInfo = ModeInfo {
     number: 0,
     name: "STABILIZE",
     requires_attitude: true,
+    holds_heading: true,
     uses_pilot: true,
     auto: false,
     guided: false,

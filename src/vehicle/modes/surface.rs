@@ -9,6 +9,7 @@ pub static INFO: ModeInfo = ModeInfo {
     number: 9,
     name: "SURFACE",
     requires_attitude: true,
+    holds_heading: true,
     uses_pilot: false,
     auto: true,
     guided: false,

@@ -1,11 +1,12 @@
 //! ACRO, MOTOR_DETECT and the gamepad, through the vehicle with the
-//! simulated board in lock-step (as [`super::tests_hold`]).
+//! simulated board in lock-step (as [`super::hold_tests`]).
 
 use mavlink::dialects::ardupilotmega::*;
 
-use super::tests_hold::Loop;
+use super::hold_tests::Loop;
 use super::*;
 use crate::sitl::board::BoardConfig;
+use mavlink::MessageData;
 
 fn quiet_board() -> BoardConfig {
     BoardConfig {
@@ -67,6 +68,72 @@ fn acro_holds_the_commanded_yaw_rate_and_zero_when_centred() {
     l.stick(0);
     l.step();
     assert!((l.board.differential_pwm() - before).abs() < 10.0);
+}
+
+#[test]
+fn acro_streams_its_rate_loop_not_a_stale_heading() {
+    let mut l = Loop::new(false);
+    l.run_s(1.0);
+    arm(&mut l);
+    assert_eq!(l.mode(1.0), MavResult::MAV_RESULT_ACCEPTED);
+    rate_over(&mut l, 3.0, 500);
+    let from = l.now_us;
+    rate_over(&mut l, 1.0, 500);
+    let dz = l.v.params().value(Param::YAW_DZ);
+    let want_deg_s = (0.5 - dz) / (1.0 - dz) * 45.0;
+    let mut tunings = 0;
+    for (t, m) in &l.seen {
+        if *t < from {
+            continue;
+        }
+        match m {
+            MavMessage::PID_TUNING(p) => {
+                tunings += 1;
+                // The rate loop, in deg/s: commanded and achieved.
+                assert!((p.desired - want_deg_s).abs() < 0.01, "{p:?}");
+                assert!((p.achieved - want_deg_s).abs() < 0.1 * want_deg_s, "{p:?}");
+            }
+            MavMessage::NAMED_VALUE_FLOAT(n) => {
+                assert!(
+                    !n.name.to_str().unwrap_or("").starts_with("HDG_TGT"),
+                    "{n:?}"
+                );
+            }
+            _ => {}
+        }
+    }
+    assert!(tunings >= 8, "{tunings} PID_TUNING in 1 s");
+}
+
+#[test]
+fn system_time_is_the_wall_time_the_vehicle_is_told() {
+    let mut l = Loop::new(false);
+    let id = SYSTEM_TIME_DATA::ID as f32;
+    let asked = l.command(
+        MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+        [id, 200_000.0, 0.0, 0.0],
+    );
+    assert_eq!(asked, MavResult::MAV_RESULT_ACCEPTED);
+    l.run_s(1.0);
+    let told_at = l.now_us;
+    l.v.set_wall_clock(1_700_000_000_000_000, told_at);
+    l.run_s(2.0);
+    let times: Vec<(u64, u64)> = l
+        .seen
+        .iter()
+        .filter_map(|(t, m)| match m {
+            MavMessage::SYSTEM_TIME(s) => Some((*t, s.time_unix_usec)),
+            _ => None,
+        })
+        .collect();
+    assert!(times.len() >= 10, "{} SYSTEM_TIME in 3 s", times.len());
+    for (t, unix) in times {
+        if t > told_at {
+            assert_eq!(unix, 1_700_000_000_000_000 + (t - told_at));
+        } else {
+            assert_eq!(unix, 0, "before the daemon told the time");
+        }
+    }
 }
 
 fn motor_detect(reversed: [bool; 3]) -> Loop {

@@ -1,7 +1,7 @@
 //! The messages clients wait for (GPS_RAW_INT, the mission protocol,
 //! SYS_STATUS's health bits, the supply in SYS_STATUS and BATTERY_STATUS) and
 //! the failsafes around them (GCS contact, low supply voltage), with the
-//! simulated board in lock-step as in `tests_hold`.
+//! simulated board in lock-step as in `hold_tests`.
 #![allow(deprecated)]
 
 use mavlink::dialects::ardupilotmega::*;
