@@ -279,7 +279,8 @@ fn through_hub(n: usize) -> Vec<f64> {
                 },
             },
             rovpilot::params::persist::Persister::start(dir.join("p.parm")).unwrap(),
-        );
+        )
+        .unwrap();
         tokio::spawn(hub.run(rx, std::future::pending()));
         let (btx, mut brx) = tokio::sync::mpsc::channel(1024);
         let (gtx, _grx) = tokio::sync::mpsc::channel(1024);

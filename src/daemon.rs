@@ -42,6 +42,8 @@ pub enum DaemonError {
     Plant(#[from] PlantError),
     #[error("signing")]
     Signing(#[from] KeyFileError),
+    #[error("the signing writer's thread could not start: {0}")]
+    SigningThread(std::io::Error),
 }
 
 /// Where the vehicle's board is.
@@ -218,6 +220,7 @@ pub async fn run(cfg: RunConfig, shutdown: impl Future<Output = ()>) -> Result<(
         },
         persister,
     )
+    .map_err(DaemonError::SigningThread)?
     .with_board_queue(board_rx);
     // Ground stations' UDP endpoints are read by the hub itself; the other
     // transports run as tasks that queue to it.

@@ -131,12 +131,13 @@ pub struct Hub {
 }
 
 impl Hub {
-    /// Builds the hub around the vehicle and the writer of its parameters.
-    pub fn new(vehicle: Vehicle, config: HubConfig, persister: Persister) -> Hub {
+    /// Builds the hub around the vehicle and the writer of its parameters;
+    /// fails only when the signing writer's thread cannot be started.
+    pub fn new(vehicle: Vehicle, config: HubConfig, persister: Persister) -> std::io::Result<Hub> {
         let mut router = Router::new();
         router.add_local((vehicle.sys_id(), AUTOPILOT_COMP_ID), VEHICLE_LINK);
-        let signing = signing::Signing::new(config.signer.clone(), config.signing_files.clone());
-        Hub {
+        let signing = signing::Signing::new(config.signer.clone(), config.signing_files.clone())?;
+        Ok(Hub {
             signing,
             router,
             vehicle,
@@ -153,7 +154,7 @@ impl Hub {
             reply_to: None,
             routed: 0,
             batch_now_us: None,
-        }
+        })
     }
 
     fn now_us(&self) -> u64 {

@@ -34,7 +34,8 @@ pub struct Signing {
 }
 
 impl Signing {
-    pub fn new(signer: Signer, files: SigningFiles) -> Signing {
+    /// Starts the writer thread; the error is the OS's when it cannot.
+    pub fn new(signer: Signer, files: SigningFiles) -> std::io::Result<Signing> {
         let (writes, rx) = std::sync::mpsc::channel::<Write>();
         std::thread::Builder::new()
             .name("signing-writer".into())
@@ -48,9 +49,8 @@ impl Signing {
                         tracing::error!("signing: {e}");
                     }
                 }
-            })
-            .expect("spawning the signing writer thread");
-        Signing { signer, writes }
+            })?;
+        Ok(Signing { signer, writes })
     }
 
     pub fn key_set(&self) -> bool {
