@@ -3,18 +3,19 @@
 //! # Layout
 //!
 //! In layers, bottom up: a module uses only modules of its own layer or
-//! below (`tests/architecture.rs` checks that the maths and the workflow
-//! import nothing of the daemon and no tokio).
+//! below (`tests/architecture.rs` checks it for the maths, the workflow, the
+//! wire and the vehicle, which also reads no clock of its own).
 //!
 //! Maths (pure, synchronous; tested and benchmarked without sockets):
 //! - [`model`]: the yaw models: transfer functions and state space with
 //!   exact discretisation, the paper's plant specs, polynomials, angle wrap.
-//! - [`control`]: the paper's PI yaw controller, offline closed-loop step
-//!   simulation, step-response metrics.
+//! - [`control`]: the one PI controller (the paper's heading loop, ACRO's
+//!   rate loop), offline closed-loop step simulation, step-response metrics.
 //! - [`estimator`]: attitude from the board's IMU (the paper's complementary filter).
 //! - [`mixer`]: surge/yaw/heave demands to thruster pulses.
 //! - [`tune`]: closed-loop transfer functions, poles, stability margins, and
-//!   the tuners (root locus, GA, MPA, LQR) behind one interface.
+//!   the tuners (root locus, GA, MPA, LQR) behind one interface, the search
+//!   loop they share and their registry by name.
 //!
 //! MAVLink on the wire, and the files (synchronous; file I/O only):
 //! - [`mav`]: frames as wire bytes: the splitter that finds them in a
@@ -49,7 +50,8 @@
 //!   [`model`]) and its runners: in-process, on a pseudo-terminal, or behind
 //!   any endpoint, at N times real time or in lock-step; and the board's
 //!   real firmware in an emulated ATmega2560 (simavr) with an MPU-9250
-//!   register model, its pins driving the same plant.
+//!   register model, its pins driving the same plant (the emulator only with
+//!   the `emulator` feature: it builds C against libelf and libclang).
 //! - [`hub`]: the task every frame passes through: signing gate, record,
 //!   route, vehicle; it reads ground stations' UDP sockets itself, polls
 //!   only the sources that woke it, and keeps its own timer (a timerfd).
