@@ -19,3 +19,7 @@ pub use splitter::{SplitStats, Splitter};
 /// Component id the board speaks from (MAV_COMP_ID_PERIPHERAL): the simulated
 /// board, the firmware, and whoever reads a board's frames from a log.
 pub const BOARD_COMP_ID: u8 = 158;
+
+/// The vehicle's component (MAV_COMP_ID_AUTOPILOT1): the only sender whose
+/// thruster commands a board obeys.
+pub const VEHICLE_COMP_ID: u8 = 1;

@@ -168,4 +168,10 @@ with_ardusub_params! {
         "fixed: 0, the vehicle is powered through the tether and has no battery capacity";
     BATT_LOW_MAH, Int32, 0.0, 0.0, 0.0, "mAh",
         "fixed: 0, no capacity failsafe (the supply is the tether; BATT_LOW_VOLT guards it)";
+    TURB_NTU_A2, Float, -1120.4, -100000.0, 100000.0, "NTU/V^2",
+        "Turbidity calibration: NTU = A2 V^2 + A1 V + A0 of the sensor's volts (default: DFRobot SEN0189's curve)";
+    TURB_NTU_A1, Float, 5742.3, -100000.0, 100000.0, "NTU/V",
+        "Turbidity calibration, linear coefficient (see TURB_NTU_A2)";
+    TURB_NTU_A0, Float, -4352.9, -100000.0, 100000.0, "NTU",
+        "Turbidity calibration, constant (see TURB_NTU_A2); NTU below 0 is reported as 0";
 }

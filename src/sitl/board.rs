@@ -21,7 +21,7 @@ use crate::model::lti::PlantError;
 use crate::model::plants::{Plant, PlantSpec};
 use crate::model::wrap_pi;
 
-pub use crate::mav::BOARD_COMP_ID;
+pub use crate::mav::{BOARD_COMP_ID, VEHICLE_COMP_ID};
 
 /// What the board reports its motion with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -177,6 +177,15 @@ impl SitlBoard {
         })
     }
 
+    /// The turbidity sensor's output, mV: clear water with a slow plume
+    /// drifting past (periods of 5 minutes and 47 s, no noise drawn, so the
+    /// IMU's noise sequence stays the seed's).
+    pub fn turbidity_mv(&self) -> f64 {
+        let t = self.time_s();
+        let tau = std::f64::consts::TAU;
+        3850.0 + 120.0 * (tau * t / 300.0).sin() + 30.0 * (tau * t / 47.0).sin()
+    }
+
     /// Simulated time, seconds.
     pub fn time_s(&self) -> f64 {
         self.t_us as f64 * 1e-6
@@ -242,6 +251,12 @@ impl SitlBoard {
 
     /// Takes a frame from the topside.
     pub fn handle(&mut self, frame: &Frame) {
+        // Thruster commands only from the vehicle (its system, component 1),
+        // as the firmware takes them: a ground station's frame that reached
+        // the board's link cannot drive the thrusters around the vehicle.
+        if (frame.sys_id(), frame.comp_id()) != (self.config.sys_id, VEHICLE_COMP_ID) {
+            return;
+        }
         if let Ok(MavMessage::RC_CHANNELS_OVERRIDE(o)) = frame.decode() {
             // Only commands addressed to the board itself: a ground station's
             // override for the autopilot (component 1, or 0) must not reach
@@ -289,6 +304,15 @@ impl SitlBoard {
                 mavlink_version: 3,
                 ..Default::default()
             })));
+            // The turbidity sensor, once a second as the firmware sends it.
+            out.push(
+                self.enc
+                    .encode(&MavMessage::NAMED_VALUE_INT(NAMED_VALUE_INT_DATA {
+                        time_boot_ms: (self.t_us / 1000) as u32,
+                        name: "TURB_MV".into(),
+                        value: self.turbidity_mv() as i32,
+                    })),
+            );
         }
         if self.config.supply_report_hz > 0.0 && self.t_us >= self.next_power_us {
             self.next_power_us = self.t_us + (1e6 / self.config.supply_report_hz) as u64;
@@ -420,6 +444,51 @@ mod tests {
                 ..Default::default()
             },
         ))
+    }
+
+    #[test]
+    fn only_the_vehicle_drives_the_thrusters() {
+        let mut b = SitlBoard::new(BoardConfig::default()).unwrap();
+        // A ground station (255, 190) addressing the board itself.
+        let from_gcs = Encoder::new(255, 190).encode(&MavMessage::RC_CHANNELS_OVERRIDE(
+            RC_CHANNELS_OVERRIDE_DATA {
+                chan1_raw: 1900,
+                chan2_raw: 1100,
+                target_system: 1,
+                target_component: BOARD_COMP_ID,
+                ..Default::default()
+            },
+        ));
+        // Another component of the vehicle's own system is refused too.
+        let from_other = Encoder::new(1, 191).encode(&from_gcs.decode().unwrap());
+        for f in [&from_gcs, &from_other] {
+            b.handle(f);
+            b.step();
+            assert_eq!(b.pulses(), NEUTRAL, "obeyed {}:{}", f.sys_id(), f.comp_id());
+        }
+        b.handle(&override_frame(1900, 1100));
+        b.step();
+        assert_eq!(b.pulses()[0], 1900, "the vehicle's own command");
+    }
+
+    #[test]
+    fn reports_turbidity_once_a_second() {
+        let mut b = SitlBoard::new(BoardConfig::default()).unwrap();
+        let mut mv = Vec::new();
+        for _ in 0..(50 * 10) {
+            for f in b.step() {
+                if let Ok(MavMessage::NAMED_VALUE_INT(n)) = f.decode() {
+                    assert_eq!(n.name.to_str().unwrap(), "TURB_MV");
+                    mv.push(n.value);
+                }
+            }
+        }
+        assert_eq!(mv.len(), 10, "{mv:?}");
+        assert!(mv.iter().all(|v| (3600..=4100).contains(v)), "{mv:?}");
+        assert!(
+            mv.windows(2).any(|w| w[0] != w[1]),
+            "a varying signal: {mv:?}"
+        );
     }
 
     #[test]

@@ -15,7 +15,8 @@
 //! and their acks), [`param_proto`]
 //! (the PARAM protocol), [`pilot`] (stick input), [`buttons`] (the gamepad's
 //! buttons), [`mission`] (the mission protocol: home, empty fence and rally),
-//! [`services`] (FTP answers), [`telemetry`] (streams and their rates).
+//! [`services`] (FTP answers), [`telemetry`] (streams and their rates),
+//! [`payload`] (the turbidity sensor and the board's STATUSTEXTs, passed on).
 
 pub mod buttons;
 pub mod commands;
@@ -32,6 +33,7 @@ mod modes_tests;
 #[cfg(test)]
 mod msgs_tests;
 pub mod param_proto;
+pub mod payload;
 pub mod pilot;
 pub mod services;
 pub mod telemetry;
@@ -104,6 +106,8 @@ pub struct Vehicle {
     supply_low_since_us: Option<u64>,
     /// The board's latest SCALED_IMU, for the vehicle's own SCALED_IMU stream.
     board_imu: Option<SCALED_IMU_DATA>,
+    /// The board's turbidity reading and its reports.
+    payload: payload::Payload,
     /// Pilot's sticks from the last MANUAL_CONTROL or RC override.
     sticks: pilot::Sticks,
     /// Daemon time of the last pilot input.
@@ -185,6 +189,7 @@ impl Vehicle {
             supply: None,
             supply_low_since_us: None,
             board_imu: None,
+            payload: payload::Payload::default(),
             sticks: pilot::Sticks::default(),
             last_pilot_us: None,
             js: buttons::Joystick::default(),
@@ -462,6 +467,14 @@ impl Vehicle {
                 }
                 return;
             }
+            Ok(MavMessage::NAMED_VALUE_INT(n)) => {
+                self.on_board_named_int(&n, now_us);
+                return;
+            }
+            Ok(MavMessage::STATUSTEXT(t)) => {
+                self.relay_board_text(&t);
+                return;
+            }
             _ => return,
         };
         self.board_has_mag |= sample.mag.iter().any(|v| *v != 0.0);
@@ -475,6 +488,11 @@ impl Vehicle {
     fn on_sample(&mut self, now_us: u64) {
         self.last_sample_us = Some(now_us);
         self.run_control(now_us);
+    }
+
+    /// The board's latest turbidity reading, if it has sent one.
+    pub fn turbidity(&self) -> Option<payload::Turbidity> {
+        self.payload.turbidity
     }
 
     /// Sets the thrusters neutral and sends that to the board now (the daemon

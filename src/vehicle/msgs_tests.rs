@@ -496,3 +496,67 @@ fn autopilot_version_advertises_the_mission_protocols() {
             | C::MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
     ));
 }
+
+#[test]
+fn turbidity_reaches_ground_stations_from_the_vehicle_once_a_second() {
+    let mut r = Rig::default();
+    r.run_s(5.0);
+    let mv = r.board.turbidity_mv() as f32;
+    let got: Vec<(String, f32)> = r
+        .seen
+        .iter()
+        .filter_map(|m| match m {
+            MavMessage::NAMED_VALUE_FLOAT(n) => {
+                Some((n.name.to_str().unwrap_or("").to_string(), n.value))
+            }
+            _ => None,
+        })
+        .filter(|(n, _)| n.starts_with("TURB"))
+        .collect();
+    let volts: Vec<f32> = got.iter().filter(|g| g.0 == "TURB_V").map(|g| g.1).collect();
+    let ntus: Vec<f32> = got.iter().filter(|g| g.0 == "TURB_NTU").map(|g| g.1).collect();
+    assert!((4..=6).contains(&volts.len()), "{got:?}");
+    assert_eq!(volts.len(), ntus.len());
+    let last_v = *volts.last().unwrap();
+    assert!((last_v * 1000.0 - mv).abs() < 40.0, "{last_v} V vs the board's {mv} mV");
+    let want_ntu = payload::ntu(last_v, r.v.params());
+    assert_eq!(*ntus.last().unwrap(), want_ntu);
+    assert!(want_ntu > 0.0 && want_ntu < 3000.0, "{want_ntu}");
+    assert_eq!(r.v.turbidity().map(|t| t.volts), Some(last_v));
+    // A new calibration applies to the next report.
+    r.send(MavMessage::PARAM_SET(PARAM_SET_DATA {
+        param_value: 0.0,
+        target_system: 1,
+        target_component: 1,
+        param_id: "TURB_NTU_A2".into(),
+        param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+    }));
+    r.run_s(1.1);
+    let v = r.v.turbidity().unwrap().volts;
+    assert_eq!(r.v.turbidity().unwrap().ntu, (5742.3 * v - 4352.9).max(0.0));
+}
+
+#[test]
+fn the_boards_statustexts_are_relayed_with_a_prefix_and_their_severity() {
+    let mut r = Rig::default();
+    r.run_s(0.5);
+    let mut board = Encoder::new(1, crate::mav::BOARD_COMP_ID);
+    let f = board.encode(&MavMessage::STATUSTEXT(STATUSTEXT_DATA {
+        severity: MavSeverity::MAV_SEVERITY_ERROR,
+        text: "IMU: no MPU-9250".into(),
+        ..Default::default()
+    }));
+    r.v.handle_frame(&f, true, r.now_us);
+    r.pump();
+    let relayed: Vec<&STATUSTEXT_DATA> = r
+        .seen
+        .iter()
+        .filter_map(|m| match m {
+            MavMessage::STATUSTEXT(t) => Some(t),
+            _ => None,
+        })
+        .collect();
+    let t = relayed.last().expect("a STATUSTEXT");
+    assert_eq!(t.text.to_str().unwrap(), "board: IMU: no MPU-9250");
+    assert_eq!(t.severity, MavSeverity::MAV_SEVERITY_ERROR);
+}
