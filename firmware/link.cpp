@@ -40,8 +40,19 @@ mavlink_message_t rx_msg;
 mavlink_status_t rx_status;
 const mavlink_channel_t CH = MAVLINK_COMM_0;
 
+// The vehicle's component on the topside (MAV_COMP_ID_AUTOPILOT1): the only
+// sender whose thruster commands the board obeys.
+const uint8_t VEHICLE_COMPID = 1;
+
 void handle(const mavlink_message_t &m, uint32_t now_ms) {
   if (m.msgid != MAVLINK_MSG_ID_RC_CHANNELS_OVERRIDE) return;
+  // Only from the vehicle: a ground station's frame that reached the line
+  // (a router forwarding it, a second client on the port) must not drive the
+  // thrusters past the vehicle's arming, failsafes and limits.
+  if (m.sysid != mavlink_system.sysid || m.compid != VEHICLE_COMPID) {
+    counters.refused++;
+    return;
+  }
   mavlink_rc_channels_override_t o;
   mavlink_msg_rc_channels_override_decode(&m, &o);
   // Only commands for this board: a ground station's override meant for the

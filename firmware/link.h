@@ -2,7 +2,8 @@
 // link"). Owns the frames' encoding and sequence numbers, the parser and its
 // counters (bad frames, frames of unknown messages, receive overruns), and
 // the board's identity (system ROV_SYSID, component 158).
-// In: bytes from the topside; RC_CHANNELS_OVERRIDE for this board goes to
+// In: bytes from the topside; RC_CHANNELS_OVERRIDE for this board, sent by
+// the vehicle (system ROV_SYSID, component 1) and no one else, goes to
 // outputs. Out: HEARTBEAT, SERVO_OUTPUT_RAW + SCALED_IMU per sample,
 // POWER_STATUS, SYS_STATUS, NAMED_VALUE_INT, STATUSTEXT.
 #pragma once
@@ -30,6 +31,7 @@ struct LinkCounters {
   uint16_t unknown;      // frames of messages the board does not take
   uint16_t overruns;     // times the receive buffer was found full
   uint16_t tx_waits;     // writes that had to wait for room
+  uint16_t refused;      // thruster commands not from the vehicle (1/1)
 };
 
 void link_begin();

@@ -79,6 +79,8 @@ void housekeeping(uint32_t now_ms) {
     link_send_named_int("RX_MAX", (int32_t)cycle_take_max_cpu_cycles(PART_RX), now_ms);
     link_send_named_int("TURB_MV", analog.turbidity_mv, now_ms);
     link_send_named_int("LATE", late_samples, now_ms);
+    // Thruster commands refused for their sender (none on a healthy link).
+    if (link_counters().refused) link_send_named_int("CMD_RFSD", link_counters().refused, now_ms);
   } else if (!imu_ok && (int32_t)(now_ms - next_fault_text_ms) >= 0) {
     next_fault_text_ms += FAULT_TEXT_PERIOD_MS;
     report_imu();

@@ -37,7 +37,12 @@ fn run(b: &mut FirmwareBoard, split: &mut Splitter, us: u64) -> Vec<(u64, Frame)
 }
 
 fn command(p: [u16; 4]) -> Vec<u8> {
-    Encoder::new(1, 1)
+    command_from((1, 1), p)
+}
+
+/// A thruster command for the board (1/158) sent by `from` (system, component).
+fn command_from(from: (u8, u8), p: [u16; 4]) -> Vec<u8> {
+    Encoder::new(from.0, from.1)
         .encode(&MavMessage::RC_CHANNELS_OVERRIDE(
             RC_CHANNELS_OVERRIDE_DATA {
                 chan1_raw: p[0],
@@ -219,4 +224,44 @@ fn a_missing_mpu_is_reported_and_no_samples_are_made_up() {
     let (_, h) = health.expect("SYS_STATUS");
     assert!(!h.contains(MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_3D_GYRO));
     assert_eq!(imu, 0);
+}
+
+#[test]
+fn only_the_vehicle_drives_the_pins() {
+    let mut b = FirmwareBoard::new(&FirmwareConfig::new(elf(), BoardConfig::default())).unwrap();
+    let mut split = Splitter::new();
+    run(&mut b, &mut split, 1_500_000);
+    // A ground station (255/190) and another component of the vehicle's
+    // system (1/191) address the board itself: the pins stay neutral and
+    // the refusals are counted.
+    for from in [(255, 190), (1, 191)] {
+        for _ in 0..25 {
+            b.send(&command_from(from, [1900, 1100, 1900, 1500]));
+            b.run_for_us(20_000).unwrap();
+        }
+        b.take_pulses();
+        b.run_for_us(60_000).unwrap();
+        let p = b.pulses_us();
+        for ch in 0..3 {
+            let w = p[ch].expect("a pulse");
+            assert!((w - 1500.0).abs() <= 2.0, "{from:?} moved channel {}: {w} us", ch + 1);
+        }
+    }
+    let frames = run(&mut b, &mut split, 1_100_000);
+    let refused = frames
+        .iter()
+        .filter_map(|(_, f)| match f.decode() {
+            Ok(MavMessage::NAMED_VALUE_INT(v)) if v.name.starts_with(b"CMD_RFSD") => Some(v.value),
+            _ => None,
+        })
+        .max();
+    assert_eq!(refused, Some(50), "the board counts what it refused");
+    // The vehicle's own command still drives them.
+    for _ in 0..10 {
+        b.send(&command([1900, 1100, 1500, 1500]));
+        b.run_for_us(20_000).unwrap();
+    }
+    b.take_pulses();
+    b.run_for_us(60_000).unwrap();
+    assert!((b.pulses_us()[0].unwrap() - 1900.0).abs() <= 2.0);
 }
