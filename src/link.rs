@@ -10,6 +10,11 @@
 //! writer writes what is still queued, flushes, and stops. That is how the
 //! daemon's clean stop gets its last frames (neutral thrusters, parameter
 //! echoes) onto the wire.
+//!
+//! The UDP socket layer lives here too, below both sides: the hub sends a
+//! UDP link's frames through its socket's send queue (`udp_out.rs`, in
+//! [`LinkTx::Udp`]) and the UDP endpoints read through batched receives
+//! (`udp_io.rs`). Nothing here imports the endpoints, which re-export it.
 
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
@@ -17,11 +22,14 @@ use std::sync::Arc;
 
 use tokio::sync::mpsc;
 
-pub use crate::endpoint::udp_io::Reach;
-pub use crate::endpoint::udp_out::UdpOut;
+pub mod udp_io;
+pub mod udp_out;
+
 use crate::mav::{Frame, SplitStats};
 pub use crate::router::LinkId;
 use crate::signing::SignPolicy;
+pub use udp_io::Reach;
+pub use udp_out::UdpOut;
 
 /// Capacity of the hub's event queue from ground stations, in events. An
 /// event carries a read's frames (up to 32 datagrams), so this bounds the
@@ -153,7 +161,7 @@ pub struct LinkOpts {
     /// datagrams of up to [`MAX_PACKED_DATAGRAM_BYTES`], as ArduPilot's own
     /// UDP ports send them.
     ///
-    /// [`MAX_PACKED_DATAGRAM_BYTES`]: crate::endpoint::udp_out::MAX_PACKED_DATAGRAM_BYTES
+    /// [`MAX_PACKED_DATAGRAM_BYTES`]: udp_out::MAX_PACKED_DATAGRAM_BYTES
     pub one_frame_per_datagram: bool,
 }
 

@@ -22,19 +22,29 @@
 //! Each driver turns its transport into links: it announces a link to the hub
 //! with [`HubEvent::LinkUp`], feeds it the frames it reads, writes the frames
 //! the hub queues for it, and says [`HubEvent::LinkDown`] when the peer is gone.
+//!
+//! Which scheme is which transport is one table, [`TRANSPORTS`]
+//! (`registry.rs`): a transport's file parses its URLs and starts its
+//! driver, and [`spawn`] starts whatever the table names. The UDP socket
+//! layer sits below, with the links ([`crate::link::udp_io`],
+//! [`crate::link::udp_out`]), and is re-exported here.
+//!
+//! [`HubEvent::LinkUp`]: crate::link::HubEvent::LinkUp
+//! [`HubEvent::LinkDown`]: crate::link::HubEvent::LinkDown
 
+pub mod registry;
 mod serial;
 mod stream;
 mod tcp;
 mod udp;
-pub mod udp_io;
-pub mod udp_out;
 mod unix;
 pub mod url;
 
 use std::net::SocketAddr;
 
+pub use crate::link::{udp_io, udp_out};
 use crate::link::{HubTx, LinkConfig, Role};
+pub use registry::{Transport, TRANSPORTS};
 pub use url::{Endpoint, EndpointError, EndpointSpec, UDP_PEER_TIMEOUT};
 
 pub use stream::run_stream;
@@ -48,7 +58,12 @@ pub fn bind_udp(ep: &Endpoint, role: Role) -> std::io::Result<Option<UdpEndpoint
         role,
         opts: ep.opts,
     };
-    Ok(match ep.spec {
+    bind(&ep.spec, cfg)
+}
+
+/// [`bind_udp`] of a spec and its links' configuration.
+fn bind(spec: &EndpointSpec, cfg: LinkConfig) -> std::io::Result<Option<UdpEndpoint>> {
+    Ok(match *spec {
         EndpointSpec::UdpIn { addr, peer_timeout } => {
             let sock = udp_io::UdpSock::bind(addr, &format!("udpin:{addr}"))?;
             Some(UdpEndpoint::server(sock, peer_timeout, cfg))
@@ -66,33 +81,13 @@ pub fn bind_udp(ep: &Endpoint, role: Role) -> std::io::Result<Option<UdpEndpoint
     })
 }
 
-/// Binds or opens an endpoint and runs it in the background. Listening
-/// sockets are bound before this returns, so a bad address is reported at once.
+/// Binds or opens an endpoint and runs it in the background, by its
+/// transport's `start`. Listening sockets are bound before this returns, so
+/// a bad address is reported at once.
 pub async fn spawn(ep: Endpoint, role: Role, hub: HubTx) -> std::io::Result<()> {
-    let udp = bind_udp(&ep, role)?;
-    let role = LinkConfig {
+    let cfg = LinkConfig {
         role,
         opts: ep.opts,
     };
-    match ep.spec {
-        EndpointSpec::Serial { path, baud } => {
-            tokio::spawn(serial::run(path, baud, role, hub));
-        }
-        EndpointSpec::TcpIn { addr } => {
-            let l = tokio::net::TcpListener::bind(addr).await?;
-            tokio::spawn(tcp::run_server(l, role, hub));
-        }
-        EndpointSpec::TcpOut { host } => {
-            tokio::spawn(tcp::run_client(host, role, hub));
-        }
-        EndpointSpec::Unix { path } => {
-            tokio::spawn(unix::run_client(path, role, hub));
-        }
-        EndpointSpec::UdpIn { .. } | EndpointSpec::UdpOut { .. } => {
-            if let Some(udp) = udp {
-                tokio::spawn(udp::run(udp, hub));
-            }
-        }
-    }
-    Ok(())
+    (registry::of(&ep.spec).start)(ep.spec, cfg, hub).await
 }

@@ -31,13 +31,42 @@ use std::sync::Arc;
 use std::task::{ready, Context, Poll};
 use std::time::{Duration, Instant};
 
+use super::registry::Start;
 use super::udp_io::{Reach, RecvBatch, UdpSock};
 use super::udp_out::UdpOut;
+use super::url::{EndpointError, EndpointSpec, UrlParts, UDP_PEER_TIMEOUT};
 use crate::link::{
     new_link_id, FramePool, HubEvent, HubTx, LinkConfig, LinkCounters, LinkId, LinkTx,
 };
 use crate::mav::{Frame, Splitter};
 use nix::errno::Errno;
+
+/// `udpin:ADDR:PORT`, or `udpin:PORT` on loopback.
+pub(super) fn parse_in(u: &UrlParts) -> Result<EndpointSpec, EndpointError> {
+    Ok(EndpointSpec::UdpIn {
+        addr: u.listen_addr()?,
+        peer_timeout: UDP_PEER_TIMEOUT,
+    })
+}
+
+/// `udpout:ADDR:PORT`.
+pub(super) fn parse_out(u: &UrlParts) -> Result<EndpointSpec, EndpointError> {
+    Ok(EndpointSpec::UdpOut {
+        addr: u.peer_addr()?,
+    })
+}
+
+/// Binds the socket ([`super::bind`]) and runs the endpoint as a task of
+/// its own: how a board's UDP endpoint runs (the hub reads a ground
+/// station's itself, [`super::bind_udp`]).
+pub(super) fn start(spec: EndpointSpec, cfg: LinkConfig, hub: HubTx) -> Start {
+    Box::pin(async move {
+        if let Some(ep) = super::bind(&spec, cfg)? {
+            tokio::spawn(run(ep, hub));
+        }
+        Ok(())
+    })
+}
 
 /// Peers a UDP server keeps at once.
 pub const MAX_UDP_PEERS: usize = 64;

@@ -2,18 +2,23 @@
 //! `unix:`, with `,option` suffixes) parsed into [`Endpoint`]s and printed
 //! back: pure, shared by the daemon's transports and the blocking
 //! ground-station client of the tools ([`crate::gcs_client`]).
+//!
+//! In: a URL. Out: its [`EndpointSpec`] and [`LinkOpts`]. The scheme picks
+//! a transport of the table ([`super::registry`]), whose own file parses
+//! the rest (through [`UrlParts`]); the options are parsed here.
 
 use std::net::SocketAddr;
 use std::str::FromStr;
 use std::time::Duration;
 
+use super::registry;
 use crate::link::LinkOpts;
 use crate::signing::SignPolicy;
 
 /// Why an endpoint URL was refused.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum EndpointError {
-    #[error("`{0}`: expected serial:PATH[:BAUD], udpin:ADDR:PORT, udpout:ADDR:PORT, tcpin:ADDR:PORT, tcpout:HOST:PORT or unix:PATH")]
+    #[error("`{url}`: expected {usages}", url = .0, usages = registry::usages())]
     Scheme(String),
     #[error("`{url}`: {what}")]
     Address { url: String, what: String },
@@ -180,70 +185,43 @@ impl FromStr for EndpointSpec {
     type Err = EndpointError;
 
     fn from_str(url: &str) -> Result<Self, Self::Err> {
-        let (scheme, rest) = url
-            .split_once(':')
-            .ok_or_else(|| EndpointError::Scheme(url.to_string()))?;
-        let sock = |s: &str| -> Result<SocketAddr, EndpointError> {
-            // A bare port listens on loopback only.
-            if let Ok(port) = s.parse::<u16>() {
-                if matches!(scheme, "udpin" | "udp" | "tcpin") {
-                    return Ok(SocketAddr::from(([127, 0, 0, 1], port)));
-                }
-            }
-            s.parse().map_err(|_| EndpointError::Address {
-                url: url.to_string(),
-                what: format!("`{s}` is not an IP address and port"),
-            })
-        };
-        match scheme {
-            "serial" => {
-                let (path, baud) = match rest.rsplit_once(':') {
-                    Some((p, b)) if !p.is_empty() && b.chars().all(|c| c.is_ascii_digit()) => {
-                        let baud = b.parse().map_err(|_| EndpointError::Address {
-                            url: url.to_string(),
-                            what: format!("`{b}` is not a baud rate"),
-                        })?;
-                        (p.to_string(), baud)
-                    }
-                    _ => (rest.to_string(), 115_200),
-                };
-                if path.is_empty() {
-                    return Err(EndpointError::Address {
-                        url: url.to_string(),
-                        what: "no device path".into(),
-                    });
-                }
-                Ok(EndpointSpec::Serial { path, baud })
-            }
-            "udpin" | "udp" => Ok(EndpointSpec::UdpIn {
-                addr: sock(rest)?,
-                peer_timeout: UDP_PEER_TIMEOUT,
-            }),
-            "udpout" => Ok(EndpointSpec::UdpOut { addr: sock(rest)? }),
-            "tcpin" => Ok(EndpointSpec::TcpIn { addr: sock(rest)? }),
-            "tcpout" | "tcp" => {
-                if rest
-                    .rsplit_once(':')
-                    .is_none_or(|(h, p)| h.is_empty() || p.parse::<u16>().is_err())
-                {
-                    return Err(EndpointError::Address {
-                        url: url.to_string(),
-                        what: "expected HOST:PORT".into(),
-                    });
-                }
-                Ok(EndpointSpec::TcpOut {
-                    host: rest.to_string(),
-                })
-            }
-            "unix" if !rest.is_empty() => Ok(EndpointSpec::Unix {
-                path: rest.to_string(),
-            }),
-            "unix" => Err(EndpointError::Address {
-                url: url.to_string(),
-                what: "no socket path".into(),
-            }),
-            _ => Err(EndpointError::Scheme(url.to_string())),
+        let scheme_error = || EndpointError::Scheme(url.to_string());
+        let (scheme, rest) = url.split_once(':').ok_or_else(scheme_error)?;
+        let transport = registry::lookup(scheme).ok_or_else(scheme_error)?;
+        (transport.parse)(&UrlParts { url, rest })
+    }
+}
+
+/// A URL being parsed, for a transport's parser: the whole of it (which
+/// its errors name) and the rest after `scheme:`.
+pub struct UrlParts<'a> {
+    pub url: &'a str,
+    pub rest: &'a str,
+}
+
+impl UrlParts<'_> {
+    /// The URL refused for `what`.
+    pub fn bad(&self, what: impl Into<String>) -> EndpointError {
+        EndpointError::Address {
+            url: self.url.to_string(),
+            what: what.into(),
         }
+    }
+
+    /// The rest as an address to listen on: `ADDR:PORT`, or a bare port,
+    /// which listens on loopback only.
+    pub fn listen_addr(&self) -> Result<SocketAddr, EndpointError> {
+        match self.rest.parse::<u16>() {
+            Ok(port) => Ok(SocketAddr::from(([127, 0, 0, 1], port))),
+            Err(_) => self.peer_addr(),
+        }
+    }
+
+    /// The rest as an IP address and port.
+    pub fn peer_addr(&self) -> Result<SocketAddr, EndpointError> {
+        let s = self.rest;
+        s.parse()
+            .map_err(|_| self.bad(format!("`{s}` is not an IP address and port")))
     }
 }
 

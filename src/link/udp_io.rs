@@ -1,12 +1,13 @@
-//! Batched UDP I/O under the UDP endpoints: many datagrams per system call
-//! in (`recvmmsg`), socket buffers sized for bursts, and the kernel's
-//! reports of peers it found unreachable.
+//! Batched UDP I/O under the UDP endpoints and the hub's UDP sends (kept
+//! with the links, below both): many datagrams per system call in
+//! (`recvmmsg`), socket buffers sized for bursts, and the kernel's reports
+//! of peers it found unreachable.
 //!
 //! In: an address to bind ([`UdpSock`]). Out: batches of received
 //! datagrams with their source addresses ([`RecvBatch`]) and the
 //! destinations the kernel reported unreachable ([`recv_errors`]); the send
 //! side, a queue per socket that the hub fills frame by frame and flushes
-//! once per batch of events, is `udp_out.rs` ([`UdpOut`]).
+//! once per batch of events, is `udp_out.rs` ([`UdpOut`](super::UdpOut)).
 //!
 //! Unreachable peers: an unconnected UDP socket hears of an ICMP "port
 //! unreachable" only with `IP_RECVERR` set, through its error queue

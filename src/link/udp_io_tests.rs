@@ -2,7 +2,7 @@
 //! and the kernel's reports of unreachable peers.
 
 use super::*;
-use crate::endpoint::udp_out::{UdpOut, MAX_PACKED_DATAGRAM_BYTES};
+use crate::link::udp_out::{UdpOut, MAX_PACKED_DATAGRAM_BYTES};
 use crate::link::LinkCounters;
 use std::sync::Arc;
 
