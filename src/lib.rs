@@ -41,11 +41,11 @@
 //!   telemetry, failsafes.
 //!
 //! The daemon (asynchronous I/O, tokio):
-//! - [`link`]: the messages between endpoints and the hub, and link counters.
-//! - [`endpoint`]: endpoint URLs (parsed purely), and the serial, UDP, TCP
-//!   and Unix-socket transports they name; reconnection; batched UDP I/O
-//!   (`recvmmsg` in, frames packed per peer out) and unreachable
-//!   peers.
+//! - [`link`]: the messages between endpoints and the hub, link counters,
+//!   and the UDP socket layer both use (batched I/O, packing).
+//! - [`endpoint`]: endpoint URLs (parsed purely) and the table of the
+//!   transports they name (serial, UDP, TCP, Unix socket), each its own file;
+//!   reconnection; unreachable peers.
 //! - [`sitl`]: the simulated board (pure: sensor models around a plant from
 //!   [`model`]) and its runners: in-process, on a pseudo-terminal, or behind
 //!   any endpoint, at N times real time or in lock-step; and the board's

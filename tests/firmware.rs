@@ -244,7 +244,11 @@ fn only_the_vehicle_drives_the_pins() {
         let p = b.pulses_us();
         for ch in 0..3 {
             let w = p[ch].expect("a pulse");
-            assert!((w - 1500.0).abs() <= 2.0, "{from:?} moved channel {}: {w} us", ch + 1);
+            assert!(
+                (w - 1500.0).abs() <= 2.0,
+                "{from:?} moved channel {}: {w} us",
+                ch + 1
+            );
         }
     }
     let frames = run(&mut b, &mut split, 1_100_000);

@@ -513,12 +513,23 @@ fn turbidity_reaches_ground_stations_from_the_vehicle_once_a_second() {
         })
         .filter(|(n, _)| n.starts_with("TURB"))
         .collect();
-    let volts: Vec<f32> = got.iter().filter(|g| g.0 == "TURB_V").map(|g| g.1).collect();
-    let ntus: Vec<f32> = got.iter().filter(|g| g.0 == "TURB_NTU").map(|g| g.1).collect();
+    let volts: Vec<f32> = got
+        .iter()
+        .filter(|g| g.0 == "TURB_V")
+        .map(|g| g.1)
+        .collect();
+    let ntus: Vec<f32> = got
+        .iter()
+        .filter(|g| g.0 == "TURB_NTU")
+        .map(|g| g.1)
+        .collect();
     assert!((4..=6).contains(&volts.len()), "{got:?}");
     assert_eq!(volts.len(), ntus.len());
     let last_v = *volts.last().unwrap();
-    assert!((last_v * 1000.0 - mv).abs() < 40.0, "{last_v} V vs the board's {mv} mV");
+    assert!(
+        (last_v * 1000.0 - mv).abs() < 40.0,
+        "{last_v} V vs the board's {mv} mV"
+    );
     let want_ntu = payload::ntu(last_v, r.v.params());
     assert_eq!(*ntus.last().unwrap(), want_ntu);
     assert!(want_ntu > 0.0 && want_ntu < 3000.0, "{want_ntu}");
