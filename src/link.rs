@@ -77,6 +77,9 @@ pub struct LinkCounters {
     pub bad_signature: AtomicU64,
     /// Signed frames refused as replays (not newer than their stream).
     pub replays: AtomicU64,
+    /// Frames held back from a board that has not spoken yet or went
+    /// silent (a board in its bootloader must hear nothing).
+    pub held: AtomicU64,
 }
 
 impl LinkCounters {
@@ -104,7 +107,7 @@ impl LinkCounters {
         self.bytes_out.fetch_add(bytes as u64, Ordering::Relaxed);
     }
 
-    pub fn snapshot(&self) -> [u64; 10] {
+    pub fn snapshot(&self) -> [u64; 11] {
         [
             &self.frames_in,
             &self.bytes_in,
@@ -116,13 +119,14 @@ impl LinkCounters {
             &self.unsigned,
             &self.bad_signature,
             &self.replays,
+            &self.held,
         ]
         .map(|c| c.load(Ordering::Relaxed))
     }
 }
 
 /// Names of the fields of [`LinkCounters::snapshot`], in order.
-pub const COUNTER_NAMES: [&str; 10] = [
+pub const COUNTER_NAMES: [&str; 11] = [
     "frames_in",
     "bytes_in",
     "frames_out",
@@ -133,6 +137,7 @@ pub const COUNTER_NAMES: [&str; 10] = [
     "unsigned",
     "bad_signature",
     "replays",
+    "held",
 ];
 
 /// Whether a link talks to ground stations or to the vehicle's board.
@@ -156,6 +161,12 @@ pub struct LinkOpts {
     /// (`board=forward`). Off by default: ground stations see one vehicle,
     /// component 1, which reports the board's IMU in its own SCALED_IMU.
     pub board_forward: bool,
+    /// On a board's link: ground stations' frames addressed to the board (or
+    /// broadcast) reach it (`gcs=forward`). Off by default: the board hears
+    /// only the vehicle. Never, either way, a command that drives outputs
+    /// ([`crate::router::is_actuator_command`]): only the vehicle, behind
+    /// its arming, failsafes and limits, moves the thrusters.
+    pub gcs_forward: bool,
     /// UDP only: each frame goes in a datagram of its own (`pack=off`).
     /// By default the frames of one hub batch for the same peer share
     /// datagrams of up to [`MAX_PACKED_DATAGRAM_BYTES`], as ArduPilot's own

@@ -131,6 +131,32 @@ impl Router {
     }
 }
 
+/// Message ids of direct actuator commands: RC_CHANNELS_OVERRIDE, MANUAL_CONTROL,
+/// SET_ACTUATOR_CONTROL_TARGET.
+const ACTUATOR_MSGS: [u32; 3] = [70, 69, 139];
+/// Commands (COMMAND_LONG, COMMAND_INT) that move outputs: DO_SET_SERVO,
+/// DO_REPEAT_SERVO, DO_SET_ACTUATOR, DO_MOTOR_TEST.
+const ACTUATOR_CMDS: [u16; 4] = [183, 184, 187, 209];
+
+/// Whether a frame drives outputs directly (thrusters, servos): what only
+/// the vehicle may send to a board, whoever else asks.
+pub fn is_actuator_command(frame: &Frame) -> bool {
+    let id = frame.msg_id();
+    if ACTUATOR_MSGS.contains(&id) {
+        return true;
+    }
+    // COMMAND_LONG (76) and COMMAND_INT (75) carry the command at byte 28.
+    if id == 76 || id == 75 {
+        let p = frame.payload();
+        let cmd = u16::from_le_bytes([
+            p.get(28).copied().unwrap_or(0),
+            p.get(29).copied().unwrap_or(0),
+        ]);
+        return ACTUATOR_CMDS.contains(&cmd);
+    }
+    false
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -193,5 +219,39 @@ mod tests {
         r.forget_link(5);
         assert_eq!(r.route((1, 158)), None);
         assert_eq!(r.route((1, 1)), Some(VEHICLE_LINK));
+    }
+
+    #[test]
+    fn actuator_commands_are_recognised() {
+        use mavlink::dialects::ardupilotmega::*;
+        let mut enc = crate::mav::Encoder::new(255, 190);
+        let yes = [
+            MavMessage::RC_CHANNELS_OVERRIDE(RC_CHANNELS_OVERRIDE_DATA::default()),
+            MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA::default()),
+            MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+                command: MavCmd::MAV_CMD_DO_SET_SERVO,
+                param1: 1.0,
+                param2: 1900.0,
+                ..Default::default()
+            }),
+            MavMessage::COMMAND_INT(COMMAND_INT_DATA {
+                command: MavCmd::MAV_CMD_DO_MOTOR_TEST,
+                ..Default::default()
+            }),
+        ];
+        for m in &yes {
+            assert!(is_actuator_command(&enc.encode(m)), "{m:?}");
+        }
+        let no = [
+            MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()),
+            MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+                command: MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                ..Default::default()
+            }),
+            MavMessage::PARAM_REQUEST_LIST(PARAM_REQUEST_LIST_DATA::default()),
+        ];
+        for m in &no {
+            assert!(!is_actuator_command(&enc.encode(m)), "{m:?}");
+        }
     }
 }

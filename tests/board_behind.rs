@@ -5,7 +5,9 @@
 //! comes from component 158, while the vehicle's own SCALED_IMU (the
 //! board's sample) arrives at the rate asked; on a `,board=forward` link the
 //! board's 50 Hz frames arrive as well. Frames a ground station addresses to
-//! the board still reach it.
+//! the board reach it only when the board's URL says `gcs=forward`, and
+//! never a thruster command; and the daemon says nothing to a board that
+//! has not spoken yet or has gone silent (its bootloader must hear nothing).
 
 mod common;
 
@@ -15,6 +17,7 @@ use std::time::{Duration, Instant};
 
 use common::*;
 use mavlink::dialects::ardupilotmega::*;
+use mavlink::MessageData;
 use rovpilot::mav::{Encoder, Frame, Splitter};
 
 /// Frames per second by (component, message id).
@@ -59,9 +62,13 @@ impl Gcs {
     }
 
     fn command(&mut self, command: MavCmd, p1: f32, p2: f32) {
+        self.command_to(1, command, p1, p2)
+    }
+
+    fn command_to(&mut self, comp: u8, command: MavCmd, p1: f32, p2: f32) {
         self.send(&MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
             target_system: 1,
-            target_component: 1,
+            target_component: comp,
             command,
             param1: p1,
             param2: p2,
@@ -247,7 +254,8 @@ fn only_a_board_forward_link_sees_the_boards_frames() {
         other => panic!("{other:?}"),
     }
 
-    // A frame a ground station addresses to the board still reaches it.
+    // Frames a ground station addresses to the board do not reach it: the
+    // board's URL did not ask for them (`gcs=forward`).
     let to_board = |marker: f32| {
         MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
             target_system: 1,
@@ -260,17 +268,213 @@ fn only_a_board_forward_link_sees_the_boards_frames() {
     plain.send(&to_board(7001.0));
     fwd.send(&to_board(7002.0));
     board.play(Duration::from_millis(500));
-    let pings: Vec<f32> = board
-        .received
+    assert_eq!(pings(&board.received), Vec::<f32>::new());
+    assert!(d.alive());
+}
+
+/// The markers of the COMMAND_LONGs for the board among `frames`.
+fn pings(frames: &[Frame]) -> Vec<f32> {
+    frames
         .iter()
         .filter_map(|f| match f.decode() {
             Ok(MavMessage::COMMAND_LONG(c)) if c.target_component == 158 => Some(c.param1),
             _ => None,
         })
-        .collect();
+        .collect()
+}
+
+/// The board's frames received from `from` (system, component) in `frames`.
+fn overrides(frames: &[Frame]) -> Vec<(u8, u8)> {
+    frames
+        .iter()
+        .filter(|f| f.msg_id() == RC_CHANNELS_OVERRIDE_DATA::ID)
+        .map(|f| (f.sys_id(), f.comp_id()))
+        .collect()
+}
+
+/// A board on the far end of a TCP connection the daemon made (as it opens
+/// a serial port: it may write before the board has said anything).
+struct TcpBoard {
+    sock: std::net::TcpStream,
+    enc: Encoder,
+    t0: Instant,
+    split: Splitter,
+    received: Vec<Frame>,
+    k: u32,
+}
+
+impl TcpBoard {
+    /// Whatever arrives within `dur`, without sending.
+    fn listen(&mut self, dur: Duration) -> Vec<(Duration, Frame)> {
+        use std::io::Read;
+        let t = Instant::now();
+        let mut out = Vec::new();
+        let mut buf = [0u8; 4096];
+        self.sock
+            .set_read_timeout(Some(Duration::from_millis(10)))
+            .unwrap();
+        while t.elapsed() < dur {
+            if let Ok(n) = self.sock.read(&mut buf) {
+                let at = t.elapsed();
+                self.split.push(&buf[..n], |f| out.push((at, f)));
+            }
+        }
+        out
+    }
+
+    /// Plays the board (50 Hz samples, a heartbeat a second) for `dur`.
+    fn play(&mut self, dur: Duration) {
+        use std::io::Write;
+        let end = Instant::now() + dur;
+        while Instant::now() < end {
+            let ms = self.t0.elapsed().as_millis() as u32;
+            let mut msgs = vec![MavMessage::SCALED_IMU(SCALED_IMU_DATA {
+                time_boot_ms: ms,
+                zacc: -1000,
+                ..Default::default()
+            })];
+            if self.k.is_multiple_of(50) {
+                msgs.push(MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+                    mavtype: MavType::MAV_TYPE_ONBOARD_CONTROLLER,
+                    autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+                    mavlink_version: 3,
+                    ..Default::default()
+                }));
+            }
+            for m in msgs {
+                let f = self.enc.encode(&m);
+                self.sock.write_all(f.bytes()).unwrap();
+            }
+            self.k += 1;
+            let got = self.listen(Duration::from_millis(20));
+            self.received.extend(got.into_iter().map(|(_, f)| f));
+        }
+    }
+}
+
+#[test]
+fn a_board_hears_only_the_vehicle_and_only_once_it_has_spoken() {
+    let dir = temp_dir("board-quiet");
+    // The daemon connects to the board (tcpout) and may write from the
+    // start, as it does to a serial port: what it sends before the board
+    // speaks is what a bootloader would hear.
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let board_port = listener.local_addr().unwrap().port();
+    let gcs_port = free_tcp_port();
+    let mut d = Daemon::start(
+        &[
+            "--log-level",
+            "warn",
+            "run",
+            "--board",
+            &format!("tcpout:127.0.0.1:{board_port},gcs=forward"),
+            "--gcs",
+            &format!("tcpin:127.0.0.1:{gcs_port}"),
+            "--params",
+            "p.parm",
+            "--status",
+            "status.json",
+        ],
+        &dir,
+    );
+    let (sock, _) = listener.accept().unwrap();
+    let mut board = TcpBoard {
+        sock,
+        enc: Encoder::new(1, 158),
+        t0: Instant::now(),
+        split: Splitter::new(),
+        received: Vec::new(),
+        k: 0,
+    };
+    let mut gcs = Gcs::connect(gcs_port, 201);
+    // 1.5 s of a silent board: the vehicle's heartbeat (1 Hz) and its
+    // neutral commands (10 Hz) are held back.
+    let early = board.listen(Duration::from_millis(1500));
     assert!(
-        pings.contains(&7001.0) && pings.contains(&7002.0),
-        "{pings:?}"
+        early.is_empty(),
+        "sent to a board that has not spoken: {early:?}"
+    );
+    let held = || {
+        let text = std::fs::read_to_string(dir.join("status.json")).unwrap_or_default();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+        v["links"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .filter(|l| l["role"] == "board")
+            .map(|l| l["held"].as_u64().unwrap_or(0))
+            .sum::<u64>()
+    };
+    assert!(
+        eventually(Duration::from_secs(3), || held() >= 2),
+        "held {}: {}",
+        held(),
+        std::fs::read_to_string(dir.join("status.json")).unwrap_or_default()
+    );
+
+    // The board speaks: the daemon answers, and a ground station's frame for
+    // the board gets through (the URL opts in), but its thruster command,
+    // servo command and motor test do not.
+    board.play(Duration::from_millis(500));
+    assert!(!board.received.is_empty(), "nothing after the board spoke");
+    let override_from_gcs = MavMessage::RC_CHANNELS_OVERRIDE(RC_CHANNELS_OVERRIDE_DATA {
+        target_system: 1,
+        target_component: 158,
+        chan1_raw: 1900,
+        chan2_raw: 1100,
+        ..Default::default()
+    });
+    for _ in 0..20 {
+        gcs.send(&override_from_gcs);
+        gcs.command_to(158, MavCmd::MAV_CMD_DO_SET_SERVO, 1.0, 1900.0);
+        gcs.command_to(158, MavCmd::MAV_CMD_DO_MOTOR_TEST, 1.0, 1.0);
+        gcs.send(&MavMessage::RC_CHANNELS_OVERRIDE(
+            RC_CHANNELS_OVERRIDE_DATA {
+                target_system: 1,
+                target_component: 0,
+                chan1_raw: 1900,
+                ..Default::default()
+            },
+        ));
+        board.play(Duration::from_millis(20));
+    }
+    gcs.send(&MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        target_system: 1,
+        target_component: 158,
+        command: MavCmd::MAV_CMD_REQUEST_MESSAGE,
+        param1: 7003.0,
+        ..Default::default()
+    }));
+    board.play(Duration::from_millis(300));
+    assert_eq!(pings(&board.received), vec![7003.0]);
+    let from: std::collections::BTreeSet<(u8, u8)> =
+        overrides(&board.received).into_iter().collect();
+    assert_eq!(
+        from,
+        [(1, 1)].into_iter().collect(),
+        "thruster commands from another sender reached the board"
+    );
+    let servo = board.received.iter().any(|f| {
+        matches!(f.decode(), Ok(MavMessage::COMMAND_LONG(c))
+            if matches!(c.command, MavCmd::MAV_CMD_DO_SET_SERVO | MavCmd::MAV_CMD_DO_MOTOR_TEST))
+    });
+    assert!(!servo, "a servo command or motor test reached the board");
+
+    // The board falls silent (a reset): within the quiet time the daemon
+    // stops, and stays silent until the board speaks again.
+    let after = board.listen(Duration::from_millis(2000));
+    let quiet_after = after.last().map(|(t, _)| *t).unwrap_or_default();
+    eprintln!(
+        "the daemon sent {} frames in the {quiet_after:?} after the board's last frame, then nothing",
+        after.len()
+    );
+    assert!(quiet_after < Duration::from_millis(200), "{quiet_after:?}");
+    board.received.clear();
+    board.play(Duration::from_millis(300));
+    assert!(
+        overrides(&board.received).len() >= 5,
+        "the daemon did not resume: {} frames",
+        board.received.len()
     );
     assert!(d.alive());
 }

@@ -22,7 +22,7 @@ pub enum EndpointError {
     Scheme(String),
     #[error("`{url}`: {what}")]
     Address { url: String, what: String },
-    #[error("`{url}`: unknown option `{opt}`; expected sign=off|optional|required, trusted, board=forward|off, (udp) pack=on|off or (udpin) peer_timeout=SECONDS")]
+    #[error("`{url}`: unknown option `{opt}`; expected sign=off|optional|required, trusted, board=forward|off, gcs=forward|off, (udp) pack=on|off or (udpin) peer_timeout=SECONDS")]
     Option { url: String, opt: String },
     #[error("`{url}`: option `{opt}`: {what}")]
     BadValue {
@@ -95,6 +95,8 @@ impl FromStr for Endpoint {
                 Some(("sign", p)) => opts.sign = Some(p.parse::<SignPolicy>().map_err(|_| bad())?),
                 Some(("board", "forward")) => opts.board_forward = true,
                 Some(("board", "off")) => opts.board_forward = false,
+                Some(("gcs", "forward")) => opts.gcs_forward = true,
+                Some(("gcs", "off")) => opts.gcs_forward = false,
                 Some(("pack", v)) => {
                     if !matches!(
                         spec,
@@ -144,6 +146,9 @@ impl std::fmt::Display for Endpoint {
         }
         if self.opts.board_forward {
             write!(f, ",board=forward")?;
+        }
+        if self.opts.gcs_forward {
+            write!(f, ",gcs=forward")?;
         }
         if self.opts.one_frame_per_datagram {
             write!(f, ",pack=off")?;

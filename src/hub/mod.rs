@@ -35,6 +35,7 @@ pub use signing::SigningFiles;
 pub use shutdown::SHUTDOWN_BUDGET;
 
 use std::path::PathBuf;
+use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
@@ -75,9 +76,26 @@ struct LinkEntry {
     /// per link, as ArduPilot keeps one per channel, so a ground station
     /// sees no gaps where the vehicle's frames went to other links.
     vehicle_seq: u8,
+    /// A board's link: when a frame last arrived on it (daemon time, us).
+    /// Nothing is sent to a board before it has spoken or after it has been
+    /// silent for [`BOARD_QUIET_US`]: its bootloader must hear nothing.
+    board_heard_us: Option<u64>,
 }
 
+/// Board silence after which the hub sends it nothing more until it speaks:
+/// five of its 20 ms samples. A board that resets (brown-out, power, the
+/// USB port's DTR) starts in its bootloader, which a byte on the line holds
+/// in its programming loop for seconds; the application's first frame wakes
+/// the link again.
+pub const BOARD_QUIET_US: u64 = 100_000;
+
 impl LinkEntry {
+    /// Whether a board's link may be sent to at `now_us`.
+    fn board_awake(&self, now_us: u64) -> bool {
+        self.board_heard_us
+            .is_some_and(|t| now_us.saturating_sub(t) <= BOARD_QUIET_US)
+    }
+
     /// The MAVLink signing link id of this link.
     fn sign_link_id(&self) -> u8 {
         (self.id % 256) as u8
@@ -213,6 +231,7 @@ impl Hub {
                     tx,
                     counters,
                     vehicle_seq: 0,
+                    board_heard_us: None,
                 });
                 self.link_ids.push(id);
             }
@@ -256,9 +275,18 @@ impl Hub {
 
     fn on_frame(&mut self, from: LinkId, frame: &Frame) {
         let key_set = self.signing.key_set();
-        let Some(link) = self.links.iter().find(|l| l.id == from) else {
+        let Some(link) = self.links.iter_mut().find(|l| l.id == from) else {
             return;
         };
+        if link.role == Role::Board {
+            // Only the application speaks MAVLink (a bootloader never does):
+            // the board is awake, and may be spoken to.
+            let now = self
+                .batch_now_us
+                .unwrap_or_else(|| self.start.elapsed().as_micros() as u64);
+            link.board_heard_us = Some(now);
+        }
+        let link = &*link;
         let policy = link.opts.policy(link.role, key_set);
         if !self
             .signing
@@ -314,6 +342,9 @@ impl Hub {
             }
         }
         let chatter = frame.target().0 == 0 && frame.msg_id() != HEARTBEAT_DATA::ID;
+        let from_gcs = from != VEHICLE_LINK && !from_board;
+        let actuator = from_gcs && crate::router::is_actuator_command(frame);
+        let mut now_us = None;
         for &d in &dests {
             if d == VEHICLE_LINK {
                 to_vehicle = true;
@@ -324,8 +355,25 @@ impl Hub {
                 // control path: it gets what is addressed to it and the
                 // vehicle's heartbeat, not every broadcast (PARAM_VALUE
                 // storms, telemetry meant for ground stations).
-                if chatter && l.role == Role::Board {
-                    continue;
+                if l.role == Role::Board {
+                    if chatter {
+                        continue;
+                    }
+                    // Only the vehicle drives the thrusters: a ground
+                    // station's frame reaches a board only when its URL
+                    // opts in (`gcs=forward`), and never one that moves
+                    // outputs, so nothing gets past arming and failsafes.
+                    if from_gcs && (!l.opts.gcs_forward || actuator) {
+                        continue;
+                    }
+                    let now = *now_us.get_or_insert_with(|| {
+                        self.batch_now_us
+                            .unwrap_or_else(|| self.start.elapsed().as_micros() as u64)
+                    });
+                    if !l.board_awake(now) {
+                        l.counters.held.fetch_add(1, Ordering::Relaxed);
+                        continue;
+                    }
                 }
                 // The board stays behind the vehicle: a ground station sees
                 // one vehicle (component 1), unless its URL asks for the

@@ -53,11 +53,12 @@ struct Counters {
     unsigned: u64,
     bad_signature: u64,
     replays: u64,
+    held: u64,
 }
 
-impl From<[u64; 10]> for Counters {
-    fn from(s: [u64; 10]) -> Counters {
-        let [frames_in, bytes_in, frames_out, bytes_out, crc_errors, garbage_bytes, drops, unsigned, bad_signature, replays] =
+impl From<[u64; 11]> for Counters {
+    fn from(s: [u64; 11]) -> Counters {
+        let [frames_in, bytes_in, frames_out, bytes_out, crc_errors, garbage_bytes, drops, unsigned, bad_signature, replays, held] =
             s;
         Counters {
             frames_in,
@@ -70,6 +71,7 @@ impl From<[u64; 10]> for Counters {
             unsigned,
             bad_signature,
             replays,
+            held,
         }
     }
 }
@@ -128,7 +130,7 @@ mod tests {
 
     #[test]
     fn counters_are_named_as_in_the_log() {
-        let v = serde_json::to_value(Counters::from([0, 1, 2, 3, 4, 5, 6, 7, 8, 9])).unwrap();
+        let v = serde_json::to_value(Counters::from([0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10])).unwrap();
         let obj = v.as_object().unwrap();
         let keys: Vec<&str> = obj.keys().map(|k| k.as_str()).collect();
         let mut names = COUNTER_NAMES.to_vec();
@@ -147,7 +149,7 @@ mod tests {
             id: 3,
             name: "udpin:127.0.0.1:1 \"peer\"",
             role: "gcs",
-            counters: [7; 10].into(),
+            counters: [7; 11].into(),
         };
         let v = serde_json::to_value(&l).unwrap();
         assert_eq!(v["id"], 3);
