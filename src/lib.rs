@@ -33,6 +33,10 @@
 //!   their conversion to continuous time, fit and residual tests.
 //! - [`plot`]: the paper's figures (steps, Bode, GA gains, root-locus
 //!   contour, inertia sweep) as SVG or PNG.
+//! - [`workflow`]: `experiment`, `identify`, `autotune` and `analyze
+//!   compare` as functions of plain settings returning structured results
+//!   (the binary only prints them); experiment and autotune drive a running
+//!   daemon through [`gcs_client`], so this one sits with the tools on top.
 //!
 //! The vehicle (a pure state machine fed frames and time):
 //! - [`vehicle`]: the ArduSub-compatible autopilot component: flight modes
@@ -84,3 +88,4 @@ pub mod sitl;
 pub mod tlog;
 pub mod tune;
 pub mod vehicle;
+pub mod workflow;

@@ -1,6 +1,7 @@
 //! The design subcommands (binary only): `analyze` (a controller's figures
 //! on a plant, its inertia sweep and disturbance rejection), `analyze
-//! compare` (the paper's table 6 layout) and `tune` (a table from
+//! compare` (the paper's table 6 layout, from
+//! [`rovpilot::workflow::compare`]) and `tune` (a table from
 //! `--method` to a [`Tuner`] through the tuner registry, then one report, JSON and
 //! `--apply` for all; the progress bar is an observer attached here).
 
@@ -134,133 +135,18 @@ pub fn parse_pi(s: &str) -> anyhow::Result<rovpilot::tune::robust::Controller> {
 }
 
 fn compare(c: CompareArgs) -> anyhow::Result<()> {
-    use rovpilot::tune::robust::{self, Controller, SimSettings};
-    let plant = c.plant.spec()?;
-    let mut list: Vec<Controller> = c.pi.iter().map(|s| parse_pi(s)).collect::<Result<_, _>>()?;
-    if c.lqr {
-        list.push(
-            Controller::paper()
-                .into_iter()
-                .find(|x| matches!(x, Controller::Lqr { .. }))
-                .context("the paper's LQR")?,
-        );
-    }
-    let mut note = None;
-    if list.is_empty() {
-        list = Controller::paper();
-        // The paper's LQR needs a plant without zeros: leave it out, saying
-        // why, for one that has them (ARMAX).
-        if let Err(robust::CompareError::Lqr { err, .. }) =
-            robust::compare(&plant, &list[1..2], &SimSettings::default(), 400.0)
-        {
-            list.remove(1);
-            note = Some(format!("LQR left out: {err}"));
-        }
-    }
-    let cols = robust::compare(&plant, &list, &SimSettings::default(), 400.0)?;
-    if c.json {
-        println!(
-            "{}",
-            serde_json::json!({ "plant": format!("{:?}", plant.model), "controllers": cols })
-        );
-        return Ok(());
-    }
-    let opt = |v: Option<f64>, unit: &str, inf: &str| {
-        v.map_or(inf.to_string(), |x| format!("{x:.1}{unit}"))
+    use rovpilot::workflow::compare::{compare, CompareSettings};
+    let s = CompareSettings {
+        plant: c.plant.spec()?,
+        controllers: c.pi.iter().map(|s| parse_pi(s)).collect::<Result<_, _>>()?,
+        paper_lqr: c.lqr,
+        ..CompareSettings::default()
     };
-    let mut rows: Vec<(String, Vec<String>)> = vec![
-        ("".into(), cols.iter().map(|c| c.name.clone()).collect()),
-        (
-            "Gains".into(),
-            cols.iter()
-                .map(|c| match (c.gains.get("kp"), c.gains.get("k")) {
-                    (Some(kp), _) => format!("{kp}/{}", c.gains["ki"]),
-                    (_, Some(k)) => format!(
-                        "K=[{:.0} {:.0}] N={:.0}",
-                        k[0].as_f64().unwrap_or(f64::NAN),
-                        k[1].as_f64().unwrap_or(f64::NAN),
-                        c.gains["n_bar"].as_f64().unwrap_or(f64::NAN)
-                    ),
-                    _ => "?".into(),
-                })
-                .collect(),
-        ),
-    ];
-    let m = |f: fn(&robust::Column) -> String| cols.iter().map(f).collect::<Vec<_>>();
-    rows.push(("T_p".into(), m(|c| format!("{:.2} s", c.metrics.tp_s))));
-    rows.push((
-        "T_s (2 %)".into(),
-        m(|c| format!("{:.2} s", c.metrics.ts2_s)),
-    ));
-    rows.push((
-        "Percentage Overshoot".into(),
-        m(|c| format!("{:.1}%", c.metrics.overshoot_pct)),
-    ));
-    rows.push((
-        "Peak effort".into(),
-        m(|c| format!("{:.0} PWM", c.metrics.peak_effort_pwm)),
-    ));
-    rows.push(("ITAE".into(), m(|c| format!("{:.4}", c.metrics.itae))));
-    rows.push((
-        "GM / PM, loop gain".into(),
-        cols.iter()
-            .map(|c| match c.phase_margin_deg {
-                Some(_) => format!(
-                    "{} / {}",
-                    opt(c.gain_margin_db, " dB", "Inf"),
-                    opt(c.phase_margin_deg, "°", "none")
-                ),
-                None => "-".into(),
-            })
-            .collect(),
-    ));
-    rows.push((
-        "GM / PM, table 7 reading".into(),
-        cols.iter()
-            .map(|c| match c.cl_phase_margin_deg.or(c.cl_gain_margin_db) {
-                Some(_) => format!(
-                    "{} / {}",
-                    opt(c.cl_gain_margin_db, " dB", "Inf"),
-                    opt(c.cl_phase_margin_deg, "°", "none")
-                ),
-                None if c.phase_margin_deg.is_some() => "Inf / none".into(),
-                None => "-".into(),
-            })
-            .collect(),
-    ));
-    rows.push((
-        "Overshoot at 0.5x / 1.5x inertia".into(),
-        cols.iter()
-            .map(
-                |c| match (c.overshoot_inertia_half_pct, c.overshoot_inertia_1_5_pct) {
-                    (Some(a), Some(b)) => format!("{a:.1}% / {b:.1}%"),
-                    _ => "-".into(),
-                },
-            )
-            .collect(),
-    ));
-    let w0 = rows.iter().map(|r| r.0.chars().count()).max().unwrap_or(0);
-    let widths: Vec<usize> = (0..cols.len())
-        .map(|i| {
-            rows.iter()
-                .map(|r| r.1[i].chars().count())
-                .max()
-                .unwrap_or(0)
-        })
-        .collect();
-    println!(
-        "Performance comparison on {:?}, 0.5 rad step, 50 Hz (the paper's table 6 layout)",
-        plant.model
-    );
-    for (label, cells) in &rows {
-        let mut line = format!("{label:<w0$}");
-        for (cell, w) in cells.iter().zip(&widths) {
-            line.push_str(&format!("  {cell:>w$}"));
-        }
-        println!("{}", line.trim_end());
-    }
-    if let Some(n) = note {
-        println!("{n}");
+    let cmp = compare(&s)?;
+    if c.json {
+        println!("{}", serde_json::to_value(&cmp)?);
+    } else {
+        print!("{}", cmp.table());
     }
     Ok(())
 }
