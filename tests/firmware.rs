@@ -241,9 +241,8 @@ fn only_the_vehicle_drives_the_pins() {
         }
         b.take_pulses();
         b.run_for_us(60_000).unwrap();
-        let p = b.pulses_us();
-        for ch in 0..3 {
-            let w = p[ch].expect("a pulse");
+        for (ch, w) in b.pulses_us().iter().take(3).enumerate() {
+            let w = w.expect("a pulse");
             assert!(
                 (w - 1500.0).abs() <= 2.0,
                 "{from:?} moved channel {}: {w} us",
