@@ -191,7 +191,8 @@ impl Gcs {
 fn start(dir: &Path, pty: &Pty, extra: &[&str]) -> (common::Daemon, Gcs, UdpSocket) {
     let port = common::free_udp_port();
     let gcs = format!("udpin:127.0.0.1:{port}");
-    let board = format!("serial:{}:115200", pty.slave_path.display());
+    // gcs=forward: the flood tests fill the board's queue from a ground station.
+    let board = format!("serial:{}:115200,gcs=forward", pty.slave_path.display());
     let mut args = vec![
         "--log-level",
         "info",
@@ -505,7 +506,11 @@ fn a_second_signal_during_the_stop_exits_at_once() {
         }
         board_drops(&dir) > 0
     });
-    assert!(full, "the board's queue never filled");
+    assert!(
+        full,
+        "the board's queue never filled: {}",
+        std::fs::read_to_string(dir.join("status.json")).unwrap_or_default()
+    );
 
     let pid = Pid::from_raw(d.child.id() as i32);
     kill(pid, Signal::SIGTERM).unwrap();

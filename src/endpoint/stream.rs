@@ -45,13 +45,15 @@ where
         return Ok(());
     }
     let (mut r, mut w) = tokio::io::split(stream);
-    let mut splitter = Splitter::new();
-    let mut buf = vec![0u8; READ_BYTES];
-    let mut out = Vec::with_capacity(8192);
-    let result = loop {
-        tokio::select! {
-            n = r.read(&mut buf) => match n {
-                Ok(0) => break Ok(()),
+    // Reading and writing run side by side: a write that waits for room (a
+    // slow serial line, a board that does not read) never stops the board's
+    // samples from coming in.
+    let reading = async {
+        let mut splitter = Splitter::new();
+        let mut buf = vec![0u8; READ_BYTES];
+        loop {
+            match r.read(&mut buf).await {
+                Ok(0) => return Ok(()),
                 Ok(n) => {
                     let before = splitter.stats;
                     let mut frames = Vec::new();
@@ -63,33 +65,36 @@ where
                         return Ok(());
                     }
                 }
-                Err(e) => break Err(e),
-            },
-            f = rx.recv() => match f {
-                Some(f) => {
-                    // One write for everything queued: fewer syscalls on a
-                    // serial line that carries telemetry as well.
-                    out.clear();
-                    out.extend_from_slice(f.bytes());
-                    counters.sent(f.bytes().len());
-                    while out.len() < 4096 {
-                        match rx.try_recv() {
-                            Ok(g) => {
-                                out.extend_from_slice(g.bytes());
-                                counters.sent(g.bytes().len());
-                            }
-                            Err(_) => break,
-                        }
-                    }
-                    if let Err(e) = w.write_all(&out).await {
-                        break Err(e);
-                    }
-                }
-                // The hub let go (the daemon is stopping): everything it
-                // queued is written; see it out of our buffers too.
-                None => break w.flush().await,
-            },
+                Err(e) => return Err(e),
+            }
         }
+    };
+    let writing = async {
+        let mut out = Vec::with_capacity(8192);
+        while let Some(f) = rx.recv().await {
+            // One write for everything queued: fewer syscalls on a serial
+            // line that carries telemetry as well.
+            out.clear();
+            out.extend_from_slice(f.bytes());
+            counters.sent(f.bytes().len());
+            while out.len() < 4096 {
+                match rx.try_recv() {
+                    Ok(g) => {
+                        out.extend_from_slice(g.bytes());
+                        counters.sent(g.bytes().len());
+                    }
+                    Err(_) => break,
+                }
+            }
+            w.write_all(&out).await?;
+        }
+        // The hub let go (the daemon is stopping): everything it queued is
+        // written; see it out of our buffers too.
+        w.flush().await
+    };
+    let result = tokio::select! {
+        r = reading => r,
+        w = writing => w,
     };
     let _ = hub.send(HubEvent::LinkDown { id }).await;
     result

@@ -78,22 +78,42 @@ struct LinkEntry {
     vehicle_seq: u8,
     /// A board's link: when a frame last arrived on it (daemon time, us).
     /// Nothing is sent to a board before it has spoken or after it has been
-    /// silent for [`BOARD_QUIET_US`]: its bootloader must hear nothing.
+    /// silent for longer than it usually is ([`LinkEntry::board_awake`]):
+    /// its bootloader must hear nothing.
     board_heard_us: Option<u64>,
+    /// A board's link: the mean gap between its frames, us (a moving
+    /// average over about 8 frames).
+    board_gap_us: u64,
 }
 
-/// Board silence after which the hub sends it nothing more until it speaks:
-/// five of its 20 ms samples. A board that resets (brown-out, power, the
-/// USB port's DTR) starts in its bootloader, which a byte on the line holds
-/// in its programming loop for seconds; the application's first frame wakes
-/// the link again.
+/// Board silence after which the hub sends it nothing more until it speaks,
+/// at the least: five of its 20 ms samples. A board that resets (brown-out,
+/// power, the USB port's DTR) starts in its bootloader, which a byte on the
+/// line holds in its programming loop for seconds; the application's first
+/// frame wakes the link again.
 pub const BOARD_QUIET_US: u64 = 100_000;
 
+/// A board that speaks less often (a peripheral with only a 1 Hz heartbeat)
+/// is quiet after this many of its usual gaps instead.
+pub const BOARD_QUIET_GAPS: u64 = 5;
+
 impl LinkEntry {
-    /// Whether a board's link may be sent to at `now_us`.
+    /// Whether a board's link may be sent to at `now_us`: it has spoken, and
+    /// not been silent for longer than [`BOARD_QUIET_US`] or
+    /// [`BOARD_QUIET_GAPS`] of its usual gaps, whichever is longer.
     fn board_awake(&self, now_us: u64) -> bool {
+        let quiet_us = BOARD_QUIET_US.max(BOARD_QUIET_GAPS * self.board_gap_us);
         self.board_heard_us
-            .is_some_and(|t| now_us.saturating_sub(t) <= BOARD_QUIET_US)
+            .is_some_and(|t| now_us.saturating_sub(t) <= quiet_us)
+    }
+
+    /// A frame arrived on a board's link at `now_us`.
+    fn board_heard(&mut self, now_us: u64) {
+        if let Some(t) = self.board_heard_us {
+            let gap = now_us.saturating_sub(t).min(10_000_000);
+            self.board_gap_us = (self.board_gap_us * 7 + gap) / 8;
+        }
+        self.board_heard_us = Some(now_us);
     }
 
     /// The MAVLink signing link id of this link.
@@ -232,6 +252,7 @@ impl Hub {
                     counters,
                     vehicle_seq: 0,
                     board_heard_us: None,
+                    board_gap_us: 0,
                 });
                 self.link_ids.push(id);
             }
@@ -284,7 +305,7 @@ impl Hub {
             let now = self
                 .batch_now_us
                 .unwrap_or_else(|| self.start.elapsed().as_micros() as u64);
-            link.board_heard_us = Some(now);
+            link.board_heard(now);
         }
         let link = &*link;
         let policy = link.opts.policy(link.role, key_set);
