@@ -44,6 +44,9 @@ pub struct Pulse {
 /// What simavr's callbacks write into; lives in a Box so its address is stable.
 struct Shared {
     avr: *mut ffi::avr_t,
+    /// Cycles run before the last reset (simavr restarts its counter at a
+    /// reset; ours runs on).
+    cycle_base: u64,
     /// Bytes the firmware sent, with the cycle their transmission ends.
     tx: VecDeque<(u64, u8)>,
     /// The UART's receive FIFO has room.
@@ -59,6 +62,8 @@ struct Shared {
     pin_params: Vec<(usize, *mut Shared)>,
     twi_in: *mut ffi::avr_irq_t,
     twi_device: Option<Mpu9250>,
+    /// Resets the watchdog made.
+    watchdog_resets: u32,
 }
 
 /// An emulated ATmega2560 at 16 MHz running one firmware.
@@ -72,6 +77,44 @@ pub struct Avr {
     /// Cycles per byte of the topside's 115200 8N1.
     rx_cycles_per_byte: u64,
 }
+
+/// How a chip is reset, and the MCUSR flag each sets (ATmega2560
+/// datasheet, 12.5.1: PORF bit 0, EXTRF 1, BORF 2, WDRF 3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ResetKind {
+    PowerOn,
+    /// The reset pin: the button, or the USB port's DTR (auto-reset).
+    External,
+    BrownOut,
+    Watchdog,
+}
+
+impl ResetKind {
+    pub const ALL: [ResetKind; 4] = [
+        ResetKind::PowerOn,
+        ResetKind::External,
+        ResetKind::BrownOut,
+        ResetKind::Watchdog,
+    ];
+
+    fn mcusr_bit(self) -> u8 {
+        match self {
+            ResetKind::PowerOn => 1 << 0,
+            ResetKind::External => 1 << 1,
+            ResetKind::BrownOut => 1 << 2,
+            ResetKind::Watchdog => 1 << 3,
+        }
+    }
+}
+
+/// MCUSR's data-space address on the ATmega2560.
+const MCUSR: usize = 0x54;
+/// The internal SRAM.
+const SRAM_START: usize = 0x200;
+const SRAM_END: usize = 0x21FF;
+/// The flash, and the lowest start of the boot section (BOOTSZ = 4 KW).
+const FLASH_BYTES: u32 = 256 * 1024;
+const BOOT_SECTION_MIN: u32 = 0x3E000;
 
 /// The CPU clock of an Arduino Mega 2560.
 pub const F_CPU_HZ: u64 = 16_000_000;
@@ -104,7 +147,7 @@ fn check_elf(path: &Path) -> Result<(), AvrError> {
 
 unsafe extern "C" fn on_uart_out(_: *mut ffi::avr_irq_t, value: u32, p: *mut c_void) {
     let s = &mut *(p as *mut Shared);
-    let end = (*s.avr).cycle + s.cycles_per_byte;
+    let end = s.cycle_base + (*s.avr).cycle + s.cycles_per_byte;
     s.tx.push_back((end, value as u8));
 }
 
@@ -119,7 +162,7 @@ unsafe extern "C" fn on_xoff(_: *mut ffi::avr_irq_t, _: u32, p: *mut c_void) {
 unsafe extern "C" fn on_pin(_: *mut ffi::avr_irq_t, value: u32, p: *mut c_void) {
     let (pin, s) = *(p as *const (usize, *mut Shared));
     let s = &mut *s;
-    let now = (*s.avr).cycle;
+    let now = s.cycle_base + (*s.avr).cycle;
     // The timers raise the level with flags above bit 0 (AVR_IOPORT_OUTPUT).
     let high = value & 1 != 0;
     if high == s.level[pin] {
@@ -187,6 +230,7 @@ impl Avr {
 
             let shared = Box::into_raw(Box::new(Shared {
                 avr: a,
+                cycle_base: 0,
                 tx: VecDeque::new(),
                 xon: true,
                 cycles_per_byte: F_CPU_HZ / LINE_BYTES_PER_S,
@@ -196,6 +240,7 @@ impl Avr {
                 pin_params: Vec::new(),
                 twi_in: std::ptr::null_mut(),
                 twi_device,
+                watchdog_resets: 0,
             }));
             let s = &mut *shared;
             // UART0 off simavr's stdout; bytes to us.
@@ -245,10 +290,81 @@ impl Avr {
         }
     }
 
-    /// The CPU's cycle counter.
+    /// The CPU's cycle counter since the emulator started (it runs on
+    /// through resets).
     pub fn cycle(&self) -> u64 {
-        // SAFETY: raw is the live core; only this thread touches it.
-        unsafe { (*self.raw.as_ptr()).cycle }
+        // SAFETY: raw is the live core and shared its state; only this
+        // thread touches them, outside simavr's calls.
+        unsafe { (*self.shared).cycle_base + (*self.raw.as_ptr()).cycle }
+    }
+
+    /// Puts a bootloader image (Intel HEX, such as Debian's
+    /// `stk500boot_v2_mega2560.hex`) into flash beside the application and
+    /// starts the chip there, as a Mega's fuses (BOOTRST) do: every reset
+    /// runs the bootloader first.
+    pub fn load_bootloader(&mut self, hex: &Path) -> Result<u32, AvrError> {
+        let err = |why: String| AvrError::Firmware {
+            path: hex.to_path_buf(),
+            why,
+        };
+        let text = std::fs::read_to_string(hex).map_err(|e| err(e.to_string()))?;
+        let chunks = super::ihex::parse(&text).map_err(|e| err(e.to_string()))?;
+        let start = chunks
+            .iter()
+            .map(|c| c.address)
+            .min()
+            .ok_or_else(|| err("an empty image".into()))?;
+        if !(BOOT_SECTION_MIN..FLASH_BYTES).contains(&start) {
+            return Err(err(format!(
+                "starts at {start:#x}, not in the boot section ({BOOT_SECTION_MIN:#x}..{FLASH_BYTES:#x})"
+            )));
+        }
+        let a = self.raw.as_ptr();
+        for c in &chunks {
+            if c.address as usize + c.bytes.len() > FLASH_BYTES as usize {
+                return Err(err(format!("{:#x}: past the end of flash", c.address)));
+            }
+            let mut bytes = c.bytes.clone();
+            // SAFETY: the live core; simavr copies the bytes into its flash
+            // (checked above to fit).
+            unsafe { ffi::avr_loadcode(a, bytes.as_mut_ptr(), bytes.len() as u32, c.address) };
+        }
+        // SAFETY: as above; the fields are plain data of the core.
+        unsafe {
+            (*a).reset_pc = start;
+            (*a).pc = start;
+        }
+        Ok(start)
+    }
+
+    /// Resets the chip as `kind` does: the reset flag set in MCUSR (where
+    /// flags add up until software clears them), the I/O registers cleared,
+    /// execution from the reset vector (the bootloader, if one is loaded).
+    /// A power-on also loses the SRAM's content: it comes up as a pattern
+    /// from `seed`, as a real chip's is undefined.
+    pub fn reset(&mut self, kind: ResetKind, seed: u64) {
+        let a = self.raw.as_ptr();
+        // SAFETY: the live core, outside simavr's run; `data` spans the
+        // data space (RAMEND + 1 bytes).
+        unsafe {
+            let data = (*a).data;
+            if kind == ResetKind::PowerOn {
+                *data.add(MCUSR) = 0;
+                let mut x = seed | 1;
+                for i in SRAM_START..=SRAM_END {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    *data.add(i) = x as u8;
+                }
+            }
+            // simavr keeps MCUSR's flags through its reset (and a watchdog
+            // reset's flag leaves the watchdog on at 16 ms, as the chip does).
+            *data.add(MCUSR) |= kind.mcusr_bit();
+            (*self.shared).cycle_base += (*a).cycle;
+            ffi::avr_reset(a);
+        }
+        self.rx_free_cycle = self.cycle();
     }
 
     /// Emulated time since reset, microseconds.
@@ -287,18 +403,26 @@ impl Avr {
         // SAFETY: single-threaded use of the live core; the callbacks'
         // state is only touched through `shared` inside simavr's calls.
         unsafe {
-            // simavr advances (*a).cycle inside avr_run.
-            #[allow(clippy::while_immutable_condition)]
-            while (*a).cycle < cycle {
-                if !self.rx.is_empty() && (*a).cycle >= self.rx_free_cycle && (*self.shared).xon {
+            // simavr advances (*a).cycle inside avr_run; a watchdog reset
+            // inside it restarts that count, which the base takes up.
+            let now = |s: *mut Shared| (*s).cycle_base + (*a).cycle;
+            while now(self.shared) < cycle {
+                let t = now(self.shared);
+                if !self.rx.is_empty() && t >= self.rx_free_cycle && (*self.shared).xon {
                     if let Some(b) = self.rx.pop_front() {
                         ffi::avr_raise_irq(self.uart_in, b as u32);
-                        self.rx_free_cycle = (*a).cycle + self.rx_cycles_per_byte;
+                        self.rx_free_cycle = t + self.rx_cycles_per_byte;
                     }
                 }
+                let before = (*a).cycle;
                 let state = ffi::avr_run(a);
                 if state == ffi::cpu_Done as i32 || state == ffi::cpu_Crashed as i32 {
                     return Err(AvrError::Halted(state));
+                }
+                if (*a).cycle < before {
+                    // The watchdog reset the chip (simavr's counter restarted).
+                    (*self.shared).cycle_base += before;
+                    (*self.shared).watchdog_resets += 1;
                 }
             }
         }
@@ -318,6 +442,24 @@ impl Avr {
     pub fn take_pulses(&mut self) -> Vec<Pulse> {
         // SAFETY: as in take_tx.
         unsafe { (*self.shared).pulses.drain(..).collect() }
+    }
+
+    /// MCUSR, the reset flags as software reads them now.
+    pub fn mcusr(&self) -> u8 {
+        // SAFETY: the live core's data space, outside simavr's run.
+        unsafe { *(*self.raw.as_ptr()).data.add(MCUSR) }
+    }
+
+    /// The program counter (a byte address).
+    pub fn pc(&self) -> u32 {
+        // SAFETY: a plain field of the live core.
+        unsafe { (*self.raw.as_ptr()).pc }
+    }
+
+    /// Resets the watchdog has made since the start.
+    pub fn watchdog_resets(&self) -> u32 {
+        // SAFETY: as in take_tx.
+        unsafe { (*self.shared).watchdog_resets }
     }
 
     /// The device on the I2C bus.

@@ -18,7 +18,9 @@ use std::time::{Duration, Instant};
 
 use mavlink::dialects::ardupilotmega::*;
 
-use super::avr::{Avr, AvrError, PinId, Pulse, F_CPU_HZ};
+pub use super::avr::Avr;
+pub use super::avr::ResetKind;
+use super::avr::{AvrError, PinId, Pulse, F_CPU_HZ};
 use super::board::{BoardConfig, SitlBoard, BOARD_COMP_ID};
 use super::mpu9250::Mpu9250;
 use super::pty::{open_pty, symlink_replace, PtyError};
@@ -60,7 +62,15 @@ pub struct FirmwareConfig {
     pub supply_mv: u32,
     /// The turbidity sensor's output, millivolts.
     pub turbidity_mv: u32,
+    /// A bootloader image (Intel HEX) in the boot section, run at every
+    /// reset as on a real Mega ([`MEGA_BOOTLOADER`]); None: the chip starts
+    /// at the application, as an ISP-flashed board without one does.
+    pub bootloader: Option<PathBuf>,
 }
+
+/// Debian's stk500v2 bootloader for the Mega 2560 (`arduino-core-avr`).
+pub const MEGA_BOOTLOADER: &str =
+    "/usr/share/arduino/hardware/arduino/avr/bootloaders/stk500v2/stk500boot_v2_mega2560.hex";
 
 impl FirmwareConfig {
     pub fn new(elf: impl Into<PathBuf>, board: BoardConfig) -> FirmwareConfig {
@@ -70,6 +80,7 @@ impl FirmwareConfig {
             mpu_present: true,
             supply_mv: 12_000,
             turbidity_mv: 4_100,
+            bootloader: None,
         }
     }
 }
@@ -104,6 +115,9 @@ impl FirmwareBoard {
         let model = SitlBoard::new(board)?;
         let mpu = cfg.mpu_present.then(Mpu9250::new);
         let mut avr = Avr::new(&cfg.elf, &OUTPUT_PINS, mpu)?;
+        if let Some(hex) = &cfg.bootloader {
+            avr.load_bootloader(hex)?;
+        }
         avr.set_analog_mv(ADC_SUPPLY, cfg.supply_mv / SUPPLY_DIVIDER);
         avr.set_analog_mv(ADC_TURBIDITY, cfg.turbidity_mv);
         let step_cycles = model.period_us() * (F_CPU_HZ / 1_000_000);
@@ -123,6 +137,29 @@ impl FirmwareBoard {
     /// Emulated time, microseconds.
     pub fn time_us(&self) -> u64 {
         self.avr.time_us()
+    }
+
+    /// Resets the chip as `kind` does (see [`Avr::reset`]). A power-on or a
+    /// brown-out also takes the IMU's supply: it comes back with its
+    /// registers at their power-on values. Bytes already on their way keep
+    /// arriving, as on the wire: the bootloader hears them.
+    pub fn reset(&mut self, kind: ResetKind, seed: u64) {
+        self.avr.reset(kind, seed);
+        if matches!(kind, ResetKind::PowerOn | ResetKind::BrownOut) {
+            if let Some(mpu) = self.avr.twi_device() {
+                *mpu = Mpu9250::new();
+            }
+        }
+    }
+
+    /// Resets the watchdog has made since the start.
+    pub fn watchdog_resets(&self) -> u32 {
+        self.avr.watchdog_resets()
+    }
+
+    /// The emulated chip, for what only a test looks at (MCUSR, the PC).
+    pub fn avr(&self) -> &Avr {
+        &self.avr
     }
 
     /// The plant's true heading, rad.
