@@ -210,3 +210,15 @@ def test_mavproxy_link_shows_no_loss_idle_or_armed(daemon, tmp_path):
         assert int(m.group(2)) == 0, m.group(0)
     finally:
         mp.close()
+
+
+def test_mavproxy_watches_the_turbidity(daemon, tmp_path):
+    """MAVProxy's own `watch` prints the vehicle's turbidity as it comes."""
+    mp = MavProxy(daemon.gcs_port, tmp_path)
+    try:
+        mp.expect(r"Detected vehicle 1:1")
+        mp.cmd("watch NAMED_VALUE_FLOAT")
+        mp.expect(r"NAMED_VALUE_FLOAT.*TURB_NTU", timeout=10)
+        mp.expect(r"NAMED_VALUE_FLOAT.*TURB_V\b", timeout=10)
+    finally:
+        mp.close()

@@ -169,3 +169,24 @@ def test_no_apparent_loss_idle_or_armed(daemon):
     count(2, True)
     assert m.motors_armed(), "the vehicle armed"
     assert m.mav_loss == 0, f"armed: {m.mav_loss} lost"
+
+
+def test_turbidity_arrives_from_the_vehicle_once_a_second(daemon):
+    """The payload, as a user's script reads it: NAMED_VALUE_FLOAT TURB_V and
+    TURB_NTU from component 1, the NTU through the default calibration."""
+    m = connect(daemon)
+    got = {}
+    end = time.time() + 6
+    while time.time() < end and len(got.get("TURB_NTU", [])) < 3:
+        v = m.recv_match(type="NAMED_VALUE_FLOAT", blocking=True, timeout=1)
+        if v is not None and v.name.startswith("TURB"):
+            assert v.get_srcSystem() == 1 and v.get_srcComponent() == 1
+            got.setdefault(v.name, []).append((time.time(), v.value))
+    assert len(got.get("TURB_V", [])) >= 3 and len(got.get("TURB_NTU", [])) >= 3, got
+    times = [t for t, _ in got["TURB_V"]]
+    gaps = [b - a for a, b in zip(times, times[1:])]
+    assert all(0.7 < g < 1.3 for g in gaps), gaps
+    volts = got["TURB_V"][-1][1]
+    assert 3.5 < volts < 4.2, volts
+    want = max(0.0, -1120.4 * volts ** 2 + 5742.3 * volts - 4352.9)
+    assert abs(got["TURB_NTU"][-1][1] - want) < 0.5, (got, want)
