@@ -394,17 +394,7 @@ fn a_board_hears_only_the_vehicle_and_only_once_it_has_spoken() {
         early.is_empty(),
         "sent to a board that has not spoken: {early:?}"
     );
-    let held = || {
-        let text = std::fs::read_to_string(dir.join("status.json")).unwrap_or_default();
-        let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
-        v["links"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .filter(|l| l["role"] == "board")
-            .map(|l| l["held"].as_u64().unwrap_or(0))
-            .sum::<u64>()
-    };
+    let held = || status_counter(&dir, "board", "held");
     assert!(
         eventually(Duration::from_secs(3), || held() >= 2),
         "held {}: {}",

@@ -20,25 +20,13 @@
 //!
 //! The number of resets per kind is `ROVPILOT_BOOT_RESETS` (100 unless set).
 
-use std::path::PathBuf;
+mod common;
 
+use common::firmware_elf;
 use mavlink::dialects::ardupilotmega::*;
 use rovpilot::mav::{Encoder, Frame, Splitter};
 use rovpilot::sitl::board::BoardConfig;
 use rovpilot::sitl::firmware::{FirmwareBoard, FirmwareConfig, ResetKind, MEGA_BOOTLOADER};
-
-fn elf() -> PathBuf {
-    static BUILD: std::sync::Once = std::sync::Once::new();
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    BUILD.call_once(|| {
-        let ok = std::process::Command::new("bash")
-            .arg(root.join("scripts/build-firmware.sh"))
-            .status()
-            .is_ok_and(|s| s.success());
-        assert!(ok, "scripts/build-firmware.sh failed");
-    });
-    root.join("firmware/build/rovboard.elf")
-}
 
 /// How the topside behaves towards the board.
 #[derive(Clone, Copy, PartialEq, Debug)]
@@ -62,7 +50,7 @@ struct Rig {
 
 impl Rig {
     fn new(topside: Topside) -> Rig {
-        let mut cfg = FirmwareConfig::new(elf(), BoardConfig::default());
+        let mut cfg = FirmwareConfig::new(firmware_elf(), BoardConfig::default());
         cfg.bootloader = Some(MEGA_BOOTLOADER.into());
         Rig {
             b: FirmwareBoard::new(&cfg).unwrap(),

@@ -4,27 +4,16 @@
 //! CRC errors or sequence gaps, commands measured on the pins, neutral
 //! 500 ms after they stop, and a missing MPU reported.
 
-use std::path::PathBuf;
 use std::time::Instant;
 
+mod common;
+
+use common::firmware_elf;
 use mavlink::dialects::ardupilotmega::*;
 use mavlink::MessageData;
 use rovpilot::mav::{Encoder, Frame, Splitter};
 use rovpilot::sitl::board::BoardConfig;
 use rovpilot::sitl::firmware::{FirmwareBoard, FirmwareConfig};
-
-pub fn elf() -> PathBuf {
-    static BUILD: std::sync::Once = std::sync::Once::new();
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    BUILD.call_once(|| {
-        let ok = std::process::Command::new("bash")
-            .arg(root.join("scripts/build-firmware.sh"))
-            .status()
-            .is_ok_and(|s| s.success());
-        assert!(ok, "scripts/build-firmware.sh failed");
-    });
-    root.join("firmware/build/rovboard.elf")
-}
 
 /// Runs `us` of emulated time, returning the frames sent with their end times.
 fn run(b: &mut FirmwareBoard, split: &mut Splitter, us: u64) -> Vec<(u64, Frame)> {
@@ -60,7 +49,8 @@ fn command_from(from: (u8, u8), p: [u16; 4]) -> Vec<u8> {
 
 #[test]
 fn firmware_boots_streams_the_imu_at_50_hz_and_drives_its_pins() {
-    let mut b = FirmwareBoard::new(&FirmwareConfig::new(elf(), BoardConfig::default())).unwrap();
+    let mut b =
+        FirmwareBoard::new(&FirmwareConfig::new(firmware_elf(), BoardConfig::default())).unwrap();
     let mut split = Splitter::new();
     let wall = Instant::now();
     // Boot: the first HEARTBEAT, and the IMU checked.
@@ -198,7 +188,7 @@ fn firmware_boots_streams_the_imu_at_50_hz_and_drives_its_pins() {
 
 #[test]
 fn a_missing_mpu_is_reported_and_no_samples_are_made_up() {
-    let mut cfg = FirmwareConfig::new(elf(), BoardConfig::default());
+    let mut cfg = FirmwareConfig::new(firmware_elf(), BoardConfig::default());
     cfg.mpu_present = false;
     let mut b = FirmwareBoard::new(&cfg).unwrap();
     let mut split = Splitter::new();
@@ -228,7 +218,8 @@ fn a_missing_mpu_is_reported_and_no_samples_are_made_up() {
 
 #[test]
 fn only_the_vehicle_drives_the_pins() {
-    let mut b = FirmwareBoard::new(&FirmwareConfig::new(elf(), BoardConfig::default())).unwrap();
+    let mut b =
+        FirmwareBoard::new(&FirmwareConfig::new(firmware_elf(), BoardConfig::default())).unwrap();
     let mut split = Splitter::new();
     run(&mut b, &mut split, 1_500_000);
     // A ground station (255/190) and another component of the vehicle's

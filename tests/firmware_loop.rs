@@ -8,7 +8,7 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::mpsc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -26,23 +26,10 @@ const MANUAL: u32 = 19;
 /// Microseconds one byte takes at 115200 8N1.
 const BYTE_US: f64 = 1e6 / 11_520.0;
 
-fn elf() -> PathBuf {
-    static BUILD: std::sync::Once = std::sync::Once::new();
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    BUILD.call_once(|| {
-        let ok = std::process::Command::new("bash")
-            .arg(root.join("scripts/build-firmware.sh"))
-            .output()
-            .is_ok_and(|o| o.status.success());
-        assert!(ok, "scripts/build-firmware.sh failed");
-    });
-    root.join("firmware/build/rovboard.elf")
-}
-
 type Board = (JoinHandle<Trace>, mpsc::Sender<PtyControl>);
 
 fn start_board(mpu_present: bool, link: &Path) -> Board {
-    let mut cfg = FirmwareConfig::new(elf(), BoardConfig::default());
+    let mut cfg = FirmwareConfig::new(firmware_elf(), BoardConfig::default());
     cfg.mpu_present = mpu_present;
     let b = FirmwareBoard::new(&cfg).unwrap();
     let (tx, rx) = mpsc::channel();

@@ -471,19 +471,6 @@ fn sigterm_in_a_param_storm_stops_cleanly() {
     );
 }
 
-/// Frames dropped on the board's link, from the status file.
-fn board_drops(dir: &Path) -> u64 {
-    let text = std::fs::read_to_string(dir.join("status.json")).unwrap_or_default();
-    let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
-    v["links"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .filter(|l| l["role"] == "board")
-        .map(|l| l["drops"].as_u64().unwrap_or(0))
-        .sum()
-}
-
 #[test]
 fn a_second_signal_during_the_stop_exits_at_once() {
     let dir = common::temp_dir("shutdown-twice");
@@ -504,7 +491,7 @@ fn a_second_signal_during_the_stop_exits_at_once() {
         for i in 0..200u8 {
             gcs.send(&ftp(i));
         }
-        board_drops(&dir) > 0
+        common::status_counter(&dir, "board", "drops") > 0
     });
     assert!(
         full,

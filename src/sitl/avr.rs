@@ -250,7 +250,9 @@ impl Avr {
                 ioctl(b'u', b'a', b'g', b'0'),
                 &mut flags as *mut u32 as *mut c_void,
             );
-            flags &= !ffi::AVR_UART_FLAG_STDIO;
+            // Nor does it sleep (in real time) whenever the firmware polls
+            // an idle UART, as the bootloader does all through its wait.
+            flags &= !(ffi::AVR_UART_FLAG_STDIO | ffi::AVR_UART_FLAG_POLL_SLEEP);
             ffi::avr_ioctl(
                 a,
                 ioctl(b'u', b'a', b's', b'0'),

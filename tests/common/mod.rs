@@ -203,3 +203,32 @@ pub fn wait_tcp(port: u16) -> bool {
         TcpStream::connect(("127.0.0.1", port)).is_ok()
     })
 }
+
+/// The board firmware (`firmware/build/rovboard.elf`), built once per test
+/// binary by `scripts/build-firmware.sh`.
+pub fn firmware_elf() -> PathBuf {
+    static BUILD: std::sync::Once = std::sync::Once::new();
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    BUILD.call_once(|| {
+        let ok = std::process::Command::new("bash")
+            .arg(root.join("scripts/build-firmware.sh"))
+            .output()
+            .is_ok_and(|o| o.status.success());
+        assert!(ok, "scripts/build-firmware.sh failed");
+    });
+    root.join("firmware/build/rovboard.elf")
+}
+
+/// One counter (`drops`, `held`, ...) summed over the links of `role`
+/// (`board`, `gcs`) in the daemon's `--status` file `dir/status.json`.
+pub fn status_counter(dir: &Path, role: &str, counter: &str) -> u64 {
+    let text = std::fs::read_to_string(dir.join("status.json")).unwrap_or_default();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+    v["links"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter(|l| l["role"] == role)
+        .map(|l| l[counter].as_u64().unwrap_or(0))
+        .sum()
+}
