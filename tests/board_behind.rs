@@ -77,6 +77,35 @@ impl Gcs {
     }
 }
 
+/// What a board sends in its `k`-th 20 ms cycle at `ms`: the pulses
+/// applied, the IMU sample, and a heartbeat once a second.
+fn sample(ms: u32, k: u32) -> Vec<MavMessage> {
+    let mut msgs = vec![
+        MavMessage::SERVO_OUTPUT_RAW(SERVO_OUTPUT_RAW_DATA {
+            time_usec: ms * 1000,
+            servo1_raw: 1500,
+            servo2_raw: 1500,
+            servo3_raw: 1500,
+            ..Default::default()
+        }),
+        MavMessage::SCALED_IMU(SCALED_IMU_DATA {
+            time_boot_ms: ms,
+            zacc: -1000,
+            zgyro: 17,
+            ..Default::default()
+        }),
+    ];
+    if k.is_multiple_of(50) {
+        msgs.push(MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            mavtype: MavType::MAV_TYPE_ONBOARD_CONTROLLER,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+            mavlink_version: 3,
+            ..Default::default()
+        }));
+    }
+    msgs
+}
+
 /// The board's side: a UDP socket sending to the daemon's board port.
 struct Board {
     sock: UdpSocket,
@@ -97,29 +126,7 @@ impl Board {
         let mut buf = [0u8; 4096];
         while Instant::now() < end {
             let ms = self.t0.elapsed().as_millis() as u32;
-            let mut msgs = vec![
-                MavMessage::SERVO_OUTPUT_RAW(SERVO_OUTPUT_RAW_DATA {
-                    time_usec: ms * 1000,
-                    servo1_raw: 1500,
-                    servo2_raw: 1500,
-                    servo3_raw: 1500,
-                    ..Default::default()
-                }),
-                MavMessage::SCALED_IMU(SCALED_IMU_DATA {
-                    time_boot_ms: ms,
-                    zacc: -1000,
-                    zgyro: 17,
-                    ..Default::default()
-                }),
-            ];
-            if self.k.is_multiple_of(50) {
-                msgs.push(MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-                    mavtype: MavType::MAV_TYPE_ONBOARD_CONTROLLER,
-                    autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
-                    mavlink_version: 3,
-                    ..Default::default()
-                }));
-            }
+            let msgs = sample(ms, self.k);
             for m in msgs {
                 let _ = self.sock.send(self.enc.encode(&m).bytes());
             }
@@ -328,19 +335,7 @@ impl TcpBoard {
         let end = Instant::now() + dur;
         while Instant::now() < end {
             let ms = self.t0.elapsed().as_millis() as u32;
-            let mut msgs = vec![MavMessage::SCALED_IMU(SCALED_IMU_DATA {
-                time_boot_ms: ms,
-                zacc: -1000,
-                ..Default::default()
-            })];
-            if self.k.is_multiple_of(50) {
-                msgs.push(MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-                    mavtype: MavType::MAV_TYPE_ONBOARD_CONTROLLER,
-                    autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
-                    mavlink_version: 3,
-                    ..Default::default()
-                }));
-            }
+            let msgs = sample(ms, self.k);
             for m in msgs {
                 let f = self.enc.encode(&m);
                 self.sock.write_all(f.bytes()).unwrap();
