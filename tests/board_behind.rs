@@ -119,6 +119,17 @@ struct Board {
 }
 
 impl Board {
+    fn new(sock: UdpSocket) -> Board {
+        Board {
+            sock,
+            enc: Encoder::new(1, 158),
+            t0: Instant::now(),
+            split: Splitter::new(),
+            received: Vec::new(),
+            k: 0,
+        }
+    }
+
     /// Plays the board for `dur`, reading what reaches it.
     fn play(&mut self, dur: Duration) {
         let end = Instant::now() + dur;
@@ -198,14 +209,7 @@ fn only_a_board_forward_link_sees_the_boards_frames() {
     );
     let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
     sock.connect(("127.0.0.1", board_port)).unwrap();
-    let mut board = Board {
-        sock,
-        enc: Encoder::new(1, 158),
-        t0: Instant::now(),
-        split: Splitter::new(),
-        received: Vec::new(),
-        k: 0,
-    };
+    let mut board = Board::new(sock);
     board.play(Duration::from_millis(300));
     let mut plain = Gcs::connect(plain_port, 201);
     let mut fwd = Gcs::connect(fwd_port, 202);
@@ -311,6 +315,17 @@ struct TcpBoard {
 }
 
 impl TcpBoard {
+    fn new(sock: std::net::TcpStream) -> TcpBoard {
+        TcpBoard {
+            sock,
+            enc: Encoder::new(1, 158),
+            t0: Instant::now(),
+            split: Splitter::new(),
+            received: Vec::new(),
+            k: 0,
+        }
+    }
+
     /// Whatever arrives within `dur`, without sending.
     fn listen(&mut self, dur: Duration) -> Vec<(Duration, Frame)> {
         use std::io::Read;
@@ -373,14 +388,7 @@ fn a_board_hears_only_the_vehicle_and_only_once_it_has_spoken() {
         &dir,
     );
     let (sock, _) = listener.accept().unwrap();
-    let mut board = TcpBoard {
-        sock,
-        enc: Encoder::new(1, 158),
-        t0: Instant::now(),
-        split: Splitter::new(),
-        received: Vec::new(),
-        k: 0,
-    };
+    let mut board = TcpBoard::new(sock);
     let mut gcs = Gcs::connect(gcs_port, 201);
     // 1.5 s of a silent board: the vehicle's heartbeat (1 Hz) and its
     // neutral commands (10 Hz) are held back.

@@ -97,6 +97,13 @@ pub const BOARD_QUIET_US: u64 = 100_000;
 /// is quiet after this many of its usual gaps instead.
 pub const BOARD_QUIET_GAPS: u64 = 5;
 
+/// [`Hub::frame_time_us`] from the hub's fields, for where a link of the
+/// hub is borrowed: the batch's time, or the daemon's time now.
+fn frame_time_us(batch_now_us: Option<u64>, start: Instant) -> u64 {
+    batch_now_us
+        .unwrap_or_else(|| Instant::now().saturating_duration_since(start).as_micros() as u64)
+}
+
 impl LinkEntry {
     /// Whether a board's link may be sent to at `now_us`: it has spoken, and
     /// not been silent for longer than [`BOARD_QUIET_US`] or
@@ -207,7 +214,7 @@ impl Hub {
     /// The time of the batch being handled (one clock read per batch, not
     /// per frame), or now.
     fn frame_time_us(&self) -> u64 {
-        self.batch_now_us.unwrap_or_else(|| self.now_us())
+        frame_time_us(self.batch_now_us, self.start)
     }
 
     /// Gives the board's links a queue of their own, read before the
@@ -302,10 +309,7 @@ impl Hub {
         if link.role == Role::Board {
             // Only the application speaks MAVLink (a bootloader never does):
             // the board is awake, and may be spoken to.
-            let now = self
-                .batch_now_us
-                .unwrap_or_else(|| self.start.elapsed().as_micros() as u64);
-            link.board_heard(now);
+            link.board_heard(frame_time_us(self.batch_now_us, self.start));
         }
         let link = &*link;
         let policy = link.opts.policy(link.role, key_set);
@@ -364,7 +368,6 @@ impl Hub {
         }
         let chatter = frame.target().0 == 0 && frame.msg_id() != HEARTBEAT_DATA::ID;
         let from_gcs = from != VEHICLE_LINK && !from_board;
-        let actuator = from_gcs && crate::router::is_actuator_command(frame);
         let mut now_us = None;
         for &d in &dests {
             if d == VEHICLE_LINK {
@@ -384,13 +387,13 @@ impl Hub {
                     // station's frame reaches a board only when its URL
                     // opts in (`gcs=forward`), and never one that moves
                     // outputs, so nothing gets past arming and failsafes.
-                    if from_gcs && (!l.opts.gcs_forward || actuator) {
+                    if from_gcs
+                        && (!l.opts.gcs_forward || crate::router::is_actuator_command(frame))
+                    {
                         continue;
                     }
-                    let now = *now_us.get_or_insert_with(|| {
-                        self.batch_now_us
-                            .unwrap_or_else(|| self.start.elapsed().as_micros() as u64)
-                    });
+                    let now =
+                        *now_us.get_or_insert_with(|| frame_time_us(self.batch_now_us, self.start));
                     if !l.board_awake(now) {
                         l.counters.held.fetch_add(1, Ordering::Relaxed);
                         continue;
