@@ -23,6 +23,7 @@ use crate::signing::Signer;
 use crate::sitl::board::{BoardConfig, SitlBoard};
 use crate::tlog::{TlogError, TlogWriter};
 use crate::vehicle::Vehicle;
+use crate::web::{WebConfig, WebContext, WebError};
 
 /// Why the daemon could not start.
 #[derive(Debug, thiserror::Error)]
@@ -44,6 +45,8 @@ pub enum DaemonError {
     Signing(#[from] KeyFileError),
     #[error("the signing writer's thread could not start: {0}")]
     SigningThread(std::io::Error),
+    #[error(transparent)]
+    Web(#[from] WebError),
 }
 
 /// Where the vehicle's board is.
@@ -77,6 +80,8 @@ pub struct RunConfig {
     /// The MAVLink 2 signing key file; `None` is `signing.key` beside the
     /// parameter file, used if it exists (and written by SETUP_SIGNING).
     pub signing_key: Option<PathBuf>,
+    /// The web page and mavlink2rest API (`--web`); `None` is off.
+    pub web: Option<WebConfig>,
 }
 
 impl RunConfig {
@@ -106,6 +111,13 @@ pub fn default_gcs() -> Vec<Endpoint> {
 
 /// UTC `YYYYmmdd-HHMMSS` for file names.
 pub fn utc_stamp(t: SystemTime) -> String {
+    let [y, m, d, hh, mm, ss] = utc_civil(t);
+    format!("{y:04}{m:02}{d:02}-{hh:02}{mm:02}{ss:02}")
+}
+
+/// UTC year, month, day, hour, minute and second of `t` (whole seconds;
+/// the epoch for a time before it).
+pub fn utc_civil(t: SystemTime) -> [i64; 6] {
     let secs = t
         .duration_since(UNIX_EPOCH)
         .map(|d| d.as_secs())
@@ -121,12 +133,7 @@ pub fn utc_stamp(t: SystemTime) -> String {
     let d = doy - (153 * mp + 2) / 5 + 1;
     let m = if mp < 10 { mp + 3 } else { mp - 9 };
     let y = yoe + era * 400 + if m <= 2 { 1 } else { 0 };
-    format!(
-        "{y:04}{m:02}{d:02}-{:02}{:02}{:02}",
-        rem / 3600,
-        rem % 3600 / 60,
-        rem % 60
-    )
+    [y, m, d, rem / 3600, rem % 3600 / 60, rem % 60]
 }
 
 /// The error with the file's name instead of its whole path (STATUSTEXT has
@@ -239,6 +246,24 @@ pub async fn run(cfg: RunConfig, shutdown: impl Future<Output = ()>) -> Result<(
         tracing::info!("ground stations on {spec}");
     }
     let hub = hub.with_udp(udp);
+    let hub = match &cfg.web {
+        Some(web) => {
+            web.check(key.is_some())?;
+            let (status_tx, status_rx) = tokio::sync::watch::channel(std::sync::Arc::from("{}"));
+            let plant = match &cfg.board {
+                BoardSpec::Sitl(bc, _) => Some(bc.plant.clone()),
+                _ => None,
+            };
+            let ctx = WebContext {
+                log_dir: cfg.log_dir.clone(),
+                plant,
+                status: Some(status_rx),
+            };
+            crate::web::start(web.clone(), tx.clone(), ctx).await?;
+            hub.with_status_watch(status_tx)
+        }
+        None => hub,
+    };
     match &cfg.board {
         BoardSpec::Sitl(bc, pace) => {
             // The built-in board belongs to this vehicle's system.

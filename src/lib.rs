@@ -91,4 +91,5 @@ pub mod sitl;
 pub mod tlog;
 pub mod tune;
 pub mod vehicle;
+pub mod web;
 pub mod workflow;

@@ -48,6 +48,7 @@ impl InProcessDaemon {
             status_path: None,
             stats_interval: Duration::from_secs(3600),
             signing_key: None,
+            web: None,
         };
         let (tx, rx) = tokio::sync::oneshot::channel::<()>();
         let thread = std::thread::spawn(move || {

@@ -93,6 +93,14 @@ pub struct RunArgs {
     /// Seconds between link-counter log lines.
     #[arg(long, value_name = "S", default_value_t = 60)]
     pub stats_interval: u64,
+    /// The web page and mavlink2rest API (Cockpit): ADDR:PORT or PORT (loopback), options
+    /// after commas as on --gcs (sign=..., trusted), or off. Default: 127.0.0.1:6040, skipped
+    /// with a warning when that port is taken.
+    #[arg(long, value_name = "ADDR|off")]
+    pub web: Option<String>,
+    /// Let --web listen beyond loopback while nothing is signed.
+    #[arg(long)]
+    pub web_insecure: bool,
     #[command(flatten)]
     pub sim: SimArgs,
 }

@@ -14,6 +14,7 @@ use rovpilot::endpoint::EndpointSpec;
 use rovpilot::params::file as param_file;
 use rovpilot::sitl::board::{BoardConfig, SitlBoard};
 use rovpilot::sitl::Pace;
+use rovpilot::web::WebConfig;
 
 /// One thread runs every task: the daemon's work per frame is small, and
 /// keeping the hub, the endpoints and the control loop on one thread avoids
@@ -37,6 +38,14 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
         }
         (false, None) => BoardSpec::None,
     };
+    let web = match a.web.as_deref() {
+        None => Some(WebConfig::default_loopback()),
+        Some(s) => WebConfig::parse(s)?,
+    }
+    .map(|w| WebConfig {
+        insecure: a.web_insecure,
+        ..w
+    });
     let cfg = RunConfig {
         gcs: if a.gcs.is_empty() {
             daemon::default_gcs()
@@ -49,6 +58,7 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
         status_path: a.status,
         stats_interval: Duration::from_secs(a.stats_interval.max(1)),
         signing_key: a.signing_key,
+        web,
     };
     runtime()?.block_on(async {
         let signals = Signals::new().context("listening for SIGTERM and SIGINT")?;

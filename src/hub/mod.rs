@@ -191,6 +191,8 @@ pub struct Hub {
     pub routed: u64,
     /// While a batch is handled: its time (see [`Hub::frame_time_us`]).
     batch_now_us: Option<u64>,
+    /// The status JSON, published once a second ([`Hub::with_status_watch`]).
+    status_watch: Option<tokio::sync::watch::Sender<Arc<str>>>,
 }
 
 impl Hub {
@@ -217,6 +219,7 @@ impl Hub {
             reply_to: None,
             routed: 0,
             batch_now_us: None,
+            status_watch: None,
         })
     }
 
@@ -233,6 +236,13 @@ impl Hub {
     /// per frame), or now.
     fn frame_time_us(&self) -> u64 {
         frame_time_us(self.batch_now_us, self.start)
+    }
+
+    /// Publishes the status JSON (the status file's) once a second on
+    /// `tx` as well: the web page's link health.
+    pub fn with_status_watch(mut self, tx: tokio::sync::watch::Sender<Arc<str>>) -> Hub {
+        self.status_watch = Some(tx);
+        self
     }
 
     /// Gives the board's links a queue of their own, read before the

@@ -1,5 +1,6 @@
 //! The status file: per-link counters and the vehicle's state as JSON,
-//! rewritten every second (tests and monitoring scripts read it).
+//! rewritten every second (tests and monitoring scripts read it), and the
+//! same JSON on a watch channel for the web page.
 //!
 //! In: the hub's links, router and vehicle. Out: one JSON object,
 //! `{"links":[{"id","name","role",<counters>}...],"routed",...}`, written to
@@ -112,6 +113,11 @@ impl Hub {
 
     /// Rewrites the status file, if there is one.
     pub(super) fn write_status(&self) {
+        if let Some(tx) = &self.status_watch {
+            if tx.receiver_count() > 0 {
+                tx.send_replace(self.status_json().into());
+            }
+        }
         let Some(path) = &self.config.status_path else {
             return;
         };

@@ -141,6 +141,7 @@ fn start(scn: &Scenario, dir: &Path, link: BoardLink) -> Result<Box<dyn Player>,
         status_path: None,
         stats_interval: Duration::from_secs(3600),
         signing_key: None,
+        web: None,
     };
     let sim = board_of(scn)?;
     Ok(match link {
