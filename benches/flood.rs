@@ -15,84 +15,24 @@
 //!
 //! `cargo bench --bench flood`
 
-use std::io::{Read, Write};
-use std::os::fd::{AsFd, AsRawFd};
-use std::process::{Child, Command, Stdio};
+use std::os::fd::AsRawFd;
+use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use mavlink::dialects::ardupilotmega::*;
 use nix::fcntl::{fcntl, FcntlArg, OFlag};
-use nix::poll::{poll, PollFd, PollFlags, PollTimeout};
 use rovpilot::mav::{Encoder, Splitter};
 use rovpilot::sitl::board::{BoardConfig, SitlBoard};
-use rovpilot::sitl::pty::{open_pty, Pty};
-use rovpilot::vehicle::commands::command_long;
+use rovpilot::sitl::pty::open_pty;
+
+mod lockstep;
+use lockstep::{command, lock_step, pct, proc_kb, Killed};
 
 /// How long each load runs.
 const RUN: Duration = Duration::from_secs(5);
 const FLOOD_FPS: u64 = 50_000;
-
-struct Killed(Child);
-impl Drop for Killed {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn pct(v: &mut [f64], p: f64) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[((v.len() as f64 - 1.0) * p).round() as usize]
-}
-
-fn proc_kb(pid: u32, field: &str) -> f64 {
-    std::fs::read_to_string(format!("/proc/{pid}/status"))
-        .unwrap_or_default()
-        .lines()
-        .find_map(|l| l.strip_prefix(field))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
-        .unwrap_or(0.0)
-}
-
-/// Lock-step over the pty: `n` samples, each answered before the next.
-/// Returns latencies (µs), cycles missed and the largest heading error (rad).
-fn lock_step(pty: &mut Pty, board: &mut SitlBoard, n: usize) -> (Vec<f64>, usize, f64) {
-    let mut split = Splitter::new();
-    let mut buf = [0u8; 8192];
-    let mut lat = Vec::with_capacity(n);
-    let mut missed = 0;
-    let mut worst_err: f64 = 0.0;
-    for _ in 0..n {
-        let frames = board.step();
-        let t0 = Instant::now();
-        for f in &frames {
-            let _ = pty.master.write_all(f.bytes());
-        }
-        let deadline = t0 + Duration::from_millis(100);
-        let mut answered = false;
-        while !answered && Instant::now() < deadline {
-            match pty.master.read(&mut buf) {
-                Ok(k) if k > 0 => split.push(&buf[..k], |g| {
-                    board.handle(&g);
-                    answered |= g.msg_id() == 70;
-                }),
-                _ => {
-                    let mut fds = [PollFd::new(pty.master.as_fd(), PollFlags::POLLIN)];
-                    let _ = poll(&mut fds, PollTimeout::from(100u16));
-                }
-            }
-        }
-        if answered {
-            lat.push(t0.elapsed().as_nanos() as f64 / 1000.0);
-        } else {
-            missed += 1;
-        }
-        worst_err = worst_err.max(board.yaw_rad().abs());
-    }
-    (lat, missed, worst_err)
-}
 
 /// The STATUSTEXTs the quiet ground station has queued (some may have been
 /// lost to its full socket buffer under the flood).
@@ -110,12 +50,6 @@ fn said(sock: &std::net::UdpSocket) -> Vec<String> {
     }
     sock.set_nonblocking(false).unwrap();
     texts
-}
-
-fn command(enc: &mut Encoder, cmd: MavCmd, p1: f32, p2: f32) -> Vec<u8> {
-    enc.encode(&command_long(1, cmd, [p1, p2, 0.0, 0.0]))
-        .bytes()
-        .to_vec()
 }
 
 /// The flood: one frame per datagram, paced to `fps`, until `stop`.
