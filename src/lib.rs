@@ -60,6 +60,10 @@
 //! - [`hub`]: the task every frame passes through: signing gate, record,
 //!   route, vehicle; it reads ground stations' UDP sockets itself, polls
 //!   only the sources that woke it, and keeps its own timer (a timerfd).
+//! - [`web`]: the browser end: an HTTP server (axum) with mavlink2rest's
+//!   WebSocket and REST API in the legacy JSON schema Cockpit parses (each
+//!   WebSocket client a ground-station link of the hub) and rovpilot's own
+//!   page.
 //! - [`daemon`]: `rovpilot run`, everything started in order and stopped
 //!   cleanly.
 //!

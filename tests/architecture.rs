@@ -22,6 +22,7 @@ const DAEMON: &[&str] = &[
     "crate::hub",
     "crate::endpoint",
     "crate::daemon",
+    "crate::web",
     "crate::scenario",
     "crate::gcs_client",
     "crate::link",

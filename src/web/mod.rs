@@ -131,6 +131,8 @@ struct WebState {
     hub: HubTx,
     link_cfg: LinkConfig,
     rest: rest::RestLink,
+    // Read by the page's routes.
+    #[allow(dead_code)]
     ctx: WebContext,
 }
 
