@@ -32,6 +32,10 @@ use crate::mav::{Encoder, Frame};
 /// Replies (`Ok(N)`) waiting to be written; more are dropped.
 const REPLY_QUEUE: usize = 64;
 
+/// Frames encoded to JSON in one turn of the writer before it gives the
+/// runtime back (each is some microseconds of work on the hub's thread).
+const PER_TURN: usize = 8;
+
 #[derive(Deserialize)]
 pub(super) struct WsQuery {
     filter: Option<String>,
@@ -152,7 +156,7 @@ async fn run(socket: WebSocket, mut filter: Filter, st: Arc<WebState>, peer: Soc
                     None => break,
                 },
             };
-            // Everything already queued goes in one flush.
+            // What is already queued goes in one flush, a few at a time.
             let mut next = Some(first);
             let mut fed = 0;
             while let Some(out) = next.take() {
@@ -176,7 +180,7 @@ async fn run(socket: WebSocket, mut filter: Filter, st: Arc<WebState>, peer: Soc
                     }
                     fed += 1;
                 }
-                if fed < 64 {
+                if fed < PER_TURN {
                     next = match rx.try_recv() {
                         Ok(f) => Some(Out::Frame(f)),
                         Err(_) => reply_rx.try_recv().ok().map(Out::Reply),
@@ -186,6 +190,8 @@ async fn run(socket: WebSocket, mut filter: Filter, st: Arc<WebState>, peer: Soc
             if sink.flush().await.is_err() {
                 return;
             }
+            // The hub shares this thread: a turn's encoding stays short.
+            tokio::task::yield_now().await;
         }
         // The hub let go (the daemon is stopping): what it queued is out.
         let _ = sink.close().await;
