@@ -203,6 +203,8 @@ async fn run(socket: WebSocket, mut filter: Filter, st: Arc<WebState>, peer: Soc
     let _ = st.hub.send(HubEvent::LinkDown { id }).await;
 }
 
+// A frame is inline (as in the hub's events): the hot path, no allocation.
+#[allow(clippy::large_enum_variant)]
 enum Out {
     Frame(Frame),
     Reply(String),
