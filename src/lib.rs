@@ -25,6 +25,8 @@
 //! - [`params`]: the typed parameter table and its handles, the live store,
 //!   the `.parm` file and the durable writer that persists it.
 //! - [`tlog`]: `.tlog` recording and reading.
+//! - [`logs`]: log download over MAVLink (ArduPilot's LOG_* protocol)
+//!   from the `--log` folder: listings, paced LOG_DATA, erase.
 //! - [`signing`]: MAVLink 2 signing policy (verdicts, replay windows,
 //!   timestamps that only grow) and its key and reservation files.
 //!
@@ -79,6 +81,7 @@ pub mod gcs_client;
 pub mod hub;
 pub mod ident;
 pub mod link;
+pub mod logs;
 pub mod mav;
 pub mod mixer;
 pub mod model;
