@@ -15,7 +15,7 @@
 //! and their acks), [`param_proto`]
 //! (the PARAM protocol), [`pilot`] (stick input), [`buttons`] (the gamepad's
 //! buttons), [`mission`] (the mission protocol: home, empty fence and rally),
-//! [`services`] (FTP answers), [`telemetry`] (streams and their rates),
+//! [`services`] (FTP answers, TIMESYNC), [`telemetry`] (streams and their rates),
 //! [`payload`] (the turbidity sensor and the board's STATUSTEXTs, passed on).
 
 pub mod buttons;
@@ -171,6 +171,7 @@ fn reads(id: u32) -> bool {
             | PARAM_REQUEST_READ_DATA::ID
             | PARAM_SET_DATA::ID
             | FILE_TRANSFER_PROTOCOL_DATA::ID
+            | TIMESYNC_DATA::ID
             | MISSION_ACK_DATA::ID
     ) || mission::MISSION_IDS.contains(&id)
 }
@@ -414,7 +415,7 @@ impl Vehicle {
                     self.handle_param_set(&s);
                 }
             }
-            other => self.handle_service(other, sender),
+            other => self.handle_service(other, sender, now_us),
         }
     }
 

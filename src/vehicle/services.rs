@@ -1,7 +1,8 @@
-//! Protocols the vehicle answers without implementing them fully, so clients
-//! move on at once instead of timing out: MAVLink FTP (a NAK for every
-//! request). The mission protocol is [`super::mission`]'s; frames this does
-//! not know go there first.
+//! Small protocols the vehicle answers: TIMESYNC (the vehicle's clock, as
+//! ArduPilot's `GCS_MAVLINK::handle_timesync` gives it), and MAVLink FTP,
+//! answered without being implemented so clients move on at once instead of
+//! timing out (a NAK for every request). The mission protocol is
+//! [`super::mission`]'s; frames this does not know go there first.
 
 use mavlink::dialects::ardupilotmega::*;
 
@@ -18,11 +19,18 @@ mod ftp {
 }
 
 impl Vehicle {
-    pub(super) fn handle_service(&mut self, msg: MavMessage, sender: (u8, u8)) {
+    pub(super) fn handle_service(&mut self, msg: MavMessage, sender: (u8, u8), now_us: u64) {
         if self.handle_mission(&msg, sender) {
             return;
         }
         match msg {
+            // A request (tc1 0) for us or everyone; an answer (tc1 set) to
+            // someone's request is not ours to answer.
+            MavMessage::TIMESYNC(t)
+                if t.tc1 == 0 && self.for_us_comp(t.target_system, t.target_component) =>
+            {
+                self.timesync_reply(t.ts1, sender, now_us);
+            }
             MavMessage::FILE_TRANSFER_PROTOCOL(f)
                 if self.for_us_comp(f.target_system, f.target_component) =>
             {
@@ -30,6 +38,20 @@ impl Vehicle {
             }
             _ => {}
         }
+    }
+
+    /// TIMESYNC's answer: tc1 the vehicle's time (ns since the daemon
+    /// started, never 0, which would make it a request), ts1 the request's,
+    /// addressed to the requester, so the router sends it back there alone
+    /// (ArduPilot answers on the channel that asked).
+    fn timesync_reply(&mut self, ts1: i64, to: (u8, u8), now_us: u64) {
+        let tc1 = (now_us.saturating_mul(1000).min(i64::MAX as u64) as i64).max(1);
+        self.send(&MavMessage::TIMESYNC(TIMESYNC_DATA {
+            tc1,
+            ts1,
+            target_system: to.0,
+            target_component: to.1,
+        }));
     }
 
     /// rovpilot has no files: every session request is refused, session
@@ -61,5 +83,64 @@ impl Vehicle {
                 payload: p,
             },
         ));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mav::{Encoder, Frame};
+    use crate::params::ParamStore;
+
+    /// What the vehicle sends after a TIMESYNC from 255/190 at `now_us`.
+    fn answer(v: &mut Vehicle, t: TIMESYNC_DATA, now_us: u64) -> Vec<Frame> {
+        let f = Encoder::new(255, 190).encode(&MavMessage::TIMESYNC(t));
+        v.handle_frame(&f, false, now_us);
+        v.take_frames().collect()
+    }
+
+    #[test]
+    fn timesync_requests_get_the_vehicles_time_back_to_the_sender() {
+        let mut v = Vehicle::new(ParamStore::default());
+        for (ts, tc) in [(0, 0), (1, 1), (1, 0), (0, 1)] {
+            let out = answer(
+                &mut v,
+                TIMESYNC_DATA {
+                    tc1: 0,
+                    ts1: 123_456_789,
+                    target_system: ts,
+                    target_component: tc,
+                },
+                2_500_000,
+            );
+            assert_eq!(out.len(), 1, "target {ts}/{tc}");
+            // Addressed to the requester: the router sends it there alone.
+            assert_eq!(out[0].target(), (255, 190));
+            match out[0].decode() {
+                Ok(MavMessage::TIMESYNC(r)) => {
+                    assert_eq!((r.tc1, r.ts1), (2_500_000_000, 123_456_789));
+                }
+                other => panic!("{other:?}"),
+            }
+        }
+        // Not ours: another system or component, or an answer (tc1 set).
+        for (tc1, ts, tc) in [(0, 2, 0), (0, 1, 158), (5, 0, 0)] {
+            let t = TIMESYNC_DATA {
+                tc1,
+                ts1: 1,
+                target_system: ts,
+                target_component: tc,
+            };
+            assert!(answer(&mut v, t, 1_000).is_empty(), "{tc1} {ts}/{tc}");
+        }
+        // At time 0 the answer still says it is one (tc1 is not 0).
+        let t = TIMESYNC_DATA {
+            ts1: 9,
+            ..Default::default()
+        };
+        match answer(&mut v, t, 0)[0].decode() {
+            Ok(MavMessage::TIMESYNC(r)) => assert_eq!((r.tc1, r.ts1), (1, 9)),
+            other => panic!("{other:?}"),
+        }
     }
 }
