@@ -270,6 +270,7 @@ fn through_hub(n: usize) -> Vec<f64> {
             Vehicle::new(ParamStore::default()),
             HubConfig {
                 tlog: None,
+                log_dir: None,
                 status_path: None,
                 stats_interval: Duration::from_secs(3600),
                 signer: rovpilot::signing::Signer::new(None, 0),

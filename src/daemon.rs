@@ -213,6 +213,7 @@ pub async fn run(cfg: RunConfig, shutdown: impl Future<Output = ()>) -> Result<(
         vehicle,
         HubConfig {
             tlog,
+            log_dir: cfg.log_dir.clone(),
             status_path: cfg.status_path.clone(),
             stats_interval: cfg.stats_interval,
             signer,

@@ -50,6 +50,13 @@ pub const LINK_QUEUE: usize = 1024;
 /// the answers a station is waiting for.
 pub const OWN_FRAMES_ROOM: usize = LINK_QUEUE / 4;
 
+/// Frames of a bulk transfer (a log download) a queue link may hold at
+/// once: a sixteenth of [`OWN_FRAMES_ROOM`]. The transfer adds frames only
+/// while fewer are queued, so on a slow link (a serial radio) it follows
+/// the link's own pace, and what the vehicle sends next waits behind 16
+/// frames at most.
+pub const BULK_QUEUED_MAX: usize = OWN_FRAMES_ROOM / 16;
+
 /// Next link id to hand out (0 is the vehicle).
 static NEXT_LINK: AtomicU32 = AtomicU32::new(1);
 
@@ -252,6 +259,21 @@ impl LinkTx {
         };
         if !ok {
             counters.drops.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+
+    /// How many frames of a bulk transfer the link takes now: up to
+    /// [`BULK_QUEUED_MAX`] queued on a queue link; on a UDP link, which
+    /// sends what it has at every flush, that many per flush, and none while
+    /// the peer is unreachable.
+    pub fn bulk_room(&self) -> usize {
+        match self {
+            LinkTx::Queue(tx) => {
+                let queued = tx.max_capacity().saturating_sub(tx.capacity());
+                BULK_QUEUED_MAX.saturating_sub(queued)
+            }
+            LinkTx::Udp { reach, .. } if reach.is_quiet() => 0,
+            LinkTx::Udp { .. } => BULK_QUEUED_MAX,
         }
     }
 

@@ -6,6 +6,9 @@
 //!   frames, `.tlog`s) but nothing of the daemon or the vehicle;
 //! - the wire (`mav/`, `router`) imports only the maths' neighbours it
 //!   needs (no daemon, no vehicle, no tokio);
+//! - the log server (`logs/`) is synchronous, file I/O only: no daemon, no
+//!   tokio, no vehicle, and no clock of its own (it is handed the daemon's
+//!   time, so its pacing replays the same in a test);
 //! - the vehicle (`vehicle/`) is a pure state machine: no daemon, no tokio,
 //!   and no clock of its own (it is handed the daemon's time and the wall
 //!   time), so every behaviour replays the same in a test;
@@ -64,6 +67,14 @@ const LAYERS: &[Layer] = &[
         name: "wire",
         modules: &["mav", "router.rs"],
         forbidden: &[DAEMON, &["crate::vehicle", "crate::params"]],
+    },
+    Layer {
+        name: "log server",
+        modules: &["logs"],
+        forbidden: &[
+            DAEMON,
+            &["crate::vehicle", "Instant::now", "SystemTime::now"],
+        ],
     },
     Layer {
         name: "vehicle",

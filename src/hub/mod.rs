@@ -17,12 +17,14 @@
 //! signing links are signed. The loop that waits on all the sources is
 //! `run.rs`, each source polled through a waker of its own (`wake.rs`) so
 //! that a wake-up polls what woke the hub, and its periodic work on a
-//! timerfd of its own (`timer.rs`); a batch is handled in `batch.rs`. The
-//! status file is `status.rs`; the clean stop on the shutdown signal is
-//! `shutdown.rs`.
+//! timerfd of its own (`timer.rs`); a batch is handled in `batch.rs`. LOG_*
+//! requests go to the [`LogServer`] and its paced answers back to the link
+//! that asked (`logs.rs`). The status file is `status.rs`; the clean stop on
+//! the shutdown signal is `shutdown.rs`.
 
 mod batch;
 mod input;
+mod logs;
 mod run;
 mod shutdown;
 mod signing;
@@ -50,6 +52,7 @@ use crate::endpoint::UdpEndpoint;
 use crate::link::{
     FramePool, HubEvent, LinkCounters, LinkId, LinkOpts, LinkTx, Role, COUNTER_NAMES,
 };
+use crate::logs::LogServer;
 use crate::mav::Frame;
 use crate::params::persist::{Persister, Written};
 use crate::router::{Router, VEHICLE_LINK};
@@ -151,6 +154,9 @@ impl LinkEntry {
 pub struct HubConfig {
     /// `.tlog` to record every frame to, if any.
     pub tlog: Option<TlogWriter>,
+    /// The folder of `.tlog`s served by the LOG_* protocol (the `--log`
+    /// folder `tlog` is in), if any.
+    pub log_dir: Option<PathBuf>,
     /// JSON file rewritten every second with per-link counters, if any.
     pub status_path: Option<PathBuf>,
     /// How often counters are logged.
@@ -187,6 +193,10 @@ pub struct Hub {
     /// again and again must not flood every other link's queue).
     reply_to: Option<LinkId>,
     signing: signing::Signing,
+    /// The LOG_* protocol over `config.log_dir`.
+    logs: LogServer,
+    /// Scratch list of the log server's frames.
+    log_frames: Vec<(LinkId, Frame)>,
     /// Frames routed since start.
     pub routed: u64,
     /// While a batch is handled: its time (see [`Hub::frame_time_us`]).
@@ -200,8 +210,16 @@ impl Hub {
         let mut router = Router::new();
         router.add_local((vehicle.sys_id(), AUTOPILOT_COMP_ID), VEHICLE_LINK);
         let signing = signing::Signing::new(config.signer.clone(), config.signing_files.clone())?;
+        let logs = LogServer::new(
+            config.log_dir.clone(),
+            config.tlog.as_ref().map(TlogWriter::path),
+            vehicle.sys_id(),
+            AUTOPILOT_COMP_ID,
+        );
         Ok(Hub {
             signing,
+            logs,
+            log_frames: Vec::new(),
             router,
             vehicle,
             links: Vec::new(),
@@ -285,6 +303,7 @@ impl Hub {
                 self.links.retain(|l| l.id != id);
                 self.link_ids.retain(|l| *l != id);
                 self.router.forget_link(id);
+                self.logs.forget_link(id);
             }
             HubEvent::Frame { id, frame } => self.on_frame(id, &frame),
             HubEvent::Frames { id, frames } => {
@@ -350,6 +369,9 @@ impl Hub {
         self.record(frame);
         self.router.learn(from, frame);
         let to_vehicle = self.route(from, from_board, frame);
+        if !from_board && crate::logs::is_request(frame.msg_id()) {
+            self.on_log_request(from, frame);
+        }
         if to_vehicle || from_board {
             let now = self.frame_time_us();
             let asks_params = !from_board

@@ -77,6 +77,8 @@ impl Hub {
         // and the counters in the log ride on the same timer (one timer is
         // polled per turn of the loop, not three).
         let mut next_tick = HubTimer::new();
+        // When the timer is due (it is due at once when made).
+        let mut tick_due = Instant::now();
         // Both are due at once, as the intervals they replace were.
         let mut timers = Timers {
             status: Instant::now(),
@@ -134,8 +136,8 @@ impl Hub {
                 Turn::BoardClosed => board_open = false,
                 Turn::Board => self.on_batch(&mut batch, None),
                 Turn::Tick => {
-                    let due = self.on_tick(&mut timers, &mut gcs, &mut batch);
-                    next_tick.reset(due);
+                    tick_due = self.on_tick(&mut timers, &mut gcs, &mut batch);
+                    next_tick.reset(tick_due);
                 }
                 Turn::Written(None) => written_open = false,
                 Turn::Written(Some(w)) => {
@@ -147,6 +149,12 @@ impl Hub {
                     self.on_batch(&mut batch, gcs.read_at());
                     self.signing.reserve();
                 }
+            }
+            // A log transfer a batch started is paced from the timer: bring
+            // the timer forward to its first pump.
+            if let Some(t) = self.logs_due(Instant::now()).filter(|t| *t < tick_due) {
+                tick_due = t;
+                next_tick.reset(t);
             }
         }
         self.log_stats();
@@ -173,6 +181,7 @@ impl Hub {
         }
         self.vehicle.tick(now_us);
         self.flush_vehicle();
+        self.pump_logs(now_us);
         self.flush_links();
         if now >= timers.status {
             timers.status = now + STATUS_PERIOD;
@@ -193,9 +202,12 @@ impl Hub {
             self.on_batch(batch, Some(now));
         }
         let vehicle_wait_us = self.vehicle.next_tick_us(now_us).saturating_sub(now_us);
-        let due = (now + Duration::from_micros(vehicle_wait_us))
+        let mut due = (now + Duration::from_micros(vehicle_wait_us))
             .min(timers.status)
             .min(timers.stats);
+        if let Some(t) = self.logs_due(now) {
+            due = due.min(t);
+        }
         gcs.next_sweep().map_or(due, |t| due.min(t))
     }
 }
