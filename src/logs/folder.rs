@@ -74,7 +74,8 @@ impl Folder {
         for e in std::fs::read_dir(&self.dir).map_err(self.io(self.dir.clone()))? {
             let Ok(e) = e else { continue };
             let name = e.file_name();
-            if !Path::new(&name).extension().is_some_and(|x| x == "tlog") {
+            let is_tlog = Path::new(&name).extension().is_some_and(|x| x == "tlog");
+            if !is_tlog {
                 continue;
             }
             // A file that vanished or is not a file is not a log.
