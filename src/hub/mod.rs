@@ -154,8 +154,7 @@ impl LinkEntry {
 pub struct HubConfig {
     /// `.tlog` to record every frame to, if any.
     pub tlog: Option<TlogWriter>,
-    /// The folder of `.tlog`s served by the LOG_* protocol (the `--log`
-    /// folder `tlog` is in), if any.
+    /// The `--log` folder `tlog` is in, served by the LOG_* protocol.
     pub log_dir: Option<PathBuf>,
     /// JSON file rewritten every second with per-link counters, if any.
     pub status_path: Option<PathBuf>,
