@@ -57,6 +57,9 @@ pub const OWN_FRAMES_ROOM: usize = LINK_QUEUE / 4;
 /// frames at most.
 pub const BULK_QUEUED_MAX: usize = OWN_FRAMES_ROOM / 16;
 
+// A bulk transfer may never come near the vehicle's own room.
+const _: () = assert!(BULK_QUEUED_MAX * 8 <= OWN_FRAMES_ROOM);
+
 /// Next link id to hand out (0 is the vehicle).
 static NEXT_LINK: AtomicU32 = AtomicU32::new(1);
 
@@ -347,3 +350,30 @@ impl FramePool {
 
 /// Sender half of the hub's event queue.
 pub type HubTx = mpsc::Sender<HubEvent>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mav::Encoder;
+    use mavlink::dialects::ardupilotmega::{MavMessage, HEARTBEAT_DATA};
+
+    #[test]
+    fn a_queue_link_takes_bulk_frames_only_while_few_wait() {
+        let (tx, mut rx) = mpsc::channel(LINK_QUEUE);
+        let link = LinkTx::Queue(tx);
+        let counters = Arc::new(LinkCounters::default());
+        let f = Encoder::new(1, 1).encode(&MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()));
+        assert_eq!(link.bulk_room(), BULK_QUEUED_MAX);
+        for _ in 0..10 {
+            link.send(&f, &counters);
+        }
+        assert_eq!(link.bulk_room(), BULK_QUEUED_MAX - 10);
+        for _ in 0..10 {
+            link.send(&f, &counters);
+        }
+        assert_eq!(link.bulk_room(), 0);
+        // The writer takes them: room again.
+        while rx.try_recv().is_ok() {}
+        assert_eq!(link.bulk_room(), BULK_QUEUED_MAX);
+    }
+}

@@ -49,10 +49,12 @@ fn pattern(n: usize, seed: u32) -> Vec<u8> {
 }
 
 /// `rovpilot run --sitl` with one ground-station endpoint, `udpin:` on the
-/// port returned, recording to `DIR/logs` if `log`.
-fn start(dir: &Path, log: bool) -> (Daemon, u16) {
-    let udp = free_udp_port();
+/// first port returned and `tcpin:` on the second, writing
+/// `DIR/status.json`, recording to `DIR/logs` if `log`.
+fn start(dir: &Path, log: bool) -> (Daemon, u16, u16) {
+    let (udp, tcp_port) = (free_udp_port(), common::free_tcp_port());
     let gcs = format!("udpin:127.0.0.1:{udp}");
+    let tcp = format!("tcpin:127.0.0.1:{tcp_port}");
     let mut args = vec![
         "--log-level",
         "warn",
@@ -60,13 +62,17 @@ fn start(dir: &Path, log: bool) -> (Daemon, u16) {
         "--sitl",
         "--gcs",
         &gcs,
+        "--gcs",
+        &tcp,
         "--params",
         "p.parm",
+        "--status",
+        "status.json",
     ];
     if log {
         args.extend(["--log", "logs"]);
     }
-    (Daemon::start(&args, dir), udp)
+    (Daemon::start(&args, dir), udp, tcp_port)
 }
 
 fn client(udp: u16) -> Client {
@@ -189,7 +195,7 @@ fn logs_are_listed_downloaded_and_erased_over_udp() {
         .set_modified(UNIX_EPOCH + Duration::from_secs(1_685_577_600))
         .unwrap();
     std::fs::write(logs.join(premade[1]), &older).unwrap();
-    let (mut d, udp) = start(&dir, true);
+    let (mut d, udp, _) = start(&dir, true);
     let mut c = client(udp);
     let e = list(&mut c);
     assert_eq!(e.len(), 3, "{e:?}");
@@ -301,6 +307,15 @@ fn logs_are_listed_downloaded_and_erased_over_udp() {
         late.len(),
         t_end.elapsed()
     );
+    // And the daemon has stopped sending, not just this client hearing:
+    // the status file (rewritten every second) a second on and two.
+    let sent = || common::status_number(&dir, "log_data_sent");
+    std::thread::sleep(Duration::from_millis(1100));
+    let before = sent();
+    std::thread::sleep(Duration::from_millis(1100));
+    let after = sent();
+    assert_eq!(after, before, "LOG_DATA still going out");
+    assert!(before >= 1112 + 100 + 20, "{before} LOG_DATA sent in all");
 
     // LOG_ERASE: the old logs go, the current one stays.
     c.drain();
@@ -329,7 +344,7 @@ fn logs_are_listed_downloaded_and_erased_over_udp() {
 fn without_a_log_folder_the_list_says_no_logs() {
     let _one = one_at_a_time();
     let dir = temp_dir("logs-none");
-    let (mut d, udp) = start(&dir, false);
+    let (mut d, udp, _) = start(&dir, false);
     let mut c = client(udp);
     let e = list(&mut c);
     assert_eq!(e.len(), 1);
@@ -582,4 +597,30 @@ fn a_download_leaves_heading_hold_and_telemetry_alone() {
         idle.5
     );
     assert!((25.0..=46.5).contains(&kb_s), "{kb_s:.1} kB/s");
+}
+
+#[test]
+fn a_tcp_client_downloads_at_the_same_pace() {
+    let _one = one_at_a_time();
+    let dir = temp_dir("logs-tcp");
+    let logs = dir.join("logs");
+    std::fs::create_dir_all(&logs).unwrap();
+    let log = pattern(45_000, 4);
+    std::fs::write(logs.join("rovpilot-20240101-000000.tlog"), &log).unwrap();
+    let (mut d, _, port) = start(&dir, true);
+    assert!(common::wait_tcp(port));
+    // A queue link: frames go out as its writer task takes them, and the
+    // download adds to it only while fewer than 16 wait.
+    let mut c = Client::connect(&format!("tcp:127.0.0.1:{port}")).unwrap();
+    let e = list(&mut c);
+    assert_eq!((e.len(), e[0].size), (2, 45_000));
+    let (got, took) = download(&mut c, 1, 0, 0xFFFF_FFFF, 45_000);
+    assert!(got == log, "the TCP download differs");
+    let kb_s = got.len() as f64 / took.as_secs_f64() / 1000.0;
+    eprintln!("TCP: {} bytes in {took:.2?}: {kb_s:.1} kB/s", got.len());
+    assert!((25.0..=46.5).contains(&kb_s), "{kb_s:.1} kB/s");
+    // 45,000 bytes are 500 LOG_DATA, none lost or sent twice.
+    std::thread::sleep(Duration::from_millis(1100));
+    assert_eq!(common::status_number(&dir, "log_data_sent"), 500);
+    assert!(d.alive());
 }

@@ -27,6 +27,8 @@ struct Status<'a> {
     tasks: usize,
     rejected_frames: u64,
     refused_commands: u64,
+    /// LOG_DATA frames the log server sent since start.
+    log_data_sent: u64,
 }
 
 /// One link.
@@ -103,6 +105,7 @@ impl Hub {
                 .map_or(0, |h| h.metrics().num_alive_tasks()),
             rejected_frames: self.vehicle.rejected_frames,
             refused_commands: self.vehicle.refused_commands,
+            log_data_sent: self.logs.data_frames,
         };
         // Plain structs of numbers and strings: serialising cannot fail.
         let mut s = serde_json::to_string(&status).unwrap_or_default();

@@ -125,7 +125,7 @@ pub struct LogServer {
     credit_at_us: Option<u64>,
     /// Frames made and not yet taken, with the link each is for.
     out: Vec<(LinkId, Frame)>,
-    /// LOG_DATA frames sent since start (for tests and the status).
+    /// LOG_DATA frames sent since start (the status file's `log_data_sent`).
     pub data_frames: u64,
 }
 

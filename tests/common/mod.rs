@@ -270,6 +270,14 @@ pub fn status_counter(dir: &Path, role: &str, counter: &str) -> u64 {
         .sum()
 }
 
+/// A top-level number (`routed`, `log_data_sent`, ...) of the daemon's
+/// `--status` file `dir/status.json` (0 while there is none).
+pub fn status_number(dir: &Path, field: &str) -> u64 {
+    let text = std::fs::read_to_string(dir.join("status.json")).unwrap_or_default();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+    v[field].as_u64().unwrap_or(0)
+}
+
 /// A thruster command for the board (1/158), pulses for channels 1-4, as
 /// sent by `from` (system, component): the vehicle is (1, 1).
 pub fn board_command(from: (u8, u8), p: [u16; 4]) -> Vec<u8> {
