@@ -50,6 +50,16 @@ pub const LINK_QUEUE: usize = 1024;
 /// the answers a station is waiting for.
 pub const OWN_FRAMES_ROOM: usize = LINK_QUEUE / 4;
 
+/// Frames of a bulk transfer (a log download) a queue link may hold at
+/// once: a sixteenth of [`OWN_FRAMES_ROOM`]. The transfer adds frames only
+/// while fewer are queued, so on a slow link (a serial radio) it follows
+/// the link's own pace, and what the vehicle sends next waits behind 16
+/// frames at most.
+pub const BULK_QUEUED_MAX: usize = OWN_FRAMES_ROOM / 16;
+
+// A bulk transfer may never come near the vehicle's own room.
+const _: () = assert!(BULK_QUEUED_MAX * 8 <= OWN_FRAMES_ROOM);
+
 /// Next link id to hand out (0 is the vehicle).
 static NEXT_LINK: AtomicU32 = AtomicU32::new(1);
 
@@ -255,6 +265,21 @@ impl LinkTx {
         }
     }
 
+    /// How many frames of a bulk transfer the link takes now: up to
+    /// [`BULK_QUEUED_MAX`] queued on a queue link; on a UDP link, which
+    /// sends what it has at every flush, that many per flush, and none while
+    /// the peer is unreachable.
+    pub fn bulk_room(&self) -> usize {
+        match self {
+            LinkTx::Queue(tx) => {
+                let queued = tx.max_capacity().saturating_sub(tx.capacity());
+                BULK_QUEUED_MAX.saturating_sub(queued)
+            }
+            LinkTx::Udp { reach, .. } if reach.is_quiet() => 0,
+            LinkTx::Udp { .. } => BULK_QUEUED_MAX,
+        }
+    }
+
     /// Sends what [`LinkTx::send`] left on a UDP socket's queue; nothing to
     /// do for a queue link (its writer task takes frames as they come).
     pub fn flush(&self) {
@@ -325,3 +350,30 @@ impl FramePool {
 
 /// Sender half of the hub's event queue.
 pub type HubTx = mpsc::Sender<HubEvent>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mav::Encoder;
+    use mavlink::dialects::ardupilotmega::{MavMessage, HEARTBEAT_DATA};
+
+    #[test]
+    fn a_queue_link_takes_bulk_frames_only_while_few_wait() {
+        let (tx, mut rx) = mpsc::channel(LINK_QUEUE);
+        let link = LinkTx::Queue(tx);
+        let counters = Arc::new(LinkCounters::default());
+        let f = Encoder::new(1, 1).encode(&MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()));
+        assert_eq!(link.bulk_room(), BULK_QUEUED_MAX);
+        for _ in 0..10 {
+            link.send(&f, &counters);
+        }
+        assert_eq!(link.bulk_room(), BULK_QUEUED_MAX - 10);
+        for _ in 0..10 {
+            link.send(&f, &counters);
+        }
+        assert_eq!(link.bulk_room(), 0);
+        // The writer takes them: room again.
+        while rx.try_recv().is_ok() {}
+        assert_eq!(link.bulk_room(), BULK_QUEUED_MAX);
+    }
+}
