@@ -73,6 +73,32 @@ def board_stream(n=20):
     return b"".join(msg.pack(m) for msg in out)
 
 
+def log_sessions(m):
+    """What MAVProxy and MAVSDK send to list, download and erase logs, and
+    requests ArduPilot leaves unanswered (unknown ids, offsets past the end,
+    empty ranges, other targets)."""
+    def pack(msgs):
+        return b"".join(msg.pack(m) for msg in msgs)
+    return {
+        "list-download": pack([m.log_request_list_encode(1, 1, 0, 0xFFFF),
+                               m.log_request_data_encode(1, 1, 1, 0, 0xFFFFFFFF)]),
+        "chunks-and-gaps": pack([m.log_request_data_encode(1, 1, 2, 0, 46080),
+                                 m.log_request_data_encode(1, 1, 2, 1990, 100),
+                                 m.log_request_data_encode(0, 0, 2, 5000, 0xFFFFFFFF),
+                                 m.log_request_data_encode(1, 1, 9, 0, 90)]),
+        "end": pack([m.log_request_data_encode(1, 1, 1, 0, 0xFFFFFFFF),
+                     m.log_request_list_encode(1, 1, 0, 0xFFFF),
+                     m.log_request_end_encode(1, 1)]),
+        "erase": pack([m.log_request_list_encode(1, 1, 0, 0xFFFF),
+                       m.log_erase_encode(1, 1),
+                       m.log_request_list_encode(0, 0, 0, 0xFFFF),
+                       m.log_request_data_encode(1, 1, 1, 0, 0xFFFFFFFF)]),
+        "odd-targets": pack([m.log_request_list_encode(1, 1, 3, 2),
+                             m.log_request_data_encode(1, 158, 1, 0, 90),
+                             m.log_request_data_encode(2, 1, 1, 0, 90)]),
+    }
+
+
 def tlog(frames: bytes):
     """A .tlog of the frames in `frames`: 8-byte big-endian µs stamps before each."""
     out, pos, t = b"", 0, 1_700_000_000_000_000
@@ -104,6 +130,9 @@ def main():
     for name, data in frames.items():
         write("endpoint_rx", name, bytes([7]) + data)
     write("vehicle", "board-then-pilot", brd + plain)
+    for name, data in log_sessions(gcs()).items():
+        write("logs", name, data)
+    write("logs", "v1", log_sessions(gcs(v1))["list-download"])
     write("tlog", "session", tlog(brd + plain + signed))
     write("parm", "defaults", (ROOT / "params" / "defaults.parm").read_bytes())
     write("parm", "some", b"# comment\nYAW_KP 250\nYAW_KI,64.5\nJS_GAIN_DEFAULT\t0.7\n")

@@ -20,6 +20,7 @@ pub const TARGETS: &[(&str, Target)] = &[
     ("splitter_router", splitter_router),
     ("endpoint_rx", endpoint_rx),
     ("vehicle", vehicle),
+    ("logs", logs),
     ("signing", signing),
     ("parm", parm),
     ("tlog", tlog),
@@ -96,6 +97,80 @@ pub fn vehicle(data: &[u8]) {
         }
         let _ = v.take_frames().count();
         let _ = v.take_persist().count();
+    }
+}
+
+/// The log folder of [`logs`]: two logs whose byte at offset `o` is
+/// `o % 251`, the second the current one (made again when erased).
+fn fuzz_log_dir() -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("rovpilot-fuzz-logs-{}", std::process::id()));
+    for (name, size) in [(FUZZ_LOGS[0], 1000), (FUZZ_LOGS[1], 2000)] {
+        let path = dir.join(name);
+        if !path.exists() {
+            let _ = std::fs::create_dir_all(&dir);
+            let bytes: Vec<u8> = (0..size).map(|o| (o % 251) as u8).collect();
+            let _ = std::fs::write(&path, bytes);
+        }
+    }
+    dir
+}
+
+const FUZZ_LOGS: [&str; 2] = [
+    "rovpilot-20240101-000000.tlog",
+    "rovpilot-20240102-000000.tlog",
+];
+
+/// The log server, fed frames from three links over a folder of two logs:
+/// what it sends goes to a link that sent something, and every LOG_DATA
+/// carries the log's own bytes at its offset, at most 90 and never past the
+/// largest log (count 0 may name any offset).
+pub fn logs(data: &[u8]) {
+    use crate::logs::LogServer;
+    use mavlink::dialects::ardupilotmega::MavMessage;
+    let dir = fuzz_log_dir();
+    let mut s = LogServer::new(Some(dir.clone()), Some(&dir.join(FUZZ_LOGS[1])), 1, 1);
+    let mut heard = [false; 4];
+    let check = |s: &mut LogServer, heard: &[bool; 4]| {
+        for (to, f) in s.take_frames() {
+            assert!(
+                heard[to as usize],
+                "a frame for link {to}, which said nothing"
+            );
+            if let Ok(MavMessage::LOG_DATA(d)) = f.decode() {
+                let n = d.count as usize;
+                // Count 0 ("nothing here") echoes any offset asked for.
+                assert!(
+                    n <= 90 && (n == 0 || d.ofs as usize + n <= 2000),
+                    "{n} at {}",
+                    d.ofs
+                );
+                for (j, b) in d.data[..n].iter().enumerate() {
+                    assert_eq!(
+                        *b,
+                        ((d.ofs as usize + j) % 251) as u8,
+                        "byte {}",
+                        d.ofs as usize + j
+                    );
+                }
+            }
+        }
+    };
+    let mut now_us = 0;
+    for (i, f) in split_all(data).iter().enumerate() {
+        let link = 1 + i % 3;
+        heard[link] = true;
+        now_us += 3_000;
+        s.handle(link as u32, f, now_us);
+        s.pump(now_us, 16);
+        check(&mut s, &heard);
+    }
+    for _ in 0..300 {
+        if !s.busy() {
+            break;
+        }
+        now_us += 10_000;
+        s.pump(now_us, 16);
+        check(&mut s, &heard);
     }
 }
 
