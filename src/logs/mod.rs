@@ -67,6 +67,12 @@ const FRAME_COST_US: u64 = 1_000_000 / LOG_FRAMES_PER_S;
 /// Links whose listings are kept at once (the oldest is forgotten first).
 const KEPT_LISTINGS: usize = 8;
 
+/// The folder is read at most this often, us: a listing asked for sooner
+/// is the last one again. A station that floods LOG_REQUEST_LIST (an empty
+/// range is answered at once) costs a directory scan five times a second,
+/// not once a frame, however many logs there are.
+const RELIST_US: u64 = 200_000;
+
 /// Why the log folder could not be read or changed.
 #[derive(Debug, thiserror::Error)]
 pub enum LogsError {
@@ -118,6 +124,10 @@ pub struct LogServer {
     enc: Encoder,
     /// The listing each link was last given (ids are places in it).
     listings: Vec<(LinkId, Vec<Entry>)>,
+    /// The last read of the folder and when it was made (see [`RELIST_US`]).
+    last_read: Option<(u64, Vec<Entry>)>,
+    /// The time of the request being handled, us.
+    now_us: u64,
     session: Option<Session>,
     /// Frame credit earned and not spent, us of [`FRAME_COST_US`] each.
     credit_us: u64,
@@ -148,6 +158,8 @@ impl LogServer {
             folder: dir.map(|d| Folder::new(d, current)),
             enc: Encoder::new(sys_id, comp_id),
             listings: Vec::new(),
+            last_read: None,
+            now_us: 0,
             session: None,
             credit_us: LOG_BURST_FRAMES * FRAME_COST_US,
             credit_at_us: None,
@@ -210,19 +222,27 @@ impl LogServer {
     /// The folder's logs now, for `link`'s requests from here on; an error
     /// is told to `link` and lists nothing.
     fn relist(&mut self, link: LinkId) -> &[Entry] {
-        let listed = match &self.folder {
-            Some(f) => f.list(),
-            None => Ok(Vec::new()),
+        let now_us = self.now_us;
+        let entries = match &self.last_read {
+            Some((t, e)) if now_us.saturating_sub(*t) < RELIST_US => e.clone(),
+            _ => {
+                let listed = match &self.folder {
+                    Some(f) => f.list(),
+                    None => Ok(Vec::new()),
+                };
+                let entries = listed.unwrap_or_else(|e| {
+                    tracing::warn!("log list: {e}");
+                    self.text(
+                        link,
+                        MavSeverity::MAV_SEVERITY_WARNING,
+                        &format!("Log list failed: {}", e.short()),
+                    );
+                    Vec::new()
+                });
+                self.last_read = Some((now_us, entries.clone()));
+                entries
+            }
         };
-        let entries = listed.unwrap_or_else(|e| {
-            tracing::warn!("log list: {e}");
-            self.text(
-                link,
-                MavSeverity::MAV_SEVERITY_WARNING,
-                &format!("Log list failed: {}", e.short()),
-            );
-            Vec::new()
-        });
         self.listings.retain(|(l, _)| *l != link);
         if self.listings.len() >= KEPT_LISTINGS {
             self.listings.remove(0);
@@ -247,6 +267,7 @@ impl LogServer {
         if !is_request(frame.msg_id()) {
             return;
         }
+        self.now_us = now_us;
         self.earn(now_us);
         match frame.decode() {
             Ok(MavMessage::LOG_REQUEST_LIST(r))
@@ -380,6 +401,7 @@ impl LogServer {
         let done = folder.erase(&entries);
         // Every listing's ids are stale now.
         self.listings.clear();
+        self.last_read = None;
         let kept = if entries.iter().any(|e| e.current) {
             ", kept the current one"
         } else {

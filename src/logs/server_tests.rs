@@ -332,7 +332,8 @@ fn the_current_file_is_served_as_listed_and_never_erased() {
     let (out, t) = run(&mut s, t, 5);
     let got = assemble(&chunks(&out));
     assert_eq!(got, more[..500]);
-    // Listed again, it is bigger.
+    // Listed again (the folder is read again after RELIST_US), it is bigger.
+    let t = t + RELIST_US;
     s.handle(GCS, &list(), t);
     let (out, t) = run(&mut s, t, 1);
     assert_eq!(entries(&out)[2].size, 900);
@@ -353,4 +354,33 @@ fn the_current_file_is_served_as_listed_and_never_erased() {
     let (out, _) = run(&mut s, t, 1);
     let e = entries(&out);
     assert_eq!((e.len(), e[0].id, e[0].size), (1, 1, 900));
+}
+
+#[test]
+fn the_folder_is_read_at_most_five_times_a_second() {
+    let (d, mut s) = folder("relist", &[("b.tlog", bytes(10, 1))]);
+    let n_listed = |s: &mut LogServer, t: u64| {
+        s.handle(GCS, &list(), t);
+        s.pump(t, 64);
+        let e = entries(&collect(s));
+        e.first().map_or(0, |e| e.num_logs)
+    };
+    assert_eq!(n_listed(&mut s, 0), 1);
+    std::fs::write(d.0.join("a.tlog"), bytes(5, 2)).unwrap();
+    // An empty range answered at once, again and again: no new read.
+    for i in 1..50 {
+        s.handle(
+            GCS,
+            &req(MavMessage::LOG_REQUEST_LIST(LOG_REQUEST_LIST_DATA {
+                start: 9,
+                end: 9,
+                target_system: 1,
+                target_component: 1,
+            })),
+            i * 1_000,
+        );
+        assert_eq!(texts(&collect(&mut s)), ["No logs in 9..9 (1 logs)"]);
+    }
+    assert_eq!(n_listed(&mut s, 150_000), 1, "read 150 ms ago");
+    assert_eq!(n_listed(&mut s, 250_000), 2, "read again after 200 ms");
 }
