@@ -1,16 +1,70 @@
 //! The heading controller the heading modes share (STABILIZE, GUIDED,
 //! SURFACE): the heading target, GUIDED's slew towards a new one,
-//! STABILIZE's stick steering and relatch, and the paper's PI controller.
+//! STABILIZE's stick steering and its release rule, and the paper's PI
+//! controller.
+//!
+//! The release rule is ArduSub's (`ArduSub/mode_stabilize.cpp`: zero yaw
+//! rate commanded for 250 ms after the stick centres, then the heading is
+//! captured), with one difference this plant needs: the heading is captured
+//! only once the vehicle has stopped ([`CAPTURE_RATE_RAD_S`] for
+//! [`CAPTURE_QUIET_US`]), and the PI takes over with its integrator preloaded
+//! with the thrust that holds it there. The paper's PI alone, capturing the
+//! heading 250 ms after release with the integrator still carrying the turn's
+//! drag, bounced back 12 deg after a 3 s full-rate yaw on eq 18.
 //!
 //! In: attitude samples, the yaw stick, heading commands. Out: differential
 //! thrust (PWM offset). Pure; the modes in [`super::modes`] call it.
 
 use crate::control::pi::{Pi, PiConfig};
 use crate::model::wrap_pi;
-use crate::params::ParamStore;
+use crate::params::{Param, ParamStore};
 
-/// After the yaw stick returns to centre, the heading is latched this much later.
+/// After the yaw stick returns to centre, the brake runs at least this long
+/// before the heading may be captured (ArduSub's 250 ms).
 pub const RELATCH_DELAY_US: u64 = 250_000;
+
+/// The heading is captured once the gyro's yaw rate stays below this.
+pub const CAPTURE_RATE_RAD_S: f32 = 0.017_453_3;
+
+/// ... for this long.
+pub const CAPTURE_QUIET_US: u64 = 200_000;
+
+/// The heading is captured at the latest this long after release.
+pub const BRAKE_TIMEOUT_US: u64 = 3_000_000;
+
+/// STABILIZE's brake after a stick release: a zero-rate PI loop on the gyro.
+#[derive(Debug, Clone)]
+struct Brake {
+    /// Board time of the release.
+    since_us: u64,
+    /// Board time since which the rate has been below [`CAPTURE_RATE_RAD_S`].
+    quiet_since_us: Option<u64>,
+    /// The rate loop.
+    pi: Pi,
+    /// The heading loop's settings at the release (for its preload at capture).
+    heading: PiConfig,
+}
+
+/// The brake's rate loop from the parameters (YAW_BRK_P, YAW_BRK_I).
+pub fn brake_config(p: &ParamStore) -> PiConfig {
+    PiConfig {
+        kp: p.value(Param::YAW_BRK_P),
+        ki: p.value(Param::YAW_BRK_I),
+        imax_pwm: p.value(Param::THR_LIMIT),
+        limit_pwm: p.value(Param::THR_LIMIT),
+    }
+}
+
+/// The yaw stick as STABILIZE reads it.
+#[derive(Debug, Clone, Copy)]
+pub struct StickInput {
+    /// Stick, -1..1.
+    pub stick: f32,
+    /// Dead zone, fraction of full deflection.
+    pub dead_zone: f32,
+    /// Rate commanded by full stick, rad/s.
+    pub rate_max_rad_s: f32,
+}
 
 /// Heading hold's state.
 #[derive(Debug, Clone, Default)]
@@ -21,8 +75,8 @@ pub struct HeadingHold {
     pub(super) slew: Option<(f32, f32)>,
     /// STABILIZE: the yaw stick was outside the dead zone at the last cycle.
     stick_active: bool,
-    /// STABILIZE: board time the stick returned to centre.
-    released_at_us: Option<u64>,
+    /// STABILIZE: braking after the stick returned to centre.
+    brake: Option<Brake>,
     /// The controller.
     pub pi: Pi,
     /// Board time of the last control cycle.
@@ -41,7 +95,7 @@ impl HeadingHold {
         self.target_rad = wrap_pi(yaw_rad);
         self.slew = None;
         self.stick_active = false;
-        self.released_at_us = None;
+        self.brake = None;
     }
 
     /// Seconds since the last cycle's sample (0 after a gap of more than
@@ -79,30 +133,76 @@ impl HeadingHold {
     }
 
     /// STABILIZE: outside the dead zone the yaw stick turns the target at up
-    /// to `rate_max_rad_s`; back in it, the heading then reached is latched
-    /// [`RELATCH_DELAY_US`] later, so the vehicle does not bounce back.
+    /// to `rate_max_rad_s`. Back in it, a zero-rate loop brakes the vehicle
+    /// (preloaded with the heading loop's last output, so without a jump)
+    /// and the heading is captured once it has stopped; the output while
+    /// braking is returned (None: the heading loop runs, [`Self::control`]).
     pub fn steer(
         &mut self,
-        stick: f32,
-        dead_zone: f32,
-        rate_max_rad_s: f32,
+        input: StickInput,
         sample_us: u64,
         yaw_rad: f32,
+        yaw_rate_rad_s: f32,
         dt_s: f32,
-    ) {
+        params: &ParamStore,
+    ) -> Option<f32> {
+        let StickInput {
+            stick,
+            dead_zone,
+            rate_max_rad_s,
+        } = input;
         if stick.abs() > dead_zone {
             let s = (stick.abs() - dead_zone) / (1.0 - dead_zone).max(1e-3) * stick.signum();
+            if !self.stick_active || self.brake.is_some() {
+                // Steering starts from where the vehicle is.
+                self.finish_release();
+                self.target_rad = wrap_pi(yaw_rad);
+            }
             self.target_rad = wrap_pi(self.target_rad + s * rate_max_rad_s * dt_s);
             self.stick_active = true;
-            self.released_at_us = None;
-        } else if self.stick_active {
-            self.stick_active = false;
-            self.released_at_us = Some(sample_us);
+            return None;
         }
-        if let Some(t) = self.released_at_us {
-            if sample_us.saturating_sub(t) >= RELATCH_DELAY_US {
-                self.latch(yaw_rad);
-            }
+        if self.stick_active {
+            self.stick_active = false;
+            let cfg = brake_config(params);
+            let mut pi = Pi::new();
+            pi.preload(self.pi.last().output_pwm, &cfg);
+            self.brake = Some(Brake {
+                since_us: sample_us,
+                quiet_since_us: None,
+                pi,
+                heading: pi_config(params),
+            });
+        }
+        let b = self.brake.as_mut()?;
+        self.target_rad = wrap_pi(yaw_rad);
+        let out =
+            b.pi.update_error(-yaw_rate_rad_s, dt_s, &brake_config(params));
+        if !yaw_rate_rad_s.is_finite() || yaw_rate_rad_s.abs() >= CAPTURE_RATE_RAD_S {
+            b.quiet_since_us = None;
+        } else if b.quiet_since_us.is_none() {
+            b.quiet_since_us = Some(sample_us);
+        }
+        let since = sample_us.saturating_sub(b.since_us);
+        let quiet = b
+            .quiet_since_us
+            .is_some_and(|q| sample_us.saturating_sub(q) >= CAPTURE_QUIET_US);
+        if (since >= RELATCH_DELAY_US && quiet) || since >= BRAKE_TIMEOUT_US {
+            self.finish_release();
+        }
+        Some(out)
+    }
+
+    /// Whether STABILIZE is braking after a stick release.
+    pub fn braking(&self) -> bool {
+        self.brake.is_some()
+    }
+
+    /// Ends a brake (on capture, or when STABILIZE is left): the heading
+    /// loop takes over at the current target with the brake's thrust.
+    pub fn finish_release(&mut self) {
+        if let Some(b) = self.brake.take() {
+            self.pi.preload(b.pi.last().output_pwm, &b.heading);
         }
     }
 

@@ -1,10 +1,13 @@
 //! STABILIZE (0): heading hold; the yaw stick turns the held heading at up
-//! to YAW_RATE_MAX and a new heading is latched when it returns to centre;
-//! surge and heave pass through from the sticks.
+//! to YAW_RATE_MAX; when it returns to centre the vehicle is braked to a
+//! stop (YAW_BRK_P/I) and the heading it stopped at is held (the release
+//! rule of [`crate::vehicle::heading`]); surge and heave pass through from
+//! the sticks.
 
 use super::{Cycle, EnterCtx, FlightMode, ModeInfo};
 use crate::mixer::Demand;
 use crate::params::Param;
+use crate::vehicle::heading::{HeadingHold, StickInput};
 
 pub static INFO: ModeInfo = ModeInfo {
     number: 0,
@@ -29,15 +32,28 @@ impl FlightMode for Stabilize {
         let Some(a) = c.attitude else {
             return Demand::default();
         };
-        c.hold.steer(
-            c.yaw_stick,
-            c.params.value(Param::YAW_DZ),
-            c.params.value(Param::YAW_RATE_MAX).to_radians(),
+        let input = StickInput {
+            stick: c.yaw_stick,
+            dead_zone: c.params.value(Param::YAW_DZ),
+            rate_max_rad_s: c.params.value(Param::YAW_RATE_MAX).to_radians(),
+        };
+        let yaw_pwm = match c.hold.steer(
+            input,
             a.time_us,
             a.yaw_rad,
+            a.yaw_rate_rad_s,
             c.dt_s,
-        );
-        let yaw_pwm = c.hold.control(a.yaw_rad, c.dt_s, c.params);
+            c.params,
+        ) {
+            Some(brake_pwm) => brake_pwm,
+            None => c.hold.control(a.yaw_rad, c.dt_s, c.params),
+        };
         Demand { yaw_pwm, ..c.pilot }
+    }
+
+    fn exit(&mut self, hold: &mut HeadingHold) {
+        // A brake does not outlive the mode: the next one holds the heading
+        // reached, with the brake's thrust.
+        hold.finish_release();
     }
 }
