@@ -147,19 +147,20 @@ fn scenario(a: &SitlArgs, file: &std::path::Path) -> anyhow::Result<()> {
         }
     }
     if let Some(j) = &a.junit {
-        std::fs::write(j, out.report.junit(&name, &scn.checks, scn.no_failsafe))
-            .with_context(|| j.display().to_string())?;
+        std::fs::write(j, out.report.junit(&name)).with_context(|| j.display().to_string())?;
     }
     if a.check && !out.report.failures.is_empty() {
         let names: Vec<String> = out
             .report
             .failures
             .iter()
-            .map(|f| {
-                format!(
+            .map(|f| match &f.reason {
+                Some(r) => format!("{}: {r}", f.limit),
+                None if f.step == 0 => format!("{} = {:.4} (needs {})", f.metric, f.value, f.limit),
+                None => format!(
                     "step {}: {} = {:.4} (needs {})",
                     f.step, f.metric, f.value, f.limit
-                )
+                ),
             })
             .collect();
         bail!("{} check(s) failed: {}", names.len(), names.join("; "));

@@ -23,10 +23,20 @@
 //! at 12 disturbance 40     # constant disturbance torque from now on, as PWM
 //! at 15 stick 0.3          # yaw stick position, -1..1 (MANUAL_CONTROL r)
 //! check overshoot_pct < 25 # a criterion on every step's figures (any field of analyze --json)
+//! check heading_rms_deg < 3 from 10 to 60   # over a window (s; default: the whole run)
+//! check bounce_back_deg < 2                 # on every stick release in the window
 //! check no_failsafe        # fails if any failsafe trips during the run
 //! ```
+//!
+//! A criterion is on each step commanded in its window (the step figures),
+//! on the window as a whole (heading error RMS, 95th percentile and largest,
+//! drift, effort RMS and total variation, time in saturation) or on each
+//! stick release in it (bounce-back, settling): [`criteria`]. A criterion
+//! that finds nothing to measure (no step, no release, no sample in its
+//! window) fails, saying so.
 
 pub mod board_link;
+pub mod criteria;
 pub mod report;
 pub mod run;
 mod wire;
@@ -62,14 +72,46 @@ pub enum Action {
     Stick(f64),
 }
 
-/// A pass/fail criterion on each step's figures.
+/// A pass/fail criterion.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Check {
-    /// A field of the step figures (`overshoot_pct`, `ts2_s`, ...).
+    /// A step figure (`overshoot_pct`, `ts2_s`, ...), a window figure or a
+    /// release figure ([`criteria`]).
     pub metric: String,
     /// True for `<`, false for `>`.
     pub below: bool,
     pub limit: f64,
+    /// The window the criterion applies to, s since the run's start.
+    pub from_s: f64,
+    pub to_s: f64,
+}
+
+impl Check {
+    /// As the file writes it (`heading_rms_deg < 3 from 10 to 60`).
+    pub fn describe(&self) -> String {
+        let mut s = format!(
+            "{} {} {}",
+            self.metric,
+            if self.below { "<" } else { ">" },
+            self.limit
+        );
+        if self.from_s > 0.0 {
+            s += &format!(" from {}", self.from_s);
+        }
+        if self.to_s.is_finite() {
+            s += &format!(" to {}", self.to_s);
+        }
+        s
+    }
+
+    /// Whether `v` passes.
+    pub fn passes(&self, v: f64) -> bool {
+        if self.below {
+            v < self.limit
+        } else {
+            v > self.limit
+        }
+    }
 }
 
 /// A whole scenario.
@@ -95,8 +137,8 @@ pub struct Scenario {
     pub no_failsafe: bool,
 }
 
-/// The metric names a check may use.
-pub const METRICS: &[&str] = &[
+/// The step figures a check may use (the rest: [`criteria`]).
+pub const STEP_METRICS: &[&str] = &[
     "tp_s",
     "ts2_s",
     "ts5_s",
@@ -269,12 +311,35 @@ impl Scenario {
                     s.no_failsafe = true;
                 }
                 "check" => {
-                    arity(4)?;
-                    if !METRICS.contains(&w[1]) {
+                    if !matches!(w.len(), 4 | 6 | 8) {
+                        return Err(err(format!(
+                            "`{line}`: expected `check METRIC < LIMIT [from S] [to S]`"
+                        )));
+                    }
+                    if criteria::kind(w[1]).is_none() {
+                        let all: Vec<&str> = STEP_METRICS
+                            .iter()
+                            .chain(criteria::WINDOW_METRICS)
+                            .chain(criteria::RELEASE_METRICS)
+                            .copied()
+                            .collect();
                         return Err(err(format!(
                             "unknown metric `{}`; one of {}",
                             w[1],
-                            METRICS.join(", ")
+                            all.join(", ")
+                        )));
+                    }
+                    let (mut from_s, mut to_s) = (0.0, f64::INFINITY);
+                    for k in (4..w.len()).step_by(2) {
+                        match w[k] {
+                            "from" => from_s = num(k + 1)?,
+                            "to" => to_s = num(k + 1)?,
+                            o => return Err(err(format!("`{o}`: expected from or to"))),
+                        }
+                    }
+                    if from_s < 0.0 || to_s <= from_s {
+                        return Err(err(format!(
+                            "window {from_s}..{to_s} s: needs 0 <= from < to"
                         )));
                     }
                     let below = match w[2] {
@@ -286,6 +351,8 @@ impl Scenario {
                         metric: w[1].to_string(),
                         below,
                         limit: num(3)?,
+                        from_s,
+                        to_s,
                     });
                 }
                 other => return Err(err(format!("unknown directive `{other}`"))),
@@ -318,6 +385,10 @@ mod tests {
         assert_eq!(s.timeline[0], (1.0, Action::Mode(4)));
         assert_eq!(s.timeline[1], (2.0, Action::Step(0.5)));
         assert_eq!(s.checks[0].metric, "overshoot_pct");
+        assert_eq!(s.checks[0].to_s, f64::INFINITY);
+        let w = Scenario::parse("check heading_rms_deg < 3 from 10 to 60\n", "w").unwrap();
+        assert_eq!((w.checks[0].from_s, w.checks[0].to_s), (10.0, 60.0));
+        assert_eq!(w.checks[0].describe(), "heading_rms_deg < 3 from 10 to 60");
     }
 
     #[test]
@@ -328,6 +399,13 @@ mod tests {
             ("at x step 1\n", 1, "not a finite number"),
             ("\n\ncheck speed < 3\n", 3, "unknown metric"),
             ("gains 1\n", 1, "expected 3"),
+            ("check bounce_back_deg < 2 from\n", 1, "expected `check"),
+            ("check heading_rms_deg < 2 from 5 to 1\n", 1, "from < to"),
+            (
+                "check heading_rms_deg < 2 since 5\n",
+                1,
+                "expected from or to",
+            ),
             ("at 1 stick 2\n", 1, "within -1..1"),
             ("plant nope\n", 1, "unknown plant"),
         ] {

@@ -1,10 +1,13 @@
-//! What a scenario run produced: the samples, each step's figures, the
-//! verdict of every check, as text, JSON, CSV and JUnit XML (pure).
+//! What a scenario run produced: the samples, each step's figures, each
+//! stick release's figures, the verdict of every check (one per step,
+//! release or window it applies to; one failing when it applies to
+//! nothing), as text, JSON, CSV and JUnit XML (pure).
 
 use std::fmt::Write as _;
 
 use serde::Serialize;
 
+use super::criteria::{self, Kind, Release};
 use super::{Check, Scenario};
 use crate::control::metrics::{step_metrics, StepMetrics};
 
@@ -20,6 +23,10 @@ pub struct Sample {
     pub pulses: [u16; 3],
     /// Differential PWM applied.
     pub u_pwm: f64,
+    /// The yaw stick the scenario holds, -1..1.
+    pub stick: f64,
+    /// The disturbance torque the scenario applies, PWM.
+    pub disturbance_pwm: f64,
 }
 
 /// One step's figures.
@@ -35,10 +42,25 @@ pub struct StepReport {
 /// A failed criterion.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Failure {
+    /// The step or release it failed on (1-based; 0: a window, or nothing).
     pub step: usize,
     pub metric: String,
+    /// The value measured (NaN when there was nothing to measure).
     pub value: f64,
     pub limit: String,
+    /// Why, when it is not the value: what the criterion found nothing of.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+}
+
+/// One verdict, as a JUnit test case.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Case {
+    /// `step 1 overshoot_pct < 25`, `release 1 bounce_back_deg < 2`,
+    /// `heading_rms_deg < 3 from 10 to 60`.
+    pub name: String,
+    /// The failure message, if it failed.
+    pub failure: Option<String>,
 }
 
 /// The whole report.
@@ -47,7 +69,11 @@ pub struct Report {
     pub sim_seconds: f64,
     pub wall_seconds: f64,
     pub steps: Vec<StepReport>,
+    /// Every stick release's figures.
+    pub releases: Vec<Release>,
     pub failures: Vec<Failure>,
+    /// Every verdict, in the order of the file's checks.
+    pub cases: Vec<Case>,
     /// Failsafe messages the vehicle sent during the run.
     pub failsafes: Vec<String>,
 }
@@ -101,41 +127,135 @@ pub fn build(
             metrics: m,
         });
     }
-    let mut failures = check(&scn.checks, &out);
-    if scn.no_failsafe && !failsafes.is_empty() {
-        failures.push(Failure {
-            step: 0,
-            metric: "no_failsafe".into(),
-            value: failsafes.len() as f64,
-            limit: failsafes.join("; "),
+    let releases = criteria::releases(samples);
+    let (mut failures, mut cases) = (Vec::new(), Vec::new());
+    for c in &scn.checks {
+        evaluate(c, samples, &out, &releases, &mut failures, &mut cases);
+    }
+    if scn.no_failsafe {
+        let failure = (!failsafes.is_empty()).then(|| failsafes.join("; "));
+        if let Some(f) = &failure {
+            failures.push(Failure {
+                step: 0,
+                metric: "no_failsafe".into(),
+                value: failsafes.len() as f64,
+                limit: f.clone(),
+                reason: None,
+            });
+        }
+        cases.push(Case {
+            name: "no failsafe".into(),
+            failure,
         });
     }
     Report {
         sim_seconds: samples.last().map_or(0.0, |s| s.t_s),
         wall_seconds,
         steps: out,
+        releases,
         failures,
+        cases,
         failsafes,
     }
 }
 
-fn check(checks: &[Check], steps: &[StepReport]) -> Vec<Failure> {
-    let mut f = Vec::new();
-    for (i, s) in steps.iter().enumerate() {
-        for c in checks {
-            let v = metric(&s.metrics, &c.metric);
-            let ok = if c.below { v < c.limit } else { v > c.limit };
-            if !ok {
-                f.push(Failure {
-                    step: i + 1,
-                    metric: c.metric.clone(),
-                    value: v,
-                    limit: format!("{} {}", if c.below { "<" } else { ">" }, c.limit),
-                });
+/// The verdicts of one check: on each step or release in its window, or on
+/// the window; a failure saying why when it applies to nothing.
+fn evaluate(
+    c: &Check,
+    samples: &[Sample],
+    steps: &[StepReport],
+    releases: &[Release],
+    failures: &mut Vec<Failure>,
+    cases: &mut Vec<Case>,
+) {
+    let inside = |t: f64| t >= c.from_s && t <= c.to_s;
+    let window = if c.from_s > 0.0 || c.to_s.is_finite() {
+        format!(" in {}..{} s", c.from_s, c.to_s)
+    } else {
+        String::new()
+    };
+    let mut verdict = |label: String, n: usize, v: Option<f64>, nothing: &str| {
+        let (ok, reason) = match v {
+            Some(v) if v.is_finite() => (c.passes(v), None),
+            _ => (false, Some(nothing.to_string())),
+        };
+        let value = v.unwrap_or(f64::NAN);
+        let failure = (!ok).then(|| match &reason {
+            Some(r) => format!("{}: {r}", c.describe()),
+            None => format!("{} = {value:.4}", c.metric),
+        });
+        if !ok {
+            failures.push(Failure {
+                step: n,
+                metric: c.metric.clone(),
+                value,
+                limit: c.describe(),
+                reason: reason.clone(),
+            });
+        }
+        cases.push(Case {
+            name: label,
+            failure,
+        });
+    };
+    match criteria::kind(&c.metric) {
+        Some(Kind::Step) => {
+            let mine: Vec<(usize, &StepReport)> = steps
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| inside(s.t_s))
+                .collect();
+            if mine.is_empty() {
+                let why = format!("applies to nothing: no heading step was commanded{window}");
+                verdict(c.describe(), 0, None, &why);
+            }
+            for (i, s) in mine {
+                let v = metric(&s.metrics, &c.metric);
+                verdict(
+                    format!("step {} {}", i + 1, c.describe()),
+                    i + 1,
+                    Some(v),
+                    "",
+                );
             }
         }
+        Some(Kind::Release) => {
+            let mine: Vec<(usize, &Release)> = releases
+                .iter()
+                .enumerate()
+                .filter(|(_, r)| inside(r.t_s))
+                .collect();
+            if mine.is_empty() {
+                let why = format!("applies to nothing: no yaw stick release{window}");
+                verdict(c.describe(), 0, None, &why);
+            }
+            for (i, r) in mine {
+                let v = match c.metric.as_str() {
+                    "bounce_back_deg" => r.bounce_back_deg,
+                    _ => r.release_settle_s,
+                };
+                verdict(
+                    format!("release {} {}", i + 1, c.describe()),
+                    i + 1,
+                    Some(v),
+                    "",
+                );
+            }
+        }
+        Some(Kind::Window) | None => {
+            let v = criteria::window(samples, c.from_s, c.to_s, &c.metric);
+            let why = format!(
+                "applies to nothing: no samples{} with a heading to hold",
+                if window.is_empty() {
+                    " in the run".to_string()
+                } else {
+                    window.clone()
+                }
+            );
+            verdict(c.describe(), 0, v, &why);
+        }
     }
-    f
 }
 
 impl Report {
@@ -154,78 +274,61 @@ impl Report {
                 i + 1, r.t_s, r.step_rad, m.tp_s, m.ts2_s, m.ts5_s, m.overshoot_pct, m.ss_error, m.peak_effort_pwm, m.itae, m.ise, m.iae
             );
         }
-        for f in &self.failures {
+        for (i, r) in self.releases.iter().enumerate() {
             let _ = writeln!(
                 s,
-                "FAILED: step {}: {} = {:.4}, needs {}",
-                f.step, f.metric, f.value, f.limit
+                "release {} at {:.2} s: bounce-back {:.2} deg, settled in {:.2} s",
+                i + 1,
+                r.t_s,
+                r.bounce_back_deg,
+                r.release_settle_s
             );
+        }
+        for f in &self.failures {
+            let _ = match &f.reason {
+                Some(r) => writeln!(s, "FAILED: {}: {r}", f.limit),
+                None => writeln!(
+                    s,
+                    "FAILED: {} {}: {} = {:.4}, needs {}",
+                    if f.step == 0 { "window" } else { "item" },
+                    f.step,
+                    f.metric,
+                    f.value,
+                    f.limit
+                ),
+            };
         }
         s
     }
 
-    /// JUnit XML: one test case per (step, check), and one for `no_failsafe`.
-    pub fn junit(&self, name: &str, checks: &[Check], no_failsafe: bool) -> String {
+    /// JUnit XML: one test case per verdict ([`Report::cases`]).
+    pub fn junit(&self, name: &str) -> String {
         let esc = |t: &str| {
             t.replace('&', "&amp;")
                 .replace('<', "&lt;")
                 .replace('>', "&gt;")
                 .replace('"', "&quot;")
         };
-        let total = self.steps.len() * checks.len() + usize::from(no_failsafe);
+        let failed = self.cases.iter().filter(|c| c.failure.is_some()).count();
         let mut x = format!(
             "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuite name=\"{}\" tests=\"{}\" failures=\"{}\" time=\"{:.3}\">\n",
             esc(name),
-            total,
-            self.failures.len(),
+            self.cases.len(),
+            failed,
             self.wall_seconds
         );
-        for (i, _) in self.steps.iter().enumerate() {
-            for c in checks {
-                let case = format!(
-                    "step {} {} {} {}",
-                    i + 1,
-                    c.metric,
-                    if c.below { "<" } else { ">" },
-                    c.limit
-                );
-                let _ = write!(
-                    x,
-                    "  <testcase classname=\"{}\" name=\"{}\"",
-                    esc(name),
-                    esc(&case)
-                );
-                match self
-                    .failures
-                    .iter()
-                    .find(|f| f.step == i + 1 && f.metric == c.metric)
-                {
-                    Some(f) => {
-                        let _ = writeln!(
-                            x,
-                            ">\n    <failure message=\"{} = {:.4}\"/>\n  </testcase>",
-                            esc(&f.metric),
-                            f.value
-                        );
-                    }
-                    None => x.push_str("/>\n"),
-                }
-            }
-        }
-        if no_failsafe {
+        for c in &self.cases {
             let _ = write!(
                 x,
-                "  <testcase classname=\"{}\" name=\"no failsafe\"",
-                esc(name)
+                "  <testcase classname=\"{}\" name=\"{}\"",
+                esc(name),
+                esc(&c.name)
             );
-            if self.failsafes.is_empty() {
-                x.push_str("/>\n");
-            } else {
-                let _ = writeln!(
-                    x,
-                    ">\n    <failure message=\"{}\"/>\n  </testcase>",
-                    esc(&self.failsafes.join("; "))
-                );
+            match &c.failure {
+                Some(f) => {
+                    let _ = writeln!(x, ">\n    <failure message=\"{}\"/>\n  </testcase>", esc(f));
+                }
+                None => x.push_str("/>\n"),
             }
         }
         x.push_str("</testsuite>\n");
@@ -270,6 +373,8 @@ mod tests {
                     yaw_rad: if t < 1.02 { 0.0 } else { 0.5 * resp(after) },
                     pulses: [1500; 3],
                     u_pwm: 0.0,
+                    stick: 0.0,
+                    disturbance_pwm: 0.0,
                 }
             })
             .collect();
@@ -280,7 +385,7 @@ mod tests {
         assert!((m.tp_s - std::f64::consts::PI / wd).abs() < 0.021);
         assert_eq!(r.failures.len(), 1);
         assert_eq!(r.failures[0].metric, "overshoot_pct");
-        let x = r.junit("demo", &scn.checks, false);
+        let x = r.junit("demo");
         assert!(x.contains("tests=\"2\" failures=\"1\""));
         // A tripped failsafe fails `check no_failsafe`.
         let strict = Scenario::parse("check no_failsafe\n", "t").unwrap();
@@ -292,9 +397,7 @@ mod tests {
             0.1,
         );
         assert_eq!(r.failures.len(), 1);
-        assert!(r
-            .junit("demo", &[], true)
-            .contains("GCS failsafe: disarming"));
+        assert!(r.junit("demo").contains("GCS failsafe: disarming"));
         let clean = build(&strict, &samples, &[(1.0, 0.5)], Vec::new(), 0.1);
         assert!(clean.failures.is_empty());
         assert_eq!(csv(&samples).lines().count(), 502);

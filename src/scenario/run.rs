@@ -242,6 +242,8 @@ fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, R
             yaw_rad: sim.yaw_rad(),
             pulses: sim.pulses(),
             u_pwm: sim.differential_pwm(),
+            stick,
+            disturbance_pwm: sim.config.disturbance_pwm,
         });
         if k == n {
             break;
