@@ -590,10 +590,20 @@ fn a_download_leaves_heading_hold_and_telemetry_alone() {
         idle.1
     );
     assert_eq!((idle.3, dl.3), (0, 0), "control cycles missed");
+    // The machine is shared: its own stalls reach milliseconds and fall on
+    // either row. A download that held up the hub would show at the median
+    // (a tick every 10 ms) and in the tail.
     assert!(
-        dl.5 <= 2.0 * idle.5 + 2_000.0,
-        "p99 {:.0} us with a download, {:.0} us without",
+        dl.4 <= 1.5 * idle.4 + 300.0,
+        "p50 {:.0} us with a download, {:.0} us without",
+        dl.4,
+        idle.4
+    );
+    assert!(
+        dl.5 <= 2.0 * idle.5 + 4_000.0 && dl.6 <= 50_000.0,
+        "p99 {:.0} us and max {:.0} us with a download, p99 {:.0} us without",
         dl.5,
+        dl.6,
         idle.5
     );
     assert!((25.0..=46.5).contains(&kb_s), "{kb_s:.1} kB/s");
