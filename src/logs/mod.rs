@@ -35,8 +35,10 @@
 //! - LOG_ERASE never removes the file being written.
 
 mod folder;
+mod transfer;
 
 pub use folder::{start_time_from_name, Entry, Erased, Folder, LogFile, MAX_LOGS};
+use transfer::{Job, Session};
 
 use std::path::{Path, PathBuf};
 
@@ -87,32 +89,6 @@ impl LogsError {
             LogsError::Io { err, .. } => err.to_string(),
         }
     }
-}
-
-/// What one transfer is doing.
-#[derive(Debug)]
-enum Job {
-    /// LOG_ENTRYs `next..=last` of `entries` (a listing with no logs is
-    /// `next` 0: one entry with id 0).
-    Listing {
-        entries: Vec<(u32, u32)>,
-        next: u16,
-        last: u16,
-    },
-    /// LOG_DATA of log `id` from `ofs`, `remaining` bytes more.
-    Sending {
-        id: u16,
-        file: LogFile,
-        ofs: u32,
-        remaining: u32,
-    },
-}
-
-/// The one transfer under way, and the link it answers.
-#[derive(Debug)]
-struct Session {
-    link: LinkId,
-    job: Job,
 }
 
 /// The LOG_* protocol's state (see the module's documentation).
@@ -421,89 +397,6 @@ impl LogServer {
         };
         tracing::info!("{text}");
         self.text(from, MavSeverity::MAV_SEVERITY_INFO, &text);
-    }
-
-    /// Adds the credit the time since the last call earned, up to a burst.
-    fn earn(&mut self, now_us: u64) {
-        let since = self
-            .credit_at_us
-            .map_or(u64::MAX, |t| now_us.saturating_sub(t));
-        self.credit_us = self
-            .credit_us
-            .saturating_add(since)
-            .min(LOG_BURST_FRAMES * FRAME_COST_US);
-        self.credit_at_us = Some(now_us);
-    }
-
-    /// Sends what the transfer under way may at `now_us`: as many frames as
-    /// its credit pays for, and at most `room` (what its link takes now).
-    pub fn pump(&mut self, now_us: u64, room: usize) {
-        self.earn(now_us);
-        let mut room = room;
-        while room > 0 && self.credit_us >= FRAME_COST_US && self.session.is_some() {
-            self.next_frame();
-            self.credit_us -= FRAME_COST_US;
-            room -= 1;
-        }
-    }
-
-    /// Makes the transfer's next frame; ends the transfer after its last.
-    fn next_frame(&mut self) {
-        let Some(Session { link, job }) = self.session.as_mut() else {
-            return;
-        };
-        let link = *link;
-        let (msg, done) = match job {
-            Job::Listing {
-                entries,
-                next,
-                last,
-            } => {
-                let (time_utc, size) = match next.checked_sub(1) {
-                    Some(i) => entries.get(i as usize).copied().unwrap_or((0, 0)),
-                    None => (0, 0),
-                };
-                let msg = MavMessage::LOG_ENTRY(LOG_ENTRY_DATA {
-                    id: *next,
-                    num_logs: entries.len() as u16,
-                    last_log_num: *last,
-                    time_utc,
-                    size,
-                });
-                let done = *next >= *last;
-                *next = next.saturating_add(1);
-                (msg, done)
-            }
-            Job::Sending {
-                id,
-                file,
-                ofs,
-                remaining,
-            } => {
-                let mut data = [0u8; LOG_DATA_BYTES];
-                let want = (*remaining).min(LOG_DATA_BYTES as u32) as usize;
-                let got = file.read_at(*ofs as u64, &mut data[..want]);
-                // A read error ends the log there, as ArduPilot reports it.
-                let n = got.as_ref().map_or(0, |n| *n);
-                let msg = MavMessage::LOG_DATA(LOG_DATA_DATA {
-                    ofs: *ofs,
-                    id: *id,
-                    count: n as u8,
-                    data,
-                });
-                *ofs = ofs.saturating_add(n as u32);
-                *remaining -= n as u32;
-                self.data_frames += 1;
-                if let Err(e) = got {
-                    tracing::warn!("log {id}: {e}");
-                }
-                (msg, n < LOG_DATA_BYTES || *remaining == 0)
-            }
-        };
-        self.send(link, &msg);
-        if done {
-            self.session = None;
-        }
     }
 }
 
