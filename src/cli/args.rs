@@ -375,6 +375,12 @@ pub struct TuneArgs {
     /// LQR: weight on the input.
     #[arg(long, default_value_t = 1.0 / 1000.0)]
     pub r: f64,
+    /// Robust: loop phase margin required at every inertia, deg.
+    #[arg(long, default_value_t = 60.0)]
+    pub pm_deg: f64,
+    /// Robust: loop gain margin required at every inertia, dB.
+    #[arg(long, default_value_t = 10.0)]
+    pub gm_db: f64,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,

@@ -163,6 +163,8 @@ fn tuner(a: &TuneArgs) -> Result<Box<dyn Tuner>, TuneError> {
         q_yaw: a.q_yaw,
         q_rate: a.q_rate,
         r: a.r,
+        pm_min_deg: a.pm_deg,
+        gm_min_db: a.gm_db,
     };
     build(&a.method, &settings)
 }

@@ -7,11 +7,12 @@
 //! ([`root_locus`] of section 6, the [`ga`] of section 8, the [`mpa`] of
 //! section 10, the [`lqr`] of Annex A on its own Riccati solver
 //! [`riccati`]), the table of them by name ([`registry`]), stability margins
-//! ([`margins`]), robustness and comparisons ([`robust`]), and the
+//! ([`margins`]), robustness and comparisons ([`robust`]), the robust PI tuner over
+//! inertia ([`robust_pi`]), and the
 //! closed-loop transfer function of the PI loop (equation 25).
 //!
 //! Imports inside `tune/` go one way: `riccati`, `error` at the bottom,
-//! then `cost`, `tuner`, `search`, the tuners, `robust`, `registry`.
+//! then `cost`, `tuner`, `search`, the tuners, `robust`, `robust_pi`, `registry`.
 //!
 //! In: a plant ([`crate::model`]), settings, gains. Out: gains, poles,
 //! margins, figures. No I/O, no async: progress goes to an observer the
@@ -32,6 +33,7 @@ pub mod mpa;
 pub mod registry;
 pub mod riccati;
 pub mod robust;
+pub mod robust_pi;
 pub mod root_locus;
 pub mod search;
 pub mod tuner;

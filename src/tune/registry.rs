@@ -10,7 +10,7 @@
 //! [`TuneError`] its constructor gives for bad settings.
 
 use super::tuner::{TuneError, Tuner};
-use super::{ga, lqr, mpa, root_locus as rl};
+use super::{ga, lqr, mpa, robust_pi, root_locus as rl};
 
 /// The settings a design method may read (each reads its own; the rest
 /// keep their defaults). Field names carry their units.
@@ -30,12 +30,17 @@ pub struct DesignSettings {
     pub q_rate: f64,
     /// LQR: weight on the input.
     pub r: f64,
+    /// Robust: loop phase margin, at least, deg.
+    pub pm_min_deg: f64,
+    /// Robust: loop gain margin, at least, dB.
+    pub gm_min_db: f64,
 }
 
 impl Default for DesignSettings {
     fn default() -> Self {
         let rl = rl::RootLocusConfig::default();
         let lqr = lqr::LqrConfig::default();
+        let rb = robust_pi::RobustConfig::default();
         DesignSettings {
             overshoot_pct: rl.overshoot_pct,
             settling_s: rl.settling_s,
@@ -44,6 +49,8 @@ impl Default for DesignSettings {
             q_yaw: lqr.q_yaw,
             q_rate: lqr.q_rate,
             r: lqr.r,
+            pm_min_deg: rb.pm_min_deg,
+            gm_min_db: rb.gm_min_db,
         }
     }
 }
@@ -94,6 +101,17 @@ pub static TUNERS: &[Method] = &[
             })?))
         },
     },
+    Method {
+        name: "robust",
+        summary: "table 6 step requirements and --pm-deg/--gm-db margins at inertia 0.5..1.5, grid + pattern search",
+        build: |s| {
+            Ok(Box::new(robust_pi::RobustPi::new(robust_pi::RobustConfig {
+                pm_min_deg: s.pm_min_deg,
+                gm_min_db: s.gm_min_db,
+                ..robust_pi::RobustConfig::default()
+            })?))
+        },
+    },
 ];
 
 /// The method called `name`.
@@ -127,7 +145,7 @@ mod tests {
             assert!(std::ptr::eq(method(m.name).unwrap(), m));
         }
         let names: Vec<_> = TUNERS.iter().map(|m| m.name).collect();
-        assert_eq!(names, ["root-locus", "ga", "mpa", "lqr"]);
+        assert_eq!(names, ["root-locus", "ga", "mpa", "lqr", "robust"]);
     }
 
     #[test]
@@ -135,7 +153,7 @@ mod tests {
         let e = build("pso", &DesignSettings::default()).err().unwrap();
         assert_eq!(
             e.to_string(),
-            "method must be one of root-locus, ga, mpa, lqr, got \"pso\""
+            "method must be one of root-locus, ga, mpa, lqr, robust, got \"pso\""
         );
         let bad = DesignSettings {
             r: -1.0,
