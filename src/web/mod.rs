@@ -22,6 +22,8 @@
 
 pub mod legacy;
 pub mod page;
+pub mod page_api;
+pub mod page_logs;
 mod rest;
 mod ws;
 
@@ -200,7 +202,7 @@ fn routes(state: Arc<WebState>) -> Router {
     Router::new()
         .merge(api.clone())
         .nest("/mavlink2rest", api)
-        .merge(page::routes())
+        .merge(page::routes(&state.ctx))
         .layer(tower_http::cors::CorsLayer::permissive())
         .with_state(state)
 }
