@@ -295,3 +295,51 @@ fn logs_are_listed_served_and_plotted_and_names_stay_in_the_folder() {
     assert_eq!(code, 404);
     assert!(body.contains("not recording"), "{body}");
 }
+
+/// TIMESYNC through the page's socket while the telemetry streams on it:
+/// the echo is not held behind it (without TCP_NODELAY it waited for the
+/// client's delayed ACK: 40-50 ms a round trip on loopback).
+#[test]
+fn a_timesync_echo_is_not_held_behind_the_telemetry() {
+    use futures_util::{SinkExt, StreamExt};
+    use tokio_tungstenite::tungstenite::Message;
+    let d = InProcessDaemon::start(&temp_dir("rtt"), false);
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    let rtts_ms = rt.block_on(async {
+        let url = format!("ws://127.0.0.1:{}/v1/ws/mavlink", d.port);
+        let (mut ws, _) = tokio_tungstenite::connect_async(url).await.unwrap();
+        let mut rtts_ms = Vec::new();
+        for i in 0..12i64 {
+            let ts1 = 1_000_000 + i;
+            let frame = serde_json::json!({
+                "header": {"system_id": 255, "component_id": 190, "sequence": i},
+                "message": {"type": "TIMESYNC", "tc1": 0, "ts1": ts1,
+                            "target_system": 1, "target_component": 1}});
+            let t0 = std::time::Instant::now();
+            ws.send(Message::text(frame.to_string())).await.unwrap();
+            let until = tokio::time::Instant::now() + Duration::from_secs(3);
+            while let Ok(Some(Ok(m))) = tokio::time::timeout_at(until, ws.next()).await {
+                let Message::Text(t) = m else { continue };
+                let Ok(v) = serde_json::from_str::<Value>(&t) else {
+                    continue;
+                };
+                let m = &v["message"];
+                if m["type"] == "TIMESYNC" && m["ts1"] == ts1 && m["tc1"] != 0 {
+                    rtts_ms.push(t0.elapsed().as_secs_f64() * 1e3);
+                    break;
+                }
+            }
+            // Telemetry keeps flowing (and is read) between the requests.
+            let pause = tokio::time::Instant::now() + Duration::from_millis(300);
+            while tokio::time::timeout_at(pause, ws.next()).await.is_ok() {}
+        }
+        rtts_ms
+    });
+    assert_eq!(rtts_ms.len(), 12, "answered: {rtts_ms:?}");
+    // Held ones took 40-50 ms, most of them; a busy machine may delay a few.
+    let slow = rtts_ms.iter().filter(|&&ms| ms > 25.0).count();
+    assert!(slow <= 3, "TIMESYNC round trips {rtts_ms:?} ms");
+}

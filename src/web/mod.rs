@@ -33,6 +33,7 @@ use std::sync::Arc;
 
 use axum::http::StatusCode;
 use axum::routing::get;
+use axum::serve::ListenerExt;
 use axum::Router;
 use tokio::sync::watch;
 
@@ -175,6 +176,14 @@ pub async fn start(
     });
     let app = routes(state);
     let stopped = async move { hub.closed().await };
+    // Frames go out as they come: without TCP_NODELAY a reply queued behind
+    // unacknowledged telemetry waits for the browser's delayed ACK (the
+    // page's TIMESYNC round trip measured 40-50 ms instead of 1-2 ms).
+    let listener = listener.tap_io(|tcp| {
+        if let Err(e) = tcp.set_nodelay(true) {
+            tracing::debug!("web: TCP_NODELAY: {e}");
+        }
+    });
     tokio::spawn(async move {
         let served = axum::serve(
             listener,
