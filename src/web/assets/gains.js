@@ -55,7 +55,7 @@ function figures(g) {
     ["ITAE", fmt(m.itae, 3), "itae"],
     ["Gain margin", a.gain_margin_db === null ? "∞" : fmt(a.gain_margin_db, 2, " dB"), "gain_margin_db"],
     ["Phase margin", a.phase_margin_deg === null ? "none" : fmt(a.phase_margin_deg, 1, "°"), "phase_margin_deg"],
-    ["Margins, table 7", `${a.cl_gain_margin_db === null ? "∞" : fmt(a.cl_gain_margin_db, 2, " dB")}, ${a.cl_phase_margin_deg === null ? "none" : fmt(a.cl_phase_margin_deg, 1, "°")}`, "cl"],
+    ["Closed loop as a loop gain (table 7)", `${a.cl_gain_margin_db === null ? "∞" : fmt(a.cl_gain_margin_db, 2, " dB")}, ${a.cl_phase_margin_deg === null ? "none" : fmt(a.cl_phase_margin_deg, 1, "°")}`, "cl"],
     ["Closed-loop poles", poles.join(", "), "poles"],
   ];
   const dl = $("gains-figures");
