@@ -6,9 +6,11 @@
 # tests/arduino_ide.rs builds the sketch with), and
 # what the simavr emulator's build needs (simavr-ffi compiles simavr from its
 # crate: make, pkg-config, libelf and what it links, zlib and zstd; bindgen:
-# libclang). Safe to run again; does nothing when all are there.
+# libclang), and Chromium with its WebDriver for the page's browser test
+# (tests/interop/test_browser.py). Safe to run again; does nothing when all
+# are there.
 set -euo pipefail
-PKGS="python3-venv gcc-avr avr-libc arduino-core-avr arduino-builder arduino-ctags libelf-dev zlib1g-dev libzstd-dev libclang-dev make pkg-config"
+PKGS="python3-venv gcc-avr avr-libc arduino-core-avr arduino-builder arduino-ctags libelf-dev zlib1g-dev libzstd-dev libclang-dev make pkg-config chromium chromium-driver"
 missing=""
 for p in $PKGS; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=" $p"
