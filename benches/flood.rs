@@ -15,20 +15,15 @@
 //!
 //! `cargo bench --bench flood`
 
-use std::os::fd::AsRawFd;
-use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use mavlink::dialects::ardupilotmega::*;
-use nix::fcntl::{fcntl, FcntlArg, OFlag};
 use rovpilot::mav::{Encoder, Splitter};
-use rovpilot::sitl::board::{BoardConfig, SitlBoard};
-use rovpilot::sitl::pty::open_pty;
 
 mod lockstep;
-use lockstep::{command, lock_step, pct, proc_kb, Killed};
+use lockstep::{pct, proc_kb, Rig};
 
 /// How long each load runs.
 const RUN: Duration = Duration::from_secs(5);
@@ -96,78 +91,16 @@ fn flood(port: u16, fps: u64, stop: Arc<AtomicBool>, sent: Arc<AtomicU64>) {
 
 fn main() {
     let dir = std::env::temp_dir().join(format!("rovpilot-flood-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let mut pty = open_pty().unwrap();
-    let fl = fcntl(pty.master.as_raw_fd(), FcntlArg::F_GETFL).unwrap();
-    fcntl(
-        pty.master.as_raw_fd(),
-        FcntlArg::F_SETFL(OFlag::from_bits_truncate(fl) | OFlag::O_NONBLOCK),
-    )
-    .unwrap();
-    let quiet = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
     let flood_port = std::net::UdpSocket::bind("127.0.0.1:0")
         .unwrap()
         .local_addr()
         .unwrap()
         .port();
     let status = dir.join("status.json");
-    let d = Killed(
-        Command::new(env!("CARGO_BIN_EXE_rovpilot"))
-            .args([
-                "--log-level",
-                "warn",
-                "run",
-                "--board",
-                &format!("serial:{}:115200", pty.slave_path.display()),
-                "--gcs",
-                &format!("udpout:127.0.0.1:{}", quiet.local_addr().unwrap().port()),
-                "--gcs",
-                &format!("udpin:127.0.0.1:{flood_port}"),
-                "--params",
-                &dir.join("f.parm").display().to_string(),
-                "--status",
-                &status.display().to_string(),
-            ])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("start rovpilot"),
-    );
-    let pid = d.0.id();
-    std::thread::sleep(Duration::from_millis(300));
-    let mut board = SitlBoard::new(BoardConfig::default()).unwrap();
-    lock_step(&mut pty, &mut board, 50);
-    // Arm and hold heading in STABILIZE, as a pilot would.
-    let mut gcs = Encoder::new(255, 190);
-    let mut buf = [0u8; 2048];
-    quiet
-        .set_read_timeout(Some(Duration::from_millis(100)))
-        .unwrap();
-    let peer = loop {
-        lock_step(&mut pty, &mut board, 1);
-        if let Ok((_, a)) = quiet.recv_from(&mut buf) {
-            break a;
-        }
-    };
-    // The pilot's heartbeat and neutral sticks, as QGroundControl sends them.
-    let mut pilot = gcs
-        .encode(&MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-            mavtype: MavType::MAV_TYPE_GCS,
-            mavlink_version: 3,
-            ..Default::default()
-        }))
-        .bytes()
-        .to_vec();
-    pilot.extend_from_slice(
-        gcs.encode(&MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
-            target: 1,
-            z: 500,
-            ..Default::default()
-        }))
-        .bytes(),
-    );
-    let arm = command(&mut gcs, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1.0, 0.0);
-    let stabilize = command(&mut gcs, MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 0.0);
+    let flood_url = format!("udpin:127.0.0.1:{flood_port}");
+    let status_arg = status.display().to_string();
+    let mut rig = Rig::start(&dir, &["--gcs", &flood_url, "--status", &status_arg]);
+    let pid = rig.pid();
     let mut rows = Vec::new();
     let rss0 = proc_kb(pid, "VmRSS:");
     for (name, fps) in [("idle", 0), ("flood, 50,000 frames/s", FLOOD_FPS)] {
@@ -178,26 +111,9 @@ fn main() {
             std::thread::spawn(move || flood(flood_port, fps, stop, sent))
         });
         // Engage heading hold (again), with the board stepping meanwhile.
-        for f in [&pilot, &arm, &stabilize] {
-            quiet.send_to(f, peer).unwrap();
-            lock_step(&mut pty, &mut board, 10);
-        }
+        rig.hold();
         let t = Instant::now();
-        while t.elapsed() < Duration::from_millis(200) {
-            lock_step(&mut pty, &mut board, 10);
-        }
-        let mut lat = Vec::new();
-        let (mut missed, mut err, mut cycles) = (0, 0.0f64, 0usize);
-        // In chunks, with a pilot heartbeat between (no GCS failsafe).
-        let t = Instant::now();
-        while t.elapsed() < RUN {
-            quiet.send_to(&pilot, peer).unwrap();
-            let (l, m, e) = lock_step(&mut pty, &mut board, 500);
-            lat.extend(l);
-            cycles += 500;
-            missed += m;
-            err = err.max(e);
-        }
+        let (mut lat, cycles, missed, err) = rig.steps(RUN);
         let secs = t.elapsed().as_secs_f64();
         stop.store(true, Ordering::Relaxed);
         if let Some(th) = th {
@@ -208,7 +124,7 @@ fn main() {
         let st = std::fs::read_to_string(&status).unwrap_or_default();
         let st: serde_json::Value = serde_json::from_str(&st).unwrap_or_default();
         let held = st["mode"] == "STABILIZE" && st["armed"] == true;
-        let texts = said(&quiet);
+        let texts = said(&rig.quiet);
         eprintln!("{name}: the vehicle said {texts:?}");
         rows.push((
             name,
