@@ -116,18 +116,24 @@ impl Hub {
 
     /// Rewrites the status file, if there is one.
     pub(super) fn write_status(&self) {
-        if let Some(tx) = &self.status_watch {
-            if tx.receiver_count() > 0 {
-                tx.send_replace(self.status_json().into());
+        let watched = self
+            .status_watch
+            .as_ref()
+            .filter(|tx| tx.receiver_count() > 0);
+        if watched.is_none() && self.config.status_path.is_none() {
+            return;
+        }
+        // One snapshot for the page and the file alike.
+        let json = self.status_json();
+        if let Some(path) = &self.config.status_path {
+            let tmp = path.with_extension("json.tmp");
+            let r = std::fs::write(&tmp, &json).and_then(|_| std::fs::rename(&tmp, path));
+            if let Err(e) = r {
+                tracing::warn!("{}: {e}", path.display());
             }
         }
-        let Some(path) = &self.config.status_path else {
-            return;
-        };
-        let tmp = path.with_extension("json.tmp");
-        let r = std::fs::write(&tmp, self.status_json()).and_then(|_| std::fs::rename(&tmp, path));
-        if let Err(e) = r {
-            tracing::warn!("{}: {e}", path.display());
+        if let Some(tx) = watched {
+            tx.send_replace(json.into());
         }
     }
 }

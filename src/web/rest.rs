@@ -145,10 +145,21 @@ impl RestLink {
         let tree = Arc::new(Mutex::new(Tree::default()));
         let (fed, seen) = (tree.clone(), counters.clone());
         tokio::spawn(async move {
-            while let Some(f) = rx.recv().await {
-                seen.sent(f.bytes().len());
-                if let Ok(mut t) = fed.lock() {
-                    t.update(f, Instant::now(), SystemTime::now());
+            // What has queued meanwhile goes in under the same lock, with
+            // one reading of the clocks: under a flood of broadcasts this
+            // link gets every one of them.
+            while let Some(first) = rx.recv().await {
+                let (now, wall) = (Instant::now(), SystemTime::now());
+                let Ok(mut t) = fed.lock() else { break };
+                let mut next = Some(first);
+                let mut n = 0;
+                while let Some(f) = next.take() {
+                    seen.sent(f.bytes().len());
+                    t.update(f, now, wall);
+                    n += 1;
+                    if n < 256 {
+                        next = rx.try_recv().ok();
+                    }
                 }
             }
         });
