@@ -269,7 +269,7 @@ fn through_hub(n: usize) -> Vec<f64> {
         let hub = Hub::new(
             Vehicle::new(ParamStore::default()),
             HubConfig {
-                tlog: None,
+                recorder: None,
                 log_dir: None,
                 status_path: None,
                 stats_interval: Duration::from_secs(3600),

@@ -12,6 +12,11 @@ scripts/setup-fonts.sh
 # The board firmware (firmware/build/rovboard.elf): tests/firmware.rs runs it
 # in the emulator.
 scripts/build-firmware.sh
+# The suite's daemons keep their state (config lookup, parameters, logs) in
+# a scratch folder, never in the user's own ~/.config or ~/.local/share.
+scratch="$(mktemp -d)"
+trap 'rm -rf "$scratch"' EXIT
+export XDG_DATA_HOME="$scratch/data" XDG_CONFIG_HOME="$scratch/config"
 cargo fmt --all -- --check
 # The default build (what `cargo run --release -- run --sitl` compiles, with
 # no system package) and the full one, with the AVR emulator (`emulator`).

@@ -6,7 +6,7 @@
 
 use std::future::Future;
 use std::path::PathBuf;
-use std::time::{Duration, SystemTime, UNIX_EPOCH};
+use std::time::{Duration, SystemTime};
 
 use tokio::sync::mpsc;
 
@@ -18,10 +18,11 @@ use crate::model::lti::PlantError;
 use crate::params::file::{self as param_file, ParamFileError};
 use crate::params::persist::{PersistError, Persister};
 use crate::params::Param;
+use crate::recorder::{self, LogPolicy, Recorder};
 use crate::signing::keyfile::{self, KeyFileError};
 use crate::signing::Signer;
 use crate::sitl::board::{BoardConfig, SitlBoard};
-use crate::tlog::{TlogError, TlogWriter};
+use crate::tlog::TlogError;
 use crate::vehicle::Vehicle;
 use crate::web::{WebConfig, WebContext, WebError};
 
@@ -34,8 +35,6 @@ pub enum DaemonError {
     Tlog(#[from] TlogError),
     #[error(transparent)]
     Persist(#[from] PersistError),
-    #[error("{dir}: {err}")]
-    LogDir { dir: PathBuf, err: std::io::Error },
     #[error("endpoint {spec}: {err}")]
     Endpoint { spec: String, err: std::io::Error },
     // The source is printed after the context by `{:#}`.
@@ -71,8 +70,10 @@ pub struct RunConfig {
     pub board: BoardSpec,
     /// The `.parm` file parameters live in.
     pub params_path: PathBuf,
-    /// Folder for `.tlog` recordings.
+    /// Folder for `.tlog` recordings; `None`: nothing is recorded.
     pub log_dir: Option<PathBuf>,
+    /// What that folder may hold (the oldest logs deleted first).
+    pub log_policy: LogPolicy,
     /// JSON status file rewritten every second.
     pub status_path: Option<PathBuf>,
     /// How often link counters are logged.
@@ -109,31 +110,27 @@ pub fn default_gcs() -> Vec<Endpoint> {
         .collect()
 }
 
-/// UTC `YYYYmmdd-HHMMSS` for file names.
-pub fn utc_stamp(t: SystemTime) -> String {
-    let [y, m, d, hh, mm, ss] = utc_civil(t);
-    format!("{y:04}{m:02}{d:02}-{hh:02}{mm:02}{ss:02}")
-}
+pub use crate::recorder::{utc_civil, utc_stamp};
 
-/// UTC year, month, day, hour, minute and second of `t` (whole seconds;
-/// the epoch for a time before it).
-pub fn utc_civil(t: SystemTime) -> [i64; 6] {
-    let secs = t
-        .duration_since(UNIX_EPOCH)
-        .map(|d| d.as_secs())
-        .unwrap_or(0) as i64;
-    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
-    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + if m <= 2 { 1 } else { 0 };
-    [y, m, d, rem / 3600, rem % 3600 / 60, rem % 60]
+/// Says where the parameters come from: the file, or defaults until the
+/// first PARAM_SET creates it (its folder made now, so that write finds it).
+fn announce_params(path: &std::path::Path) {
+    if path.exists() {
+        tracing::info!("parameters from {}", path.display());
+        return;
+    }
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if let Err(e) = std::fs::create_dir_all(dir) {
+            tracing::warn!(
+                "{}: {e}; parameter changes will not be saved",
+                dir.display()
+            );
+        }
+    }
+    tracing::info!(
+        "no parameter file yet at {}: defaults, created on the first PARAM_SET",
+        path.display()
+    );
 }
 
 /// The error with the file's name instead of its whole path (STATUSTEXT has
@@ -169,7 +166,7 @@ pub async fn run(cfg: RunConfig, shutdown: impl Future<Output = ()>) -> Result<(
     // refuses to arm and to change parameters, and leaves the file as it is.
     let (params, problem) = match param_file::load(&cfg.params_path) {
         Ok(p) => {
-            tracing::info!("parameters from {}", cfg.params_path.display());
+            announce_params(&cfg.params_path);
             (p, None)
         }
         Err(e) => {
@@ -185,17 +182,20 @@ pub async fn run(cfg: RunConfig, shutdown: impl Future<Output = ()>) -> Result<(
     if let Some(p) = problem {
         vehicle.set_params_problem(p);
     }
-    let tlog = match &cfg.log_dir {
+    let recorder = match &cfg.log_dir {
         Some(dir) => {
-            std::fs::create_dir_all(dir).map_err(|e| DaemonError::LogDir {
-                dir: dir.clone(),
-                err: e,
-            })?;
-            let path = dir.join(format!("rovpilot-{}.tlog", utc_stamp(SystemTime::now())));
-            tracing::info!("recording to {}", path.display());
-            Some(TlogWriter::create(&path)?)
+            let r = Recorder::start(dir, cfg.log_policy, SystemTime::now())?;
+            tracing::info!(
+                "recording to {} (a new file per arming; the folder kept within {})",
+                r.path().display(),
+                recorder::describe(cfg.log_policy)
+            );
+            Some(r)
         }
-        None => None,
+        None => {
+            tracing::info!("not recording (log off)");
+            None
+        }
     };
     let files = cfg.signing_files();
     let key = keyfile::load_key(&files.key)?;
@@ -219,7 +219,7 @@ pub async fn run(cfg: RunConfig, shutdown: impl Future<Output = ()>) -> Result<(
     let hub = Hub::new(
         vehicle,
         HubConfig {
-            tlog,
+            recorder,
             log_dir: cfg.log_dir.clone(),
             status_path: cfg.status_path.clone(),
             stats_interval: cfg.stats_interval,
@@ -298,16 +298,4 @@ pub async fn run(cfg: RunConfig, shutdown: impl Future<Output = ()>) -> Result<(
     // load was then 1.40-2.00x idle against 1.03-1.49x: priority wins.
     hub.run(rx, shutdown).await;
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn utc_stamp_known_dates() {
-        let t = UNIX_EPOCH + Duration::from_secs(1_700_000_000);
-        assert_eq!(utc_stamp(t), "20231114-221320");
-        assert_eq!(utc_stamp(UNIX_EPOCH), "19700101-000000");
-    }
 }

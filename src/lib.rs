@@ -25,6 +25,8 @@
 //! - [`params`]: the typed parameter table and its handles, the live store,
 //!   the `.parm` file and the durable writer that persists it.
 //! - [`tlog`]: `.tlog` recording and reading.
+//! - [`recorder`]: the daemon's recording policy: a `.tlog` per start and
+//!   per arming, the log folder kept within a size cap and an age.
 //! - [`logs`]: log download over MAVLink (ArduPilot's LOG_* protocol)
 //!   from the `--log` folder: listings, paced LOG_DATA, erase.
 //! - [`signing`]: MAVLink 2 signing policy (verdicts, replay windows,
@@ -91,6 +93,7 @@ pub mod mixer;
 pub mod model;
 pub mod params;
 pub mod plot;
+pub mod recorder;
 pub mod router;
 pub mod scenario;
 pub mod signing;

@@ -6,9 +6,7 @@ mod cli;
 
 use std::io::IsTerminal;
 
-use clap::Parser;
-
-use cli::args::{Cli, Cmd};
+use cli::args::Cmd;
 use cli::{autotune, commands, design, ident, plots};
 
 fn main() -> std::process::ExitCode {
@@ -22,7 +20,8 @@ fn main() -> std::process::ExitCode {
 }
 
 fn real_main() -> anyhow::Result<()> {
-    let cli = Cli::parse();
+    // The command line, with the config file's settings under it (`run`).
+    let (cli, config) = cli::config::parse_cli(std::env::args_os().collect())?;
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_new(&cli.log_level)
@@ -51,7 +50,7 @@ fn real_main() -> anyhow::Result<()> {
         }
     }
     match cli.cmd {
-        Cmd::Run(a) => commands::run(a),
+        Cmd::Run(a) => commands::run(a, config),
         Cmd::Sitl(a) => commands::sitl(a),
         Cmd::Analyze(a) => design::analyze(a),
         Cmd::Tune(a) => design::tune(a),
@@ -60,5 +59,6 @@ fn real_main() -> anyhow::Result<()> {
         Cmd::Identify(a) => ident::identify(a),
         Cmd::Autotune(a) => autotune::autotune(a),
         Cmd::Params { cmd } => commands::params(cmd),
+        Cmd::Config { cmd } => cli::config_cmd::config(cmd),
     }
 }

@@ -49,6 +49,7 @@ impl InProcessDaemon {
             board: BoardSpec::Sitl(Box::default(), Pace::Times(1.0)),
             params_path: dir.join("p.parm"),
             log_dir: log.then(|| dir.join("logs")),
+            log_policy: Default::default(),
             status_path: None,
             stats_interval: Duration::from_secs(3600),
             signing_key: None,

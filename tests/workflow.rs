@@ -45,6 +45,7 @@ impl InProcessDaemon {
             board: BoardSpec::Sitl(Box::new(board), Pace::Times(60.0)),
             params_path: dir.join("p.parm"),
             log_dir: None,
+            log_policy: Default::default(),
             status_path: None,
             stats_interval: Duration::from_secs(3600),
             signing_key: None,

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context};
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, Parser, Subcommand, ValueHint};
 
 use rovpilot::endpoint::Endpoint;
 use rovpilot::model::plants::{Model, Physical, PlantSpec};
@@ -14,8 +14,8 @@ use rovpilot::sitl::Pace;
 
 pub use super::args_ident::{AutotuneArgs, ExperimentArgs, IdentModel, IdentifyArgs};
 
-/// Default home of the parameter file, relative to the working directory.
-pub const DEFAULT_PARAMS: &str = "params/rovpilot.parm";
+/// The parameter file's name in the data folder (`--data-dir`).
+pub const PARAMS_FILE: &str = "rovpilot.parm";
 
 #[derive(Parser)]
 #[command(
@@ -62,47 +62,97 @@ pub enum Cmd {
         #[command(subcommand)]
         cmd: ParamsCmd,
     },
+    /// The config file: print a complete commented example, or check one.
+    Config {
+        #[command(subcommand)]
+        cmd: ConfigCmd,
+    },
 }
 
-#[derive(Args)]
+#[derive(Subcommand)]
+pub enum ConfigCmd {
+    /// Print a complete config file: every `run` option, commented out at its default.
+    Example,
+    /// Check a config file (default: the one `run` would read) and say what it sets.
+    Check {
+        /// The file; default: the lookup `run` makes (./rovpilot.toml, the
+        /// user's config folder, /etc/rovpilot/).
+        file: Option<PathBuf>,
+    },
+}
+
+#[derive(Args, Clone)]
 pub struct RunArgs {
+    /// Config file (TOML): any option of `run` as `key = value`, the flag's name with
+    /// `_` for `-`; flags given here win. Default: ./rovpilot.toml, then
+    /// $XDG_CONFIG_HOME/rovpilot/rovpilot.toml, then /etc/rovpilot/rovpilot.toml.
+    #[arg(long, value_name = "FILE", value_hint = ValueHint::FilePath)]
+    pub config: Option<PathBuf>,
+    /// Read no config file.
+    #[arg(long, conflicts_with = "config")]
+    pub no_config: bool,
     /// Ground-station endpoint (repeatable). Default: udpout:127.0.0.1:14550 and tcpin:127.0.0.1:5760.
     /// Options after commas: sign=off|optional|required, trusted (takes SETUP_SIGNING),
     /// as in tcpin:127.0.0.1:5760,sign=required.
     #[arg(long = "gcs", value_name = "URL")]
     pub gcs: Vec<Endpoint>,
     /// MAVLink 2 signing key file: 64 hex digits or a passphrase (its SHA-256 is the key,
-    /// as in MAVProxy and QGroundControl). Default: signing.key beside --params, if present.
-    #[arg(long, value_name = "FILE")]
+    /// as in MAVProxy and QGroundControl). Default: signing.key beside the parameter file, if present.
+    #[arg(long, value_name = "FILE", value_hint = ValueHint::FilePath)]
     pub signing_key: Option<PathBuf>,
     /// Board endpoint (serial:/dev/ttyUSB0:115200, udpin:..., ...), or `sitl` for the built-in one.
-    #[arg(long, value_name = "URL", conflicts_with = "sitl")]
+    #[arg(long, value_name = "URL", conflicts_with = "sitl", value_parser = parse_board)]
     pub board: Option<String>,
     /// Use the built-in simulated board (same as --board sitl).
     #[arg(long)]
     pub sitl: bool,
-    /// Parameter file.
-    #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
-    pub params: PathBuf,
-    /// Record every frame to DIR/rovpilot-YYYYmmdd-HHMMSS.tlog.
-    #[arg(long, value_name = "DIR")]
-    pub log: Option<PathBuf>,
+    /// Where the parameter file, the signing key and the logs live by default.
+    /// Default: $XDG_DATA_HOME/rovpilot (~/.local/share/rovpilot).
+    #[arg(long, value_name = "DIR", value_hint = ValueHint::DirPath)]
+    pub data_dir: Option<PathBuf>,
+    /// Parameter file. Default: rovpilot.parm in the data folder.
+    #[arg(long, value_name = "FILE", value_hint = ValueHint::FilePath)]
+    pub params: Option<PathBuf>,
+    /// Record every frame to .tlog files (a new one per start and per arming): `on`
+    /// (into logs/ in the data folder), `off`, or a folder.
+    #[arg(long, value_name = "on|off|DIR", default_value = "on", value_hint = ValueHint::DirPath)]
+    pub log: String,
+    /// Size cap of the log folder's recordings, MB (the oldest deleted first; 0: none).
+    #[arg(long, value_name = "MB", default_value_t = 1000)]
+    pub log_max_mb: u64,
+    /// Delete recordings older than this many days (0: keep them whatever their age).
+    #[arg(long, value_name = "DAYS", default_value_t = 0)]
+    pub log_keep_days: u32,
     /// Rewrite FILE every second with per-link counters (JSON).
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", value_hint = ValueHint::FilePath)]
     pub status: Option<PathBuf>,
     /// Seconds between link-counter log lines.
-    #[arg(long, value_name = "S", default_value_t = 60)]
+    #[arg(long, value_name = "S", default_value_t = 60, value_parser = clap::value_parser!(u64).range(1..))]
     pub stats_interval: u64,
     /// The web page and mavlink2rest API (Cockpit): ADDR:PORT or PORT (loopback), options
     /// after commas as on --gcs (sign=..., trusted), or off. Default: 127.0.0.1:6040, skipped
     /// with a warning when that port is taken.
-    #[arg(long, value_name = "ADDR|off")]
+    #[arg(long, value_name = "ADDR|off", value_parser = parse_web)]
     pub web: Option<String>,
     /// Let --web listen beyond loopback while nothing is signed.
     #[arg(long)]
     pub web_insecure: bool,
     #[command(flatten)]
     pub sim: SimArgs,
+}
+
+/// `--board`: `sitl` or an endpoint URL, checked as the daemon will read it.
+fn parse_board(s: &str) -> Result<String, String> {
+    if s != "sitl" {
+        s.parse::<Endpoint>().map_err(|e| e.to_string())?;
+    }
+    Ok(s.to_string())
+}
+
+/// `--web`: checked as the daemon will read it.
+fn parse_web(s: &str) -> Result<String, String> {
+    rovpilot::web::WebConfig::parse(s).map_err(|e| e.to_string())?;
+    Ok(s.to_string())
 }
 
 /// The plant model and its effects (for the simulated board and `analyze`).
@@ -460,8 +510,9 @@ pub enum OutputsArg {
 pub enum ParamsCmd {
     /// Print every parameter: value, range, units, description.
     List {
-        #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
-        params: PathBuf,
+        /// Default: the parameter file `run` uses (its config's, or the data folder's).
+        #[arg(long, value_name = "FILE")]
+        params: Option<PathBuf>,
         /// `markdown`: a Markdown table; `text`: aligned columns for a terminal.
         #[arg(long, value_enum, default_value_t = ListFormat::Markdown)]
         format: ListFormat,
@@ -472,14 +523,16 @@ pub enum ParamsCmd {
     /// Write the current parameters (defaults where the file has none) to FILE.
     Export {
         file: PathBuf,
-        #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
-        params: PathBuf,
+        /// Default: the parameter file `run` uses (its config's, or the data folder's).
+        #[arg(long, value_name = "FILE")]
+        params: Option<PathBuf>,
     },
     /// Check FILE and merge its values into the parameter file.
     Import {
         file: PathBuf,
-        #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
-        params: PathBuf,
+        /// Default: the parameter file `run` uses (its config's, or the data folder's).
+        #[arg(long, value_name = "FILE")]
+        params: Option<PathBuf>,
     },
 }
 

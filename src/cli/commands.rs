@@ -8,10 +8,13 @@ use std::time::Duration;
 
 use anyhow::{bail, Context};
 
-use super::args::{ListFormat, ParamsCmd, RunArgs, SitlArgs};
+use super::args::{ListFormat, ParamsCmd, RunArgs, SitlArgs, PARAMS_FILE};
+use super::config::Found;
+use super::dirs;
 use rovpilot::daemon::{self, BoardSpec, RunConfig};
 use rovpilot::endpoint::EndpointSpec;
 use rovpilot::params::file as param_file;
+use rovpilot::recorder::LogPolicy;
 use rovpilot::sitl::board::{BoardConfig, SitlBoard};
 use rovpilot::sitl::Pace;
 use rovpilot::web::WebConfig;
@@ -27,7 +30,9 @@ fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
         .context("starting the async runtime")
 }
 
-pub fn run(a: RunArgs) -> anyhow::Result<()> {
+/// The daemon's settings from `run`'s arguments: every check `run` makes
+/// before it starts (the config file's keys are checked with it too).
+pub fn run_config(a: &RunArgs) -> anyhow::Result<RunConfig> {
     let board = match (a.sitl, a.board.as_deref()) {
         (true, _) | (false, Some("sitl")) => BoardSpec::Sitl(
             Box::new(a.sim.board_config()?),
@@ -46,20 +51,49 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
         insecure: a.web_insecure,
         ..w
     });
-    let cfg = RunConfig {
+    let data_dir = || {
+        a.data_dir.clone().or_else(dirs::data_dir).context(
+            "no data folder: HOME and XDG_DATA_HOME are unset; give --data-dir (data_dir in the config)",
+        )
+    };
+    let params_path = match &a.params {
+        Some(p) => p.clone(),
+        None => data_dir()?.join(PARAMS_FILE),
+    };
+    let log_dir = match a.log.as_str() {
+        "off" => None,
+        "on" => Some(data_dir()?.join("logs")),
+        "" => bail!("--log: expected on, off or a folder"),
+        dir => Some(PathBuf::from(dir)),
+    };
+    Ok(RunConfig {
         gcs: if a.gcs.is_empty() {
             daemon::default_gcs()
         } else {
-            a.gcs
+            a.gcs.clone()
         },
         board,
-        params_path: a.params,
-        log_dir: a.log,
-        status_path: a.status,
+        params_path,
+        log_dir,
+        log_policy: LogPolicy {
+            per_arming: true,
+            max_bytes: a.log_max_mb.saturating_mul(1_000_000),
+            keep_days: a.log_keep_days,
+        },
+        status_path: a.status.clone(),
         stats_interval: Duration::from_secs(a.stats_interval.max(1)),
-        signing_key: a.signing_key,
+        signing_key: a.signing_key.clone(),
         web,
-    };
+    })
+}
+
+/// `rovpilot run`: the daemon, until SIGTERM or SIGINT; `config` says which
+/// config file its settings came from.
+pub fn run(a: RunArgs, config: Option<Found>) -> anyhow::Result<()> {
+    if let Some(found) = &config {
+        tracing::info!("{}", found.describe());
+    }
+    let cfg = run_config(&a)?;
     runtime()?.block_on(async {
         let signals = Signals::new().context("listening for SIGTERM and SIGINT")?;
         // The hub polls its shutdown future on every turn of its loop: a
@@ -261,8 +295,14 @@ fn firmware(
 }
 
 pub fn params(cmd: ParamsCmd) -> anyhow::Result<()> {
+    // The file `run` would use (its config's, or the data folder's).
+    let file_of = |p: Option<PathBuf>| match p {
+        Some(p) => Ok(p),
+        None => super::config_cmd::run_params_path(),
+    };
     match cmd {
         ParamsCmd::List { params, format } => {
+            let params = file_of(params)?;
             let store = param_file::load(&params)?;
             if format == ListFormat::Markdown {
                 println!("| name | value | range | units | description |");
@@ -292,11 +332,13 @@ pub fn params(cmd: ParamsCmd) -> anyhow::Result<()> {
         }
         ParamsCmd::Reference => print!("{}", rovpilot::params::reference::reference_markdown()),
         ParamsCmd::Export { file, params } => {
+            let params = file_of(params)?;
             let store = param_file::load(&params)?;
             param_file::save(&store, &file)?;
             println!("wrote {} parameters to {}", store.len(), file.display());
         }
         ParamsCmd::Import { file, params } => {
+            let params = file_of(params)?;
             let mut store = param_file::load(&params)?;
             let text =
                 std::fs::read_to_string(&file).with_context(|| file.display().to_string())?;

@@ -1,12 +1,17 @@
 //! The binary's command line: [`args`] (what can be typed) and what each
 //! subcommand does: [`commands`] (run, sitl, scenarios, params), [`design`]
 //! (analyze, compare, tune), [`plots`], [`ident`] (experiment, identify),
-//! [`autotune`]. Not part of the library.
+//! [`autotune`]; the config file [`config`] (found, checked, merged
+//! under the flags), [`config_cmd`] (its example and check) and the state
+//! folders [`dirs`]. Not part of the library.
 
 pub mod args;
 pub mod args_ident;
 pub mod autotune;
 pub mod commands;
+pub mod config;
+pub mod config_cmd;
 pub mod design;
+pub mod dirs;
 pub mod ident;
 pub mod plots;

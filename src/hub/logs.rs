@@ -30,7 +30,7 @@ impl Hub {
         ) {
             // What is recorded so far is on disk, whole records, before the
             // file being written is listed (or listed again for a download).
-            if let Some(t) = self.config.tlog.as_mut() {
+            if let Some(t) = self.config.recorder.as_mut() {
                 if let Err(e) = t.flush() {
                     tracing::error!("{e}");
                 }

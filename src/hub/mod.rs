@@ -55,9 +55,9 @@ use crate::link::{
 use crate::logs::LogServer;
 use crate::mav::Frame;
 use crate::params::persist::{Persister, Written};
+use crate::recorder::Recorder;
 use crate::router::{Router, VEHICLE_LINK};
 use crate::signing::Signer;
-use crate::tlog::TlogWriter;
 use crate::vehicle::{Vehicle, AUTOPILOT_COMP_ID};
 
 /// Frames the hub takes from its queue before it handles them as one batch:
@@ -152,9 +152,9 @@ impl LinkEntry {
 
 /// Hub settings.
 pub struct HubConfig {
-    /// `.tlog` to record every frame to, if any.
-    pub tlog: Option<TlogWriter>,
-    /// The `--log` folder `tlog` is in, served by the LOG_* protocol.
+    /// Records every frame to `.tlog`s, if on.
+    pub recorder: Option<Recorder>,
+    /// The log folder the recorder writes in, served by the LOG_* protocol.
     pub log_dir: Option<PathBuf>,
     /// JSON file rewritten every second with per-link counters, if any.
     pub status_path: Option<PathBuf>,
@@ -213,7 +213,7 @@ impl Hub {
         let signing = signing::Signing::new(config.signer.clone(), config.signing_files.clone())?;
         let logs = LogServer::new(
             config.log_dir.clone(),
-            config.tlog.as_ref().map(TlogWriter::path),
+            config.recorder.as_ref().map(Recorder::path),
             vehicle.sys_id(),
             AUTOPILOT_COMP_ID,
         );
@@ -335,15 +335,27 @@ impl Hub {
     }
 
     fn record(&mut self, frame: &Frame) {
-        if let Some(t) = self.config.tlog.as_mut() {
-            let us = SystemTime::now()
-                .duration_since(UNIX_EPOCH)
-                .map(|d| d.as_micros() as u64)
-                .unwrap_or(0);
-            if let Err(e) = t.write(us, frame) {
-                tracing::error!("{e}; recording stopped");
-                self.config.tlog = None;
+        let Some(r) = self.config.recorder.as_mut() else {
+            return;
+        };
+        let now = SystemTime::now();
+        let us = now
+            .duration_since(UNIX_EPOCH)
+            .map(|d| d.as_micros() as u64)
+            .unwrap_or(0);
+        // A new file per arming: the dive starts its own log.
+        let result = match r.set_armed(self.vehicle.armed(), now) {
+            Ok(Some(path)) => {
+                tracing::info!("armed: recording to {}", path.display());
+                self.logs.set_current(path);
+                r.write(us, frame)
             }
+            Ok(None) => r.write(us, frame),
+            Err(e) => Err(e),
+        };
+        if let Err(e) = result {
+            tracing::error!("{e}; recording stopped");
+            self.config.recorder = None;
         }
     }
 

@@ -186,8 +186,8 @@ impl Hub {
         if now >= timers.status {
             timers.status = now + STATUS_PERIOD;
             self.write_status();
-            if let Some(t) = self.config.tlog.as_mut() {
-                if let Err(e) = t.flush() {
+            if let Some(r) = self.config.recorder.as_mut() {
+                if let Err(e) = r.tick(std::time::SystemTime::now()) {
                     tracing::error!("{e}");
                 }
             }

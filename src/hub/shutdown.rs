@@ -97,7 +97,7 @@ impl Hub {
         tokio::task::yield_now().await;
         tracing::info!("stopping: {} of {n} link queues written out", n - stuck);
 
-        if let Some(t) = self.config.tlog.take() {
+        if let Some(t) = self.config.recorder.take() {
             let path = t.path().display().to_string();
             match t.finish() {
                 Ok(()) => tracing::info!("stopping: {path} flushed and closed"),

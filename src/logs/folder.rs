@@ -63,6 +63,11 @@ impl Folder {
         }
     }
 
+    /// From now on `current` is the file being written.
+    pub fn set_current(&mut self, current: &Path) {
+        self.current = current.file_name().map(OsString::from);
+    }
+
     fn io(&self, path: PathBuf) -> impl FnOnce(std::io::Error) -> LogsError {
         move |err| LogsError::Io { path, err }
     }

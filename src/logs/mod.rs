@@ -195,6 +195,16 @@ impl LogServer {
         );
     }
 
+    /// The recorder started a new file (an arming): `current` is the one
+    /// being written from now on, listed last and never erased.
+    pub fn set_current(&mut self, current: &Path) {
+        if let Some(f) = self.folder.as_mut() {
+            f.set_current(current);
+        }
+        // The next listing reads the folder again.
+        self.last_read = None;
+    }
+
     /// The folder's logs now, for `link`'s requests from here on; an error
     /// is told to `link` and lists nothing.
     fn relist(&mut self, link: LinkId) -> &[Entry] {

@@ -138,6 +138,12 @@ fn start(scn: &Scenario, dir: &Path, link: BoardLink) -> Result<Box<dyn Player>,
         board: BoardSpec::None,
         params_path,
         log_dir: Some(dir.to_path_buf()),
+        // One .tlog for the run, never pruned.
+        log_policy: crate::recorder::LogPolicy {
+            per_arming: false,
+            max_bytes: 0,
+            keep_days: 0,
+        },
         status_path: None,
         stats_interval: Duration::from_secs(3600),
         signing_key: None,

@@ -20,9 +20,8 @@ pub struct Daemon {
 impl Daemon {
     pub fn start(args: &[&str], dir: &Path) -> Daemon {
         std::fs::create_dir_all(dir).unwrap();
-        let child = Command::new(env!("CARGO_BIN_EXE_rovpilot"))
+        let child = rovpilot_in(dir)
             .args(args)
-            .current_dir(dir)
             .stdout(Stdio::null())
             .stderr(Stdio::from(
                 std::fs::File::create(dir.join("daemon.log")).unwrap(),
@@ -182,20 +181,29 @@ pub fn eventually(timeout: Duration, mut f: impl FnMut() -> bool) -> bool {
 
 /// Runs the `rovpilot` binary in `dir` and waits for it.
 pub fn rovpilot(args: &[&str], dir: &Path) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_rovpilot"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run rovpilot")
+    rovpilot_in(dir).args(args).output().expect("run rovpilot")
 }
 
-/// The first `.tlog` in `dir`.
+/// The `rovpilot` binary to run in `dir`, its state folders in `dir` too
+/// (`xdg-data/`, `xdg-config/`): no test reads or writes the user's own
+/// config, parameters or logs.
+pub fn rovpilot_in(dir: &Path) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_rovpilot"));
+    c.current_dir(dir)
+        .env("XDG_DATA_HOME", dir.join("xdg-data"))
+        .env("XDG_CONFIG_HOME", dir.join("xdg-config"));
+    c
+}
+
+/// The newest `.tlog` in `dir`: the file the daemon wrote last (it starts
+/// a new one at each arming; names sort in the order they were started).
 pub fn find_tlog(dir: &Path) -> PathBuf {
     std::fs::read_dir(dir)
         .expect("the log folder")
         .filter_map(|e| e.ok())
         .map(|e| e.path())
-        .find(|p| p.extension().is_some_and(|x| x == "tlog"))
+        .filter(|p| p.extension().is_some_and(|x| x == "tlog"))
+        .max()
         .expect("a .tlog")
 }
 

@@ -13,6 +13,13 @@ ROOT = Path(__file__).resolve().parents[2]
 BIN = os.environ.get("ROVPILOT_BIN", str(ROOT / "target" / "debug" / "rovpilot"))
 
 
+def isolated_env(workdir: Path) -> dict:
+    """The environment for a daemon in workdir, its state folders there too
+    (no test touches the user's own config, parameters or logs)."""
+    return {**os.environ, "XDG_DATA_HOME": str(workdir / "xdg-data"),
+            "XDG_CONFIG_HOME": str(workdir / "xdg-config")}
+
+
 def free_port(kind=socket.SOCK_DGRAM):
     with socket.socket(socket.AF_INET, kind) as s:
         s.bind(("127.0.0.1", 0))
@@ -38,7 +45,8 @@ class Daemon:
                 "--gcs", f"tcpin:127.0.0.1:{self.tcp_port}{self.tcp_opts}",
                 "--params", str(self.params), *self.extra]
         self.log = open(self.dir / "daemon.log", "a")
-        self.proc = subprocess.Popen(args, cwd=self.dir, stdout=self.log, stderr=self.log)
+        self.proc = subprocess.Popen(args, cwd=self.dir, stdout=self.log, stderr=self.log,
+                                     env=isolated_env(self.dir))
         time.sleep(0.3)
         assert self.proc.poll() is None, (self.dir / "daemon.log").read_text()
 
@@ -77,7 +85,8 @@ def sitl_and_daemon(tmp_path, transport="pty", sitl_extra=()):
             time.sleep(0.05)
     daemon = subprocess.Popen(
         [BIN, "run", "--board", board, "--gcs", f"udpout:127.0.0.1:{gcs}",
-         "--params", str(tmp_path / "p.parm")], stdout=log, stderr=log, cwd=tmp_path)
+         "--params", str(tmp_path / "p.parm")], stdout=log, stderr=log, cwd=tmp_path,
+        env=isolated_env(tmp_path))
     try:
         yield gcs
     finally:
