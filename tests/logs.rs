@@ -69,9 +69,7 @@ fn start(dir: &Path, log: bool) -> (Daemon, u16, u16) {
         "--status",
         "status.json",
     ];
-    if log {
-        args.extend(["--log", "logs"]);
-    }
+    args.extend(["--log", if log { "logs" } else { "off" }]);
     (Daemon::start(&args, dir), udp, tcp_port)
 }
 
