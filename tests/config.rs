@@ -399,13 +399,7 @@ fn a_dive_is_recorded_without_asking_within_the_cap() {
     let after = tlogs(&logs);
     assert_eq!(after.len(), 4, "{after:?}\n{text}");
     assert!(text.contains("armed: recording to"), "{text}");
-    let dive = logs.join(
-        after
-            .iter()
-            .filter(|n| n.starts_with("rovpilot-"))
-            .next_back()
-            .unwrap(),
-    );
+    let dive = logs.join(after.iter().rfind(|n| n.starts_with("rovpilot-")).unwrap());
     let frames = rovpilot::tlog::read(&dive).unwrap();
     assert!(frames.len() > 50, "the dive's frames are in its own file");
     assert!(
