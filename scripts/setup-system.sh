@@ -7,10 +7,12 @@
 # what the simavr emulator's build needs (simavr-ffi compiles simavr from its
 # crate: make, pkg-config, libelf and what it links, zlib and zstd; bindgen:
 # libclang), and Chromium with its WebDriver for the page's browser test
-# (tests/interop/test_browser.py). Safe to run again; does nothing when all
-# are there.
+# (tests/interop/test_browser.py), and systemd for `systemd-analyze verify`
+# and `systemd-sysusers` in tests/install.rs (the package only; without
+# systemd-sysv it does not become the init system, so it is safe in a
+# container). Safe to run again; does nothing when all are there.
 set -euo pipefail
-PKGS="python3-venv gcc-avr avr-libc arduino-core-avr arduino-builder arduino-ctags libelf-dev zlib1g-dev libzstd-dev libclang-dev make pkg-config chromium chromium-driver"
+PKGS="python3-venv gcc-avr avr-libc arduino-core-avr arduino-builder arduino-ctags libelf-dev zlib1g-dev libzstd-dev libclang-dev make pkg-config chromium chromium-driver systemd"
 missing=""
 for p in $PKGS; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=" $p"
