@@ -107,7 +107,10 @@ fn installs_into_a_scratch_root_keeps_the_config_and_uninstalls() {
         "the installed binary is not the one given with --bin"
     );
     for (rel, src) in [
-        ("lib/udev/rules.d/99-rovboard.rules", "dist/99-rovboard.rules"),
+        (
+            "lib/udev/rules.d/99-rovboard.rules",
+            "dist/99-rovboard.rules",
+        ),
         ("usr/lib/sysusers.d/rovpilot.conf", "dist/rovpilot.sysusers"),
         (CONFIG, "dist/rovpilot.toml"),
     ] {
@@ -135,14 +138,20 @@ fn installs_into_a_scratch_root_keeps_the_config_and_uninstalls() {
     fs::remove_file(root.join(FILES[2].0)).unwrap();
     let said = install_into(&root, &[]);
     assert_eq!(fs::read_to_string(root.join(CONFIG)).unwrap(), mine);
-    assert!(said.contains("kept"), "the second run does not say the config is kept:\n{said}");
+    assert!(
+        said.contains("kept"),
+        "the second run does not say the config is kept:\n{said}"
+    );
     for (rel, want) in FILES {
         assert_eq!(mode(&root.join(rel)), want, "{rel} after the second run");
     }
 
     let said = install(&["--root", root.to_str().unwrap(), "--uninstall"]);
     for (rel, _) in FILES {
-        assert!(!root.join(rel).exists(), "{rel} left by --uninstall:\n{said}");
+        assert!(
+            !root.join(rel).exists(),
+            "{rel} left by --uninstall:\n{said}"
+        );
     }
     assert_eq!(
         fs::read_to_string(root.join(CONFIG)).unwrap(),
@@ -171,7 +180,9 @@ fn a_prefix_moves_the_binary_and_the_units_exec_start() {
         one(&unit, "Unit", "Documentation"),
         "file:///usr/local/share/doc/rovpilot/install.md"
     );
-    assert!(root.join("usr/local/share/doc/rovpilot/install.md").is_file());
+    assert!(root
+        .join("usr/local/share/doc/rovpilot/install.md")
+        .is_file());
     // Uninstall without --prefix finds the binary through the unit.
     install(&["--root", root.to_str().unwrap(), "--uninstall"]);
     assert!(!bin.exists(), "--uninstall left {}", bin.display());
@@ -271,7 +282,12 @@ fn unit_problems(unit: &Unit) -> Vec<String> {
     let lists = |s: &'static str| move |v: &str| v.split_whitespace().any(|w| w == s);
     want("Unit", "After", &lists("network.target"), "network.target");
     want("Service", "User", &is("rovpilot"), "rovpilot");
-    want("Service", "SupplementaryGroups", &lists("dialout"), "dialout");
+    want(
+        "Service",
+        "SupplementaryGroups",
+        &lists("dialout"),
+        "dialout",
+    );
     want(
         "Service",
         "ExecStart",
@@ -280,7 +296,12 @@ fn unit_problems(unit: &Unit) -> Vec<String> {
     );
     want("Service", "Restart", &is("on-failure"), "on-failure");
     want("Service", "StateDirectory", &is("rovpilot"), "rovpilot");
-    want("Service", "WorkingDirectory", &is("/var/lib/rovpilot"), "/var/lib/rovpilot");
+    want(
+        "Service",
+        "WorkingDirectory",
+        &is("/var/lib/rovpilot"),
+        "/var/lib/rovpilot",
+    );
     want("Service", "KillSignal", &is("SIGTERM"), "SIGTERM");
     want(
         "Service",
@@ -291,7 +312,12 @@ fn unit_problems(unit: &Unit) -> Vec<String> {
     want("Service", "NoNewPrivileges", &is("yes"), "yes");
     want("Service", "PrivateTmp", &is("yes"), "yes");
     want("Service", "ProtectSystem", &is("strict"), "strict");
-    want("Install", "WantedBy", &lists("multi-user.target"), "multi-user.target");
+    want(
+        "Install",
+        "WantedBy",
+        &lists("multi-user.target"),
+        "multi-user.target",
+    );
     // Nothing that takes the serial port away.
     for (key, off) in [("PrivateDevices", "yes"), ("DevicePolicy", "closed")] {
         if all(unit, "Service", key).contains(&off) {
@@ -349,7 +375,10 @@ fn the_unit_is_a_systemd_unit_with_the_services_keys() {
     // The checks can fail: a broken unit is caught by each.
     let broken = text
         .replace("Restart=on-failure", "Restart=sometimes")
-        .replace("NoNewPrivileges=yes", "NoNewPrivileges=yes\nNoNewPrivilege=yes");
+        .replace(
+            "NoNewPrivileges=yes",
+            "NoNewPrivileges=yes\nNoNewPrivilege=yes",
+        );
     let broken_unit = parse_unit(&broken).unwrap();
     assert!(!unit_problems(&broken_unit).is_empty());
     assert!(parse_unit("[Service]\nExecStart /usr/bin/x\n").is_err());
@@ -400,9 +429,13 @@ fn parse_rule(line: &str) -> Result<Vec<(String, String, String)>, String> {
             .ok_or(format!("bad operator in `{part}`"))?;
         let value = &rest[op.len()..];
         let ok_key = !key.is_empty()
-            && key
-                .chars()
-                .all(|c| c.is_ascii_uppercase() || c == '_' || c == '{' || c == '}' || c.is_ascii_alphanumeric());
+            && key.chars().all(|c| {
+                c.is_ascii_uppercase()
+                    || c == '_'
+                    || c == '{'
+                    || c == '}'
+                    || c.is_ascii_alphanumeric()
+            });
         if !ok_key {
             return Err(format!("bad key `{key}`"));
         }
@@ -430,7 +463,10 @@ fn the_udev_rule_names_the_board_for_each_usb_id() {
             continue;
         }
         let at = format!("dist/99-rovboard.rules line {}", n + 1);
-        assert!(previous.starts_with("# "), "{at}: no comment saying what it is");
+        assert!(
+            previous.starts_with("# "),
+            "{at}: no comment saying what it is"
+        );
         let pairs = parse_rule(line).unwrap_or_else(|e| panic!("{at}: {e}"));
         let get = |key: &str, op: &str| {
             let v: Vec<&str> = pairs
@@ -449,11 +485,17 @@ fn the_udev_rule_names_the_board_for_each_usb_id() {
         let pid = get("ATTRS{idProduct}", "==");
         for id in [&vid, &pid] {
             assert!(
-                id.len() == 4 && id.chars().all(|c| c.is_ascii_digit() || ('a'..='f').contains(&c)),
+                id.len() == 4
+                    && id
+                        .chars()
+                        .all(|c| c.is_ascii_digit() || ('a'..='f').contains(&c)),
                 "{at}: USB id `{id}` (udev compares lower-case hex)"
             );
         }
-        assert!(!seen.contains(&(vid.clone(), pid.clone())), "{at}: {vid}:{pid} twice");
+        assert!(
+            !seen.contains(&(vid.clone(), pid.clone())),
+            "{at}: {vid}:{pid} twice"
+        );
         seen.push((vid, pid));
         previous = line;
     }
@@ -479,7 +521,10 @@ fn the_sysusers_file_makes_a_system_user_in_dialout() {
         .map(|l| l.split_whitespace().collect())
         .collect();
     assert!(lines.iter().any(|l| l[..2] == ["u", "rovpilot"]), "{text}");
-    assert!(lines.iter().any(|l| l[..] == ["m", "rovpilot", "dialout"]), "{text}");
+    assert!(
+        lines.iter().any(|l| l[..] == ["m", "rovpilot", "dialout"]),
+        "{text}"
+    );
     if !have("systemd-sysusers") {
         eprintln!("systemd-sysusers not found: the sysusers.d file checked by its lines only");
         return;
@@ -501,14 +546,22 @@ fn the_sysusers_file_makes_a_system_user_in_dialout() {
     let f: Vec<&str> = user.split(':').collect();
     assert_eq!(f[5], "/var/lib/rovpilot", "{user}");
     assert!(f[6].ends_with("nologin"), "{user}");
-    assert!(f[2].parse::<u32>().unwrap() < 1000, "not a system user: {user}");
+    assert!(
+        f[2].parse::<u32>().unwrap() < 1000,
+        "not a system user: {user}"
+    );
     let group = fs::read_to_string(root.join("etc/group")).unwrap();
     let dialout = group
         .lines()
         .find(|l| l.starts_with("dialout:"))
         .unwrap_or_else(|| panic!("no dialout in etc/group:\n{group}"));
     assert!(
-        dialout.rsplit(':').next().unwrap().split(',').any(|m| m == "rovpilot"),
+        dialout
+            .rsplit(':')
+            .next()
+            .unwrap()
+            .split(',')
+            .any(|m| m == "rovpilot"),
         "rovpilot not in dialout: {dialout}"
     );
     let _ = fs::remove_dir_all(&root);
@@ -538,7 +591,11 @@ fn the_service_config_sets_the_services_folders() {
             .split_once('=')
             .unwrap_or_else(|| panic!("dist/rovpilot.toml line {}: {line}", n + 1));
         let k = k.trim();
-        assert!(keys.contains(&k), "dist/rovpilot.toml line {}: key `{k}`", n + 1);
+        assert!(
+            keys.contains(&k),
+            "dist/rovpilot.toml line {}: key `{k}`",
+            n + 1
+        );
         assert!(set.insert(k, v.trim()).is_none(), "`{k}` twice");
     }
     assert_eq!(set["board"], "\"serial:/dev/rovboard:115200\"");
@@ -555,5 +612,9 @@ fn the_script_is_shellcheck_clean() {
         .arg(script())
         .output()
         .expect("run shellcheck");
-    assert!(out.status.success(), "shellcheck scripts/install.sh:\n{}", both(&out));
+    assert!(
+        out.status.success(),
+        "shellcheck scripts/install.sh:\n{}",
+        both(&out)
+    );
 }
