@@ -569,37 +569,25 @@ fn the_sysusers_file_makes_a_system_user_in_dialout() {
 
 #[test]
 fn the_service_config_sets_the_services_folders() {
-    let text = fs::read_to_string(repo().join("dist/rovpilot.toml")).unwrap();
-    let keys = [
-        "board",
-        "gcs",
-        "web",
-        "data_dir",
-        "log",
-        "log_max_mb",
-        "log_keep_days",
-        "status",
-        "stats_interval",
-    ];
-    let mut set = BTreeMap::new();
-    for (n, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let (k, v) = line
-            .split_once('=')
-            .unwrap_or_else(|| panic!("dist/rovpilot.toml line {}: {line}", n + 1));
-        let k = k.trim();
-        assert!(
-            keys.contains(&k),
-            "dist/rovpilot.toml line {}: key `{k}`",
-            n + 1
-        );
-        assert!(set.insert(k, v.trim()).is_none(), "`{k}` twice");
-    }
-    assert_eq!(set["board"], "\"serial:/dev/rovboard:115200\"");
-    assert_eq!(set["data_dir"], "\"/var/lib/rovpilot\"");
+    // The daemon's own check of the file the service reads: every key
+    // known and accepted, and the state where the unit lets it write.
+    let file = repo().join("dist/rovpilot.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_rovpilot"))
+        .args(["config", "check"])
+        .arg(&file)
+        .env("XDG_DATA_HOME", "/nonexistent-data-home")
+        .output()
+        .unwrap();
+    let text = both(&out);
+    assert!(out.status.success(), "{text}");
+    assert!(text.contains("all accepted"), "{text}");
+    assert!(
+        text.contains("parameters: /var/lib/rovpilot/rovpilot.parm"),
+        "{text}"
+    );
+    assert!(text.contains("logs:       /var/lib/rovpilot/logs"), "{text}");
+    let toml = fs::read_to_string(&file).unwrap();
+    assert!(toml.contains("\nboard = \"serial:/dev/rovboard:115200\"\n"));
 }
 
 #[test]
