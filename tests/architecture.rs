@@ -6,7 +6,7 @@
 //!   frames, `.tlog`s) but nothing of the daemon or the vehicle;
 //! - the wire (`mav/`, `router`) imports only the maths' neighbours it
 //!   needs (no daemon, no vehicle, no tokio);
-//! - the log server (`logs/`) is synchronous, file I/O only: no daemon, no
+//! - the log server (`logs/`) and the recorder are synchronous, file I/O only: no daemon, no
 //!   tokio, no vehicle, and no clock of its own (it is handed the daemon's
 //!   time, so its pacing replays the same in a test);
 //! - the vehicle (`vehicle/`) is a pure state machine: no daemon, no tokio,
@@ -70,8 +70,8 @@ const LAYERS: &[Layer] = &[
         forbidden: &[DAEMON, &["crate::vehicle", "crate::params"]],
     },
     Layer {
-        name: "log server",
-        modules: &["logs"],
+        name: "log server and recorder",
+        modules: &["logs", "recorder.rs"],
         forbidden: &[
             DAEMON,
             &["crate::vehicle", "Instant::now", "SystemTime::now"],

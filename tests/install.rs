@@ -585,7 +585,10 @@ fn the_service_config_sets_the_services_folders() {
         text.contains("parameters: /var/lib/rovpilot/rovpilot.parm"),
         "{text}"
     );
-    assert!(text.contains("logs:       /var/lib/rovpilot/logs"), "{text}");
+    assert!(
+        text.contains("logs:       /var/lib/rovpilot/logs"),
+        "{text}"
+    );
     let toml = fs::read_to_string(&file).unwrap();
     assert!(toml.contains("\nboard = \"serial:/dev/rovboard:115200\"\n"));
 }

@@ -111,7 +111,7 @@ impl std::fmt::Display for Outcome {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "experiment done: {:.1} s of {:?}; identify it from the daemon's --log .tlog{}",
+            "experiment done: {:.1} s of {:?}; identify it from the daemon's .tlog of this arming (its log folder){}",
             self.duration_s,
             self.signal,
             self.tlog
