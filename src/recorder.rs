@@ -119,7 +119,8 @@ pub struct Recorder {
     limits: LogPolicy,
     writer: TlogWriter,
     armed: bool,
-    last_prune: SystemTime,
+    /// When the folder was last checked; `None`: at the next tick.
+    last_prune: Option<SystemTime>,
 }
 
 impl Recorder {
@@ -135,7 +136,7 @@ impl Recorder {
             limits,
             writer,
             armed: false,
-            last_prune: now,
+            last_prune: None,
         };
         r.prune(now);
         Ok(r)
@@ -161,24 +162,30 @@ impl Recorder {
 
     /// Tells the recorder whether the vehicle is armed: an arming closes the
     /// file and starts a new one (whose path it returns); the rest of a dive
-    /// after disarming stays in the dive's file.
+    /// after disarming stays in the dive's file. This runs on the control
+    /// loop's thread as the vehicle arms, so it only flushes and closes the
+    /// old file (no sync to disk) and leaves the pruning to the next tick.
     pub fn set_armed(&mut self, armed: bool, now: SystemTime) -> Result<Option<&Path>, TlogError> {
         let was = std::mem::replace(&mut self.armed, armed);
         if !armed || was || !self.limits.per_arming {
             return Ok(None);
         }
         let next = new_file(&self.dir, now)?;
-        let old = std::mem::replace(&mut self.writer, next);
-        old.finish()?;
-        self.prune(now);
+        let mut old = std::mem::replace(&mut self.writer, next);
+        old.flush()?;
+        self.last_prune = None;
         Ok(Some(self.writer.path()))
     }
 
     /// Flushes, and checks the folder against the limits once every
-    /// [`PRUNE_PERIOD`].
+    /// [`PRUNE_PERIOD`] and after each new file (the hub calls it once a
+    /// second).
     pub fn tick(&mut self, now: SystemTime) -> Result<(), TlogError> {
         self.flush()?;
-        if now.duration_since(self.last_prune).unwrap_or_default() >= PRUNE_PERIOD {
+        let due = self
+            .last_prune
+            .is_none_or(|t| now.duration_since(t).unwrap_or_default() >= PRUNE_PERIOD);
+        if due {
             self.prune(now);
         }
         Ok(())
@@ -187,7 +194,7 @@ impl Recorder {
     /// Deletes what [`plan_prune`] says, and returns the names removed;
     /// what cannot be read or removed is logged and left.
     pub fn prune(&mut self, now: SystemTime) -> Vec<String> {
-        self.last_prune = now;
+        self.last_prune = Some(now);
         let current = self
             .path()
             .file_name()
@@ -406,6 +413,8 @@ mod tests {
         r.flush().unwrap();
         assert!(20 * record + 60 * record > limits.max_bytes && 60 * record <= limits.max_bytes);
         let third = r.set_armed(true, t0).unwrap().unwrap().to_path_buf();
+        assert!(first.exists(), "pruned at the next tick, not on arming");
+        r.tick(t0).unwrap();
         assert!(!first.exists(), "the oldest log was pruned");
         assert!(second.exists(), "the next one fits and is kept");
         assert!(third.exists());

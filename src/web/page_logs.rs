@@ -1,4 +1,4 @@
-//! The page's logs: the `.tlog`s in the daemon's log folder (`--log DIR`)
+//! The page's logs: the `.tlog`s in the daemon's log folder (`--log`)
 //! with their size and duration, one of them as a download, and the series
 //! its plot draws (the vehicle's heading and setpoint, and its thruster
 //! commands).
@@ -28,7 +28,7 @@ use crate::tlog;
 /// Why a log request was refused.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum LogError {
-    #[error("not recording: the daemon runs without --log DIR")]
+    #[error("not recording: the daemon runs with --log off")]
     NoDir,
     #[error("{0:?} is not a log's name (one .tlog file of the log folder)")]
     BadName(String),

@@ -49,9 +49,8 @@ def wait_port(port, timeout=10):
 
 def web_daemon(tmp_path, log=True):
     port = free_port(socket.SOCK_STREAM)
-    extra = ["--web", f"127.0.0.1:{port}"]
-    if log:
-        extra += ["--log", str(tmp_path / "logs")]
+    extra = ["--web", f"127.0.0.1:{port}",
+             "--log", str(tmp_path / "logs") if log else "off"]
     (tmp_path / "params").mkdir(exist_ok=True)
     d = Daemon(tmp_path, extra=extra)
     d.web_port = port
@@ -371,7 +370,7 @@ def test_a_daemon_without_a_log_folder_says_so(tmp_path):
     try:
         p.open("logs")
         p.until(lambda: p.attr("logs-none", "data-reason") == "no-dir", what="the notice")
-        assert "--log DIR" in p.el("logs-none").text
+        assert "--log off" in p.el("logs-none").text
         assert p.errors() == [], p.console
     finally:
         p.close()

@@ -42,7 +42,7 @@ async function list() {
   if (r.dir === null) {
     none.hidden = false;
     none.dataset.reason = "no-dir";
-    none.textContent = "Not recording: this daemon runs without a log folder. Start it with --log DIR to record every frame to DIR/rovpilot-*.tlog, and the recordings show here.";
+    none.textContent = "Not recording: this daemon was started with --log off (or log = \"off\" in its config file). Without it every frame is recorded to rovpilot-*.tlog files, a new one per start and per arming, and the recordings show here.";
     $("logs-dir").textContent = "";
     return;
   }
