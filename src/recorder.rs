@@ -33,8 +33,9 @@ pub struct LogPolicy {
 }
 
 impl Default for LogPolicy {
-    /// A file per arming, 1000 MB, kept whatever their age: about 30 hours
-    /// of the SITL vehicle's traffic (about 9 kB/s).
+    /// A file per arming, 1000 MB, kept whatever their age: about 40 hours
+    /// of the SITL vehicle's own traffic (7.0 kB/s: 146 kB in 21 s of `run
+    /// --sitl` with no ground station asking for more streams).
     fn default() -> LogPolicy {
         LogPolicy {
             per_arming: true,
