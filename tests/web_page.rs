@@ -255,6 +255,7 @@ fn logs_are_listed_served_and_plotted_and_names_stay_in_the_folder() {
     assert!(name.starts_with("rovpilot-") && name.ends_with(".tlog"));
     assert!(logs[0]["bytes"].as_u64().unwrap() > 0);
     assert!(logs[0]["duration_s"].as_f64().unwrap() > 0.5, "{l}");
+    assert_eq!(logs[0]["current"], true, "the file being written: {l}");
 
     // The download is the file (the recording goes on: what came is a prefix).
     let (code, head, body) = d.get_raw(&format!("/api/logs/{name}"));

@@ -30,6 +30,8 @@ struct Status<'a> {
     refused_commands: u64,
     /// LOG_DATA frames the log server sent since start.
     log_data_sent: u64,
+    /// The `.tlog` being written, if recording.
+    recording: Option<String>,
 }
 
 /// One link.
@@ -107,6 +109,11 @@ impl Hub {
             rejected_frames: self.vehicle.rejected_frames,
             refused_commands: self.vehicle.refused_commands,
             log_data_sent: self.logs.data_frames,
+            recording: self
+                .config
+                .recorder
+                .as_ref()
+                .map(|r| r.path().display().to_string()),
         };
         // Plain structs of numbers and strings: serialising cannot fail.
         let mut s = serde_json::to_string(&status).unwrap_or_default();

@@ -89,9 +89,10 @@ fn time_span(path: &FsPath, len: u64) -> std::io::Result<Option<(u64, u64)>> {
 
 /// The folder's logs as the MAVLink log protocol lists them
 /// ([`crate::logs::Folder`]: `*.tlog` files, ids from 1, oldest first),
-/// here newest first, each with its size, start and duration.
-pub fn list_json(dir: &FsPath) -> Result<Value, LogError> {
-    let entries = Folder::new(dir.to_path_buf(), None)
+/// here newest first, each with its size, start and duration; `current`
+/// is the file being written (marked, as the protocol lists it last).
+pub fn list_json(dir: &FsPath, current: Option<&FsPath>) -> Result<Value, LogError> {
+    let entries = Folder::new(dir.to_path_buf(), current)
         .list()
         .map_err(|e| LogError::Io(e.to_string()))?;
     let mut logs = Vec::new();
@@ -106,6 +107,7 @@ pub fn list_json(dir: &FsPath) -> Result<Value, LogError> {
             "bytes": e.size_bytes,
             "start_unix_s": span.map_or(f64::from(e.time_utc_s), |(a, _)| a as f64 / 1e6),
             "duration_s": span.map(|(a, b)| (b - a) as f64 / 1e6),
+            "current": e.current,
         }));
     }
     Ok(json!({ "dir": dir.display().to_string(), "logs": logs }))
@@ -203,6 +205,14 @@ pub fn series_json(records: &[(u64, crate::mav::Frame)]) -> Value {
     })
 }
 
+/// The file being written, from the hub's status of the last second (it
+/// changes at each arming).
+fn recording(st: &WebState) -> Option<PathBuf> {
+    let status = st.ctx.status.as_ref()?.borrow().clone();
+    let v: Value = serde_json::from_str(&status).ok()?;
+    v.get("recording")?.as_str().map(PathBuf::from)
+}
+
 fn log_dir(st: &WebState) -> Result<PathBuf, LogError> {
     st.ctx.log_dir.clone().ok_or(LogError::NoDir)
 }
@@ -221,7 +231,8 @@ pub(super) async fn list(State(st): State<Arc<WebState>>) -> Response {
     let Ok(dir) = log_dir(&st) else {
         return Json(json!({ "dir": null, "logs": [] })).into_response();
     };
-    match blocking(move || list_json(&dir)).await {
+    let current = recording(&st);
+    match blocking(move || list_json(&dir, current.as_deref())).await {
         Ok(v) => Json(v).into_response(),
         Err(e) => e.into_response(),
     }
@@ -383,9 +394,11 @@ mod tests {
         w.finish().unwrap();
         std::fs::write(d.join("rovpilot-2.tlog"), b"not a log").unwrap();
         std::fs::write(d.join("other.txt"), b"x").unwrap();
-        let v = list_json(&d).unwrap();
+        let v = list_json(&d, Some(&d.join("rovpilot-1.tlog"))).unwrap();
         let logs = v["logs"].as_array().unwrap();
         assert_eq!(logs.len(), 2);
+        assert_eq!(logs[0]["current"], false);
+        assert_eq!(logs[1]["current"], true, "the file being written");
         assert_eq!(logs[0]["name"], "rovpilot-2.tlog");
         assert_eq!(logs[0]["id"], 2, "LOG_ENTRY's id");
         assert_eq!(logs[0]["duration_s"], Value::Null);

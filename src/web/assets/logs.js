@@ -54,7 +54,9 @@ async function list() {
     const tr = document.createElement("tr");
     tr.dataset.name = l.name;
     const started = l.start_unix_s ? new Date(l.start_unix_s * 1000).toLocaleString() : "—";
-    for (const [text, cls] of [[String(l.id), "num"], [l.name, ""], [size(l.bytes), "num"], [duration(l.duration_s), "num"], [started, "num"]]) {
+    if (l.current) tr.dataset.current = "1";
+    const name = l.current ? `${l.name} (recording)` : l.name;
+    for (const [text, cls] of [[String(l.id), "num"], [name, ""], [size(l.bytes), "num"], [duration(l.duration_s), "num"], [started, "num"]]) {
       const td = document.createElement("td");
       td.textContent = text;
       if (cls) td.className = cls;
