@@ -187,6 +187,9 @@ fn rovpilot(pty: &Pty, dir: &std::path::Path, gcs_port: u16) -> Killed {
                 &dir.join("b.parm").display().to_string(),
                 "--log-level",
                 "warn",
+                "--no-config",
+                "--log",
+                "off",
             ])
             .stdout(Stdio::null())
             .stderr(Stdio::null())

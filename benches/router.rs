@@ -170,6 +170,9 @@ fn start_rovpilot(dir: &std::path::Path, kind: Kind) -> Router {
                 .to_string(),
             "--log-level",
             "warn",
+            "--no-config",
+            "--log",
+            "off",
         ])
         .stdout(Stdio::null())
         .stderr(Stdio::null())

@@ -191,6 +191,7 @@ fn in_process_lock_step() -> (f64, f64) {
             "p.parm",
             "--log",
             "logs",
+            "--no-config",
         ])
         .current_dir(&dir)
         .spawn()

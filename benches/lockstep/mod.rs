@@ -128,6 +128,12 @@ impl Rig {
         let mut args = vec!["--log-level", "warn", "run", "--board", &board_url];
         args.extend_from_slice(&["--gcs", &gcs_url, "--params", &params]);
         args.extend_from_slice(extra);
+        // As the figures before recording was on by default: none unless a
+        // bench asks, and no user's config file.
+        args.push("--no-config");
+        if !extra.contains(&"--log") {
+            args.extend_from_slice(&["--log", "off"]);
+        }
         let daemon = Killed(
             std::process::Command::new(env!("CARGO_BIN_EXE_rovpilot"))
                 .args(&args)
