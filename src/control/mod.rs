@@ -1,5 +1,6 @@
 //! Heading control, pure maths: the paper's PI controller on yaw
-//! ([`pi`]), the offline closed-loop simulation of a step through a plant
+//! ([`pi`]), ArduSub's heading hold (angle P into a rate PID, with its
+//! input shaping and release rule: [`ardusub_yaw`]), the offline closed-loop simulation of a step through a plant
 //! model ([`sim`]), and step-response metrics ([`metrics`]).
 //!
 //! In: heading errors and sample times (controller), a plant model and gains
@@ -7,6 +8,7 @@
 //! figures. The daemon's heading-hold modes and the offline tools use the same
 //! controller code, so what is simulated is what flies.
 
+pub mod ardusub_yaw;
 pub mod metrics;
 pub mod pi;
 pub mod sim;

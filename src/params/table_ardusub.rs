@@ -1,6 +1,7 @@
 //! ArduSub's parameters that rovpilot adds to its own table: the gamepad
 //! (JS_*, BTNn_FUNCTION/SFUNCTION with ArduSub's default layout), ACRO's yaw
-//! rate loop, and what QGroundControl's Sub setup pages read. Where rovpilot
+//! rate loop, ArduSub's heading hold (YAW_CTRL 1), and what QGroundControl's
+//! Sub setup pages read. Where rovpilot
 //! has the function the parameter is live; where it has not, it is fixed
 //! (min == max == default) and its description says "fixed: rovpilot has no
 //! ...", so the pages open clean and a PARAM_SET of another value is refused.
@@ -162,10 +163,10 @@ macro_rules! with_ardusub_params {
         "ACRO yaw rate loop: integral gain";
     ATC_RAT_YAW_IMAX, Float, 300.0, 0.0, 400.0, "PWM",
         "ACRO yaw rate loop: largest integral term";
-    ATC_RAT_YAW_D, Float, 0.0, 0.0, 0.0, "",
-        "fixed: rovpilot's yaw rate loop is PI";
-    ATC_ANG_YAW_P, Float, 0.0, 0.0, 0.0, "",
-        "fixed: rovpilot's heading loop is YAW_KP/YAW_KI";
+    ATC_RAT_YAW_D, Float, 0.0, 0.0, 20.0, "PWM/(rad/s/s)",
+        "YAW_CTRL 1 (ArduSub's heading hold): yaw rate loop derivative gain (ACRO's loop is PI and ignores it)";
+    ATC_ANG_YAW_P, Float, 6.0, 0.0, 12.0, "1/s",
+        "YAW_CTRL 1 (ArduSub's heading hold): yaw rate demanded per rad of heading error (ArduSub's Sub default 6)";
     ATC_ANG_PIT_P, Float, 0.0, 0.0, 0.0, "",
         "fixed: rovpilot has no pitch control";
     ATC_RAT_PIT_P, Float, 0.0, 0.0, 0.0, "",
@@ -333,6 +334,22 @@ macro_rules! with_ardusub_params {
         "fixed: rovpilot's board has no output 15";
     SERVO16_FUNCTION, Int16, 0.0, 0.0, 0.0, "",
         "fixed: rovpilot's board has no output 16";
+    // The heading controller of the heading modes, and ArduSub's cascade
+    // (src/control/ardusub_yaw.rs; ATC_ANG_YAW_P and ATC_RAT_YAW_* above).
+    YAW_CTRL, Int8, 0.0, 0.0, 1.0, "",
+        "Heading controller of STABILIZE, GUIDED and SURFACE: 0 the paper's PI (YAW_KP/YAW_KI) with the stick-release brake, 1 ArduSub's cascade (ATC_ANG_YAW_P into the ATC_RAT_YAW_* rate PID)";
+    ATC_RAT_YAW_FLTT, Float, 5.0, 0.0, 100.0, "Hz",
+        "YAW_CTRL 1: yaw rate loop target filter (0: none; ArduSub's Sub default 5)";
+    ATC_RAT_YAW_FLTE, Float, 0.0, 0.0, 100.0, "Hz",
+        "YAW_CTRL 1: yaw rate loop error filter (0: none; ArduSub's Sub default 0)";
+    ATC_RAT_YAW_FLTD, Float, 5.0, 0.0, 100.0, "Hz",
+        "YAW_CTRL 1: yaw rate loop derivative filter (0: none; ArduSub's Sub default 5)";
+    ATC_INPUT_TC, Float, 0.15, 0.0, 1.0, "s",
+        "YAW_CTRL 1: attitude input time constant (ArduSub's default 0.15)";
+    ATC_ACCEL_Y_MAX, Float, 110000.0, 0.0, 200000.0, "cdeg/s/s",
+        "YAW_CTRL 1: largest yaw acceleration of the shaped target (0: no limit; ArduSub's Sub default 110000)";
+    ATC_RATE_Y_MAX, Float, 0.0, 0.0, 1080.0, "deg/s",
+        "YAW_CTRL 1: largest yaw rate the angle loop demands (0: no limit, ArduSub's default)";
         }
     };
 }

@@ -21,7 +21,7 @@ impl Vehicle {
             (false, Some(a)) => {
                 // Disarmed: the heading follows the vehicle, ready for arming.
                 self.hold.latch(a.yaw_rad);
-                self.hold.pi.reset();
+                self.hold.reset_controllers();
                 self.hold.last_sample_us = Some(a.time_us);
                 None
             }
@@ -121,7 +121,7 @@ impl Vehicle {
         if let Some(a) = self.estimator.attitude() {
             self.hold.latch(a.yaw_rad);
         }
-        self.hold.pi.reset();
+        self.hold.reset_controllers();
         self.status_text(
             MavSeverity::MAV_SEVERITY_INFO,
             if arm { "Armed" } else { "Disarmed" },

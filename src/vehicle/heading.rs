@@ -12,9 +12,14 @@
 //! heading 250 ms after release with the integrator still carrying the turn's
 //! drag, bounced back 12 deg after a 3 s full-rate yaw on eq 18.
 //!
+//! YAW_CTRL 1 replaces all of this by ArduSub's own heading hold
+//! ([`crate::control::ardusub_yaw`]: its 250 ms zero-rate release, input
+//! shaping, angle P and rate PID), on the same target.
+//!
 //! In: attitude samples, the yaw stick, heading commands. Out: differential
 //! thrust (PWM offset). Pure; the modes in [`super::modes`] call it.
 
+use crate::control::ardusub_yaw::{ArduSubYaw, YawInput};
 use crate::control::pi::{Pi, PiConfig};
 use crate::model::wrap_pi;
 use crate::params::{Param, ParamStore};
@@ -79,6 +84,11 @@ pub struct HeadingHold {
     brake: Option<Brake>,
     /// The controller.
     pub pi: Pi,
+    /// ArduSub's cascade (YAW_CTRL 1).
+    pub ardusub: ArduSubYaw,
+    /// The cascade flew the last cycle (to hand over bumplessly when
+    /// YAW_CTRL changes in flight).
+    cascade_active: bool,
     /// Board time of the last control cycle.
     pub(super) last_sample_us: Option<u64>,
 }
@@ -96,6 +106,32 @@ impl HeadingHold {
         self.slew = None;
         self.stick_active = false;
         self.brake = None;
+        self.ardusub.hold(yaw_rad);
+    }
+
+    /// Clears both controllers' integrators (arming, disarmed cycles).
+    pub fn reset_controllers(&mut self) {
+        self.pi.reset();
+        self.ardusub.reset(self.target_rad);
+    }
+
+    /// Hands over between the PI and the cascade when YAW_CTRL changed:
+    /// the new one continues from the old one's output.
+    fn select(&mut self, params: &ParamStore) -> bool {
+        let cascade = super::gains::cascade_selected(params);
+        if cascade != self.cascade_active {
+            if cascade {
+                self.finish_release();
+                let out = self.pi.last().output_pwm;
+                let cfg = super::gains::ardusub_yaw(params);
+                self.ardusub.engage(self.target_rad, out, &cfg);
+            } else {
+                let out = self.ardusub.output_pwm();
+                self.pi.preload(out, &pi_config(params));
+            }
+            self.cascade_active = cascade;
+        }
+        cascade
     }
 
     /// Seconds since the last cycle's sample (0 after a gap of more than
@@ -120,6 +156,7 @@ impl HeadingHold {
         applied_yaw_pwm: f32,
         armed: bool,
         cfg: &PiConfig,
+        params: &ParamStore,
     ) {
         if from_requires_attitude {
             return;
@@ -127,8 +164,11 @@ impl HeadingHold {
         if let Some((_, yaw)) = yaw_now {
             self.latch(yaw);
         }
-        self.pi
-            .preload(if armed { applied_yaw_pwm } else { 0.0 }, cfg);
+        let applied = if armed { applied_yaw_pwm } else { 0.0 };
+        self.pi.preload(applied, cfg);
+        self.ardusub
+            .engage(self.target_rad, applied, &super::gains::ardusub_yaw(params));
+        self.cascade_active = super::gains::cascade_selected(params);
         self.last_sample_us = yaw_now.map(|(t, _)| t);
     }
 
@@ -151,6 +191,26 @@ impl HeadingHold {
             dead_zone,
             rate_max_rad_s,
         } = input;
+        if self.select(params) {
+            // ArduSub's STABILIZE: the stick is a rate request, and the
+            // cascade runs its own release rule.
+            let request = if stick.abs() > dead_zone {
+                let s = (stick.abs() - dead_zone) / (1.0 - dead_zone).max(1e-3) * stick.signum();
+                YawInput::Rate(s * rate_max_rad_s)
+            } else {
+                if !self.ardusub.releasing() {
+                    self.ardusub.held_rad = self.target_rad;
+                }
+                YawInput::Hold
+            };
+            self.stick_active = matches!(request, YawInput::Rate(_));
+            let cfg = super::gains::ardusub_yaw(params);
+            let out = self
+                .ardusub
+                .update(request, yaw_rad, yaw_rate_rad_s, dt_s, &cfg);
+            self.target_rad = self.ardusub.held_rad;
+            return Some(out);
+        }
         if stick.abs() > dead_zone {
             let s = (stick.abs() - dead_zone) / (1.0 - dead_zone).max(1e-3) * stick.signum();
             if !self.stick_active || self.brake.is_some() {
@@ -193,9 +253,10 @@ impl HeadingHold {
         Some(out)
     }
 
-    /// Whether STABILIZE is braking after a stick release.
+    /// Whether STABILIZE is braking after a stick release (with the
+    /// cascade: in its 250 ms of zero rate).
     pub fn braking(&self) -> bool {
-        self.brake.is_some()
+        self.brake.is_some() || (self.cascade_active && self.ardusub.releasing())
     }
 
     /// Ends a brake (on capture, or when STABILIZE is left): the heading
@@ -216,8 +277,26 @@ impl HeadingHold {
         }
     }
 
-    /// The controller's differential thrust towards the target, PWM.
-    pub fn control(&mut self, yaw_rad: f32, dt_s: f32, params: &ParamStore) -> f32 {
+    /// The controller's differential thrust towards the target, PWM (the
+    /// gyro's yaw rate feeds the cascade's rate loop; the PI ignores it).
+    pub fn control(
+        &mut self,
+        yaw_rad: f32,
+        yaw_rate_rad_s: f32,
+        dt_s: f32,
+        params: &ParamStore,
+    ) -> f32 {
+        if self.select(params) {
+            if !self.ardusub.releasing() {
+                self.ardusub.held_rad = self.target_rad;
+            }
+            let cfg = super::gains::ardusub_yaw(params);
+            let out = self
+                .ardusub
+                .update(YawInput::Hold, yaw_rad, yaw_rate_rad_s, dt_s, &cfg);
+            self.target_rad = self.ardusub.held_rad;
+            return out;
+        }
         self.pi
             .update(self.target_rad, yaw_rad, dt_s, &pi_config(params))
     }

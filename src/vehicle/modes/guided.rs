@@ -34,7 +34,9 @@ impl FlightMode for Guided {
         };
         c.hold.slew(c.dt_s);
         Demand {
-            yaw_pwm: c.hold.control(a.yaw_rad, c.dt_s, c.params),
+            yaw_pwm: c
+                .hold
+                .control(a.yaw_rad, a.yaw_rate_rad_s, c.dt_s, c.params),
             ..Demand::default()
         }
     }

@@ -239,6 +239,7 @@ fn engage_heading(ctx: &mut EnterCtx<'_>) {
         ctx.applied_yaw_pwm,
         ctx.armed,
         &cfg,
+        ctx.params,
     );
 }
 

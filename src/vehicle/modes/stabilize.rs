@@ -2,7 +2,8 @@
 //! to YAW_RATE_MAX; when it returns to centre the vehicle is braked to a
 //! stop (YAW_BRK_P/I) and the heading it stopped at is held (the release
 //! rule of [`crate::vehicle::heading`]); surge and heave pass through from
-//! the sticks.
+//! the sticks. With YAW_CTRL 1, ArduSub's own heading hold instead
+//! (its 250 ms zero-rate release, then the heading is captured).
 
 use super::{Cycle, EnterCtx, FlightMode, ModeInfo};
 use crate::mixer::Demand;
@@ -46,7 +47,9 @@ impl FlightMode for Stabilize {
             c.params,
         ) {
             Some(brake_pwm) => brake_pwm,
-            None => c.hold.control(a.yaw_rad, c.dt_s, c.params),
+            None => c
+                .hold
+                .control(a.yaw_rad, a.yaw_rate_rad_s, c.dt_s, c.params),
         };
         Demand { yaw_pwm, ..c.pilot }
     }

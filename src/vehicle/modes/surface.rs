@@ -30,7 +30,9 @@ impl FlightMode for Surface {
         };
         Demand {
             surge_pwm: 0.0,
-            yaw_pwm: c.hold.control(a.yaw_rad, c.dt_s, c.params),
+            yaw_pwm: c
+                .hold
+                .control(a.yaw_rad, a.yaw_rate_rad_s, c.dt_s, c.params),
             heave_pwm: c.params.value(Param::SURF_PWM),
         }
     }
