@@ -75,8 +75,13 @@
 //!   `experiment`, `autotune`).
 //! - [`scenario`]: scenario files (parsed purely), played in lock-step
 //!   through the whole daemon, reported as text, JSON, CSV and JUnit.
+//! - [`benchmark`]: `analyze benchmark`: every heading controller (the
+//!   paper's PI, its robust and searched gains, ArduSub's cascade with Sub
+//!   defaults and searched) flown through the daemon by the scenario
+//!   runner on each plant case, measured by the scenario criteria.
 //! - [`fuzzing`]: the fuzz targets' bodies, with the property each checks.
 
+pub mod benchmark;
 pub mod control;
 pub mod daemon;
 pub mod endpoint;

@@ -8,13 +8,15 @@
 use anyhow::{bail, Context};
 use rovpilot::tune::{Cost, CostConfig, Outcome, Problem, Progress, TuneError, Tuner};
 
-use super::args::{AnalyzeArgs, AnalyzeCmd, CompareArgs, CostArg, TuneArgs};
+use super::args::{AnalyzeArgs, AnalyzeCmd, BenchmarkArgs, CompareArgs, CostArg, TuneArgs};
 
 pub fn analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     use rovpilot::control::{sim::simulate_step, PiConfig};
     use rovpilot::tune::robust::{self, SimSettings, PAPER_INERTIA_SCALES};
-    if let Some(AnalyzeCmd::Compare(c)) = a.cmd {
-        return compare(c);
+    match a.cmd {
+        Some(AnalyzeCmd::Compare(c)) => return compare(c),
+        Some(AnalyzeCmd::Benchmark(b)) => return benchmark(b),
+        None => {}
     }
     let plant = a.plant.spec()?;
     if !a.disturbance_test.is_finite() {
@@ -281,6 +283,52 @@ fn apply(a: &TuneArgs, kp: f64, ki: f64) -> anyhow::Result<()> {
     eprintln!(
         "applied to system {} on {url}: YAW_KP {kp}, YAW_KI {ki} (echo confirmed)",
         c.sys_id
+    );
+    Ok(())
+}
+
+/// `analyze benchmark`: the table (or JSON) on stdout, the figure to a
+/// file, the time taken on stderr.
+fn benchmark(b: BenchmarkArgs) -> anyhow::Result<()> {
+    use rovpilot::benchmark::{self, report, Settings};
+    let mut models = Vec::new();
+    for p in &b.plants {
+        let m: rovpilot::model::plants::Model = p
+            .parse()
+            .map_err(|e: String| anyhow::anyhow!("--plants: {e}"))?;
+        models.push(m);
+    }
+    let work_dir = std::env::temp_dir().join(format!("rovpilot-benchmark-{}", std::process::id()));
+    let set = Settings {
+        models,
+        inertia_scales: b.inertia.clone(),
+        seed: b.seed,
+        station_s: b.station_s,
+        drift_s: b.drift_s,
+        tune_candidates: b.tune,
+        threads: b.threads,
+        work_dir,
+    };
+    let t0 = std::time::Instant::now();
+    let res = benchmark::benchmark(&set).context("benchmark")?;
+    if b.json {
+        println!("{}", report::json(&res));
+    } else {
+        print!("{}", report::markdown(&res));
+    }
+    if let Some(path) = &b.plot {
+        report::plot(
+            &res,
+            path,
+            "Heading hold: 90 deg step and stick release (eq 18 unless --plants)",
+        )
+        .with_context(|| format!("--plot {}", path.display()))?;
+    }
+    eprintln!(
+        "benchmark: {} rows in {:.1} s on {} thread(s)",
+        res.rows.len(),
+        t0.elapsed().as_secs_f64(),
+        set.threads
     );
     Ok(())
 }

@@ -12,6 +12,8 @@
 //! plant tf                 # first-principles | tf | armax | tf:NUM/DEN
 //! seed 3
 //! gains 260 70             # YAW_KP YAW_KI
+//! param YAW_CTRL 1         # any vehicle parameter, set before the run
+//! gyro_bias 1              # constant bias of the board's gyro, deg/s
 //! duration 20              # simulated seconds
 //! initial_heading 0        # degrees
 //! inertia_scale 1.0        # also: tether PWM/RAD, dead_zone PWM, noise RAD, thruster_lag on|off
@@ -135,6 +137,10 @@ pub struct Scenario {
     pub sensor: SensorOutput,
     /// `check no_failsafe`: the run fails if any failsafe trips.
     pub no_failsafe: bool,
+    /// Vehicle parameters set before the run (after `gains`), by name.
+    pub params: Vec<(String, f32)>,
+    /// Constant bias of the board's gyro, deg/s (every axis).
+    pub gyro_bias_deg_s: f64,
 }
 
 /// The step figures a check may use (the rest: [`criteria`]).
@@ -178,6 +184,8 @@ impl Scenario {
             magnetometer: true,
             sensor: SensorOutput::Imu,
             no_failsafe: false,
+            params: Vec::new(),
+            gyro_bias_deg_s: 0.0,
         };
         for (i, raw) in text.lines().enumerate() {
             let line = raw.split('#').next().unwrap_or("").trim();
@@ -225,6 +233,21 @@ impl Scenario {
                         return Err(err(
                             "gains must be within 0..2000 (YAW_KP/YAW_KI ranges)".into()
                         ));
+                    }
+                }
+                "param" => {
+                    arity(3)?;
+                    let v = num(2)? as f32;
+                    crate::params::ParamStore::default()
+                        .set(w[1], v)
+                        .map_err(|e| err(format!("param: {e}")))?;
+                    s.params.push((w[1].to_string(), v));
+                }
+                "gyro_bias" => {
+                    arity(2)?;
+                    s.gyro_bias_deg_s = num(1)?;
+                    if s.gyro_bias_deg_s.abs() > 100.0 {
+                        return Err(err("gyro_bias must be within -100..100 deg/s".into()));
                     }
                 }
                 "duration" => {
@@ -386,6 +409,9 @@ mod tests {
         assert_eq!(s.timeline[1], (2.0, Action::Step(0.5)));
         assert_eq!(s.checks[0].metric, "overshoot_pct");
         assert_eq!(s.checks[0].to_s, f64::INFINITY);
+        let p = Scenario::parse("param YAW_CTRL 1\ngyro_bias 1\n", "p").unwrap();
+        assert_eq!(p.params, vec![("YAW_CTRL".to_string(), 1.0)]);
+        assert_eq!(p.gyro_bias_deg_s, 1.0);
         let w = Scenario::parse("check heading_rms_deg < 3 from 10 to 60\n", "w").unwrap();
         assert_eq!((w.checks[0].from_s, w.checks[0].to_s), (10.0, 60.0));
         assert_eq!(w.checks[0].describe(), "heading_rms_deg < 3 from 10 to 60");
@@ -408,6 +434,9 @@ mod tests {
             ),
             ("at 1 stick 2\n", 1, "within -1..1"),
             ("plant nope\n", 1, "unknown plant"),
+            ("param NOPE 1\n", 1, "param:"),
+            ("param YAW_CTRL 7\n", 1, "param:"),
+            ("gyro_bias 500\n", 1, "within -100..100"),
         ] {
             let e = Scenario::parse(text, "s.scn").unwrap_err().to_string();
             assert!(e.starts_with(&format!("s.scn:{line}:")), "{e}");

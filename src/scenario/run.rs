@@ -113,6 +113,7 @@ fn board_of(scn: &Scenario) -> Result<SitlBoard, RunError> {
         ..BoardConfig::default()
     };
     bc.sensor = scn.sensor;
+    bc.gyro_bias_rad_s = scn.gyro_bias_deg_s.to_radians();
     if !scn.magnetometer {
         bc.earth_field_mgauss = [0.0; 3];
     }
@@ -132,6 +133,9 @@ fn start(scn: &Scenario, dir: &Path, link: BoardLink) -> Result<Box<dyn Player>,
     let mut params = ParamStore::default();
     params.set("YAW_KP", scn.kp).map_err(setup("gains"))?;
     params.set("YAW_KI", scn.ki).map_err(setup("gains"))?;
+    for (name, v) in &scn.params {
+        params.set(name, *v).map_err(setup("param"))?;
+    }
     param_file::save(&params, &params_path).map_err(setup("parameters"))?;
     let cfg = RunConfig {
         gcs: Vec::new(),

@@ -1,0 +1,191 @@
+//! The controllers the benchmark compares, and the one tuner both
+//! structures get for this plant: a seeded random search (log-uniform over
+//! each gain's range, the starting gains as the first candidate) on one
+//! cost over the benchmark's own figures at nominal inertia (station RMS,
+//! bounce-back, 30 deg step overshoot and settling, effort), each candidate
+//! flown through the daemon as the benchmark flies it. The same search,
+//! budget and cost tune the paper's PI and ArduSub's cascade, so the rows
+//! compare structures, not tuning effort.
+//!
+//! In: settings and a model. Out: the [`Controller`]s, in table order.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::scenarios::{Case, STATION_FROM_S};
+use super::{fly, parallel, BenchError, Controller, Settings};
+use crate::control::ardusub_yaw::{YawConfig, PWM_PER_UNIT};
+use crate::model::plants::Model;
+use crate::scenario::criteria;
+
+/// The robust tuner's best trade-off (`rovpilot tune --method robust
+/// --plant tf|armax`, docs/heading-hold.md): kp, ki.
+pub fn robust_gains(model: &Model) -> Option<(f32, f32)> {
+    match model {
+        Model::Tf => Some((155.18, 43.32)),
+        Model::Armax => Some((217.11, 39.22)),
+        _ => None,
+    }
+}
+
+/// The paper's PI.
+pub fn pi(name: &str, kp: f32, ki: f32) -> Controller {
+    Controller {
+        name: name.to_string(),
+        kp,
+        ki,
+        params: vec![("YAW_CTRL".into(), 0.0)],
+    }
+}
+
+/// ArduSub's cascade with these gains (filters, shaping: Sub defaults).
+pub fn cascade(
+    name: &str,
+    ang_p: f32,
+    rate_p_pwm: f32,
+    rate_i_pwm: f32,
+    imax_pwm: f32,
+) -> Controller {
+    Controller {
+        name: name.to_string(),
+        kp: 260.0,
+        ki: 70.0,
+        params: vec![
+            ("YAW_CTRL".into(), 1.0),
+            ("ATC_ANG_YAW_P".into(), ang_p),
+            ("ATC_RAT_YAW_P".into(), rate_p_pwm),
+            ("ATC_RAT_YAW_I".into(), rate_i_pwm),
+            ("ATC_RAT_YAW_IMAX".into(), imax_pwm),
+        ],
+    }
+}
+
+/// ArduSub's Sub defaults, the rate gains scaled by [`PWM_PER_UNIT`].
+pub fn cascade_sub_defaults() -> Controller {
+    let d = YawConfig::sub_defaults();
+    cascade(
+        "ArduSub Sub defaults",
+        d.ang_p,
+        d.rate_p_pwm,
+        d.rate_i_pwm,
+        d.imax_pwm,
+    )
+}
+
+/// The tuner's cost of `c` on `model` at nominal inertia.
+fn cost(set: &Settings, model: &Model, c: &Controller, dir: &std::path::Path) -> f64 {
+    let short = Settings {
+        station_s: 40.0,
+        ..set.clone()
+    };
+    let mut j = 0.0;
+    for case in [Case::Station, Case::Step30, Case::Bounce] {
+        let scn = case.scenario(&short, model.clone(), 1.0, c);
+        let Ok((rep, samples)) = fly(&scn, &dir.join(case.name())) else {
+            return 1e6;
+        };
+        let w = |n: &str| criteria::window(&samples, STATION_FROM_S, f64::INFINITY, n);
+        j += match case {
+            Case::Station => match (w("heading_rms_deg"), w("effort_rms_pwm")) {
+                (Some(r), Some(e)) => r + e / 50.0,
+                _ => return 1e6,
+            },
+            Case::Step30 => match rep.steps.first() {
+                Some(s) if s.metrics.ts2_s.is_finite() => {
+                    0.05 * s.metrics.overshoot_pct + 0.2 * s.metrics.ts2_s
+                }
+                _ => return 1e6,
+            },
+            _ => match criteria::releases(&samples).first() {
+                Some(r) => r.bounce_back_deg + 0.2 * r.release_settle_s,
+                None => return 1e6,
+            },
+        };
+    }
+    if j.is_finite() {
+        j
+    } else {
+        1e6
+    }
+}
+
+/// Log-uniform within `lo..hi`.
+fn log_uniform(rng: &mut ChaCha8Rng, lo: f32, hi: f32) -> f32 {
+    (lo.ln() + rng.random::<f32>() * (hi.ln() - lo.ln())).exp()
+}
+
+/// The best of `n` candidates (the first is `start`), by [`cost`].
+fn search(
+    set: &Settings,
+    model: &Model,
+    tag: &str,
+    start: Controller,
+    sample: impl Fn(&mut ChaCha8Rng) -> Controller,
+) -> Controller {
+    let mut rng = ChaCha8Rng::seed_from_u64(set.seed ^ 0x5eed);
+    let mut cands = vec![start];
+    for _ in 1..set.tune_candidates {
+        cands.push(sample(&mut rng));
+    }
+    let costs = parallel(&cands, set.threads, |i, c| {
+        cost(set, model, c, &set.work_dir.join(format!("tune-{tag}-{i}")))
+    });
+    let best = (0..cands.len())
+        .min_by(|&a, &b| costs[a].total_cmp(&costs[b]))
+        .unwrap_or(0);
+    cands.swap_remove(best)
+}
+
+/// The controllers of the table for `model`: the paper's PI 260/70, the
+/// robust tuner's PI, the PI tuned by the search, ArduSub's cascade with
+/// the Sub defaults scaled, and the cascade tuned by the same search.
+pub fn controllers(set: &Settings, model: Model) -> Result<Vec<Controller>, BenchError> {
+    let mut out = vec![pi("PI 260/70 (paper GA)", 260.0, 70.0)];
+    if let Some((kp, ki)) = robust_gains(&model) {
+        out.push(pi(&format!("PI {kp}/{ki} (robust)"), kp, ki));
+    }
+    if set.tune_candidates > 0 {
+        let t = search(set, &model, "pi", pi("", 260.0, 70.0), |r| {
+            pi("", log_uniform(r, 50.0, 1500.0), log_uniform(r, 5.0, 600.0))
+        });
+        out.push(pi(
+            &format!("PI {:.0}/{:.0} (searched)", t.kp, t.ki),
+            t.kp,
+            t.ki,
+        ));
+    }
+    out.push(cascade_sub_defaults());
+    if set.tune_candidates > 0 {
+        let d = YawConfig::sub_defaults();
+        let start = cascade("", d.ang_p, d.rate_p_pwm, d.rate_i_pwm, d.imax_pwm);
+        let t = search(set, &model, "ardusub", start, |r| {
+            cascade(
+                "",
+                log_uniform(r, 0.5, 12.0),
+                log_uniform(r, 20.0, 2000.0),
+                log_uniform(r, 2.0, 5000.0),
+                log_uniform(r, 0.05, 1.0) * PWM_PER_UNIT,
+            )
+        });
+        let g = |n: &str| {
+            t.params
+                .iter()
+                .find(|(k, _)| k == n)
+                .map_or(0.0, |(_, v)| *v)
+        };
+        out.push(cascade(
+            &format!(
+                "ArduSub P{:.2} rate {:.0}/{:.0}/{:.0} (searched)",
+                g("ATC_ANG_YAW_P"),
+                g("ATC_RAT_YAW_P"),
+                g("ATC_RAT_YAW_I"),
+                g("ATC_RAT_YAW_IMAX")
+            ),
+            g("ATC_ANG_YAW_P"),
+            g("ATC_RAT_YAW_P"),
+            g("ATC_RAT_YAW_I"),
+            g("ATC_RAT_YAW_IMAX"),
+        ));
+    }
+    Ok(out)
+}
