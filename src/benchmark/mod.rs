@@ -207,6 +207,9 @@ pub(crate) fn parallel<J: Sync, R: Send>(
     out.into_iter().map(|(_, r)| r).collect()
 }
 
+/// One case's heading against time, deg.
+type CaseTrace = (Case, Vec<(f64, f64)>);
+
 /// The figures of one controller on one plant case.
 fn measure(
     set: &Settings,
@@ -214,7 +217,7 @@ fn measure(
     inertia: f64,
     c: &Controller,
     dir: &Path,
-) -> Result<(Row, Vec<(Case, Vec<(f64, f64)>)>), String> {
+) -> Result<(Row, Vec<CaseTrace>), String> {
     let mut row = Row {
         model: model_name(model),
         inertia_scale: inertia,

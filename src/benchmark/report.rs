@@ -11,7 +11,8 @@ use crate::plot::{render, Panel, PlotError, Series, Style};
 
 fn f(v: f64, digits: usize) -> String {
     if v.is_finite() {
-        format!("{v:.digits$}")
+        // + 0.0: an empty sum is -0.0, printed as 0.
+        format!("{:.digits$}", v + 0.0)
     } else {
         "-".into()
     }

@@ -2,7 +2,8 @@
 //! structures get for this plant: a seeded random search (log-uniform over
 //! each gain's range, the starting gains as the first candidate) on one
 //! cost over the benchmark's own figures at nominal inertia (station RMS,
-//! bounce-back, 30 deg step overshoot and settling, effort), each candidate
+//! bounce-back, 30 deg step overshoot and settling, effort RMS and total
+//! variation), each candidate
 //! flown through the daemon as the benchmark flies it. The same search,
 //! budget and cost tune the paper's PI and ArduSub's cascade, so the rows
 //! compare structures, not tuning effort.
@@ -86,8 +87,14 @@ fn cost(set: &Settings, model: &Model, c: &Controller, dir: &std::path::Path) ->
         };
         let w = |n: &str| criteria::window(&samples, STATION_FROM_S, f64::INFINITY, n);
         j += match case {
-            Case::Station => match (w("heading_rms_deg"), w("effort_rms_pwm")) {
-                (Some(r), Some(e)) => r + e / 50.0,
+            // Effort counts as its RMS and its total variation (the
+            // twitching on sensor noise pilots hear and thrusters wear on).
+            Case::Station => match (
+                w("heading_rms_deg"),
+                w("effort_rms_pwm"),
+                w("effort_tv_pwm"),
+            ) {
+                (Some(r), Some(e), Some(tv)) => r + e / 50.0 + tv / 500.0,
                 _ => return 1e6,
             },
             Case::Step30 => match rep.steps.first() {

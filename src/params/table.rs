@@ -144,7 +144,7 @@ with_ardusub_params! {
         "STABILIZE: yaw stick dead zone, fraction of full deflection";
     THR_LIMIT, Float, 400.0, 10.0, 400.0, "PWM",
         "Largest differential PWM the heading controller commands";
-    YAW_BRK_P, Float, 600.0, 0.0, 2000.0, "PWM/(rad/s)",
+    YAW_BRK_P, Float, 1000.0, 0.0, 2000.0, "PWM/(rad/s)",
         "STABILIZE: after a yaw stick release, the brake's zero-rate loop proportional gain (then the heading it stops at is held)";
     YAW_BRK_I, Float, 900.0, 0.0, 5000.0, "PWM/rad",
         "STABILIZE: the brake's zero-rate loop integral gain";

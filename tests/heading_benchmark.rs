@@ -1,0 +1,113 @@
+//! The heading benchmark through its real code path (every run through the
+//! daemon by the scenario runner), reduced: eq 18 at nominal inertia, short
+//! station and drift holds, a small search. What a user would check: the
+//! same seed gives the same bytes, the controllers rank as the full table
+//! in docs/heading-benchmark.md says, and bad input is refused clearly.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use rovpilot::benchmark::{benchmark, report, Row, Settings};
+use rovpilot::model::plants::Model;
+
+fn reduced(tag: &str, tune: usize) -> Settings {
+    Settings {
+        models: vec![Model::Tf],
+        inertia_scales: vec![1.0],
+        seed: 1,
+        station_s: 30.0,
+        drift_s: 30.0,
+        tune_candidates: tune,
+        threads: 2,
+        work_dir: std::env::temp_dir()
+            .join(format!("rovpilot-bench-test-{tag}-{}", std::process::id())),
+    }
+}
+
+fn row<'a>(rows: &'a [Row], prefix: &str) -> &'a Row {
+    rows.iter()
+        .find(|r| r.controller.starts_with(prefix))
+        .unwrap_or_else(|| panic!("no row {prefix}"))
+}
+
+#[test]
+fn the_same_seed_gives_the_same_table_and_controllers_rank_as_measured() {
+    let a = benchmark(&reduced("a", 0)).expect("benchmark");
+    let b = benchmark(&reduced("b", 0)).expect("benchmark");
+    assert_eq!(report::markdown(&a), report::markdown(&b));
+    assert_eq!(report::json(&a), report::json(&b));
+    assert_eq!(a.rows.len(), 3, "PI 260/70, robust PI, ArduSub defaults");
+    let ga = row(&a.rows, "PI 260/70");
+    let robust = row(&a.rows, "PI 155.18");
+    let sub = row(&a.rows, "ArduSub Sub defaults");
+    // Every controller holds the heading under the disturbance profile.
+    for r in [ga, robust, sub] {
+        assert!(
+            r.station_rms_deg < 4.0,
+            "{}: {}",
+            r.controller,
+            r.station_rms_deg
+        );
+        assert!(r.drift_deg.is_finite(), "{}", r.controller);
+    }
+    // The brake: the paper's PI stops a full-rate yaw within 2 deg;
+    // ArduSub's own rule (zero rate 250 ms, then capture) bounces back.
+    assert!(ga.bounce_back_deg < 2.0, "{}", ga.bounce_back_deg);
+    assert!(sub.bounce_back_deg > 5.0, "{}", sub.bounce_back_deg);
+    assert!(sub.bounce_back_deg > 4.0 * ga.bounce_back_deg);
+    // The robust design trades speed for no overshoot.
+    assert!(robust.step30_overshoot_pct < ga.step30_overshoot_pct);
+    assert!(robust.step30_rise_s > ga.step30_rise_s);
+    // The figure is written.
+    let svg = std::env::temp_dir().join(format!("rovpilot-bench-{}.svg", std::process::id()));
+    report::plot(&a, &svg, "test").expect("plot");
+    let text = std::fs::read_to_string(&svg).expect("svg");
+    assert!(text.contains("<svg") && text.contains("ArduSub"));
+    let _ = std::fs::remove_file(svg);
+}
+
+#[test]
+fn the_search_tunes_both_structures_reproducibly() {
+    let a = benchmark(&reduced("c", 3)).expect("benchmark");
+    let b = benchmark(&reduced("d", 3)).expect("benchmark");
+    assert_eq!(report::json(&a), report::json(&b));
+    let names: Vec<&str> = a.rows.iter().map(|r| r.controller.as_str()).collect();
+    assert_eq!(names.len(), 5, "{names:?}");
+    assert!(names
+        .iter()
+        .any(|n| n.starts_with("PI ") && n.ends_with("(searched)")));
+    assert!(names
+        .iter()
+        .any(|n| n.starts_with("ArduSub P") && n.ends_with("(searched)")));
+    // The searched cascade keeps the default's hold and loses none of it.
+    let tuned = a
+        .rows
+        .iter()
+        .find(|r| r.controller.starts_with("ArduSub P"))
+        .unwrap();
+    assert!(tuned.station_rms_deg < 4.0, "{}", tuned.station_rms_deg);
+}
+
+fn rovpilot() -> Command {
+    Command::new(PathBuf::from(env!("CARGO_BIN_EXE_rovpilot")))
+}
+
+#[test]
+fn bad_benchmark_input_is_refused_with_a_reason() {
+    for (args, want) in [
+        (&["--plants", "nope"][..], "unknown plant"),
+        (&["--inertia", "0"][..], "inertia scales"),
+        (&["--drift-s", "5"][..], "drift duration"),
+        (&["--threads", "0"][..], "threads"),
+    ] {
+        let out = rovpilot()
+            .args(["analyze", "benchmark"])
+            .args(args)
+            .output()
+            .expect("run rovpilot");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} was accepted");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
