@@ -503,8 +503,10 @@ fn ardusubs_cascade_holds_in_stabilize_and_bounces_back_with_sub_defaults() {
     }
     let (bounce, off) = bounce_after_full_rate_yaw(&mut l);
     assert!(bounce > 5.0, "bounced back only {bounce:.2} deg");
+    // Sub defaults come back slowly (the benchmark's release settling: 7 s).
     assert!(
-        off.abs() < 1.0,
+        off.abs() < 5.0,
         "{off:.2} deg off the captured heading after 5 s"
     );
+    assert!(l.v.hold.ardusub.output_pwm().abs() < 100.0);
 }
