@@ -20,7 +20,7 @@ use crate::model::plants::Model;
 use crate::scenario::criteria;
 
 /// The robust tuner's best trade-off (`rovpilot tune --method robust
-/// --plant tf|armax`, docs/heading-hold.md): kp, ki.
+/// --plant tf|armax`, docs/design.md): kp, ki.
 pub fn robust_gains(model: &Model) -> Option<(f32, f32)> {
     match model {
         Model::Tf => Some((155.18, 43.32)),
