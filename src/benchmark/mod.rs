@@ -13,7 +13,7 @@
 //! in order.
 
 pub mod report;
-mod scenarios;
+pub mod scenarios;
 mod search;
 
 use std::path::{Path, PathBuf};

@@ -66,12 +66,14 @@ pub fn json(b: &Benchmark) -> String {
     serde_json::to_string_pretty(&v).unwrap_or_default()
 }
 
-/// The figure: 90 deg steps, and the heading around the stick release.
+/// The figure: 90 deg steps, and the heading after the stick release
+/// (relative to the heading at the release).
 pub fn plot(b: &Benchmark, path: &Path, title: &str) -> Result<(), PlotError> {
-    let panel = |case: Case, caption: &str, from_s: f64| Panel {
+    // from_s: drawn from then on, relative to the heading then.
+    let panel = |case: Case, caption: &str, y_label: &str, from_s: Option<f64>| Panel {
         caption: caption.to_string(),
         x_label: "time, s".into(),
-        y_label: "heading, deg".into(),
+        y_label: y_label.into(),
         series: b
             .traces
             .iter()
@@ -79,12 +81,17 @@ pub fn plot(b: &Benchmark, path: &Path, title: &str) -> Result<(), PlotError> {
             .enumerate()
             .map(|(i, t)| Series {
                 name: t.controller.clone(),
-                points: t
-                    .points
-                    .iter()
-                    .copied()
-                    .filter(|(x, _)| *x >= from_s)
-                    .collect(),
+                points: {
+                    let from = from_s.unwrap_or(f64::NEG_INFINITY);
+                    let y0 = from_s
+                        .and_then(|f| t.points.iter().find(|(x, _)| *x >= f - 1e-9))
+                        .map_or(0.0, |p| p.1);
+                    t.points
+                        .iter()
+                        .filter(|(x, _)| *x >= from - 1e-9)
+                        .map(|(x, y)| (*x, y - y0))
+                        .collect()
+                },
                 style: Style::Line,
                 color: i,
             })
@@ -95,11 +102,17 @@ pub fn plot(b: &Benchmark, path: &Path, title: &str) -> Result<(), PlotError> {
         path,
         title,
         &[
-            panel(Case::Step90, "90 deg heading step (GUIDED)", 0.0),
+            panel(
+                Case::Step90,
+                "90 deg heading step at 2 s (GUIDED)",
+                "heading, deg",
+                None,
+            ),
             panel(
                 Case::Bounce,
-                "full-rate yaw 2..5 s on the stick, released (STABILIZE)",
-                4.0,
+                "after a full-rate yaw (2..5 s on the stick) is released at 5 s (STABILIZE)",
+                "heading - heading at release, deg",
+                Some(super::scenarios::BOUNCE_STICK_S.1),
             ),
         ],
     )

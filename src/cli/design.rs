@@ -320,7 +320,10 @@ fn benchmark(b: BenchmarkArgs) -> anyhow::Result<()> {
         report::plot(
             &res,
             path,
-            "Heading hold: 90 deg step and stick release (eq 18 unless --plants)",
+            &format!(
+                "Heading hold on {} at nominal inertia",
+                b.plants.first().map_or("tf", |p| p.as_str())
+            ),
         )
         .with_context(|| format!("--plot {}", path.display()))?;
     }
