@@ -18,6 +18,8 @@
 //! [`services`] (FTP answers, TIMESYNC), [`telemetry`] (streams and their rates),
 //! [`payload`] (the turbidity sensor and the board's STATUSTEXTs, passed on).
 
+#[cfg(test)]
+mod brake_tests;
 pub mod buttons;
 pub mod commands;
 pub mod failsafe;
