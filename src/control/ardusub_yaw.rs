@@ -10,7 +10,9 @@
 //!    ([`YawConfig::accel_max_rad_s2`], `input_shaping_ang_vel`); a yaw
 //!    *angle* request (the heading held) becomes a rate through
 //!    [`sqrt_controller`] with gain `1/ATC_INPUT_TC`, limited to
-//!    `ATC_RATE_Y_MAX` and acceleration-limited (`input_shaping_angle`). The
+//!    `ATC_RATE_Y_MAX`, acceleration-limited (`input_shaping_angle`) and
+//!    limited to `ATC_SLEW_YAW` (`slew_yaw` of
+//!    `input_euler_angle_roll_pitch_yaw`). The
 //!    shaped rate moves the attitude target and is fed forward.
 //! 2. the angle P loop (`ATC_ANG_YAW_P`): the error between the attitude
 //!    target and the heading, limited to what the rate loop can correct
@@ -79,13 +81,17 @@ pub struct YawConfig {
     pub accel_max_rad_s2: f32,
     /// ATC_RATE_Y_MAX, rad/s (0: no limit).
     pub rate_max_rad_s: f32,
+    /// ATC_SLEW_YAW: the largest rate of the shaped target while a
+    /// heading is held, rad/s (0: no limit).
+    pub slew_yaw_rad_s: f32,
 }
 
 impl YawConfig {
     /// ArduSub's Sub defaults (`AC_AttitudeControl_Sub.h`: ANGLE_P 6,
     /// ACCEL_Y_MAX 110000 cdeg/s/s, RATE_YAW P 0.18 I 0.018 D 0 IMAX 0.222,
     /// FILT_HZ 5 as FLTT and FLTD, FLTE 0; `AC_AttitudeControl.cpp`:
-    /// INPUT_TC 0.15, RATE_Y_MAX 0) with the rate gains in PWM
+    /// INPUT_TC 0.15, RATE_Y_MAX 0, SLEW_YAW 6000 cdeg/s) with the rate
+    /// gains in PWM
     /// ([`PWM_PER_UNIT`]) and the full thruster range.
     pub fn sub_defaults() -> YawConfig {
         YawConfig {
@@ -101,6 +107,7 @@ impl YawConfig {
             input_tc_s: 0.15,
             accel_max_rad_s2: 1100f32.to_radians(),
             rate_max_rad_s: 0.0,
+            slew_yaw_rad_s: 60f32.to_radians(),
         }
     }
 
@@ -119,6 +126,7 @@ impl YawConfig {
             ("input_tc_s", self.input_tc_s),
             ("accel_max_rad_s2", self.accel_max_rad_s2),
             ("rate_max_rad_s", self.rate_max_rad_s),
+            ("slew_yaw_rad_s", self.slew_yaw_rad_s),
         ] {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(YawError::Bad { name, value });
@@ -376,8 +384,16 @@ impl ArduSubYaw {
                     if c.rate_max_rad_s > 0.0 {
                         desired = desired.clamp(-c.rate_max_rad_s, c.rate_max_rad_s);
                     }
-                    self.rate_target_rad_s =
-                        shape_rate(self.rate_target_rad_s, desired, accel, dt_s);
+                    let shaped = shape_rate(self.rate_target_rad_s, desired, accel, dt_s);
+                    // `slew_yaw`: the held heading is approached at most at
+                    // ATC_SLEW_YAW (and ATC_RATE_Y_MAX when set).
+                    let slew = match (c.rate_max_rad_s > 0.0, c.slew_yaw_rad_s > 0.0) {
+                        (true, true) => c.rate_max_rad_s.min(c.slew_yaw_rad_s),
+                        (true, false) => c.rate_max_rad_s,
+                        (false, true) => c.slew_yaw_rad_s,
+                        (false, false) => f32::INFINITY,
+                    };
+                    self.rate_target_rad_s = shaped.clamp(-slew, slew);
                 }
             }
         }
@@ -491,6 +507,31 @@ mod tests {
             "captured before this sample"
         );
         assert!(YawConfig { ang_p: -1.0, ..c }.checked().is_err());
+    }
+
+    #[test]
+    fn a_held_heading_far_away_is_approached_at_the_slew_rate() {
+        let c = YawConfig::sub_defaults();
+        let mut y = ArduSubYaw::default();
+        y.engage(0.0, 0.0, &c);
+        y.hold(1.5);
+        for _ in 0..50 {
+            y.update(YawInput::Hold, 0.0, 0.0, 0.02, &c);
+        }
+        // ATC_SLEW_YAW 6000 cdeg/s bounds the shaped rate at 60 deg/s.
+        assert!((y.rate_target_rad_s - 60f32.to_radians()).abs() < 1e-4);
+        // ATC_RATE_Y_MAX, when lower, bounds it instead.
+        let r = YawConfig {
+            rate_max_rad_s: 0.5,
+            ..c
+        };
+        let mut z = ArduSubYaw::default();
+        z.engage(0.0, 0.0, &r);
+        z.hold(1.5);
+        for _ in 0..50 {
+            z.update(YawInput::Hold, 0.0, 0.0, 0.02, &r);
+        }
+        assert!((z.rate_target_rad_s - 0.5).abs() < 1e-4);
     }
 
     #[test]

@@ -350,6 +350,8 @@ macro_rules! with_ardusub_params {
         "YAW_CTRL 1: largest yaw acceleration of the shaped target (0: no limit; ArduSub's Sub default 110000)";
     ATC_RATE_Y_MAX, Float, 0.0, 0.0, 1080.0, "deg/s",
         "YAW_CTRL 1: largest yaw rate the angle loop demands (0: no limit, ArduSub's default)";
+    ATC_SLEW_YAW, Float, 6000.0, 500.0, 18000.0, "cdeg/s",
+        "YAW_CTRL 1: largest rate at which a held heading is approached (ArduSub's default 6000)";
         }
     };
 }

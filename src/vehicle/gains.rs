@@ -55,7 +55,8 @@ pub fn cascade_selected(p: &ParamStore) -> bool {
 
 /// ArduSub's cascade as the parameters hold it now: ATC_ANG_YAW_P, the
 /// ATC_RAT_YAW_* rate PID (PWM units, as ACRO's), ATC_INPUT_TC,
-/// ATC_ACCEL_Y_MAX (cdeg/s/s to rad/s/s), ATC_RATE_Y_MAX (deg/s to rad/s)
+/// ATC_ACCEL_Y_MAX (cdeg/s/s to rad/s/s), ATC_RATE_Y_MAX (deg/s to rad/s),
+/// ATC_SLEW_YAW (cdeg/s to rad/s)
 /// and THR_LIMIT as the output limit.
 pub fn ardusub_yaw(p: &ParamStore) -> YawConfig {
     YawConfig {
@@ -71,6 +72,7 @@ pub fn ardusub_yaw(p: &ParamStore) -> YawConfig {
         input_tc_s: p.value(Param::ATC_INPUT_TC),
         accel_max_rad_s2: (p.value(Param::ATC_ACCEL_Y_MAX) / 100.0).to_radians(),
         rate_max_rad_s: p.value(Param::ATC_RATE_Y_MAX).to_radians(),
+        slew_yaw_rad_s: (p.value(Param::ATC_SLEW_YAW) / 100.0).to_radians(),
     }
 }
 
