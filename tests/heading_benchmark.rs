@@ -99,6 +99,7 @@ fn bad_benchmark_input_is_refused_with_a_reason() {
         (&["--inertia", "0"][..], "inertia scales"),
         (&["--drift-s", "5"][..], "drift duration"),
         (&["--threads", "0"][..], "threads"),
+        (&["--plot", "x.txt"][..], "as .svg or .png"),
     ] {
         let out = rovpilot()
             .args(["analyze", "benchmark"])

@@ -298,6 +298,11 @@ fn benchmark(b: BenchmarkArgs) -> anyhow::Result<()> {
             .map_err(|e: String| anyhow::anyhow!("--plants: {e}"))?;
         models.push(m);
     }
+    if let Some(p) = &b.plot {
+        if !matches!(p.extension().and_then(|e| e.to_str()), Some("svg" | "png")) {
+            bail!("--plot {}: a plot is written as .svg or .png", p.display());
+        }
+    }
     let work_dir = std::env::temp_dir().join(format!("rovpilot-benchmark-{}", std::process::id()));
     let set = Settings {
         models,

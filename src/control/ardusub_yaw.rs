@@ -211,6 +211,9 @@ pub struct RatePid {
     fresh: bool,
     /// Last output, PWM.
     output_pwm: f32,
+    /// Last P and D terms, PWM (for PID_TUNING).
+    p_pwm: f32,
+    d_pwm: f32,
 }
 
 impl RatePid {
@@ -259,7 +262,9 @@ impl RatePid {
             self.integrator_pwm = (self.integrator_pwm + self.error * c.rate_i_pwm * dt_s)
                 .clamp(-c.imax_pwm, c.imax_pwm);
         }
-        let out = self.error * c.rate_p_pwm + self.integrator_pwm + self.derivative * c.rate_d_pwm;
+        self.p_pwm = self.error * c.rate_p_pwm;
+        self.d_pwm = self.derivative * c.rate_d_pwm;
+        let out = self.p_pwm + self.integrator_pwm + self.d_pwm;
         self.output_pwm = out.clamp(-c.limit_pwm, c.limit_pwm);
         self.output_pwm
     }
@@ -278,6 +283,11 @@ impl RatePid {
 
     pub fn output_pwm(&self) -> f32 {
         self.output_pwm
+    }
+
+    /// The last step's P, I and D terms, PWM.
+    pub fn terms_pwm(&self) -> (f32, f32, f32) {
+        (self.p_pwm, self.integrator_pwm, self.d_pwm)
     }
 }
 
@@ -418,6 +428,11 @@ impl ArduSubYaw {
 
     pub fn output_pwm(&self) -> f32 {
         self.pid.output_pwm()
+    }
+
+    /// The rate PID's last P, I and D terms, PWM.
+    pub fn terms_pwm(&self) -> (f32, f32, f32) {
+        self.pid.terms_pwm()
     }
 }
 

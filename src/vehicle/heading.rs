@@ -253,6 +253,17 @@ impl HeadingHold {
         Some(out)
     }
 
+    /// The heading controller's last P, I and D terms, PWM (PID_TUNING):
+    /// the cascade's rate PID when it flies, else the PI's (no D).
+    pub fn terms_pwm(&self) -> (f32, f32, f32) {
+        if self.cascade_active {
+            self.ardusub.terms_pwm()
+        } else {
+            let t = self.pi.last();
+            (t.p_pwm, t.i_pwm, 0.0)
+        }
+    }
+
     /// Whether STABILIZE is braking after a stick release (with the
     /// cascade: in its 250 ms of zero rate).
     pub fn braking(&self) -> bool {

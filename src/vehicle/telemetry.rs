@@ -242,8 +242,9 @@ impl Vehicle {
             Stream::PidTuning if holding => MavMessage::PID_TUNING(PID_TUNING_DATA {
                 desired: self.hold.target_rad.to_degrees(),
                 achieved: att.yaw_rad.to_degrees(),
-                P: self.hold.pi.last().p_pwm,
-                I: self.hold.pi.last().i_pwm,
+                P: self.hold.terms_pwm().0,
+                I: self.hold.terms_pwm().1,
+                D: self.hold.terms_pwm().2,
                 axis: PidTuningAxis::PID_TUNING_YAW,
                 ..Default::default()
             }),
