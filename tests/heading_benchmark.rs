@@ -112,3 +112,37 @@ fn bad_benchmark_input_is_refused_with_a_reason() {
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn the_robust_rows_fly_the_robust_tuners_gains() {
+    // The benchmark carries `tune --method robust`'s result per model (to
+    // two decimals, as docs/design.md prints it) rather than rerunning the
+    // 5 s design on every benchmark; this checks they agree.
+    let runs: Vec<_> = [("tf", Model::Tf), ("armax", Model::Armax)]
+        .into_iter()
+        .map(|(name, model)| {
+            let child = rovpilot()
+                .args(["tune", "--method", "robust", "--plant", name, "--json"])
+                .stdout(std::process::Stdio::piped())
+                .stderr(std::process::Stdio::null())
+                .spawn()
+                .expect("run rovpilot tune");
+            (model, child)
+        })
+        .collect();
+    for (model, child) in runs {
+        let out = child.wait_with_output().expect("tune output");
+        assert!(out.status.success());
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        let (kp, ki) = rovpilot::benchmark::search::robust_gains(&model).expect("gains");
+        let (tkp, tki) = (v["kp"].as_f64().unwrap(), v["ki"].as_f64().unwrap());
+        assert!(
+            (tkp - kp as f64).abs() < 0.01,
+            "{model:?}: kp {tkp} vs {kp}"
+        );
+        assert!(
+            (tki - ki as f64).abs() < 0.01,
+            "{model:?}: ki {tki} vs {ki}"
+        );
+    }
+}

@@ -14,7 +14,7 @@
 
 pub mod report;
 pub mod scenarios;
-mod search;
+pub mod search;
 
 use std::path::{Path, PathBuf};
 
