@@ -10,7 +10,8 @@
 //! - [`model`]: the yaw models: transfer functions and state space with
 //!   exact discretisation, the paper's plant specs, polynomials, angle wrap.
 //! - [`control`]: the one PI controller (the paper's heading loop, ACRO's
-//!   rate loop), offline closed-loop step simulation, step-response metrics.
+//!   rate loop), ArduSub's heading hold as a pure controller (YAW_CTRL 1),
+//!   offline closed-loop step simulation, step-response metrics.
 //! - [`estimator`]: attitude from the board's IMU (the paper's complementary filter).
 //! - [`mixer`]: surge/yaw/heave demands to thruster pulses.
 //! - [`tune`]: closed-loop transfer functions, poles, stability margins, and
@@ -76,8 +77,13 @@
 //!   `experiment`, `autotune`).
 //! - [`scenario`]: scenario files (parsed purely), played in lock-step
 //!   through the whole daemon, reported as text, JSON, CSV and JUnit.
+//! - [`benchmark`]: `analyze benchmark`: every heading controller (the
+//!   paper's PI, its robust and searched gains, ArduSub's cascade with Sub
+//!   defaults and searched) flown through the daemon by the scenario
+//!   runner on each plant case, measured by the scenario criteria.
 //! - [`fuzzing`]: the fuzz targets' bodies, with the property each checks.
 
+pub mod benchmark;
 pub mod control;
 pub mod daemon;
 pub mod endpoint;

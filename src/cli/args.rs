@@ -12,6 +12,7 @@ use rovpilot::model::plants::{Model, Physical, PlantSpec};
 use rovpilot::sitl::board::{BoardConfig, SensorOutput};
 use rovpilot::sitl::Pace;
 
+pub use super::args_bench::BenchmarkArgs;
 pub use super::args_ident::{AutotuneArgs, ExperimentArgs, IdentModel, IdentifyArgs};
 
 /// The parameter file's name in the data folder (`--data-dir`).
@@ -323,6 +324,10 @@ pub enum AnalyzeCmd {
     /// Several controllers side by side in the layout of the paper's table 6
     /// (default: its root locus 230/90, LQR, GA 260/70 and MPA 300/82).
     Compare(CompareArgs),
+    /// The heading benchmark: every heading controller flown through the
+    /// daemon in lock-step SITL on eq 18 and ARMAX at 0.5/1/1.5 inertia
+    /// (station keeping, steps, bounce-back, drift, effort); seeded.
+    Benchmark(BenchmarkArgs),
 }
 
 #[derive(Args)]
