@@ -72,7 +72,24 @@ fn the_search_tunes_both_structures_reproducibly() {
     let b = benchmark(&reduced("d", 3)).expect("benchmark");
     assert_eq!(report::json(&a), report::json(&b));
     let names: Vec<&str> = a.rows.iter().map(|r| r.controller.as_str()).collect();
-    assert_eq!(names.len(), 5, "{names:?}");
+    // The paper's, the robust and the Sub defaults' rows, each structure
+    // searched free, and searched at no more effort than the paper's PI:
+    // the PI's search keeps at least its start; the cascade's may find
+    // nothing within the cap, and then says so.
+    let capped = |n: &&str| n.ends_with("(searched, effort <= paper's)");
+    let capped_cascade = names
+        .iter()
+        .any(|n| n.starts_with("ArduSub P") && capped(n));
+    assert_eq!(names.len(), 6 + usize::from(capped_cascade), "{names:?}");
+    assert!(names.iter().any(|n| n.starts_with("PI ") && capped(n)));
+    assert!(
+        capped_cascade
+            || a.notes
+                .iter()
+                .any(|n| n.contains("no cascade of 3 candidates")),
+        "{:?}",
+        a.notes
+    );
     assert!(names
         .iter()
         .any(|n| n.starts_with("PI ") && n.ends_with("(searched)")));

@@ -61,7 +61,7 @@ impl Settings {
             seed: 1,
             station_s: 120.0,
             drift_s: 600.0,
-            tune_candidates: 40,
+            tune_candidates: 120,
             threads: 2,
             work_dir,
         }
@@ -146,6 +146,8 @@ pub struct Benchmark {
     pub rows: Vec<Row>,
     /// Nominal inertia, first model: each controller's 90 deg step and bounce-back.
     pub traces: Vec<Trace>,
+    /// What the tuning could not find (a search with no candidate within its cap).
+    pub notes: Vec<String>,
 }
 
 /// A model's name as `--plants` spells it.
@@ -301,8 +303,11 @@ fn measure(
 pub fn benchmark(set: &Settings) -> Result<Benchmark, BenchError> {
     set.check()?;
     let mut controllers = Vec::new();
+    let mut notes = Vec::new();
     for model in &set.models {
-        controllers.push((model_name(model), search::controllers(set, model.clone())?));
+        let (cs, n) = search::controllers(set, model.clone())?;
+        controllers.push((model_name(model), cs));
+        notes.extend(n);
     }
     let mut jobs = Vec::new();
     for (mi, model) in set.models.iter().enumerate() {
@@ -352,5 +357,6 @@ pub fn benchmark(set: &Settings) -> Result<Benchmark, BenchError> {
         controllers,
         rows,
         traces,
+        notes,
     })
 }

@@ -50,6 +50,9 @@ pub fn markdown(b: &Benchmark) -> String {
             f(r.saturation_s, 2),
         );
     }
+    for n in &b.notes {
+        s += &format!("\n{n}.\n");
+    }
     s
 }
 
@@ -62,6 +65,7 @@ pub fn json(b: &Benchmark) -> String {
             "model": m, "controllers": cs,
         })).collect::<Vec<_>>(),
         "rows": b.rows,
+        "notes": b.notes,
     });
     serde_json::to_string_pretty(&v).unwrap_or_default()
 }

@@ -46,6 +46,7 @@ pub fn cascade(
     rate_p_pwm: f32,
     rate_i_pwm: f32,
     imax_pwm: f32,
+    flte_hz: f32,
 ) -> Controller {
     Controller {
         name: name.to_string(),
@@ -57,6 +58,7 @@ pub fn cascade(
             ("ATC_RAT_YAW_P".into(), rate_p_pwm),
             ("ATC_RAT_YAW_I".into(), rate_i_pwm),
             ("ATC_RAT_YAW_IMAX".into(), imax_pwm),
+            ("ATC_RAT_YAW_FLTE".into(), flte_hz),
         ],
     }
 }
@@ -70,11 +72,49 @@ pub fn cascade_sub_defaults() -> Controller {
         d.rate_p_pwm,
         d.rate_i_pwm,
         d.imax_pwm,
+        d.flte_hz,
     )
 }
 
-/// The tuner's cost of `c` on `model` at nominal inertia.
-fn cost(set: &Settings, model: &Model, c: &Controller, dir: &std::path::Path) -> f64 {
+/// Station-keeping effort of a controller: RMS and total variation of the
+/// yaw command, PWM.
+#[derive(Debug, Clone, Copy)]
+pub struct Effort {
+    pub rms_pwm: f64,
+    pub tv_pwm: f64,
+}
+
+/// The station-keeping effort of `c` on `model` at nominal inertia, as the
+/// search measures it (the cap of the effort-matched searches).
+fn station_effort(
+    set: &Settings,
+    model: &Model,
+    c: &Controller,
+    dir: &std::path::Path,
+) -> Option<Effort> {
+    let short = Settings {
+        station_s: 40.0,
+        ..set.clone()
+    };
+    let scn = Case::Station.scenario(&short, model.clone(), 1.0, c);
+    let (_, samples) = fly(&scn, &dir.join("effort")).ok()?;
+    let w = |n: &str| criteria::window(&samples, STATION_FROM_S, f64::INFINITY, n);
+    Some(Effort {
+        rms_pwm: w("effort_rms_pwm")?,
+        tv_pwm: w("effort_tv_pwm")?,
+    })
+}
+
+/// The tuner's cost of `c` on `model` at nominal inertia; with `cap`, a
+/// candidate using more station-keeping effort (RMS or total variation)
+/// than the cap is out.
+fn cost(
+    set: &Settings,
+    model: &Model,
+    c: &Controller,
+    cap: Option<Effort>,
+    dir: &std::path::Path,
+) -> f64 {
     let short = Settings {
         station_s: 40.0,
         ..set.clone()
@@ -94,6 +134,11 @@ fn cost(set: &Settings, model: &Model, c: &Controller, dir: &std::path::Path) ->
                 w("effort_rms_pwm"),
                 w("effort_tv_pwm"),
             ) {
+                (Some(_), Some(e), Some(tv))
+                    if cap.is_some_and(|c| e > c.rms_pwm || tv > c.tv_pwm) =>
+                {
+                    return 1e6;
+                }
                 (Some(r), Some(e), Some(tv)) => r + e / 50.0 + tv / 500.0,
                 _ => return 1e6,
             },
@@ -121,59 +166,113 @@ fn log_uniform(rng: &mut ChaCha8Rng, lo: f32, hi: f32) -> f32 {
     (lo.ln() + rng.random::<f32>() * (hi.ln() - lo.ln())).exp()
 }
 
-/// The best of `n` candidates (the first is `start`), by [`cost`].
+/// The best of `n` candidates (the first is `start`), by [`cost`]; `None`
+/// when none had a finite cost (with a cap: none within it).
 fn search(
     set: &Settings,
     model: &Model,
     tag: &str,
+    cap: Option<Effort>,
     start: Controller,
     sample: impl Fn(&mut ChaCha8Rng) -> Controller,
-) -> Controller {
+) -> Option<Controller> {
     let mut rng = ChaCha8Rng::seed_from_u64(set.seed ^ 0x5eed);
     let mut cands = vec![start];
     for _ in 1..set.tune_candidates {
         cands.push(sample(&mut rng));
     }
     let costs = parallel(&cands, set.threads, |i, c| {
-        cost(set, model, c, &set.work_dir.join(format!("tune-{tag}-{i}")))
+        cost(
+            set,
+            model,
+            c,
+            cap,
+            &set.work_dir.join(format!("tune-{tag}-{i}")),
+        )
     });
     let best = (0..cands.len())
-        .min_by(|&a, &b| costs[a].total_cmp(&costs[b]))
-        .unwrap_or(0);
-    cands.swap_remove(best)
+        .filter(|&i| costs[i] < 1e6)
+        .min_by(|&a, &b| costs[a].total_cmp(&costs[b]))?;
+    Some(cands.swap_remove(best))
 }
 
 /// The controllers of the table for `model`: the paper's PI 260/70, the
-/// robust tuner's PI, the PI tuned by the search, ArduSub's cascade with
-/// the Sub defaults scaled, and the cascade tuned by the same search.
-pub fn controllers(set: &Settings, model: Model) -> Result<Vec<Controller>, BenchError> {
-    let mut out = vec![pi("PI 260/70 (paper GA)", 260.0, 70.0)];
+/// robust tuner's PI, ArduSub's cascade with the Sub defaults scaled, and
+/// each structure tuned by the same search twice: free, and at no more
+/// station-keeping effort than the paper's PI 260/70 (the issue's "at no
+/// more effort").
+pub fn controllers(
+    set: &Settings,
+    model: Model,
+) -> Result<(Vec<Controller>, Vec<String>), BenchError> {
+    let paper = pi("PI 260/70 (paper GA)", 260.0, 70.0);
+    let mut out = vec![paper.clone()];
+    let mut notes = Vec::new();
     if let Some((kp, ki)) = robust_gains(&model) {
         out.push(pi(&format!("PI {kp}/{ki} (robust)"), kp, ki));
     }
-    if set.tune_candidates > 0 {
-        let t = search(set, &model, "pi", pi("", 260.0, 70.0), |r| {
-            pi("", log_uniform(r, 50.0, 1500.0), log_uniform(r, 5.0, 600.0))
-        });
-        out.push(pi(
-            &format!("PI {:.0}/{:.0} (searched)", t.kp, t.ki),
-            t.kp,
-            t.ki,
-        ));
-    }
     out.push(cascade_sub_defaults());
-    if set.tune_candidates > 0 {
+    if set.tune_candidates == 0 {
+        return Ok((out, notes));
+    }
+    let cap = station_effort(set, &model, &paper, &set.work_dir.join("tune-cap"));
+    for (tag, cap, label) in [
+        ("", None, "searched"),
+        ("-capped", cap, "searched, effort <= paper's"),
+    ] {
+        let n = set.tune_candidates;
+        let none = |what: &str| {
+            let c = cap.unwrap_or(Effort {
+                rms_pwm: f64::NAN,
+                tv_pwm: f64::NAN,
+            });
+            format!(
+                "{}: no {what} of {n} candidates kept station at or under the paper PI's effort \
+                 (RMS {:.1} PWM, total variation {:.0} PWM over {STATION_FROM_S}..40 s)",
+                super::model_name(&model),
+                c.rms_pwm,
+                c.tv_pwm
+            )
+        };
+        let t = search(
+            set,
+            &model,
+            &format!("pi{tag}"),
+            cap,
+            pi("", 260.0, 70.0),
+            |r| pi("", log_uniform(r, 50.0, 1500.0), log_uniform(r, 5.0, 600.0)),
+        );
+        match t {
+            Some(t) => out.push(pi(
+                &format!("PI {:.0}/{:.0} ({label})", t.kp, t.ki),
+                t.kp,
+                t.ki,
+            )),
+            None => notes.push(none("PI")),
+        }
         let d = YawConfig::sub_defaults();
-        let start = cascade("", d.ang_p, d.rate_p_pwm, d.rate_i_pwm, d.imax_pwm);
-        let t = search(set, &model, "ardusub", start, |r| {
+        let start = cascade(
+            "",
+            d.ang_p,
+            d.rate_p_pwm,
+            d.rate_i_pwm,
+            d.imax_pwm,
+            d.flte_hz,
+        );
+        let t = search(set, &model, &format!("ardusub{tag}"), cap, start, |r| {
             cascade(
                 "",
                 log_uniform(r, 0.5, 12.0),
                 log_uniform(r, 20.0, 2000.0),
                 log_uniform(r, 2.0, 5000.0),
                 log_uniform(r, 0.05, 1.0) * PWM_PER_UNIT,
+                log_uniform(r, 0.3, 20.0),
             )
         });
+        let Some(t) = t else {
+            notes.push(none("cascade"));
+            continue;
+        };
         let g = |n: &str| {
             t.params
                 .iter()
@@ -182,17 +281,19 @@ pub fn controllers(set: &Settings, model: Model) -> Result<Vec<Controller>, Benc
         };
         out.push(cascade(
             &format!(
-                "ArduSub P{:.2} rate {:.0}/{:.0}/{:.0} (searched)",
+                "ArduSub P{:.2} rate {:.0}/{:.0}/{:.0} FLTE {:.1} ({label})",
                 g("ATC_ANG_YAW_P"),
                 g("ATC_RAT_YAW_P"),
                 g("ATC_RAT_YAW_I"),
-                g("ATC_RAT_YAW_IMAX")
+                g("ATC_RAT_YAW_IMAX"),
+                g("ATC_RAT_YAW_FLTE"),
             ),
             g("ATC_ANG_YAW_P"),
             g("ATC_RAT_YAW_P"),
             g("ATC_RAT_YAW_I"),
             g("ATC_RAT_YAW_IMAX"),
+            g("ATC_RAT_YAW_FLTE"),
         ));
     }
-    Ok(out)
+    Ok((out, notes))
 }

@@ -23,7 +23,7 @@ pub struct BenchmarkArgs {
     #[arg(long, default_value_t = 600.0)]
     pub drift_s: f64,
     /// Candidates the search tries per structure and plant (0: no searched rows).
-    #[arg(long, default_value_t = 40)]
+    #[arg(long, default_value_t = 120)]
     pub tune: usize,
     /// Worker threads.
     #[arg(long, default_value_t = 2)]
