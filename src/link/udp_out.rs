@@ -193,8 +193,12 @@ impl UdpOut {
     fn send_all(&self, q: &mut OutQueue) {
         let fd = self.sock.raw_fd();
         let mut i = 0;
-        // A stale error report may fail one call before anything is sent;
-        // it is about an earlier datagram, so the same one is tried again.
+        // A stale error report (an ICMP port unreachable for an earlier
+        // datagram, to a peer that has gone) fails one call before anything
+        // is sent; it is about that datagram, so the same one is tried
+        // again. Each report fails one call, and several peers that have
+        // gone leave several: the count is per datagram, so a healthy
+        // peer's frame is never dropped for another peer's reports.
         let mut retries = 0;
         while i < q.msgs.len() {
             let m = &q.msgs[i];
@@ -202,8 +206,9 @@ impl UdpOut {
                 Ok(()) => {
                     q.counters[m.link].sent_frames(m.frames, m.len);
                     i += 1;
+                    retries = 0;
                 }
-                Err(Errno::ECONNREFUSED) if retries < 4 => retries += 1,
+                Err(Errno::ECONNREFUSED) if retries < STALE_REPORTS_MAX => retries += 1,
                 // No room in the kernel's buffer: the rest is dropped.
                 Err(Errno::EAGAIN) => break,
                 // Refused for this destination alone (no route, too long):
@@ -224,6 +229,11 @@ impl UdpOut {
         q.clear();
     }
 }
+
+/// Stale error reports one datagram's send may meet before it is dropped
+/// (each report fails one call; a report that is about this datagram's own
+/// destination keeps coming back, so there is a bound).
+const STALE_REPORTS_MAX: u32 = 32;
 
 /// One datagram, by `sendto`. Not `sendmmsg`: with frames packed there are
 /// few datagrams per flush (one per peer, or per 1,200 bytes), and
