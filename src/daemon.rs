@@ -110,8 +110,6 @@ pub fn default_gcs() -> Vec<Endpoint> {
         .collect()
 }
 
-pub use crate::recorder::{utc_civil, utc_stamp};
-
 /// Says where the parameters come from: the file, or defaults until the
 /// first PARAM_SET creates it (its folder made now, so that write finds it).
 fn announce_params(path: &std::path::Path) {

@@ -348,8 +348,9 @@ fn a_dive_is_recorded_without_asking_within_the_cap() {
     std::fs::create_dir_all(&logs).unwrap();
     // Old recordings of ours: 3 of 400 kB, a year ago and last week; and a
     // file of the user's.
-    let week =
-        rovpilot::daemon::utc_stamp(std::time::SystemTime::now() - Duration::from_secs(7 * 86_400));
+    let week = rovpilot::recorder::utc_stamp(
+        std::time::SystemTime::now() - Duration::from_secs(7 * 86_400),
+    );
     for name in [
         "rovpilot-20251201-100000.tlog".to_string(),
         "rovpilot-20251202-100000.tlog".to_string(),

@@ -84,6 +84,26 @@ pub struct Effort {
     pub tv_pwm: f64,
 }
 
+/// The benchmark's settings with the search's shorter station case (40 s).
+fn short(set: &Settings) -> Settings {
+    Settings {
+        station_s: 40.0,
+        ..set.clone()
+    }
+}
+
+/// A station run's heading error RMS (deg) and effort.
+fn station_figures(samples: &[crate::scenario::report::Sample]) -> Option<(f64, Effort)> {
+    let w = |n: &str| criteria::window(samples, STATION_FROM_S, f64::INFINITY, n);
+    Some((
+        w("heading_rms_deg")?,
+        Effort {
+            rms_pwm: w("effort_rms_pwm")?,
+            tv_pwm: w("effort_tv_pwm")?,
+        },
+    ))
+}
+
 /// The station-keeping effort of `c` on `model` at nominal inertia, as the
 /// search measures it (the cap of the effort-matched searches).
 fn station_effort(
@@ -92,17 +112,9 @@ fn station_effort(
     c: &Controller,
     dir: &std::path::Path,
 ) -> Option<Effort> {
-    let short = Settings {
-        station_s: 40.0,
-        ..set.clone()
-    };
-    let scn = Case::Station.scenario(&short, model.clone(), 1.0, c);
+    let scn = Case::Station.scenario(&short(set), model.clone(), 1.0, c);
     let (_, samples) = fly(&scn, &dir.join("effort")).ok()?;
-    let w = |n: &str| criteria::window(&samples, STATION_FROM_S, f64::INFINITY, n);
-    Some(Effort {
-        rms_pwm: w("effort_rms_pwm")?,
-        tv_pwm: w("effort_tv_pwm")?,
-    })
+    station_figures(&samples).map(|(_, e)| e)
 }
 
 /// The tuner's cost of `c` on `model` at nominal inertia; with `cap`, a
@@ -115,32 +127,24 @@ fn cost(
     cap: Option<Effort>,
     dir: &std::path::Path,
 ) -> f64 {
-    let short = Settings {
-        station_s: 40.0,
-        ..set.clone()
-    };
+    let short = short(set);
     let mut j = 0.0;
     for case in [Case::Station, Case::Step30, Case::Bounce] {
         let scn = case.scenario(&short, model.clone(), 1.0, c);
         let Ok((rep, samples)) = fly(&scn, &dir.join(case.name())) else {
             return 1e6;
         };
-        let w = |n: &str| criteria::window(&samples, STATION_FROM_S, f64::INFINITY, n);
         j += match case {
             // Effort counts as its RMS and its total variation (the
             // twitching on sensor noise pilots hear and thrusters wear on).
-            Case::Station => match (
-                w("heading_rms_deg"),
-                w("effort_rms_pwm"),
-                w("effort_tv_pwm"),
-            ) {
-                (Some(_), Some(e), Some(tv))
-                    if cap.is_some_and(|c| e > c.rms_pwm || tv > c.tv_pwm) =>
+            Case::Station => match station_figures(&samples) {
+                Some((_, e))
+                    if cap.is_some_and(|c| e.rms_pwm > c.rms_pwm || e.tv_pwm > c.tv_pwm) =>
                 {
                     return 1e6;
                 }
-                (Some(r), Some(e), Some(tv)) => r + e / 50.0 + tv / 500.0,
-                _ => return 1e6,
+                Some((r, e)) => r + e.rms_pwm / 50.0 + e.tv_pwm / 500.0,
+                None => return 1e6,
             },
             Case::Step30 => match rep.steps.first() {
                 Some(s) if s.metrics.ts2_s.is_finite() => {

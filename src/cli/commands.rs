@@ -81,7 +81,8 @@ pub fn run_config(a: &RunArgs) -> anyhow::Result<RunConfig> {
             keep_days: a.log_keep_days,
         },
         status_path: a.status.clone(),
-        stats_interval: Duration::from_secs(a.stats_interval.max(1)),
+        // At least 1: its parser takes nothing less.
+        stats_interval: Duration::from_secs(a.stats_interval),
         signing_key: a.signing_key.clone(),
         web,
     })

@@ -163,8 +163,11 @@ pub fn load(path: &Path) -> Result<Vec<Setting>, ConfigError> {
         line,
         msg,
     })?;
-    // Each key with those above it, so a value is refused at its own line
-    // and a key that contradicts an earlier one at the later one's.
+    if check_together(&settings).is_ok() {
+        return Ok(settings);
+    }
+    // The first key that fails with those above it: a value is refused at
+    // its own line, a key that contradicts an earlier one at the later one's.
     for i in 0..settings.len() {
         check_together(&settings[..=i]).map_err(|msg| ConfigError::At {
             path: path.to_path_buf(),

@@ -192,7 +192,7 @@ pub fn start_time_from_name(name: &str) -> Option<u64> {
 }
 
 /// Days since 1970-01-01 of a proleptic Gregorian date (Howard Hinnant's
-/// algorithm, the inverse of the daemon's `utc_stamp`).
+/// algorithm, the inverse of the recorder's `utc_stamp`).
 fn days_from_civil(y: i64, m: i64, d: i64) -> i64 {
     let y = if m <= 2 { y - 1 } else { y };
     let era = y.div_euclid(400);

@@ -113,7 +113,7 @@ impl Tree {
 
 /// UTC as RFC 3339 with milliseconds (`2026-12-20T22:01:49.123Z`).
 fn rfc3339(t: SystemTime) -> String {
-    let [y, m, d, hh, mm, ss] = crate::daemon::utc_civil(t);
+    let [y, m, d, hh, mm, ss] = crate::recorder::utc_civil(t);
     let ms = t
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.subsec_millis());
