@@ -29,14 +29,23 @@ pub fn robust_gains(model: &Model) -> Option<(f32, f32)> {
     }
 }
 
-/// The paper's PI.
-pub fn pi(name: &str, kp: f32, ki: f32) -> Controller {
+/// The paper's PI with its commanded heading shaped by `input_tc_s`
+/// (YAW_INPUT_TC; 0: the paper's loop).
+pub fn pi(name: &str, kp: f32, ki: f32, input_tc_s: f32) -> Controller {
     Controller {
         name: name.to_string(),
         kp,
         ki,
-        params: vec![("YAW_CTRL".into(), 0.0)],
+        params: vec![
+            ("YAW_CTRL".into(), 0.0),
+            ("YAW_INPUT_TC".into(), input_tc_s),
+        ],
     }
+}
+
+/// The vehicle's default shaping of a commanded heading, s (YAW_INPUT_TC).
+pub fn default_input_tc_s() -> f32 {
+    crate::params::Param::YAW_INPUT_TC.def().default
 }
 
 /// ArduSub's cascade with these gains (filters, shaping: Sub defaults).
@@ -200,20 +209,29 @@ fn search(
     Some(cands.swap_remove(best))
 }
 
-/// The controllers of the table for `model`: the paper's PI 260/70, the
-/// robust tuner's PI, ArduSub's cascade with the Sub defaults scaled, and
-/// each structure tuned by the same search twice: free, and at no more
-/// station-keeping effort than the paper's PI 260/70 (the issue's "at no
-/// more effort").
+/// The controllers of the table for `model`: the paper's PI 260/70 as the
+/// paper flies it, the vehicle's default (the same PI with its commanded
+/// heading shaped, YAW_INPUT_TC), the robust tuner's PI, ArduSub's cascade
+/// with the Sub defaults scaled, and each structure tuned by the same
+/// search twice: free, and at no more station-keeping effort than the
+/// paper's PI 260/70 (the issue's "at no more effort"). The searched PI
+/// keeps the default's shaping, as the searched cascade keeps ArduSub's.
 pub fn controllers(
     set: &Settings,
     model: Model,
 ) -> Result<(Vec<Controller>, Vec<String>), BenchError> {
-    let paper = pi("PI 260/70 (paper GA)", 260.0, 70.0);
-    let mut out = vec![paper.clone()];
+    let tc = default_input_tc_s();
+    let paper = pi("PI 260/70 (paper GA)", 260.0, 70.0, 0.0);
+    let default = pi(
+        &format!("PI 260/70, input TC {tc} s (default)"),
+        260.0,
+        70.0,
+        tc,
+    );
+    let mut out = vec![paper.clone(), default];
     let mut notes = Vec::new();
     if let Some((kp, ki)) = robust_gains(&model) {
-        out.push(pi(&format!("PI {kp}/{ki} (robust)"), kp, ki));
+        out.push(pi(&format!("PI {kp}/{ki} (robust)"), kp, ki, 0.0));
     }
     out.push(cascade_sub_defaults());
     if set.tune_candidates == 0 {
@@ -243,14 +261,22 @@ pub fn controllers(
             &model,
             &format!("pi{tag}"),
             cap,
-            pi("", 260.0, 70.0),
-            |r| pi("", log_uniform(r, 50.0, 1500.0), log_uniform(r, 5.0, 600.0)),
+            pi("", 260.0, 70.0, tc),
+            |r| {
+                pi(
+                    "",
+                    log_uniform(r, 50.0, 1500.0),
+                    log_uniform(r, 5.0, 600.0),
+                    tc,
+                )
+            },
         );
         match t {
             Some(t) => out.push(pi(
-                &format!("PI {:.0}/{:.0} ({label})", t.kp, t.ki),
+                &format!("PI {:.0}/{:.0}, input TC {tc} s ({label})", t.kp, t.ki),
                 t.kp,
                 t.ki,
+                tc,
             )),
             None => notes.push(none("PI")),
         }

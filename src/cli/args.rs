@@ -372,6 +372,11 @@ pub struct AnalyzeArgs {
     /// Integrator limit (YAW_IMAX).
     #[arg(long, default_value_t = 200.0)]
     pub imax: f32,
+    /// The step's shaping (the vehicle's YAW_INPUT_TC), s: 0, the default
+    /// here, is the paper's loop; the vehicle's default is 0.9, so
+    /// `--input-tc 0.9` predicts a GUIDED step as the vehicle flies it.
+    #[arg(long, value_name = "S", default_value_t = 0.0)]
+    pub input_tc: f64,
     /// Disturbance-rejection test: a constant torque of this many PWM while holding heading.
     #[arg(
         long,

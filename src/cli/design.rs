@@ -11,7 +11,7 @@ use rovpilot::tune::{Cost, CostConfig, Outcome, Problem, Progress, TuneError, Tu
 use super::args::{AnalyzeArgs, AnalyzeCmd, BenchmarkArgs, CompareArgs, CostArg, TuneArgs};
 
 pub fn analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
-    use rovpilot::control::{sim::simulate_step, PiConfig};
+    use rovpilot::control::{sim::simulate_shaped_step, PiConfig};
     use rovpilot::tune::robust::{self, SimSettings, PAPER_INERTIA_SCALES};
     match a.cmd {
         Some(AnalyzeCmd::Compare(c)) => return compare(c),
@@ -43,19 +43,29 @@ pub fn analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     if !(a.step.is_finite() && a.step != 0.0) {
         bail!("--step must be a non-zero number of radians");
     }
+    let tc = rovpilot::params::Param::YAW_INPUT_TC.def();
+    if !(a.input_tc.is_finite() && (tc.min as f64..=tc.max as f64).contains(&a.input_tc)) {
+        bail!(
+            "--input-tc must be within {}..{} s (YAW_INPUT_TC's range), got {}",
+            tc.min,
+            tc.max,
+            a.input_tc
+        );
+    }
     let cfg = PiConfig {
         kp: a.kp,
         ki: a.ki,
         imax_pwm: a.imax,
         limit_pwm: a.limit,
     };
-    let m = simulate_step(&plant, &cfg, a.step, a.dt, a.horizon)?.metrics();
+    let m = simulate_shaped_step(&plant, &cfg, a.input_tc, a.step, a.dt, a.horizon)?.metrics();
     let tf = plant.transfer_function();
     let an = rovpilot::tune::analyze(&tf, a.kp as f64, a.ki as f64);
     let sim = SimSettings {
         step_rad: a.step,
         dt_s: a.dt,
         horizon_s: a.horizon,
+        input_tc_s: a.input_tc,
     };
     let sweep = robust::inertia_sweep(&plant, &cfg, &sim, &PAPER_INERTIA_SCALES)?;
     let rej = robust::disturbance_rejection(&plant, &cfg, &sim, a.disturbance_test)?;
@@ -67,6 +77,7 @@ pub fn analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
             (v.as_object_mut(), serde_json::to_value(&an)?)
         {
             o.extend(extra);
+            o.insert("input_tc_s".into(), a.input_tc.into());
             o.insert("inertia_sweep".into(), serde_json::to_value(&sweep)?);
             o.insert("disturbance".into(), serde_json::to_value(rej)?);
         }
@@ -76,6 +87,18 @@ pub fn analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
             "plant {:?}: linear part num {:?} den {:?}; kp {} ki {}; step {} rad",
             plant.model, tf.num, tf.den, a.kp, a.ki, a.step
         );
+        if a.input_tc > 0.0 {
+            println!(
+                "  step shaped by 1/({} s + 1)^2 (YAW_INPUT_TC {}); the margins are the loop's",
+                a.input_tc, a.input_tc
+            );
+        } else {
+            println!(
+                "  step unshaped (the paper's loop; the vehicle's YAW_INPUT_TC {} shapes a GUIDED step: --input-tc {} to predict it)",
+                rovpilot::params::Param::YAW_INPUT_TC.def().default,
+                rovpilot::params::Param::YAW_INPUT_TC.def().default
+            );
+        }
         println!("  peak time        {:.3} s", m.tp_s);
         println!("  settling (2 %)   {:.3} s", m.ts2_s);
         println!("  settling (5 %)   {:.3} s", m.ts5_s);

@@ -1,6 +1,7 @@
 //! Heading control, pure maths: the paper's PI controller on yaw
 //! ([`pi`]), ArduSub's heading hold (angle P into a rate PID, with its
-//! input shaping and release rule: [`ardusub_yaw`]), the offline closed-loop simulation of a step through a plant
+//! input shaping and release rule: [`ardusub_yaw`]), the PI's reference
+//! shaping of a commanded heading ([`shaping`]), the offline closed-loop simulation of a step through a plant
 //! model ([`sim`]), and step-response metrics ([`metrics`]).
 //!
 //! In: heading errors and sample times (controller), a plant model and gains
@@ -11,7 +12,9 @@
 pub mod ardusub_yaw;
 pub mod metrics;
 pub mod pi;
+pub mod shaping;
 pub mod sim;
 
 pub use metrics::StepMetrics;
 pub use pi::{Pi, PiConfig, PiTerms};
+pub use shaping::TargetShaper;

@@ -1,10 +1,13 @@
 //! Offline closed-loop simulation of a heading step: the same PI controller
 //! as the daemon's, a plant model stepped exactly (zero-order hold), and the
 //! same sampling as the board link: at each sample the controller sees the
-//! yaw and its output is held until the next sample.
+//! yaw and its output is held until the next sample. With an input time
+//! constant the target reaches the PI through the vehicle's reference
+//! shaping ([`super::shaping`], YAW_INPUT_TC), as a GUIDED step flies.
 
 use super::metrics::{step_metrics, StepMetrics};
 use super::pi::{Pi, PiConfig};
+use super::shaping::TargetShaper;
 use crate::model::lti::PlantError;
 use crate::model::plants::PlantSpec;
 
@@ -14,6 +17,8 @@ pub struct SimSettings {
     pub step_rad: f64,
     pub dt_s: f64,
     pub horizon_s: f64,
+    /// The step's shaping, YAW_INPUT_TC, s (0: the paper's loop, unshaped).
+    pub input_tc_s: f64,
 }
 
 impl Default for SimSettings {
@@ -22,6 +27,7 @@ impl Default for SimSettings {
             step_rad: 0.5,
             dt_s: 0.02,
             horizon_s: 30.0,
+            input_tc_s: 0.0,
         }
     }
 }
@@ -58,6 +64,19 @@ pub fn simulate_step(
     simulate(plant, cfg, step_rad, 0.0, dt_s, duration_s)
 }
 
+/// [`simulate_step`] with the step shaped as YAW_INPUT_TC `input_tc_s`
+/// shapes a commanded heading (0: the paper's loop, unshaped).
+pub fn simulate_shaped_step(
+    plant: &PlantSpec,
+    cfg: &PiConfig,
+    input_tc_s: f64,
+    step_rad: f64,
+    dt_s: f64,
+    duration_s: f64,
+) -> Result<StepResponse, PlantError> {
+    run(plant, cfg, input_tc_s, step_rad, 0.0, dt_s, duration_s)
+}
+
 /// [`simulate_step`] with a constant disturbance torque, as the differential
 /// PWM that would produce it, added to the plant's input from t = 0 (a step
 /// of 0 rad with a disturbance is the disturbance-rejection test).
@@ -69,8 +88,22 @@ pub fn simulate(
     dt_s: f64,
     duration_s: f64,
 ) -> Result<StepResponse, PlantError> {
+    run(plant, cfg, 0.0, step_rad, disturbance_pwm, dt_s, duration_s)
+}
+
+fn run(
+    plant: &PlantSpec,
+    cfg: &PiConfig,
+    input_tc_s: f64,
+    step_rad: f64,
+    disturbance_pwm: f64,
+    dt_s: f64,
+    duration_s: f64,
+) -> Result<StepResponse, PlantError> {
     let mut p = plant.build(dt_s, 1)?;
     let mut pi = Pi::new();
+    // The target before the step was 0, where the vehicle is.
+    let mut shaper = TargetShaper::default();
     let n = (duration_s / dt_s).round() as usize;
     let mut r = StepResponse::default();
     for k in 0..=n {
@@ -79,7 +112,8 @@ pub fn simulate(
         // The loop was already running when the step came: every sample,
         // the first included, integrates its error over one period, as the
         // daemon's control cycle does.
-        let u = pi.update(step_rad as f32, y as f32, dt_s as f32, cfg);
+        let target = shaper.follow(step_rad as f32, dt_s as f32, input_tc_s as f32);
+        let u = pi.update(target, y as f32, dt_s as f32, cfg);
         r.t_s.push(t);
         r.target_rad.push(step_rad);
         r.yaw_rad.push(y);
@@ -124,6 +158,23 @@ mod tests {
             assert!((r.u_pwm[k] - u).abs() < 1e-4);
             x = a * x + b * u;
         }
+    }
+
+    #[test]
+    fn shaping_takes_the_overshoot_out_of_a_step_and_off_is_the_papers_loop() {
+        let (plant, cfg) = (PlantSpec::default(), PiConfig::paper_ga());
+        let paper = simulate_step(&plant, &cfg, 0.5, 0.02, 30.0).unwrap();
+        let off = simulate_shaped_step(&plant, &cfg, 0.0, 0.5, 0.02, 30.0).unwrap();
+        assert_eq!(paper.yaw_rad, off.yaw_rad);
+        assert_eq!(paper.u_pwm, off.u_pwm);
+        let on = simulate_shaped_step(&plant, &cfg, 0.9, 0.5, 0.02, 30.0).unwrap();
+        let (mp, ms) = (paper.metrics(), on.metrics());
+        assert!(mp.overshoot_pct > 5.0, "{mp:?}");
+        assert!(ms.overshoot_pct < 1.0, "{ms:?}");
+        assert!(ms.rise_s > mp.rise_s && ms.ss_error < 1e-3, "{ms:?}");
+        // The first output is no longer kp times the whole step.
+        assert!(on.u_pwm[0] < 0.05 * paper.u_pwm[0], "{}", on.u_pwm[0]);
+        assert!(ms.peak_effort_pwm < mp.peak_effort_pwm);
     }
 
     #[test]

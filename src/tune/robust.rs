@@ -7,7 +7,7 @@
 
 use crate::control::metrics::StepMetrics;
 pub use crate::control::sim::SimSettings;
-use crate::control::sim::{simulate, simulate_step};
+use crate::control::sim::{simulate, simulate_shaped_step, simulate_step};
 use crate::control::PiConfig;
 use crate::model::lti::PlantError;
 use crate::model::plants::PlantSpec;
@@ -40,7 +40,14 @@ pub fn inertia_sweep(
                 inertia_scale: plant.inertia_scale * k,
                 ..plant.clone()
             };
-            let r = simulate_step(&p, cfg, sim.step_rad, sim.dt_s, sim.horizon_s)?;
+            let r = simulate_shaped_step(
+                &p,
+                cfg,
+                sim.input_tc_s,
+                sim.step_rad,
+                sim.dt_s,
+                sim.horizon_s,
+            )?;
             Ok(InertiaPoint {
                 inertia_scale: k,
                 metrics: r.metrics(),

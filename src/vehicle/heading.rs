@@ -12,6 +12,12 @@
 //! heading 250 ms after release with the integrator still carrying the turn's
 //! drag, bounced back 12 deg after a 3 s full-rate yaw on eq 18.
 //!
+//! A commanded heading (GUIDED's CONDITION_YAW, an attitude target)
+//! reaches the PI through its reference shaping (YAW_INPUT_TC,
+//! [`crate::control::shaping`]); a heading the vehicle captured or is
+//! steered to by the stick is the PI's target at once (the shaping is
+//! snapped to it), so station keeping and the release are the loop's own.
+//!
 //! YAW_CTRL 1 replaces all of this by ArduSub's own heading hold
 //! ([`crate::control::ardusub_yaw`]: its 250 ms zero-rate release, input
 //! shaping, angle P and rate PID), on the same target.
@@ -21,6 +27,7 @@
 
 use crate::control::ardusub_yaw::{ArduSubYaw, YawInput};
 use crate::control::pi::{Pi, PiConfig};
+use crate::control::shaping::TargetShaper;
 use crate::model::wrap_pi;
 use crate::params::{Param, ParamStore};
 
@@ -84,6 +91,8 @@ pub struct HeadingHold {
     brake: Option<Brake>,
     /// The controller.
     pub pi: Pi,
+    /// The PI's shaping of a commanded target (YAW_INPUT_TC).
+    shaper: TargetShaper,
     /// ArduSub's cascade (YAW_CTRL 1).
     pub ardusub: ArduSubYaw,
     /// The cascade flew the last cycle (to hand over bumplessly when
@@ -107,6 +116,17 @@ impl HeadingHold {
         self.stick_active = false;
         self.brake = None;
         self.ardusub.hold(yaw_rad);
+        self.shaper.snap(self.target_rad);
+    }
+
+    /// The target the PI steers to this cycle (the commanded one through
+    /// YAW_INPUT_TC's shaping), rad.
+    pub fn shaped_target_rad(&self) -> f32 {
+        if self.cascade_active {
+            self.target_rad
+        } else {
+            self.shaper.output_rad()
+        }
     }
 
     /// Clears both controllers' integrators (arming, disarmed cycles).
@@ -209,6 +229,7 @@ impl HeadingHold {
                 .ardusub
                 .update(request, yaw_rad, yaw_rate_rad_s, dt_s, &cfg);
             self.target_rad = self.ardusub.held_rad;
+            self.shaper.snap(self.target_rad);
             return Some(out);
         }
         if stick.abs() > dead_zone {
@@ -219,6 +240,7 @@ impl HeadingHold {
                 self.target_rad = wrap_pi(yaw_rad);
             }
             self.target_rad = wrap_pi(self.target_rad + s * rate_max_rad_s * dt_s);
+            self.shaper.snap(self.target_rad);
             self.stick_active = true;
             return None;
         }
@@ -236,6 +258,7 @@ impl HeadingHold {
         }
         let b = self.brake.as_mut()?;
         self.target_rad = wrap_pi(yaw_rad);
+        self.shaper.snap(self.target_rad);
         let out =
             b.pi.update_error(-yaw_rate_rad_s, dt_s, &brake_config(params));
         if !yaw_rate_rad_s.is_finite() || yaw_rate_rad_s.abs() >= CAPTURE_RATE_RAD_S {
@@ -306,9 +329,11 @@ impl HeadingHold {
                 .ardusub
                 .update(YawInput::Hold, yaw_rad, yaw_rate_rad_s, dt_s, &cfg);
             self.target_rad = self.ardusub.held_rad;
+            self.shaper.snap(self.target_rad);
             return out;
         }
-        self.pi
-            .update(self.target_rad, yaw_rad, dt_s, &pi_config(params))
+        let tc_s = params.value(Param::YAW_INPUT_TC);
+        let target = self.shaper.follow(self.target_rad, dt_s, tc_s);
+        self.pi.update(target, yaw_rad, dt_s, &pi_config(params))
     }
 }

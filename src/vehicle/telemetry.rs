@@ -239,8 +239,10 @@ impl Vehicle {
                     .map_or(0, |o| (now_us as i64).saturating_add(o).max(0) as u64),
                 time_boot_ms,
             }),
+            // The heading the controller steers to this cycle (YAW_INPUT_TC's
+            // shaped target; HDG_TGT below is the one commanded).
             Stream::PidTuning if holding => MavMessage::PID_TUNING(PID_TUNING_DATA {
-                desired: self.hold.target_rad.to_degrees(),
+                desired: self.hold.shaped_target_rad().to_degrees(),
                 achieved: att.yaw_rad.to_degrees(),
                 P: self.hold.terms_pwm().0,
                 I: self.hold.terms_pwm().1,
