@@ -36,12 +36,21 @@ fn the_same_seed_gives_the_same_table_and_controllers_rank_as_measured() {
     let b = benchmark(&reduced("b", 0)).expect("benchmark");
     assert_eq!(report::markdown(&a), report::markdown(&b));
     assert_eq!(report::json(&a), report::json(&b));
-    assert_eq!(a.rows.len(), 3, "PI 260/70, robust PI, ArduSub defaults");
-    let ga = row(&a.rows, "PI 260/70");
+    assert_eq!(
+        a.rows.len(),
+        4,
+        "PI 260/70 as the paper flies it and as the vehicle's default, robust PI, ArduSub defaults"
+    );
+    let ga = row(&a.rows, "PI 260/70 (paper GA)");
+    let default = a
+        .rows
+        .iter()
+        .find(|r| r.controller.ends_with("(default)"))
+        .expect("the default's row");
     let robust = row(&a.rows, "PI 155.18");
     let sub = row(&a.rows, "ArduSub Sub defaults");
     // Every controller holds the heading under the disturbance profile.
-    for r in [ga, robust, sub] {
+    for r in [ga, default, robust, sub] {
         assert!(
             r.station_rms_deg < 4.0,
             "{}: {}",
@@ -55,6 +64,23 @@ fn the_same_seed_gives_the_same_table_and_controllers_rank_as_measured() {
     assert!(ga.bounce_back_deg < 2.0, "{}", ga.bounce_back_deg);
     assert!(sub.bounce_back_deg > 5.0, "{}", sub.bounce_back_deg);
     assert!(sub.bounce_back_deg > 4.0 * ga.bounce_back_deg);
+    // The default's shaping only touches a commanded step: station keeping,
+    // its effort, the release and the drift are the paper's loop's, to the
+    // bit; the step loses its overshoot and is slower to rise.
+    for (name, d, p) in [
+        ("station", default.station_rms_deg, ga.station_rms_deg),
+        ("effort RMS", default.effort_rms_pwm, ga.effort_rms_pwm),
+        ("effort TV", default.effort_tv_pwm, ga.effort_tv_pwm),
+        ("bounce-back", default.bounce_back_deg, ga.bounce_back_deg),
+        ("drift", default.drift_deg, ga.drift_deg),
+    ] {
+        assert_eq!(d, p, "{name}");
+    }
+    assert!(ga.step30_overshoot_pct > 5.0, "{}", ga.step30_overshoot_pct);
+    for os in [default.step30_overshoot_pct, default.step90_overshoot_pct] {
+        assert!(os < 0.5, "{os}");
+    }
+    assert!(default.step30_rise_s > ga.step30_rise_s);
     // The robust design trades speed for no overshoot.
     assert!(robust.step30_overshoot_pct < ga.step30_overshoot_pct);
     assert!(robust.step30_rise_s > ga.step30_rise_s);
@@ -72,7 +98,7 @@ fn the_search_tunes_both_structures_reproducibly() {
     let b = benchmark(&reduced("d", 3)).expect("benchmark");
     assert_eq!(report::json(&a), report::json(&b));
     let names: Vec<&str> = a.rows.iter().map(|r| r.controller.as_str()).collect();
-    // The paper's, the robust and the Sub defaults' rows, each structure
+    // The paper's, the default's, the robust and the Sub defaults' rows, each structure
     // searched free, and searched at no more effort than the paper's PI:
     // the PI's search keeps at least its start; the cascade's may find
     // nothing within the cap, and then says so.
@@ -80,7 +106,7 @@ fn the_search_tunes_both_structures_reproducibly() {
     let capped_cascade = names
         .iter()
         .any(|n| n.starts_with("ArduSub P") && capped(n));
-    assert_eq!(names.len(), 6 + usize::from(capped_cascade), "{names:?}");
+    assert_eq!(names.len(), 7 + usize::from(capped_cascade), "{names:?}");
     assert!(names.iter().any(|n| n.starts_with("PI ") && capped(n)));
     assert!(
         capped_cascade

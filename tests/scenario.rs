@@ -102,7 +102,7 @@ fn checks_fail_by_name_and_write_junit() {
     let file = dir.join("strict.scn");
     std::fs::write(
         &file,
-        "plant tf\nduration 8\nat 0.5 mode GUIDED\nat 1 step 0.5\ncheck overshoot_pct < 5\ncheck tp_s < 3\n",
+        "plant tf\nparam YAW_INPUT_TC 0\nduration 8\nat 0.5 mode GUIDED\nat 1 step 0.5\ncheck overshoot_pct < 5\ncheck tp_s < 3\n",
     )
     .unwrap();
     let junit = dir.join("report.xml");

@@ -120,45 +120,64 @@ fn robust_gains_margins_agree_with_an_independent_sweep_and_fly_through_the_daem
             assert_eq!(missed, pm < 60.0, "{name} x{k}: PM {pm}");
         }
 
-        // Fly them: a 0.5 rad GUIDED step through the daemon, in lock-step.
+        // Fly them: a 0.5 rad GUIDED step through the daemon, in lock-step,
+        // as the tuner designed the loop (unshaped) and as the vehicle flies
+        // it by default (shaped by YAW_INPUT_TC), each against `analyze`.
         let (kp_s, ki_s) = (format!("{kp:.3}"), format!("{ki:.3}"));
-        let file = dir.join(format!("robust-{name}.scn"));
-        std::fs::write(
+        for tc in ["0", "0.9"] {
+            let file = dir.join(format!("robust-{name}-{tc}.scn"));
+            std::fs::write(
             &file,
             format!(
-                "plant {name}\nseed 1\ngains {kp_s} {ki_s}\nduration 16\nat 0.5 mode GUIDED\nat 1 step 0.5\n"
+                "plant {name}\nseed 1\ngains {kp_s} {ki_s}\nparam YAW_INPUT_TC {tc}\nduration 30\nat 0.5 mode GUIDED\nat 1 step 0.5\n"
             ),
         )
         .unwrap();
-        let out = dir.join(format!("robust-{name}-run"));
-        let (f, o) = (file.display().to_string(), out.display().to_string());
-        let run = json(
-            &[
-                "--log-level",
-                "warn",
-                "sitl",
-                "--scenario",
-                &f,
-                "--out",
-                &o,
-                "--report",
-                "--json",
-            ],
-            &dir,
-        );
-        let sim = json(
-            &[
-                "analyze", "--plant", name, "--kp", &kp_s, "--ki", &ki_s, "--json",
-            ],
-            &dir,
-        );
-        let step = &run["steps"][0];
-        for k in ["tp_s", "overshoot_pct"] {
-            let (got, want) = (step[k].as_f64().unwrap(), sim[k].as_f64().unwrap());
-            assert!(
-                (got - want).abs() <= 0.05 * want.abs(),
-                "{name}: {k} flown {got} vs analyze {want}"
+            let out = dir.join(format!("robust-{name}-{tc}-run"));
+            let (f, o) = (file.display().to_string(), out.display().to_string());
+            let run = json(
+                &[
+                    "--log-level",
+                    "warn",
+                    "sitl",
+                    "--scenario",
+                    &f,
+                    "--out",
+                    &o,
+                    "--report",
+                    "--json",
+                ],
+                &dir,
             );
+            let sim = json(
+                &[
+                    "analyze",
+                    "--plant",
+                    name,
+                    "--kp",
+                    &kp_s,
+                    "--ki",
+                    &ki_s,
+                    "--input-tc",
+                    tc,
+                    "--json",
+                ],
+                &dir,
+            );
+            let step = &run["steps"][0];
+            // A shaped step has no peak to time; its rise and settling instead.
+            let keys: &[&str] = if tc == "0" {
+                &["tp_s", "overshoot_pct"]
+            } else {
+                &["rise_s", "ts5_s"]
+            };
+            for k in keys {
+                let (got, want) = (step[k].as_f64().unwrap(), sim[k].as_f64().unwrap());
+                assert!(
+                    (got - want).abs() <= 0.05 * want.abs(),
+                    "{name}, YAW_INPUT_TC {tc}: {k} flown {got} vs analyze {want}"
+                );
+            }
         }
     }
 }

@@ -5,7 +5,7 @@ use mavlink::dialects::ardupilotmega::*;
 
 use super::*;
 use crate::control::metrics::step_metrics;
-use crate::control::sim::simulate_step;
+use crate::control::sim::simulate_shaped_step;
 use crate::mav::Encoder;
 use crate::model::plants::PlantSpec;
 use crate::sitl::board::{BoardConfig, SitlBoard};
@@ -90,6 +90,17 @@ impl Loop {
             .expect("every command is acked")
     }
 
+    /// Sets a parameter as a ground station does.
+    pub(super) fn set_param(&mut self, name: &str, value: f32) {
+        self.send(MavMessage::PARAM_SET(PARAM_SET_DATA {
+            target_system: 1,
+            target_component: 1,
+            param_id: name.into(),
+            param_value: value,
+            param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+        }));
+    }
+
     pub(super) fn mode(&mut self, n: f32) -> MavResult {
         self.command(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, n, 0.0, 0.0])
     }
@@ -145,42 +156,50 @@ fn guided_step(l: &mut Loop, secs: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
 
 #[test]
 fn guided_step_through_the_vehicle_matches_the_offline_simulation() {
-    let mut l = Loop::new(false);
-    let (t, y, u) = guided_step(&mut l, 30.0);
-    // The board applies the command from the sample after the step was set:
-    // the loop's response is the offline one delayed by one sample.
-    let sim = simulate_step(
-        &PlantSpec::default(),
-        &crate::vehicle::heading::pi_config(l.v.params()),
-        0.5,
-        0.02,
-        30.0,
-    )
-    .unwrap();
-    let m_sim = sim.metrics();
-    let m = step_metrics(&t, &y, &u, 0.02, 0.0, 0.5);
-    let close = |a: f64, b: f64| (a - b).abs() <= 0.05 * b.abs().max(1e-9);
-    assert!(close(m.tp_s, m_sim.tp_s), "tp {} vs {}", m.tp_s, m_sim.tp_s);
-    assert!(
-        close(m.overshoot_pct, m_sim.overshoot_pct),
-        "os {} vs {}",
-        m.overshoot_pct,
-        m_sim.overshoot_pct
-    );
-    assert!(
-        close(m.ts2_s, m_sim.ts2_s),
-        "ts {} vs {}",
-        m.ts2_s,
-        m_sim.ts2_s
-    );
-    assert!(m.ss_error < 0.005);
+    // The default (the step shaped by YAW_INPUT_TC), then the paper's loop.
+    let default_tc = Param::YAW_INPUT_TC.def().default;
+    assert!(default_tc > 0.0);
+    for tc in [default_tc, 0.0] {
+        let mut l = Loop::new(false);
+        l.set_param("YAW_INPUT_TC", tc);
+        assert_eq!(l.v.params().value(Param::YAW_INPUT_TC), tc);
+        let (t, y, u) = guided_step(&mut l, 30.0);
+        // The board applies the command from the sample after the step was
+        // set: the loop's response is the offline one delayed by one sample.
+        let sim = simulate_shaped_step(
+            &PlantSpec::default(),
+            &crate::vehicle::heading::pi_config(l.v.params()),
+            tc as f64,
+            0.5,
+            0.02,
+            30.0,
+        )
+        .unwrap();
+        let m_sim = sim.metrics();
+        let m = step_metrics(&t, &y, &u, 0.02, 0.0, 0.5);
+        let close = |a: f64, b: f64| (a - b).abs() <= 0.05 * b.abs().max(1e-9);
+        let what = format!("YAW_INPUT_TC {tc}: {m:?} against {m_sim:?}");
+        if tc > 0.0 {
+            // No overshoot, so no peak time to compare; the rise instead.
+            assert!(m.overshoot_pct < 0.5 && m_sim.overshoot_pct < 0.5, "{what}");
+            assert!(close(m.rise_s, m_sim.rise_s), "rise: {what}");
+        } else {
+            assert!(close(m.tp_s, m_sim.tp_s), "tp: {what}");
+            assert!(close(m.overshoot_pct, m_sim.overshoot_pct), "os: {what}");
+        }
+        assert!(close(m.ts2_s, m_sim.ts2_s), "ts2: {what}");
+        assert!(m.ss_error < 0.005, "{what}");
+    }
 }
 
 #[test]
 fn a_larger_kp_set_during_the_hold_changes_the_response_without_a_bump() {
+    // The loop's own speed, without the step's shaping.
     let mut base = Loop::new(false);
+    base.set_param("YAW_INPUT_TC", 0.0);
     let (_, y_base, _) = guided_step(&mut base, 10.0);
     let mut l = Loop::new(false);
+    l.set_param("YAW_INPUT_TC", 0.0);
     l.run_s(1.0);
     l.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0]);
     l.mode(4.0);

@@ -311,10 +311,11 @@ pub fn autotune(s: &AutotuneSettings, obs: &mut dyn Observer) -> Result<Autotune
     if v > 0.0 {
         return Err(AutotuneError::NoGains(v));
     }
-    // 4. Verification through the whole daemon in lock-step SITL.
+    // 4. Verification through the whole daemon in lock-step SITL, of the
+    // loop the requirements are on: the step unshaped (YAW_INPUT_TC 0).
     let scn = crate::scenario::Scenario::parse(
         &format!(
-            "plant {}\nseed 1\ngains {} {}\nduration 16\nat 0.5 mode GUIDED\nat 1 step 0.5\n",
+            "plant {}\nseed 1\ngains {} {}\nparam YAW_INPUT_TC 0\nduration 16\nat 0.5 mode GUIDED\nat 1 step 0.5\n",
             id.plant, kp as f32, ki as f32
         ),
         "autotune.scn",
@@ -331,7 +332,7 @@ pub fn autotune(s: &AutotuneSettings, obs: &mut dyn Observer) -> Result<Autotune
         && num("overshoot_pct") <= s.max_overshoot_pct
         && num("ts2_s") < s.max_settling_s;
     say(obs, format!(
-        "4. SITL through the daemon (lock-step, identified plant): peak time {:.2} s, overshoot {:.1} %, settling (2 %) {:.2} s: requirements {}",
+        "4. SITL through the daemon (lock-step, identified plant, the step unshaped: YAW_INPUT_TC 0): peak time {:.2} s, overshoot {:.1} %, settling (2 %) {:.2} s: requirements {}",
         num("tp_s"), num("overshoot_pct"), num("ts2_s"), if meets { "met" } else { "NOT met" }
     ));
     // Plots of the stages.
