@@ -11,7 +11,8 @@
 //!   exact discretisation, the paper's plant specs, polynomials, angle wrap.
 //! - [`control`]: the one PI controller (the paper's heading loop, ACRO's
 //!   rate loop), ArduSub's heading hold as a pure controller (YAW_CTRL 1),
-//!   offline closed-loop step simulation, step-response metrics.
+//!   the PI's shaping of a commanded heading (YAW_INPUT_TC), offline
+//!   closed-loop step simulation, step-response metrics.
 //! - [`estimator`]: attitude from the board's IMU (the paper's complementary filter).
 //! - [`mixer`]: surge/yaw/heave demands to thruster pulses.
 //! - [`tune`]: closed-loop transfer functions, poles, stability margins, and

@@ -63,9 +63,11 @@ fn percentile(v: &mut [f64], p: f64) -> f64 {
     v[((v.len() - 1) as f64 * p).round() as usize]
 }
 
-/// Arms, takes GUIDED, and after 2 s commands the paper's 0.5 rad step
+/// Sets YAW_INPUT_TC 0, arms, takes GUIDED, and after 2 s commands the paper's 0.5 rad step
 /// (CONDITION_YAW 28.65 deg, relative); returns its instant, 8 s later.
 fn guided_step(g: &mut Gcs) -> Instant {
+    // The paper's loop: the step unshaped (the vehicle's default shapes it).
+    assert_eq!(g.c.set_param("YAW_INPUT_TC", 0.0).ok(), Some(0.0));
     g.arm();
     assert_eq!(g.set_mode(GUIDED), 0, "GUIDED refused: {:?}", g.texts);
     g.pump(Duration::from_secs(2), |_| false);

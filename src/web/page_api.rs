@@ -5,7 +5,7 @@
 //! In: the hub's status JSON (a watch channel, once a second), the daemon's
 //! plant, query strings. Out: JSON; a bad query is a 400 saying which
 //! value is wrong, never a panic. The analysis is the code `rovpilot
-//! analyze` runs ([`simulate_step`], [`crate::tune::analyze`]), on a
+//! analyze` runs ([`simulate_shaped_step`], [`crate::tune::analyze`]), on a
 //! blocking thread: the daemon's runtime also runs the hub.
 
 use std::collections::HashMap;
@@ -20,7 +20,7 @@ use serde_json::{json, Map, Value};
 use tokio::sync::watch;
 
 use super::WebState;
-use crate::control::sim::simulate_step;
+use crate::control::sim::simulate_shaped_step;
 use crate::control::PiConfig;
 use crate::model::plants::{Model, PlantSpec};
 use crate::params::{Param, PARAMS};
@@ -146,6 +146,8 @@ pub struct GainsQuery {
     pub limit_pwm: f64,
     pub step_rad: f64,
     pub horizon_s: f64,
+    /// The step's shaping (YAW_INPUT_TC), s; 0: the paper's loop.
+    pub input_tc_s: f64,
 }
 
 /// The control period the board samples at (`rovpilot analyze --dt`).
@@ -156,8 +158,8 @@ const MAX_POINTS: usize = 600;
 
 impl GainsQuery {
     /// `kp` and `ki` required; `imax`, `limit` default to YAW_IMAX's and
-    /// THR_LIMIT's defaults, `step` to 0.5 rad and `horizon` to 30 s, as in
-    /// `rovpilot analyze`.
+    /// THR_LIMIT's defaults, `step` to 0.5 rad, `horizon` to 30 s and `tc`
+    /// (YAW_INPUT_TC) to 0, as in `rovpilot analyze`.
     pub fn parse(q: &HashMap<String, String>) -> Result<GainsQuery, ApiError> {
         let gain = (0.0, 1e6, ">= 0 and at most 1e6");
         let pwm = (0.0, 1e4, ">= 0 and at most 10000");
@@ -168,6 +170,7 @@ impl GainsQuery {
             limit_pwm: number(q, "limit", Some(Param::THR_LIMIT.def().default.into()), pwm)?,
             step_rad: number(q, "step", Some(0.5), (-3.2, 3.2, "within +-3.2 rad"))?,
             horizon_s: number(q, "horizon", Some(30.0), (1.0, 300.0, "1 to 300 s"))?,
+            input_tc_s: number(q, "tc", Some(0.0), (0.0, 5.0, "0 to 5 s (YAW_INPUT_TC)"))?,
         })
     }
 }
@@ -204,7 +207,7 @@ pub fn gains_json(plant: &PlantSpec, g: &GainsQuery) -> Result<Value, ApiError> 
         imax_pwm: g.imax_pwm as f32,
         limit_pwm: g.limit_pwm as f32,
     };
-    let r = simulate_step(plant, &cfg, g.step_rad, DT_S, g.horizon_s)
+    let r = simulate_shaped_step(plant, &cfg, g.input_tc_s, g.step_rad, DT_S, g.horizon_s)
         .map_err(|e| ApiError::Plant(e.to_string()))?;
     let metrics = r.metrics();
     let analysis = crate::tune::analyze(&plant.transfer_function(), g.kp, g.ki);
@@ -216,6 +219,7 @@ pub fn gains_json(plant: &PlantSpec, g: &GainsQuery) -> Result<Value, ApiError> 
         "imax_pwm": g.imax_pwm,
         "limit_pwm": g.limit_pwm,
         "step_rad": g.step_rad,
+        "input_tc_s": g.input_tc_s,
         "dt_s": DT_S,
         "plant": plant_name(plant),
         "vehicle_accepts": accepts(Param::YAW_KP, g.kp) && accepts(Param::YAW_KI, g.ki),
@@ -230,7 +234,7 @@ pub fn gains_json(plant: &PlantSpec, g: &GainsQuery) -> Result<Value, ApiError> 
     }))
 }
 
-/// `GET /api/gains?kp=&ki=[&imax=&limit=&step=&horizon=]`, on the daemon's
+/// `GET /api/gains?kp=&ki=[&imax=&limit=&step=&horizon=&tc=]`, on the daemon's
 /// plant (equation 18 when it has none of its own).
 pub(super) async fn gains(
     State(st): State<Arc<WebState>>,
@@ -411,7 +415,7 @@ mod tests {
             imax_pwm: 200.0,
             limit_pwm: 400.0,
         };
-        let m = simulate_step(&plant, &cfg, 0.5, 0.02, 30.0)
+        let m = crate::control::sim::simulate_step(&plant, &cfg, 0.5, 0.02, 30.0)
             .unwrap()
             .metrics();
         assert_eq!(v["metrics"]["tp_s"], json!(m.tp_s));
@@ -427,6 +431,16 @@ mod tests {
         assert!(n <= MAX_POINTS + 1 && n > 100, "{n} points");
         assert_eq!(s["yaw_rad"].as_array().unwrap().len(), n);
         assert_eq!(s["t_s"][n - 1], json!(30.0));
+        // With the vehicle's shaping, the step as `analyze --input-tc`.
+        let shaped = GainsQuery::parse(&q(&[("kp", "260"), ("ki", "70"), ("tc", "0.9")])).unwrap();
+        let m = simulate_shaped_step(&plant, &cfg, 0.9, 0.5, 0.02, 30.0)
+            .unwrap()
+            .metrics();
+        let v = gains_json(&plant, &shaped).unwrap();
+        assert_eq!(v["input_tc_s"], json!(0.9));
+        assert_eq!(v["metrics"]["overshoot_pct"], json!(m.overshoot_pct));
+        assert!(m.overshoot_pct < 1.0, "{m:?}");
+        assert!(GainsQuery::parse(&q(&[("kp", "260"), ("ki", "70"), ("tc", "9")])).is_err());
         let too_big = GainsQuery { kp: 5000.0, ..g };
         assert_eq!(
             gains_json(&plant, &too_big).unwrap()["vehicle_accepts"],

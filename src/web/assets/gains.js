@@ -3,7 +3,7 @@
 // edited and before it is sent, against the response of the gains the
 // vehicle has now.
 //
-// In: the vehicle's YAW_KP, YAW_KI, YAW_IMAX, THR_LIMIT (the parameter
+// In: the vehicle's YAW_KP, YAW_KI, YAW_IMAX, THR_LIMIT, YAW_INPUT_TC (the parameter
 // store); /api/gains (the code `rovpilot analyze` runs). Out: PARAM_SET of
 // both gains on "Send to vehicle". The drawn gains are on the plot's canvas
 // as data-kp and data-ki.
@@ -27,7 +27,7 @@ function vehicle(name) {
 
 function query(kp, ki) {
   const q = new URLSearchParams({ kp, ki });
-  for (const [key, name] of [["imax", "YAW_IMAX"], ["limit", "THR_LIMIT"]]) {
+  for (const [key, name] of [["imax", "YAW_IMAX"], ["limit", "THR_LIMIT"], ["tc", "YAW_INPUT_TC"]]) {
     if (vehicle(name) !== undefined) q.set(key, vehicle(name));
   }
   return `/api/gains?${q}`;
@@ -68,7 +68,8 @@ function figures(g) {
     dd.dataset.key = key;
     dl.append(dt, dd);
   }
-  $("gains-plant").textContent = `plant ${g.plant}, dt ${g.dt_s} s`;
+  const shaping = g.input_tc_s > 0 ? `step shaped, YAW_INPUT_TC ${g.input_tc_s} s` : "step unshaped (the paper's loop)";
+  $("gains-plant").textContent = `plant ${g.plant}, dt ${g.dt_s} s, ${shaping}`;
 }
 
 function plot() {
@@ -168,7 +169,7 @@ async function send() {
 export function init() {
   let refTimer = null;
   onParam((name) => {
-    if (!["YAW_KP", "YAW_KI", "YAW_IMAX", "THR_LIMIT"].includes(name)) return;
+    if (!["YAW_KP", "YAW_KI", "YAW_IMAX", "THR_LIMIT", "YAW_INPUT_TC"].includes(name)) return;
     if (!edited) fromVehicle();
     clearTimeout(refTimer);
     refTimer = setTimeout(loadReference, 150);
