@@ -14,7 +14,7 @@ import time
 from pymavlink import mavutil
 
 from conftest import BIN, sitl_and_daemon
-from test_pymavlink import wait_vehicle_heartbeat
+from test_pymavlink import read_param, wait_vehicle_heartbeat
 
 M = mavutil.mavlink
 
@@ -77,8 +77,7 @@ def test_default_and_paper_steps_through_the_daemon_match_the_offline_simulation
         assert command(m, M.MAV_CMD_DO_SET_MODE, 1, 3) == M.MAV_RESULT_DENIED
 
         # The vehicle's default shaping of a commanded heading.
-        m.mav.param_request_read_send(1, 1, b"YAW_INPUT_TC", -1)
-        tc = param_value(m, "YAW_INPUT_TC")
+        tc = read_param(m, "YAW_INPUT_TC")
         assert tc > 0, f"YAW_INPUT_TC is {tc}: the default shapes a step"
         got, sim = fly_step(m, ["--input-tc", str(tc)])
         # Shaped: no overshoot to speak of, and the loop's figures as analyze
@@ -90,20 +89,11 @@ def test_default_and_paper_steps_through_the_daemon_match_the_offline_simulation
 
         # The paper's loop: YAW_INPUT_TC 0 set as a ground station sets it.
         m.mav.param_set_send(1, 1, b"YAW_INPUT_TC", 0.0, M.MAV_PARAM_TYPE_REAL32)
-        assert param_value(m, "YAW_INPUT_TC") == 0.0
+        assert read_param(m, "YAW_INPUT_TC") == 0.0
         got, sim = fly_step(m, [])
         for k in ("tp_s", "overshoot_pct", "ts2_s", "ts5_s"):
             assert abs(got[k] - sim[k]) <= 0.05 * abs(sim[k]), f"{k}: {got[k]:.3f} vs {sim[k]:.3f}"
         assert got["ss_error"] < 0.01
-
-
-def param_value(m, name, timeout=3):
-    end = time.time() + timeout
-    while time.time() < end:
-        p = m.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.5)
-        if p and p.param_id == name:
-            return p.param_value
-    raise AssertionError(f"no PARAM_VALUE {name}")
 
 
 def fly_step(m, analyze_args):
