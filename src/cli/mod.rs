@@ -1,5 +1,6 @@
-//! The binary's command line: [`args`] (what can be typed; `analyze
-//! benchmark`'s in [`args_bench`]) and what each
+//! The binary's command line: [`args`] (what can be typed; the design
+//! commands' in [`args_design`], `analyze benchmark`'s in [`args_bench`],
+//! identification's in [`args_ident`]) and what each
 //! subcommand does: [`commands`] (run, sitl, scenarios, params), [`design`]
 //! (analyze, compare, tune), [`plots`], [`ident`] (experiment, identify),
 //! [`autotune`]; the config file [`config`] (found, checked, merged
@@ -8,6 +9,7 @@
 
 pub mod args;
 pub mod args_bench;
+pub mod args_design;
 pub mod args_ident;
 pub mod autotune;
 pub mod commands;
