@@ -4,11 +4,15 @@ on a port of its own, with real clients beside it. The page loads with no
 console error; its heading plot follows a yaw a pymavlink pilot makes; a gain
 edited on the page reaches pymavlink as PARAM_VALUE and survives a restart;
 arming from the page is seen by MAVProxy; refusals show the vehicle's reason.
-`test_screenshots_of_each_view` writes docs/figures/web-*.png (1280x800).
+`test_screenshots_of_each_view` writes web-*.png (1280x800) into a temporary
+folder, or into ROVPILOT_SHOTS_DIR when it is set (`ROVPILOT_SHOTS_DIR=docs/figures`
+refreshes the figures of docs/web.md), so a test run leaves the checkout as it was.
 
 Needs Debian's `chromium` and `chromedriver` (skipped without them)."""
 import base64
+import os
 import shutil
+import tempfile
 import socket
 import threading
 import time
@@ -29,7 +33,9 @@ from selenium.webdriver.common.keys import Keys  # noqa: E402
 M = mavutil.mavlink
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMEDRIVER = shutil.which("chromedriver") or "/usr/bin/chromedriver"
-FIGURES = ROOT / "docs" / "figures"
+FIGURES = Path(os.environ.get("ROVPILOT_SHOTS_DIR") or tempfile.mkdtemp(prefix="rovpilot-shots-"))
+if not FIGURES.is_absolute():
+    FIGURES = ROOT / FIGURES
 WIDTH, HEIGHT = 1280, 800
 
 pytestmark = pytest.mark.skipif(
@@ -126,7 +132,7 @@ class Page:
         el.send_keys(text)
 
     def shoot(self, name, max_height=1400):
-        """docs/figures/web-NAME.png: the page at 1280 wide, as tall as its
+        """FIGURES/web-NAME.png: the page at 1280 wide, as tall as its
         content (at most `max_height`), the viewport 1280x800 around it."""
         h = min(max_height, self.d.execute_script("return document.documentElement.scrollHeight"))
         shot = self.d.execute_cdp_cmd("Page.captureScreenshot", {
@@ -378,7 +384,7 @@ def test_a_daemon_without_a_log_folder_says_so(tmp_path):
 
 
 def test_screenshots_of_each_view(daemon, page):
-    """docs/figures/web-{live,params,gains,logs}.png after a short flight."""
+    """FIGURES/web-{live,params,gains,logs}.png after a short flight."""
     # The pilot where QGroundControl would be, on the UDP port the daemon
     # sends to (nobody listening there shows as dropped frames).
     pilot = Pilot(daemon, f"udpin:127.0.0.1:{daemon.gcs_port}")

@@ -68,7 +68,8 @@ function figures(g) {
     dd.dataset.key = key;
     dl.append(dt, dd);
   }
-  const shaping = g.input_tc_s > 0 ? `step shaped, YAW_INPUT_TC ${g.input_tc_s} s` : "step unshaped (the paper's loop)";
+  // A float parameter arrives as f32 (0.9 is 0.8999999761...): shown to 3 digits.
+  const shaping = g.input_tc_s > 0 ? `step shaped, YAW_INPUT_TC ${Number(g.input_tc_s.toPrecision(3))} s` : "step unshaped (the paper's loop)";
   $("gains-plant").textContent = `plant ${g.plant}, dt ${g.dt_s} s, ${shaping}`;
 }
 
@@ -125,7 +126,8 @@ async function loadReference() {
   if (kp === undefined || ki === undefined) return;
   $("gains-vehicle").textContent =
     `On the vehicle: YAW_KP ${kp}, YAW_KI ${ki}` +
-    (vehicle("YAW_IMAX") !== undefined ? `, YAW_IMAX ${vehicle("YAW_IMAX")}, THR_LIMIT ${vehicle("THR_LIMIT")}` : "");
+    (vehicle("YAW_IMAX") !== undefined ? `, YAW_IMAX ${vehicle("YAW_IMAX")}, THR_LIMIT ${vehicle("THR_LIMIT")}` : "") +
+    (vehicle("YAW_INPUT_TC") !== undefined ? `, YAW_INPUT_TC ${Number(vehicle("YAW_INPUT_TC").toPrecision(3))}` : "");
   try {
     reference = await analyse(kp, ki);
   } catch (e) {
