@@ -11,7 +11,7 @@ use rovpilot::tune::{Cost, CostConfig, Outcome, Problem, Progress, TuneError, Tu
 use super::args::{AnalyzeArgs, AnalyzeCmd, BenchmarkArgs, CompareArgs, CostArg, TuneArgs};
 
 pub fn analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
-    use rovpilot::control::{sim::simulate_shaped_step, PiConfig};
+    use rovpilot::control::PiConfig;
     use rovpilot::tune::robust::{self, SimSettings, PAPER_INERTIA_SCALES};
     match a.cmd {
         Some(AnalyzeCmd::Compare(c)) => return compare(c),
@@ -58,15 +58,15 @@ pub fn analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
         imax_pwm: a.imax,
         limit_pwm: a.limit,
     };
-    let m = simulate_shaped_step(&plant, &cfg, a.input_tc, a.step, a.dt, a.horizon)?.metrics();
-    let tf = plant.transfer_function();
-    let an = rovpilot::tune::analyze(&tf, a.kp as f64, a.ki as f64);
     let sim = SimSettings {
         step_rad: a.step,
         dt_s: a.dt,
         horizon_s: a.horizon,
         input_tc_s: a.input_tc,
     };
+    let m = sim.step(&plant, &cfg)?.metrics();
+    let tf = plant.transfer_function();
+    let an = rovpilot::tune::analyze(&tf, a.kp as f64, a.ki as f64);
     let sweep = robust::inertia_sweep(&plant, &cfg, &sim, &PAPER_INERTIA_SCALES)?;
     let rej = robust::disturbance_rejection(&plant, &cfg, &sim, a.disturbance_test)?;
     if a.json {
@@ -89,14 +89,13 @@ pub fn analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
         );
         if a.input_tc > 0.0 {
             println!(
-                "  step shaped by 1/({} s + 1)^2 (YAW_INPUT_TC {}); the margins are the loop's",
-                a.input_tc, a.input_tc
+                "  step shaped by 1/({0} s + 1)^2 (YAW_INPUT_TC {0}); the margins are the loop's",
+                a.input_tc
             );
         } else {
             println!(
-                "  step unshaped (the paper's loop; the vehicle's YAW_INPUT_TC {} shapes a GUIDED step: --input-tc {} to predict it)",
-                rovpilot::params::Param::YAW_INPUT_TC.def().default,
-                rovpilot::params::Param::YAW_INPUT_TC.def().default
+                "  step unshaped (the paper's loop; the vehicle's YAW_INPUT_TC {0} shapes a GUIDED step: --input-tc {0} to predict it)",
+                tc.default
             );
         }
         println!("  peak time        {:.3} s", m.tp_s);

@@ -32,6 +32,22 @@ impl Default for SimSettings {
     }
 }
 
+impl SimSettings {
+    /// The PI's step on `plant` as these settings describe it (size,
+    /// sampling, horizon, shaping): what every figure, sweep and table
+    /// driven by settings simulates.
+    pub fn step(&self, plant: &PlantSpec, cfg: &PiConfig) -> Result<StepResponse, PlantError> {
+        simulate_shaped_step(
+            plant,
+            cfg,
+            self.input_tc_s,
+            self.step_rad,
+            self.dt_s,
+            self.horizon_s,
+        )
+    }
+}
+
 /// A simulated run's time series.
 #[derive(Debug, Clone, Default)]
 pub struct StepResponse {

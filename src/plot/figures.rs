@@ -7,7 +7,7 @@ use nalgebra::Complex;
 
 use super::chart::{Panel, Series, Style};
 use super::PlotError;
-use crate::control::sim::{simulate_step, StepResponse};
+use crate::control::sim::StepResponse;
 use crate::control::PiConfig;
 use crate::model::plants::PlantSpec;
 use crate::model::poly;
@@ -84,13 +84,7 @@ pub fn step_responses(
     let mut runs = Vec::new();
     for c in controllers {
         let r = match c {
-            Controller::Pi { kp, ki, .. } => simulate_step(
-                plant,
-                &pi_config(*kp, *ki, limit_pwm),
-                sim.step_rad,
-                sim.dt_s,
-                sim.horizon_s,
-            )?,
+            Controller::Pi { kp, ki, .. } => sim.step(plant, &pi_config(*kp, *ki, limit_pwm))?,
             Controller::Lqr {
                 name,
                 q_yaw,
@@ -123,13 +117,7 @@ pub fn inertia_sweep(
             inertia_scale: plant.inertia_scale * k,
             ..plant.clone()
         };
-        let r = simulate_step(
-            &p,
-            &pi_config(kp, ki, limit_pwm),
-            sim.step_rad,
-            sim.dt_s,
-            sim.horizon_s,
-        )?;
+        let r = sim.step(&p, &pi_config(kp, ki, limit_pwm))?;
         runs.push((format!("inertia x{k}"), r));
     }
     Ok(yaw_and_effort(

@@ -6,8 +6,8 @@
 //! In: a plant, gains, simulation settings. Out: step figures per case.
 
 use crate::control::metrics::StepMetrics;
+use crate::control::sim::simulate;
 pub use crate::control::sim::SimSettings;
-use crate::control::sim::{simulate, simulate_shaped_step, simulate_step};
 use crate::control::PiConfig;
 use crate::model::lti::PlantError;
 use crate::model::plants::PlantSpec;
@@ -40,14 +40,7 @@ pub fn inertia_sweep(
                 inertia_scale: plant.inertia_scale * k,
                 ..plant.clone()
             };
-            let r = simulate_shaped_step(
-                &p,
-                cfg,
-                sim.input_tc_s,
-                sim.step_rad,
-                sim.dt_s,
-                sim.horizon_s,
-            )?;
+            let r = sim.step(&p, cfg)?;
             Ok(InertiaPoint {
                 inertia_scale: k,
                 metrics: r.metrics(),
@@ -199,7 +192,7 @@ pub fn compare(
                     imax_pwm: limit_pwm,
                     limit_pwm,
                 };
-                let m = simulate_step(plant, &cfg, sim.step_rad, sim.dt_s, sim.horizon_s)?;
+                let m = sim.step(plant, &cfg)?;
                 let an = super::analyze(&tf, *kp, *ki);
                 let sweep = inertia_sweep(plant, &cfg, sim, &[0.5, 1.5])?;
                 Ok(Column {
@@ -252,7 +245,7 @@ mod tests {
         let cfg = PiConfig::paper_ga();
         let sim = SimSettings::default();
         let sweep = inertia_sweep(&plant, &cfg, &sim, &PAPER_INERTIA_SCALES).unwrap();
-        let one = simulate_step(&plant, &cfg, 0.5, 0.02, 30.0)
+        let one = crate::control::sim::simulate_step(&plant, &cfg, 0.5, 0.02, 30.0)
             .unwrap()
             .metrics();
         assert_eq!(sweep[1].metrics, one);

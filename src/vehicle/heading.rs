@@ -148,6 +148,8 @@ impl HeadingHold {
             } else {
                 let out = self.ardusub.output_pwm();
                 self.pi.preload(out, &pi_config(params));
+                // The PI starts on the heading the cascade held, unshaped.
+                self.shaper.snap(self.target_rad);
             }
             self.cascade_active = cascade;
         }
@@ -229,7 +231,6 @@ impl HeadingHold {
                 .ardusub
                 .update(request, yaw_rad, yaw_rate_rad_s, dt_s, &cfg);
             self.target_rad = self.ardusub.held_rad;
-            self.shaper.snap(self.target_rad);
             return Some(out);
         }
         if stick.abs() > dead_zone {
@@ -329,7 +330,6 @@ impl HeadingHold {
                 .ardusub
                 .update(YawInput::Hold, yaw_rad, yaw_rate_rad_s, dt_s, &cfg);
             self.target_rad = self.ardusub.held_rad;
-            self.shaper.snap(self.target_rad);
             return out;
         }
         let tc_s = params.value(Param::YAW_INPUT_TC);

@@ -5,7 +5,7 @@
 //! In: the hub's status JSON (a watch channel, once a second), the daemon's
 //! plant, query strings. Out: JSON; a bad query is a 400 saying which
 //! value is wrong, never a panic. The analysis is the code `rovpilot
-//! analyze` runs ([`simulate_shaped_step`], [`crate::tune::analyze`]), on a
+//! analyze` runs ([`SimSettings::step`], [`crate::tune::analyze`]), on a
 //! blocking thread: the daemon's runtime also runs the hub.
 
 use std::collections::HashMap;
@@ -20,7 +20,7 @@ use serde_json::{json, Map, Value};
 use tokio::sync::watch;
 
 use super::WebState;
-use crate::control::sim::simulate_shaped_step;
+use crate::control::sim::SimSettings;
 use crate::control::PiConfig;
 use crate::model::plants::{Model, PlantSpec};
 use crate::params::{Param, PARAMS};
@@ -150,6 +150,12 @@ pub struct GainsQuery {
     pub input_tc_s: f64,
 }
 
+/// `tc`'s accepted range: YAW_INPUT_TC's own.
+fn input_tc_range() -> (f64, f64, &'static str) {
+    let d = Param::YAW_INPUT_TC.def();
+    (d.min.into(), d.max.into(), "within YAW_INPUT_TC's range")
+}
+
 /// The control period the board samples at (`rovpilot analyze --dt`).
 const DT_S: f64 = 0.02;
 
@@ -170,7 +176,7 @@ impl GainsQuery {
             limit_pwm: number(q, "limit", Some(Param::THR_LIMIT.def().default.into()), pwm)?,
             step_rad: number(q, "step", Some(0.5), (-3.2, 3.2, "within +-3.2 rad"))?,
             horizon_s: number(q, "horizon", Some(30.0), (1.0, 300.0, "1 to 300 s"))?,
-            input_tc_s: number(q, "tc", Some(0.0), (0.0, 5.0, "0 to 5 s (YAW_INPUT_TC)"))?,
+            input_tc_s: number(q, "tc", Some(0.0), input_tc_range())?,
         })
     }
 }
@@ -207,7 +213,14 @@ pub fn gains_json(plant: &PlantSpec, g: &GainsQuery) -> Result<Value, ApiError> 
         imax_pwm: g.imax_pwm as f32,
         limit_pwm: g.limit_pwm as f32,
     };
-    let r = simulate_shaped_step(plant, &cfg, g.input_tc_s, g.step_rad, DT_S, g.horizon_s)
+    let sim = SimSettings {
+        step_rad: g.step_rad,
+        dt_s: DT_S,
+        horizon_s: g.horizon_s,
+        input_tc_s: g.input_tc_s,
+    };
+    let r = sim
+        .step(plant, &cfg)
         .map_err(|e| ApiError::Plant(e.to_string()))?;
     let metrics = r.metrics();
     let analysis = crate::tune::analyze(&plant.transfer_function(), g.kp, g.ki);
@@ -433,7 +446,7 @@ mod tests {
         assert_eq!(s["t_s"][n - 1], json!(30.0));
         // With the vehicle's shaping, the step as `analyze --input-tc`.
         let shaped = GainsQuery::parse(&q(&[("kp", "260"), ("ki", "70"), ("tc", "0.9")])).unwrap();
-        let m = simulate_shaped_step(&plant, &cfg, 0.9, 0.5, 0.02, 30.0)
+        let m = crate::control::sim::simulate_shaped_step(&plant, &cfg, 0.9, 0.5, 0.02, 30.0)
             .unwrap()
             .metrics();
         let v = gains_json(&plant, &shaped).unwrap();
