@@ -59,7 +59,16 @@ fn main() {
             "rovpilot-sitl-bench-{}-{link:?}",
             std::process::id()
         ));
-        let out = run::run(&scn, &dir, RunOptions { speed: None, link }).unwrap();
+        let out = run::run(
+            &scn,
+            &dir,
+            RunOptions {
+                speed: None,
+                link,
+                ..RunOptions::default()
+            },
+        )
+        .unwrap();
         let _ = std::fs::remove_dir_all(&dir);
         (out.report.sim_seconds, out.report.wall_seconds)
     };

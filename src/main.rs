@@ -22,10 +22,11 @@ fn main() -> std::process::ExitCode {
 fn real_main() -> anyhow::Result<()> {
     // The command line, with the config file's settings under it (`run`).
     let (cli, config) = cli::config::parse_cli(std::env::args_os().collect())?;
+    let filter = cli.log_filter();
     tracing_subscriber::fmt()
         .with_env_filter(
-            tracing_subscriber::EnvFilter::try_new(&cli.log_level)
-                .map_err(|e| anyhow::anyhow!("--log-level {}: {e}", cli.log_level))?,
+            tracing_subscriber::EnvFilter::try_new(&filter)
+                .map_err(|e| anyhow::anyhow!("--log-level {filter}: {e}"))?,
         )
         .with_writer(std::io::stderr)
         // Colour codes only for a person at a terminal, not in log files.

@@ -2,7 +2,8 @@
 //! ATmega2560, free-running (no daemon): boot to the first HEARTBEAT,
 //! WHO_AM_I answered, SCALED_IMU at 50 Hz over 60 s of emulated time with no
 //! CRC errors or sequence gaps, commands measured on the pins, zero thrust
-//! 500 ms after they stop, and a missing MPU reported.
+//! 500 ms after they stop, a missing MPU reported, and every STATUSTEXT's
+//! text followed by zeros only.
 
 use std::time::Instant;
 
@@ -56,6 +57,27 @@ fn firmware_boots_streams_the_imu_at_50_hz_and_drives_its_pins() {
         })
         .collect();
     eprintln!("boot: first HEARTBEAT at {hb_us} us; WHO_AM_I read {who} times; texts {texts:?}");
+    // Each STATUSTEXT on the wire, byte by byte: its text (payload bytes
+    // 1..51, after the severity) is the string, then zeros only (MAVLink 2
+    // may trim the zeros off the frame's end).
+    let mut n_texts = 0;
+    for (_, f) in frames
+        .iter()
+        .filter(|(_, f)| f.msg_id() == STATUSTEXT_DATA::ID)
+    {
+        let mut field = [0u8; 50];
+        let p = f.payload();
+        let n = p.len().saturating_sub(1).min(50);
+        field[..n].copy_from_slice(&p[1..1 + n]);
+        let end = field.iter().position(|&b| b == 0).unwrap_or(50);
+        assert!(
+            field[end..].iter().all(|&b| b == 0),
+            "bytes after the text: {:?}",
+            String::from_utf8_lossy(&field)
+        );
+        n_texts += 1;
+    }
+    assert!(n_texts >= 2, "{n_texts} STATUSTEXTs");
     assert!(who >= 1, "WHO_AM_I never read");
     assert!(
         texts.iter().any(|t| t.starts_with("rovboard ")),

@@ -21,6 +21,7 @@ fn reduced(tag: &str, tune: usize) -> Settings {
         threads: 2,
         work_dir: std::env::temp_dir()
             .join(format!("rovpilot-bench-test-{tag}-{}", std::process::id())),
+        progress: Default::default(),
     }
 }
 

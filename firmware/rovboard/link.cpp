@@ -1,6 +1,8 @@
 // link: see link.h.
 #include "link.h"
 
+#include <string.h>
+
 #include "mavlink_bridge.h"
 #include "uart.h"
 
@@ -147,5 +149,10 @@ void link_send_named_int(const char *name, int32_t value, uint32_t now_ms) {
 }
 
 void link_send_text(uint8_t severity, const char *text) {
-  mavlink_msg_statustext_send(CH, severity, text, 0, 0);
+  // MAVLink's packer copies all 50 bytes of the field from `text`: a shorter
+  // string goes through a buffer of zeros first, so nothing after its end
+  // (another string's bytes, the stack) reaches the wire.
+  char field[MAVLINK_MSG_STATUSTEXT_FIELD_TEXT_LEN];
+  strncpy(field, text, sizeof(field));
+  mavlink_msg_statustext_send(CH, severity, field, 0, 0);
 }

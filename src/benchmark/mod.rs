@@ -17,12 +17,14 @@ pub mod scenarios;
 pub mod search;
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::model::plants::Model;
 use crate::scenario::criteria;
 use crate::scenario::run::{run, RunOptions};
 use crate::scenario::Scenario;
 
+pub use crate::scenario::run::Progress;
 pub use scenarios::Case;
 
 /// Why a benchmark could not be made.
@@ -50,6 +52,9 @@ pub struct Settings {
     pub threads: usize,
     /// Folder for the runs' logs (removed afterwards).
     pub work_dir: PathBuf,
+    /// Told of each flight done, `(phase, flights done, flights in the
+    /// phase)`, from whichever worker flew it; by default nobody.
+    pub progress: Progress,
 }
 
 impl Settings {
@@ -64,6 +69,7 @@ impl Settings {
             tune_candidates: 120,
             threads: 2,
             work_dir,
+            progress: Progress::default(),
         }
     }
 
@@ -178,24 +184,29 @@ pub(crate) fn fly(
     Ok(r)
 }
 
-/// Runs `jobs` on `threads` threads; results in the jobs' order.
+/// Runs `jobs` on the settings' threads, telling its progress of each done
+/// under `phase`; results in the jobs' order.
 pub(crate) fn parallel<J: Sync, R: Send>(
     jobs: &[J],
-    threads: usize,
+    set: &Settings,
+    phase: &str,
     f: impl Fn(usize, &J) -> R + Sync,
 ) -> Vec<R> {
-    let next = std::sync::atomic::AtomicUsize::new(0);
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
     let mut out: Vec<(usize, R)> = std::thread::scope(|s| {
-        let hs: Vec<_> = (0..threads.min(jobs.len()).max(1))
+        let hs: Vec<_> = (0..set.threads.min(jobs.len()).max(1))
             .map(|_| {
                 s.spawn(|| {
                     let mut mine = Vec::new();
                     loop {
-                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let i = next.fetch_add(1, Ordering::Relaxed);
                         if i >= jobs.len() {
                             break;
                         }
                         mine.push((i, f(i, &jobs[i])));
+                        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                        set.progress.report(phase, n, jobs.len());
                     }
                     mine
                 })
@@ -317,7 +328,7 @@ pub fn benchmark(set: &Settings) -> Result<Benchmark, BenchError> {
             }
         }
     }
-    let results = parallel(&jobs, set.threads, |i, (model, inertia, c)| {
+    let results = parallel(&jobs, set, "flights", |i, (model, inertia, c)| {
         measure(
             set,
             model,

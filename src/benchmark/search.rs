@@ -194,7 +194,7 @@ fn search(
     for _ in 1..set.tune_candidates {
         cands.push(sample(&mut rng));
     }
-    let costs = parallel(&cands, set.threads, |i, c| {
+    let costs = parallel(&cands, set, &format!("search {tag}"), |i, c| {
         cost(
             set,
             model,

@@ -29,10 +29,45 @@ pub const PARAMS_FILE: &str = "rovpilot.parm";
 )]
 pub struct Cli {
     /// Log filter (tracing's RUST_LOG syntax), e.g. `info` or `rovpilot=debug`.
-    #[arg(long, global = true, default_value = "info")]
-    pub log_level: String,
+    /// Default: `info`, or `warn` for the commands that run a daemon inside
+    /// themselves and print results (`analyze benchmark`, `sitl --scenario`,
+    /// `autotune`), unless -v is given.
+    #[arg(long, global = true)]
+    pub log_level: Option<String>,
+    /// More of the log: -v is `info` for every command, -vv `debug`.
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    pub verbose: u8,
     #[command(subcommand)]
     pub cmd: Cmd,
+}
+
+impl Cli {
+    /// The log filter: `--log-level` as given, else what -v asks, else the
+    /// command's own default.
+    pub fn log_filter(&self) -> String {
+        if let Some(l) = &self.log_level {
+            return l.clone();
+        }
+        match self.verbose {
+            0 if self.cmd.runs_a_daemon_inside() => "warn".into(),
+            0 | 1 => "info".into(),
+            2 => "debug".into(),
+            _ => "trace".into(),
+        }
+    }
+}
+
+impl Cmd {
+    /// Whether the command plays a daemon in this process and prints what it
+    /// found, so the daemon's own log is noise unless asked for.
+    pub fn runs_a_daemon_inside(&self) -> bool {
+        match self {
+            Cmd::Analyze(a) => matches!(a.cmd, Some(super::args_design::AnalyzeCmd::Benchmark(_))),
+            Cmd::Sitl(a) => a.scenario.is_some(),
+            Cmd::Autotune(_) => true,
+            _ => false,
+        }
+    }
 }
 
 #[derive(Subcommand)]
@@ -141,6 +176,16 @@ pub struct RunArgs {
     /// Let --web listen beyond loopback while nothing is signed.
     #[arg(long)]
     pub web_insecure: bool,
+    /// Web pages allowed to command the vehicle through --web besides rovpilot's own, by
+    /// origin (http://HOST:PORT, as the browser names it): a Cockpit served elsewhere.
+    /// Comma-separated or repeated; * allows any page (warned of). Pages not listed may
+    /// read but not command, and get no CORS headers (docs/web.md).
+    #[arg(long, value_name = "ORIGIN", value_delimiter = ',')]
+    pub web_origins: Vec<String>,
+    /// Host names --web answers to besides IP addresses and localhost (rov.local), so a
+    /// page under any other name (DNS rebinding) is refused.
+    #[arg(long, value_name = "NAME", value_delimiter = ',')]
+    pub web_hosts: Vec<String>,
     #[command(flatten)]
     pub sim: SimArgs,
 }

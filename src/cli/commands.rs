@@ -17,6 +17,7 @@ use rovpilot::params::file as param_file;
 use rovpilot::recorder::LogPolicy;
 use rovpilot::sitl::board::{BoardConfig, SitlBoard};
 use rovpilot::sitl::Pace;
+use rovpilot::web::guard::Access;
 use rovpilot::web::WebConfig;
 
 /// One thread runs every task: the daemon's work per frame is small, and
@@ -47,10 +48,14 @@ pub fn run_config(a: &RunArgs) -> anyhow::Result<RunConfig> {
         None => Some(WebConfig::default_loopback()),
         Some(s) => WebConfig::parse(s)?,
     }
-    .map(|w| WebConfig {
-        insecure: a.web_insecure,
-        ..w
-    });
+    .map(|w| -> anyhow::Result<WebConfig> {
+        Ok(WebConfig {
+            insecure: a.web_insecure,
+            access: Access::new(&a.web_origins, &a.web_hosts).map_err(anyhow::Error::msg)?,
+            ..w
+        })
+    })
+    .transpose()?;
     let data_dir = || {
         a.data_dir.clone().or_else(dirs::data_dir).context(
             "no data folder: HOME and XDG_DATA_HOME are unset; give --data-dir (data_dir in the config)",
@@ -172,7 +177,26 @@ fn scenario(a: &SitlArgs, file: &std::path::Path) -> anyhow::Result<()> {
         None => run::BoardLink::default(),
         Some(l) => l.parse()?,
     };
-    let out = run::run(&scn, &dir, run::RunOptions { speed, link })?;
+    // On a terminal only (indicatif draws nothing otherwise).
+    let bar = indicatif::ProgressBar::new(scn.duration_s.ceil() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} {bar:30} {pos}/{len} simulated s {elapsed}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message(name.clone());
+    let shown = bar.clone();
+    let progress = run::Progress::new(move |_, done, _| shown.set_position(done as u64));
+    let out = run::run(
+        &scn,
+        &dir,
+        run::RunOptions {
+            speed,
+            link,
+            progress,
+        },
+    );
+    bar.finish_and_clear();
+    let out = out?;
     if a.report || !a.check {
         if a.json {
             println!("{}", serde_json::to_string(&out.report)?);

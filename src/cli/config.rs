@@ -38,7 +38,7 @@ pub enum ConfigError {
 }
 
 /// Arguments no file sets: they choose the file, or are clap's own.
-const NOT_KEYS: &[&str] = &["config", "no_config", "help", "version"];
+const NOT_KEYS: &[&str] = &["config", "no_config", "help", "version", "verbose"];
 
 /// Where a config file was found.
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -326,6 +326,19 @@ fn benchmark(b: BenchmarkArgs) -> anyhow::Result<()> {
         }
     }
     let work_dir = std::env::temp_dir().join(format!("rovpilot-benchmark-{}", std::process::id()));
+    // On a terminal only (indicatif draws nothing otherwise): the phase and
+    // its flights.
+    let bar = indicatif::ProgressBar::new(0);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg:>22} {bar:30} {pos}/{len} {elapsed}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let shown = bar.clone();
+    let progress = benchmark::Progress::new(move |phase, done, total| {
+        shown.set_message(phase.to_string());
+        shown.set_length(total as u64);
+        shown.set_position(done as u64);
+    });
     let set = Settings {
         models,
         inertia_scales: b.inertia.clone(),
@@ -335,9 +348,12 @@ fn benchmark(b: BenchmarkArgs) -> anyhow::Result<()> {
         tune_candidates: b.tune,
         threads: b.threads,
         work_dir,
+        progress,
     };
     let t0 = std::time::Instant::now();
-    let res = benchmark::benchmark(&set).context("benchmark")?;
+    let res = benchmark::benchmark(&set).context("benchmark");
+    bar.finish_and_clear();
+    let res = res?;
     if b.json {
         println!("{}", report::json(&res));
     } else {

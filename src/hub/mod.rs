@@ -115,8 +115,7 @@ fn log_vehicle_text(f: &Frame) {
         return;
     }
     if let Ok(MavMessage::STATUSTEXT(t)) = f.decode() {
-        let text = String::from_utf8_lossy(&t.text[..]);
-        let text = text.trim_end_matches('\0');
+        let text = crate::mav::text_until_nul(&t.text[..]);
         if (t.severity as u8) <= MavSeverity::MAV_SEVERITY_WARNING as u8 {
             tracing::warn!("vehicle: {text}");
         } else {

@@ -23,3 +23,27 @@ pub const BOARD_COMP_ID: u8 = 158;
 /// The vehicle's component (MAV_COMP_ID_AUTOPILOT1): the only sender whose
 /// thruster commands a board obeys.
 pub const VEHICLE_COMP_ID: u8 = 1;
+
+/// The text of a MAVLink char array (STATUSTEXT's `text`, a name): the bytes
+/// before the first zero, as UTF-8 with bad sequences replaced. What follows
+/// the zero is padding, or a sender's stale buffer, and never text.
+pub fn text_until_nul(bytes: &[u8]) -> std::borrow::Cow<'_, str> {
+    let end = bytes.iter().position(|&b| b == 0).unwrap_or(bytes.len());
+    String::from_utf8_lossy(&bytes[..end])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::text_until_nul;
+
+    #[test]
+    fn text_ends_at_the_first_zero() {
+        let mut b = [0u8; 50];
+        b[..5].copy_from_slice(b"hello");
+        b[6..10].copy_from_slice(b"junk");
+        assert_eq!(text_until_nul(&b), "hello");
+        assert_eq!(text_until_nul(b"full"), "full");
+        assert_eq!(text_until_nul(&[0, b'x']), "");
+        assert_eq!(text_until_nul(&[b'a', 0xff, 0]), "a\u{fffd}");
+    }
+}

@@ -16,6 +16,7 @@
 //! real time.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use mavlink::dialects::ardupilotmega::*;
@@ -43,11 +44,44 @@ pub enum RunError {
 }
 
 /// How a scenario is played.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Default)]
 pub struct RunOptions {
     /// At most this many times real time; None is lock-step as fast as possible.
     pub speed: Option<f64>,
     pub link: BoardLink,
+    /// Told `("simulated s", seconds played, seconds in all)` once a
+    /// simulated second; by default nobody.
+    pub progress: Progress,
+}
+
+/// Where long work says how far it is (a progress bar): `(what, done, of)`.
+/// The scenario player tells it seconds played; the benchmark, flights.
+#[derive(Clone, Default)]
+pub struct Progress(Option<Arc<ProgressFn>>);
+
+/// What a [`Progress`] calls.
+type ProgressFn = dyn Fn(&str, usize, usize) + Send + Sync;
+
+impl Progress {
+    pub fn new(f: impl Fn(&str, usize, usize) + Send + Sync + 'static) -> Progress {
+        Progress(Some(Arc::new(f)))
+    }
+
+    pub fn report(&self, what: &str, done: usize, of: usize) {
+        if let Some(f) = &self.0 {
+            f(what, done, of);
+        }
+    }
+}
+
+impl std::fmt::Debug for Progress {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.is_some() {
+            "Progress(told)"
+        } else {
+            "Progress(nobody)"
+        })
+    }
 }
 
 /// What a run leaves behind.
@@ -74,6 +108,9 @@ fn is_failsafe(text: &str) -> bool {
 /// Simulated samples between two ground-station heartbeats (1 s at 50 Hz),
 /// so a run slower than real time does not trip the GCS failsafe.
 const HEARTBEAT_EVERY: usize = 50;
+
+/// Simulated samples between two reports to [`RunOptions::progress`].
+const STEPS_PER_REPORT: usize = 50;
 
 /// A command with no effect but its answer, sent to know that what went
 /// before it was handled: REQUEST_MESSAGE of HOME_POSITION (242), which stays
@@ -193,6 +230,7 @@ fn align_and_arm(p: &mut dyn Player) -> Result<(), RunError> {
 
 fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, RunError> {
     let speed = opts.speed;
+    let progress = opts.progress;
     let mut player = start(scn, dir, opts.link)?;
     let p = player.as_mut();
     p.wait_vehicle()?;
@@ -255,6 +293,10 @@ fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, R
             stick,
             disturbance_pwm: sim.config.disturbance_pwm,
         });
+        if k % STEPS_PER_REPORT == 0 {
+            let of = scn.duration_s.ceil() as usize;
+            progress.report("simulated s", t.round() as usize, of);
+        }
         if k == n {
             break;
         }

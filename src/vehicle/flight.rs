@@ -115,7 +115,13 @@ impl Vehicle {
         }
         self.armed = arm;
         self.armed_at_us = Some(now_us);
-        if !arm {
+        if arm {
+            // Each arming starts the pilot and GCS failsafes afresh: a latch
+            // left from the last arming (tripped, then disarmed) must not
+            // keep them from acting on this one.
+            self.fs.pilot = false;
+            self.fs.gcs = false;
+        } else {
             self.js.clear_hold();
         }
         if let Some(a) = self.estimator.attitude() {

@@ -25,6 +25,8 @@ mod brake_tests;
 pub mod buttons;
 pub mod commands;
 pub mod failsafe;
+#[cfg(test)]
+mod failsafe_tests;
 pub mod flight;
 pub mod gains;
 pub mod heading;

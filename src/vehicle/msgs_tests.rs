@@ -1,7 +1,7 @@
 //! The messages clients wait for (GPS_RAW_INT, the mission protocol,
-//! SYS_STATUS's health bits, the supply in SYS_STATUS and BATTERY_STATUS) and
-//! the failsafes around them (GCS contact, low supply voltage), with the
-//! simulated board in lock-step as in `hold_tests`.
+//! SYS_STATUS's health bits, the supply in SYS_STATUS and BATTERY_STATUS),
+//! with the simulated board in lock-step as in `hold_tests`; its [`Rig`]
+//! also serves `failsafe_tests`.
 #![allow(deprecated)]
 
 use mavlink::dialects::ardupilotmega::*;
@@ -11,16 +11,16 @@ use crate::mav::Encoder;
 use crate::sitl::board::{BoardConfig, SitlBoard};
 use mavlink::MessageData;
 
-struct Rig {
-    v: Vehicle,
-    board: SitlBoard,
-    gcs: Encoder,
-    now_us: u64,
-    seen: Vec<MavMessage>,
+pub(super) struct Rig {
+    pub(super) v: Vehicle,
+    pub(super) board: SitlBoard,
+    pub(super) gcs: Encoder,
+    pub(super) now_us: u64,
+    pub(super) seen: Vec<MavMessage>,
 }
 
 impl Rig {
-    fn new(params: ParamStore, cfg: BoardConfig) -> Rig {
+    pub(super) fn new(params: ParamStore, cfg: BoardConfig) -> Rig {
         Rig {
             v: Vehicle::new(params),
             board: SitlBoard::new(cfg).unwrap(),
@@ -30,11 +30,11 @@ impl Rig {
         }
     }
 
-    fn default() -> Rig {
+    pub(super) fn default() -> Rig {
         Rig::new(ParamStore::default(), BoardConfig::default())
     }
 
-    fn step(&mut self) {
+    pub(super) fn step(&mut self) {
         self.now_us += self.board.period_us();
         for f in self.board.step() {
             self.v.handle_frame(&f, true, self.now_us);
@@ -43,7 +43,7 @@ impl Rig {
         self.pump();
     }
 
-    fn pump(&mut self) {
+    pub(super) fn pump(&mut self) {
         let frames: Vec<Frame> = self.v.take_frames().collect();
         for f in frames {
             self.board.handle(&f);
@@ -56,14 +56,14 @@ impl Rig {
         }
     }
 
-    fn run_s(&mut self, s: f64) {
+    pub(super) fn run_s(&mut self, s: f64) {
         for _ in 0..(s * 50.0).round() as usize {
             self.step();
         }
     }
 
     /// Runs `s` seconds with the pilot holding `r` on the yaw stick (25 Hz).
-    fn fly_s(&mut self, s: f64, r: i16) {
+    pub(super) fn fly_s(&mut self, s: f64, r: i16) {
         for i in 0..(s * 50.0).round() as usize {
             if i % 2 == 0 {
                 self.stick(r);
@@ -72,19 +72,19 @@ impl Rig {
         }
     }
 
-    fn send(&mut self, m: MavMessage) -> Vec<MavMessage> {
+    pub(super) fn send(&mut self, m: MavMessage) -> Vec<MavMessage> {
         let f = self.gcs.encode(&m);
         self.send_frame(&f)
     }
 
-    fn send_frame(&mut self, f: &Frame) -> Vec<MavMessage> {
+    pub(super) fn send_frame(&mut self, f: &Frame) -> Vec<MavMessage> {
         let start = self.seen.len();
         self.v.handle_frame(f, false, self.now_us);
         self.pump();
         self.seen[start..].to_vec()
     }
 
-    fn arm(&mut self) -> MavResult {
+    pub(super) fn arm(&mut self) -> MavResult {
         let out = self.send(super::commands::command_long(
             1,
             MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
@@ -98,7 +98,7 @@ impl Rig {
             .expect("acked")
     }
 
-    fn stick(&mut self, r: i16) {
+    pub(super) fn stick(&mut self, r: i16) {
         self.send(MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
             target: 1,
             r,
@@ -107,7 +107,7 @@ impl Rig {
         }));
     }
 
-    fn texts(&self) -> Vec<String> {
+    pub(super) fn texts(&self) -> Vec<String> {
         self.seen
             .iter()
             .filter_map(|m| match m {
@@ -117,7 +117,7 @@ impl Rig {
             .collect()
     }
 
-    fn last_sys_status(&self) -> SYS_STATUS_DATA {
+    pub(super) fn last_sys_status(&self) -> SYS_STATUS_DATA {
         self.seen
             .iter()
             .rev()
@@ -129,46 +129,11 @@ impl Rig {
     }
 }
 
-fn gcs_heartbeat() -> MavMessage {
+pub(super) fn gcs_heartbeat() -> MavMessage {
     MavMessage::HEARTBEAT(HEARTBEAT_DATA {
         mavtype: MavType::MAV_TYPE_GCS,
         ..Default::default()
     })
-}
-
-#[test]
-fn a_station_that_arms_before_its_heartbeat_after_a_silence_stays_armed() {
-    let mut r = Rig::default();
-    r.send(gcs_heartbeat());
-    r.run_s(1.0);
-    // The first station leaves; much longer than FS_GCS_TIMEOUT passes.
-    r.run_s(8.0);
-    // A second one arms and flies at once, its first HEARTBEAT not yet sent.
-    assert_eq!(r.arm(), MavResult::MAV_RESULT_ACCEPTED);
-    r.fly_s(3.0, 0);
-    assert!(r.v.armed(), "{:?}", r.texts());
-    assert!(!r.texts().iter().any(|t| t.contains("GCS failsafe")));
-    // Pilot input is contact too: the station never sends a HEARTBEAT.
-    r.fly_s(6.0, 0);
-    assert!(r.v.armed());
-    // When everything stops, the failsafe still acts (the pilot's first).
-    r.run_s(6.0);
-    assert!(!r.v.armed());
-}
-
-#[test]
-fn gcs_failsafe_still_trips_when_all_contact_stops() {
-    let mut p = ParamStore::default();
-    p.set("FS_PILOT_INPUT", 0.0).unwrap();
-    let mut r = Rig::new(p, BoardConfig::default());
-    r.run_s(1.0);
-    r.send(gcs_heartbeat());
-    assert_eq!(r.arm(), MavResult::MAV_RESULT_ACCEPTED);
-    r.run_s(4.5);
-    assert!(r.v.armed());
-    r.run_s(1.0);
-    assert!(!r.v.armed());
-    assert!(r.texts().iter().any(|t| t == "GCS failsafe: disarming"));
 }
 
 #[test]
@@ -257,78 +222,6 @@ fn gps_raw_int_and_battery_status_are_streamed_with_the_supply() {
         r.pump();
     }
     assert_eq!(r.last_sys_status().voltage_battery, u16::MAX);
-}
-
-#[test]
-fn low_supply_warns_once_then_acts_and_clears_with_hysteresis() {
-    // A weak supply: 11 V at rest, a hard turn takes it below 10.5 V.
-    let cfg = BoardConfig {
-        supply_v: 11.0,
-        gyro_noise_rad_s: 0.0,
-        ..BoardConfig::default()
-    };
-    let mut p = ParamStore::default();
-    p.set("BATT_LOW_TIMER", 2.0).unwrap();
-    let mut r = Rig::new(p.clone(), cfg.clone());
-    r.run_s(1.0);
-    r.send(gcs_heartbeat());
-    assert_eq!(r.arm(), MavResult::MAV_RESULT_ACCEPTED);
-    // A short dip (less than BATT_LOW_TIMER) is not a failsafe.
-    r.fly_s(1.0, 1000);
-    r.fly_s(0.5, 0);
-    assert!(!r.v.failsafes().battery);
-    r.fly_s(3.0, 1000);
-    assert!(r.v.failsafes().battery);
-    assert!(r.v.armed(), "warn only by default");
-    r.fly_s(3.0, 1000);
-    let warnings = r
-        .texts()
-        .iter()
-        .filter(|t| t.starts_with("Battery low"))
-        .count();
-    assert_eq!(warnings, 1);
-    // Back at rest (10.97 V, within the hysteresis of 10.5 + 0.5): still low.
-    r.fly_s(3.0, 0);
-    assert!(r.v.failsafes().battery);
-    // Unhealthy battery bit and LOW charge state while tripped.
-    let s = r.last_sys_status();
-    assert!(!s
-        .onboard_control_sensors_health
-        .contains(MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_BATTERY));
-    // A lower threshold: the supply is well above it, the failsafe clears.
-    r.send(MavMessage::PARAM_SET(PARAM_SET_DATA {
-        target_system: 1,
-        target_component: 1,
-        param_id: "BATT_LOW_VOLT".into(),
-        param_value: 10.0,
-        param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
-    }));
-    r.fly_s(3.0, 0);
-    assert!(!r.v.failsafes().battery);
-    assert!(r
-        .texts()
-        .iter()
-        .any(|t| t.starts_with("Supply voltage back")));
-
-    // BATT_FS_LOW_ACT 2 disarms, 3 surfaces.
-    for (act, check) in [(2.0, "disarming"), (3.0, "surfacing")] {
-        let mut p = p.clone();
-        p.set("BATT_FS_LOW_ACT", act).unwrap();
-        let mut r = Rig::new(p, cfg.clone());
-        r.run_s(1.0);
-        assert_eq!(r.arm(), MavResult::MAV_RESULT_ACCEPTED);
-        r.fly_s(3.0, 1000);
-        assert!(
-            r.texts().iter().any(|t| t.contains(check)),
-            "{:?}",
-            r.texts()
-        );
-        if act == 2.0 {
-            assert!(!r.v.armed());
-        } else {
-            assert_eq!(r.v.mode(), Mode::SURFACE);
-        }
-    }
 }
 
 fn mission_reply(out: &[MavMessage]) -> Option<&MavMessage> {
@@ -570,4 +463,26 @@ fn the_boards_statustexts_are_relayed_with_a_prefix_and_their_severity() {
     let t = relayed.last().expect("a STATUSTEXT");
     assert_eq!(t.text.to_str().unwrap(), "board: IMU: no MPU-9250");
     assert_eq!(t.severity, MavSeverity::MAV_SEVERITY_ERROR);
+    // A board that sends its buffer's stale bytes after the text's zero:
+    // only the text is relayed, and the rest of the field is zeros.
+    let mut stale = [b'#'; 50];
+    stale[..7].copy_from_slice(b"IMU: ok");
+    stale[7] = 0;
+    let f = board.encode(&MavMessage::STATUSTEXT(STATUSTEXT_DATA {
+        severity: MavSeverity::MAV_SEVERITY_INFO,
+        text: stale.into(),
+        ..Default::default()
+    }));
+    let start = r.seen.len();
+    r.v.handle_frame(&f, true, r.now_us);
+    r.pump();
+    let t = r.seen[start..]
+        .iter()
+        .find_map(|m| match m {
+            MavMessage::STATUSTEXT(t) => Some(t),
+            _ => None,
+        })
+        .expect("relayed");
+    assert_eq!(t.text.to_str().unwrap(), "board: IMU: ok");
+    assert!(t.text[14..].iter().all(|&b| b == 0), "{:?}", &t.text[..]);
 }

@@ -22,8 +22,7 @@ pub struct PendingSet {
 
 /// A parameter id from its 16-byte field (NUL-terminated unless 16 long).
 pub fn param_name(id: &[u8; 16]) -> String {
-    let end = id.iter().position(|&b| b == 0).unwrap_or(16);
-    String::from_utf8_lossy(&id[..end]).into_owned()
+    crate::mav::text_until_nul(id).into_owned()
 }
 
 impl Vehicle {

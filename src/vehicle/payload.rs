@@ -93,8 +93,7 @@ impl Vehicle {
     /// A STATUSTEXT from the board, passed on as the vehicle's own with a
     /// prefix (ground stations see one vehicle).
     pub(super) fn relay_board_text(&mut self, t: &STATUSTEXT_DATA) {
-        let text = String::from_utf8_lossy(&t.text[..]);
-        let text = text.trim_end_matches('\0');
+        let text = crate::mav::text_until_nul(&t.text[..]);
         self.status_text(t.severity, &format!("board: {text}"));
     }
 }

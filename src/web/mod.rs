@@ -20,6 +20,7 @@
 //! own queue, counters and the signing policy of the `--web` options;
 //! the REST tree is fed by one more link of the same kind ([`rest`]).
 
+pub mod guard;
 pub mod legacy;
 pub mod page;
 pub mod page_api;
@@ -33,7 +34,6 @@ use std::sync::Arc;
 
 use axum::http::StatusCode;
 use axum::routing::get;
-use axum::serve::ListenerExt;
 use axum::Router;
 use tokio::sync::watch;
 
@@ -70,6 +70,9 @@ pub struct WebConfig {
     pub explicit: bool,
     /// Listen beyond loopback without signing (`--web-insecure`).
     pub insecure: bool,
+    /// The origins and host names the browser end takes besides its own
+    /// (`--web-origins`, `--web-hosts`; [`guard`]).
+    pub access: guard::Access,
 }
 
 impl WebConfig {
@@ -80,6 +83,7 @@ impl WebConfig {
             opts: LinkOpts::default(),
             explicit: false,
             insecure: false,
+            access: guard::Access::default(),
         }
     }
 
@@ -100,6 +104,7 @@ impl WebConfig {
             opts: ep.opts,
             explicit: true,
             insecure: false,
+            access: guard::Access::default(),
         }))
     }
 
@@ -112,6 +117,11 @@ impl WebConfig {
             tracing::warn!(
                 "web {} accepts commands from the network without signing; set a key (--signing-key or SETUP_SIGNING)",
                 self.addr
+            );
+        }
+        if self.access.any_origin() {
+            tracing::warn!(
+                "web: --web-origins '*': any web page the pilot opens may command the vehicle"
             );
         }
         Ok(())
@@ -174,20 +184,16 @@ pub async fn start(
         rest,
         ctx,
     });
-    let app = routes(state);
+    let app = routes(state).layer(axum::middleware::from_fn_with_state(
+        Arc::new(cfg.access.clone()),
+        guard::guard,
+    ));
     let stopped = async move { hub.closed().await };
-    // Frames go out as they come: without TCP_NODELAY a reply queued behind
-    // unacknowledged telemetry waits for the browser's delayed ACK (the
-    // page's TIMESYNC round trip measured 40-50 ms instead of 1-2 ms).
-    let listener = listener.tap_io(|tcp| {
-        if let Err(e) = tcp.set_nodelay(true) {
-            tracing::debug!("web: TCP_NODELAY: {e}");
-        }
-    });
+    let listener = guard::NoDelayListener(listener);
     tokio::spawn(async move {
         let served = axum::serve(
             listener,
-            app.into_make_service_with_connect_info::<SocketAddr>(),
+            app.into_make_service_with_connect_info::<guard::Conn>(),
         )
         .with_graceful_shutdown(stopped)
         .await;
@@ -212,7 +218,6 @@ fn routes(state: Arc<WebState>) -> Router {
         .merge(api.clone())
         .nest("/mavlink2rest", api)
         .merge(page::routes(&state.ctx))
-        .layer(tower_http::cors::CorsLayer::permissive())
         .with_state(state)
 }
 

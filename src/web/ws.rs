@@ -45,9 +45,10 @@ pub(super) struct WsQuery {
 pub(super) async fn upgrade(
     ws: WebSocketUpgrade,
     Query(q): Query<WsQuery>,
-    ConnectInfo(peer): ConnectInfo<SocketAddr>,
+    ConnectInfo(conn): ConnectInfo<super::guard::Conn>,
     State(st): State<Arc<WebState>>,
 ) -> Response {
+    let peer = conn.peer;
     let filter = match q.filter.as_deref().map(Regex::new).transpose() {
         Ok(f) => Filter::new(f),
         Err(e) => return (StatusCode::BAD_REQUEST, format!("filter: {e}")).into_response(),
