@@ -257,6 +257,12 @@ pub async fn run(cfg: RunConfig, shutdown: impl Future<Output = ()>) -> Result<(
                 log_dir: cfg.log_dir.clone(),
                 plant,
                 status: Some(status_rx),
+                bag_file: Some(
+                    cfg.params_path
+                        .parent()
+                        .unwrap_or(std::path::Path::new("."))
+                        .join("bag.json"),
+                ),
             };
             crate::web::start(web.clone(), tx.clone(), ctx).await?;
             hub.with_status_watch(status_tx)

@@ -68,8 +68,9 @@
 //!   only the sources that woke it, and keeps its own timer (a timerfd).
 //! - [`web`]: the browser end: an HTTP server (axum) with mavlink2rest's
 //!   WebSocket and REST API in the legacy JSON schema Cockpit parses (each
-//!   WebSocket client a ground-station link of the hub) and rovpilot's own
-//!   page.
+//!   WebSocket client a ground-station link of the hub), the BlueOS
+//!   services Cockpit asks (its settings store among them), rovpilot's own
+//!   page, and the guard that lets only the pilot's pages command.
 //! - [`daemon`]: `rovpilot run`, everything started in order and stopped
 //!   cleanly.
 //!

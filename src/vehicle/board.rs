@@ -124,6 +124,9 @@ impl Vehicle {
     /// thruster command in the same call.
     pub(super) fn on_sample(&mut self, now_us: u64) {
         self.last_sample_us = Some(now_us);
+        if let Some(a) = self.estimator.attitude() {
+            self.turns.update(a.yaw_rad);
+        }
         self.run_control(now_us);
     }
 

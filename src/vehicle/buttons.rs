@@ -7,8 +7,11 @@
 //!
 //! Owns the joystick state ArduSub keeps beside the sticks: the pilot gain
 //! (stepped within JS_GAIN_MIN..JS_GAIN_MAX in JS_GAIN_STEPS), the lights
-//! output (1100-1900 PWM in JS_LIGHTS_STEPS, sent to the board on channel 4)
-//! and the input hold (surge and heave latched from the sticks).
+//! outputs (1100-1900 PWM in JS_LIGHTS_STEPS: Lights1 sent to the board on
+//! channel 4; Lights2, which this board has no output for, kept and
+//! reported), the camera mount (tilt and pan servos moved while their
+//! buttons are held, centred by mount-center; reported, no output on this
+//! board) and the input hold (surge and heave latched from the sticks).
 //!
 //! In: button bits and raw sticks per MANUAL_CONTROL, the parameters. Out:
 //! [`Action`]s for the vehicle to carry out (arm, disarm, mode changes,
@@ -19,9 +22,9 @@ use super::pilot::Sticks;
 use crate::params::{Param, ParamStore};
 
 /// ArduSub's button function numbers (`JSButton::button_function_t`) that
-/// rovpilot acts on. Every other number (mount, camera, relays, servos,
-/// trims, the second lights channel, scripts) is accepted and does nothing,
-/// as on an ArduSub without that hardware.
+/// rovpilot acts on. Every other number (camera trigger and source, relays,
+/// servos, trims, scripts) is accepted and does nothing, as on an ArduSub
+/// without that hardware.
 pub mod function {
     pub const NONE: u8 = 0;
     pub const SHIFT: u8 = 1;
@@ -37,9 +40,17 @@ pub mod function {
     pub const MODE_GUIDED: u8 = 11;
     pub const MODE_ACRO: u8 = 12;
     pub const MODE_SURFTRAK: u8 = 13;
+    pub const MOUNT_CENTER: u8 = 21;
+    pub const MOUNT_TILT_UP: u8 = 22;
+    pub const MOUNT_TILT_DOWN: u8 = 23;
+    pub const MOUNT_PAN_RIGHT: u8 = 26;
+    pub const MOUNT_PAN_LEFT: u8 = 27;
     pub const LIGHTS1_CYCLE: u8 = 31;
     pub const LIGHTS1_BRIGHTER: u8 = 32;
     pub const LIGHTS1_DIMMER: u8 = 33;
+    pub const LIGHTS2_CYCLE: u8 = 34;
+    pub const LIGHTS2_BRIGHTER: u8 = 35;
+    pub const LIGHTS2_DIMMER: u8 = 36;
     pub const GAIN_TOGGLE: u8 = 41;
     pub const GAIN_INC: u8 = 42;
     pub const GAIN_DEC: u8 = 43;
@@ -52,6 +63,52 @@ pub const BUTTONS: usize = 32;
 /// Lights output range, PWM (ArduSub's lights channel min and max).
 pub const LIGHTS_MIN_PWM: u16 = 1100;
 pub const LIGHTS_MAX_PWM: u16 = 1900;
+
+/// The mount's servo range and centre, PWM (ArduPilot's SERVOn_MIN, _MAX,
+/// _TRIM defaults).
+pub const MOUNT_MIN_PWM: f32 = 1100.0;
+pub const MOUNT_MAX_PWM: f32 = 1900.0;
+pub const MOUNT_TRIM_PWM: f32 = 1500.0;
+
+/// How fast a held tilt or pan button moves the mount, PWM per second: the
+/// whole range in 4 s (ArduSub's buttons hold the mount's RC input at full
+/// rate while pressed).
+pub const MOUNT_RATE_PWM_S: f32 = 200.0;
+
+/// The longest gap between two MANUAL_CONTROL frames that still counts as
+/// a button held throughout, s.
+const MOUNT_MAX_STEP_S: f32 = 0.1;
+
+/// A servo's pulse as ArduPilot's normalised output: -1 at min, 0 at trim,
+/// 1 at max.
+pub fn servo_norm(pwm: f32) -> f32 {
+    if pwm >= MOUNT_TRIM_PWM {
+        (pwm - MOUNT_TRIM_PWM) / (MOUNT_MAX_PWM - MOUNT_TRIM_PWM)
+    } else {
+        (pwm - MOUNT_TRIM_PWM) / (MOUNT_TRIM_PWM - MOUNT_MIN_PWM)
+    }
+}
+
+/// The camera mount's two servos and which way each is being driven.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mount {
+    pub tilt_pwm: f32,
+    pub pan_pwm: f32,
+    /// -1, 0 or 1: the direction the held buttons drive tilt and pan.
+    tilt_dir: f32,
+    pan_dir: f32,
+}
+
+impl Default for Mount {
+    fn default() -> Self {
+        Mount {
+            tilt_pwm: MOUNT_TRIM_PWM,
+            pan_pwm: MOUNT_TRIM_PWM,
+            tilt_dir: 0.0,
+            pan_dir: 0.0,
+        }
+    }
+}
 
 /// A stick closer to neutral than this (of full deflection) is neutral for
 /// the input hold (ArduSub's 50 of 1000).
@@ -81,6 +138,11 @@ pub struct Joystick {
     pub lights_pwm: u16,
     /// Lights cycle: the next step brightens.
     lights_rising: bool,
+    /// The second lights channel, PWM, and its cycle's direction.
+    pub lights2_pwm: u16,
+    lights2_rising: bool,
+    /// The camera mount.
+    pub mount: Mount,
     /// Input hold: surge and heave latched, stick units (-1..1).
     hold: Option<(f32, f32)>,
     /// After the hold is set, the sticks are ignored until they return to
@@ -98,6 +160,9 @@ impl Default for Joystick {
             toggle_to_low: true,
             lights_pwm: LIGHTS_MIN_PWM,
             lights_rising: true,
+            lights2_pwm: LIGHTS_MIN_PWM,
+            lights2_rising: true,
+            mount: Mount::default(),
             hold: None,
             hold_wait_neutral: false,
             last_raw: Sticks::default(),
@@ -165,11 +230,21 @@ impl Joystick {
         let shift =
             (0..BUTTONS).any(|i| pressed(i) && button_function(p, i, false) == function::SHIFT);
         let mut actions = Vec::new();
-        for i in 0..BUTTONS {
-            let edge = pressed(i) && self.prev_bits & (1u32 << i) == 0;
-            if edge {
-                let f = button_function(p, i, shift);
+        // The mount moves while its buttons are held (ArduSub sets its RC
+        // input on every frame a button is down, not only on the press).
+        self.mount.tilt_dir = 0.0;
+        self.mount.pan_dir = 0.0;
+        for i in (0..BUTTONS).filter(|&i| pressed(i)) {
+            let f = button_function(p, i, shift);
+            if self.prev_bits & (1u32 << i) == 0 {
                 self.press(f, armed, p, &mut actions);
+            }
+            match f {
+                function::MOUNT_TILT_UP => self.mount.tilt_dir = 1.0,
+                function::MOUNT_TILT_DOWN => self.mount.tilt_dir = -1.0,
+                function::MOUNT_PAN_RIGHT => self.mount.pan_dir = 1.0,
+                function::MOUNT_PAN_LEFT => self.mount.pan_dir = -1.0,
+                _ => {}
             }
         }
         self.prev_bits = bits;
@@ -194,7 +269,23 @@ impl Joystick {
             F::MODE_GUIDED => out.push(Action::Mode(4)),
             F::MODE_ACRO => out.push(Action::Mode(1)),
             F::MODE_SURFTRAK => out.push(Action::Mode(21)),
-            F::LIGHTS1_CYCLE | F::LIGHTS1_BRIGHTER | F::LIGHTS1_DIMMER => self.lights(f, p),
+            F::LIGHTS1_CYCLE | F::LIGHTS1_BRIGHTER | F::LIGHTS1_DIMMER => {
+                let steps = lights_steps(p);
+                step_lights(&mut self.lights_pwm, &mut self.lights_rising, f - 31, steps);
+            }
+            F::LIGHTS2_CYCLE | F::LIGHTS2_BRIGHTER | F::LIGHTS2_DIMMER => {
+                let steps = lights_steps(p);
+                step_lights(
+                    &mut self.lights2_pwm,
+                    &mut self.lights2_rising,
+                    f - 34,
+                    steps,
+                );
+            }
+            F::MOUNT_CENTER => {
+                self.mount.tilt_pwm = MOUNT_TRIM_PWM;
+                self.mount.pan_pwm = MOUNT_TRIM_PWM;
+            }
             F::GAIN_TOGGLE => {
                 let g = if self.toggle_to_low { 0.5 } else { 1.0 };
                 self.toggle_to_low = !self.toggle_to_low;
@@ -232,25 +323,13 @@ impl Joystick {
         }
     }
 
-    fn lights(&mut self, f: u8, p: &ParamStore) {
-        let steps = p.value(Param::JS_LIGHTS_STEPS).clamp(1.0, 10.0) as u16;
-        let step = (LIGHTS_MAX_PWM - LIGHTS_MIN_PWM) / steps.max(1);
-        let up = match f {
-            function::LIGHTS1_BRIGHTER => true,
-            function::LIGHTS1_DIMMER => false,
-            _ => self.lights_rising,
-        };
-        let l = if up {
-            self.lights_pwm.saturating_add(step)
-        } else {
-            self.lights_pwm.saturating_sub(step)
-        };
-        self.lights_pwm = l.clamp(LIGHTS_MIN_PWM, LIGHTS_MAX_PWM);
-        if f == function::LIGHTS1_CYCLE
-            && (self.lights_pwm >= LIGHTS_MAX_PWM || self.lights_pwm <= LIGHTS_MIN_PWM)
-        {
-            self.lights_rising = !self.lights_rising;
-        }
+    /// Moves the mount for `dt_s` the way its held buttons drive it (the
+    /// time since the last MANUAL_CONTROL, at most [`MOUNT_MAX_STEP_S`]).
+    pub fn move_mount(&mut self, dt_s: f32) {
+        let step = MOUNT_RATE_PWM_S * dt_s.clamp(0.0, MOUNT_MAX_STEP_S);
+        let m = &mut self.mount;
+        m.tilt_pwm = (m.tilt_pwm + m.tilt_dir * step).clamp(MOUNT_MIN_PWM, MOUNT_MAX_PWM);
+        m.pan_pwm = (m.pan_pwm + m.pan_dir * step).clamp(MOUNT_MIN_PWM, MOUNT_MAX_PWM);
     }
 
     /// The sticks the vehicle flies by: with an input hold, surge and heave
@@ -274,6 +353,32 @@ impl Joystick {
             heave: (raw.heave + heave).clamp(-1.0, 1.0),
             yaw: raw.yaw,
         }
+    }
+}
+
+/// JS_LIGHTS_STEPS, within its range.
+fn lights_steps(p: &ParamStore) -> u16 {
+    p.value(Param::JS_LIGHTS_STEPS).clamp(1.0, 10.0) as u16
+}
+
+/// One press on a lights channel, as ArduSub's: `which` 0 cycles (up to the
+/// top, then down to the bottom), 1 brightens, 2 dims, by a `steps`th of
+/// the range.
+fn step_lights(pwm: &mut u16, rising: &mut bool, which: u8, steps: u16) {
+    let step = (LIGHTS_MAX_PWM - LIGHTS_MIN_PWM) / steps.max(1);
+    let up = match which {
+        1 => true,
+        2 => false,
+        _ => *rising,
+    };
+    let l = if up {
+        pwm.saturating_add(step)
+    } else {
+        pwm.saturating_sub(step)
+    };
+    *pwm = l.clamp(LIGHTS_MIN_PWM, LIGHTS_MAX_PWM);
+    if which == 0 && (*pwm >= LIGHTS_MAX_PWM || *pwm <= LIGHTS_MIN_PWM) {
+        *rising = !*rising;
     }
 }
 

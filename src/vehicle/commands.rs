@@ -196,9 +196,8 @@ impl Vehicle {
             AVAILABLE_MODES_DATA::ID => self.available_modes(p2),
             CURRENT_MODE_DATA::ID => vec![self.current_mode()],
             _ => Stream::from_msg_id(id)
-                .and_then(|s| self.build_stream(s, now_us))
-                .into_iter()
-                .collect(),
+                .map(|s| self.stream_messages(s, now_us))
+                .unwrap_or_default(),
         }
     }
 

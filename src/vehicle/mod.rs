@@ -32,6 +32,9 @@ pub mod gains;
 pub mod heading;
 #[cfg(test)]
 mod hold_tests;
+pub mod indicators;
+#[cfg(test)]
+mod indicators_tests;
 pub mod mission;
 pub mod modes;
 #[cfg(test)]
@@ -122,8 +125,11 @@ pub struct Vehicle {
     sticks: pilot::Sticks,
     /// Daemon time of the last pilot input.
     last_pilot_us: Option<u64>,
-    /// The gamepad's buttons and what they set: pilot gain, lights, input hold.
+    /// The gamepad's buttons and what they set: pilot gain, lights, mount,
+    /// input hold.
     js: buttons::Joystick,
+    /// The tether's turns (TetherTrn).
+    turns: indicators::TurnCounter,
     /// Daemon time of the last arming or disarming.
     armed_at_us: Option<u64>,
     /// Heading hold's target and controller.
@@ -205,6 +211,7 @@ impl Vehicle {
             sticks: pilot::Sticks::default(),
             last_pilot_us: None,
             js: buttons::Joystick::default(),
+            turns: indicators::TurnCounter::default(),
             armed_at_us: None,
             hold: heading::HeadingHold::default(),
             fs: failsafe::FailsafeState::default(),
@@ -446,7 +453,7 @@ impl Vehicle {
             self.send_outputs(now_us);
         }
         for s in self.streams.due(now_us) {
-            if let Some(m) = self.build_stream(s, now_us) {
+            for m in self.stream_messages(s, now_us) {
                 self.send(&m);
             }
         }

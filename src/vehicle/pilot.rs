@@ -42,6 +42,11 @@ impl Vehicle {
         // its own: absent, it reads 0, as ArduSub takes it.
         let bits = u32::from(mc.buttons) | (u32::from(mc.buttons2) << 16);
         let actions = self.js.update(bits, raw, self.armed, &self.params);
+        // The mount moves for the time since the last frame, as the buttons
+        // of this one hold it.
+        if let Some(last) = self.last_pilot_us {
+            self.js.move_mount(now_us.saturating_sub(last) as f32 / 1e6);
+        }
         self.last_pilot_us = Some(now_us);
         for a in actions {
             self.button_action(a, now_us);

@@ -31,10 +31,13 @@ pub enum Stream {
     /// SCALED_IMU: the board's latest IMU sample, as the vehicle's own
     /// (ArduSub's RAW_SENSORS group; the board's frames stay behind).
     ScaledImu,
+    /// ArduSub's indicators, NAMED_VALUE_FLOAT `CamTilt` ... `RFTarget`
+    /// ([`super::indicators`]; the EXTENDED_STATUS group, as ArduSub).
+    Indicators,
 }
 
 /// How many streams there are.
-const N_STREAMS: usize = 11;
+const N_STREAMS: usize = 12;
 
 impl Stream {
     pub const ALL: [Stream; N_STREAMS] = [
@@ -49,6 +52,7 @@ impl Stream {
         Stream::GpsRawInt,
         Stream::BatteryStatus,
         Stream::ScaledImu,
+        Stream::Indicators,
     ];
 
     pub fn msg_id(self) -> u32 {
@@ -64,6 +68,7 @@ impl Stream {
             Stream::GpsRawInt => GPS_RAW_INT_DATA::ID,
             Stream::BatteryStatus => BATTERY_STATUS_DATA::ID,
             Stream::ScaledImu => SCALED_IMU_DATA::ID,
+            Stream::Indicators => NAMED_VALUE_FLOAT_DATA::ID,
         }
     }
 
@@ -85,6 +90,8 @@ impl Stream {
             Stream::GpsRawInt => Some(1_000_000),
             Stream::BatteryStatus => Some(1_000_000),
             Stream::ScaledImu => None,
+            // ArduSub's SR0_EXT_STAT default.
+            Stream::Indicators => Some(500_000),
         }
     }
 
@@ -101,7 +108,7 @@ impl Stream {
             MavDataStream::MAV_DATA_STREAM_ALL => &Stream::ALL,
             MavDataStream::MAV_DATA_STREAM_RAW_SENSORS => &[Stream::ScaledImu],
             MavDataStream::MAV_DATA_STREAM_EXTENDED_STATUS => {
-                &[Stream::SysStatus, Stream::GpsRawInt]
+                &[Stream::SysStatus, Stream::GpsRawInt, Stream::Indicators]
             }
             MavDataStream::MAV_DATA_STREAM_RC_CHANNELS => &[Stream::ServoOutputRaw],
             MavDataStream::MAV_DATA_STREAM_POSITION => &[Stream::GlobalPositionInt],
@@ -193,9 +200,19 @@ impl Streams {
 }
 
 impl Vehicle {
+    /// One stream's messages now: most streams are one message, the
+    /// indicators several.
+    pub(super) fn stream_messages(&self, s: Stream, now_us: u64) -> Vec<MavMessage> {
+        match s {
+            Stream::Indicators => self.indicators(now_us),
+            _ => self.build_stream(s, now_us).into_iter().collect(),
+        }
+    }
+
     /// Builds one stream's message from the current state (`None` for the
-    /// heading-hold streams outside heading hold).
-    pub(super) fn build_stream(&self, s: Stream, now_us: u64) -> Option<MavMessage> {
+    /// heading-hold streams outside heading hold, and for the indicators,
+    /// which are several: [`Vehicle::stream_messages`]).
+    fn build_stream(&self, s: Stream, now_us: u64) -> Option<MavMessage> {
         let time_boot_ms = (now_us / 1000) as u32;
         let att = self.estimator.attitude().unwrap_or_default();
         let heading_deg = wrap_pi(att.yaw_rad).to_degrees().rem_euclid(360.0);
@@ -269,7 +286,7 @@ impl Vehicle {
                     value: self.hold.target_rad.to_degrees().rem_euclid(360.0),
                 })
             }
-            Stream::PidTuning | Stream::HeadingTarget => return None,
+            Stream::PidTuning | Stream::HeadingTarget | Stream::Indicators => return None,
             Stream::GpsRawInt => MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
                 time_usec: now_us,
                 fix_type: GpsFixType::GPS_FIX_TYPE_NO_GPS,

@@ -11,21 +11,26 @@
 //! | `/info`, `/v1/info` | which service this is |
 //! | `/status` | 204, as BlueOS answers it |
 //! | `/` and `/api/...` | the page and what it reads ([`page`]) |
+//! | `/bag/...`, `/helper/...`, `/system-information/...`, `/ardupilot-manager/...` | the BlueOS services Cockpit asks ([`blueos`]) |
 //!
-//! Every route is also under `/mavlink2rest`, as BlueOS serves it. JSON is
-//! mavlink2rest's legacy schema ([`legacy`]).
+//! The API's routes are also under `/mavlink2rest`, as BlueOS serves them.
+//! JSON is mavlink2rest's legacy schema ([`legacy`]). Every request passes
+//! [`guard`] first: only the pilot's pages may command the vehicle.
 //!
 //! In: HTTP requests and WebSocket frames; the hub's sender. Out: each
 //! WebSocket client is a ground-station link of the hub ([`ws`]), with its
 //! own queue, counters and the signing policy of the `--web` options;
 //! the REST tree is fed by one more link of the same kind ([`rest`]).
 
+pub mod bag;
+mod blueos;
 pub mod guard;
 pub mod legacy;
 pub mod page;
 pub mod page_api;
 pub mod page_logs;
 mod rest;
+pub mod sysinfo;
 mod ws;
 
 use std::net::SocketAddr;
@@ -137,6 +142,9 @@ pub struct WebContext {
     pub plant: Option<PlantSpec>,
     /// The hub's status (links and their counters), once a second.
     pub status: Option<watch::Receiver<Arc<str>>>,
+    /// Where BlueOS's settings store is kept (`bag.json` in the data
+    /// folder); `None`: in memory only.
+    pub bag_file: Option<PathBuf>,
 }
 
 /// What every handler shares.
@@ -144,6 +152,8 @@ struct WebState {
     hub: HubTx,
     link_cfg: LinkConfig,
     rest: rest::RestLink,
+    /// BlueOS's services: the settings store, the system's load.
+    services: blueos::Services,
     // Read by the page's routes.
     #[allow(dead_code)]
     ctx: WebContext,
@@ -182,6 +192,7 @@ pub async fn start(
         hub: hub.clone(),
         link_cfg,
         rest,
+        services: blueos::Services::new(bag::Bag::open(ctx.bag_file.clone())),
         ctx,
     });
     let app = routes(state).layer(axum::middleware::from_fn_with_state(
@@ -218,6 +229,7 @@ fn routes(state: Arc<WebState>) -> Router {
         .merge(api.clone())
         .nest("/mavlink2rest", api)
         .merge(page::routes(&state.ctx))
+        .merge(blueos::routes())
         .with_state(state)
 }
 

@@ -222,12 +222,20 @@ async fn helper(Query(q): Query<HelperQuery>) -> Response {
 }
 
 /// `GET /info`, as mavlink2rest answers it.
+/// The mavlink2rest release whose API the browser end serves: the legacy
+/// JSON schema, and MANUAL_CONTROL with its extension fields, which Cockpit
+/// checks `/mavlink2rest/info` for (0.11.19 or later).
+pub const MAVLINK2REST_API_VERSION: &str = "0.11.19";
+
+/// mavlink2rest's `/info`: the service and the API's release (rovpilot's
+/// own version beside them).
 pub(super) async fn info() -> Json<Value> {
     Json(json!({
         "version": 0,
+        "rovpilot_version": env!("CARGO_PKG_VERSION"),
         "service": {
             "name": "rovpilot",
-            "version": env!("CARGO_PKG_VERSION"),
+            "version": MAVLINK2REST_API_VERSION,
             "sha": option_env!("ROVPILOT_GIT_SHA").unwrap_or(""),
             "build_date": "",
             "authors": env!("CARGO_PKG_AUTHORS"),

@@ -287,10 +287,17 @@ async def _paths_and_rest(d):
     assert hb["custom_mode"] == 19
     status, body, _ = http(d.web, "/v1/mavlink", b'{"message":{"type":"HEARTBEAT","custom_mode":"x"}}')
     assert status == 400 and "custom_mode" in body or "invalid" in body, body
-    # CORS is open, as mavlink2rest's.
+    # CORS headers go only to the origins listed in --web-origins (none
+    # here): another site's page gets its answer but may not read it, and
+    # may not send (tests/web_guard.rs has the listed origin's side).
     req = urllib.request.Request(f"http://{d.web}/info", headers={"Origin": "http://elsewhere"})
     with urllib.request.urlopen(req) as r:
-        assert r.headers["access-control-allow-origin"] == "*"
+        assert r.headers["access-control-allow-origin"] is None
+    req = urllib.request.Request(f"http://{d.web}/v1/mavlink", data=b"{}", method="POST",
+                                 headers={"Origin": "http://elsewhere", "Content-Type": "text/plain"})
+    with pytest.raises(urllib.error.HTTPError) as refused:
+        urllib.request.urlopen(req)
+    assert refused.value.code == 403
 
 
 # --- the same frames through the API and through pymavlink ---------------
