@@ -73,6 +73,8 @@
 //!   page, and the guard that lets only the pilot's pages command.
 //! - [`daemon`]: `rovpilot run`, everything started in order and stopped
 //!   cleanly.
+//! - [`realtime`]: the control loop's thread at a real-time priority (or a
+//!   lower nice value) where the system allows.
 //!
 //! Tools on top (clients of a running daemon):
 //! - [`gcs_client`]: a small blocking ground-station client (`tune --apply`,
@@ -101,6 +103,7 @@ pub mod mixer;
 pub mod model;
 pub mod params;
 pub mod plot;
+pub mod realtime;
 pub mod recorder;
 pub mod router;
 pub mod scenario;

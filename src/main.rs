@@ -23,12 +23,17 @@ fn real_main() -> anyhow::Result<()> {
     // The command line, with the config file's settings under it (`run`).
     let (cli, config) = cli::config::parse_cli(std::env::args_os().collect())?;
     let filter = cli.log_filter();
+    // Lines go to stderr from a thread of their own (started here, before
+    // any thread's priority is raised), so that writing the log never
+    // waits on the control loop's thread; the guard writes out what is
+    // left when main returns.
+    let (log_writer, _log_guard) = tracing_appender::non_blocking(std::io::stderr());
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_new(&filter)
                 .map_err(|e| anyhow::anyhow!("--log-level {filter}: {e}"))?,
         )
-        .with_writer(std::io::stderr)
+        .with_writer(log_writer)
         // Colour codes only for a person at a terminal, not in log files.
         .with_ansi(std::io::stderr().is_terminal())
         .init();

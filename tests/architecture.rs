@@ -71,7 +71,7 @@ const LAYERS: &[Layer] = &[
     },
     Layer {
         name: "log server and recorder",
-        modules: &["logs", "recorder.rs"],
+        modules: &["logs", "recorder"],
         forbidden: &[
             DAEMON,
             &["crate::vehicle", "Instant::now", "SystemTime::now"],

@@ -227,9 +227,11 @@ fn the_example_has_every_option_and_is_a_valid_file() {
         .map(|w| {
             w.trim_start_matches("--")
                 .trim_end_matches(',')
+                .trim_end_matches("...")
                 .replace('-', "_")
         })
-        .filter(|f| !["help", "config", "no_config"].contains(&f.as_str()))
+        // (-v is the command line's verbosity, not a setting.)
+        .filter(|f| !["help", "config", "no_config", "verbose"].contains(&f.as_str()))
         .collect();
     assert!(flags.len() > 30, "{flags:?}");
     for f in &flags {
@@ -280,13 +282,16 @@ fn gains_live_in_the_data_folder_whatever_the_working_folder() {
 
     let r = Run::start(&home.join("a"), &home, &["--sitl", "--gcs", &gcs]);
     let mut c = station(port).expect("a vehicle");
-    let text = r.text();
+    // The log is written by a thread of its own: the line may follow the
+    // vehicle's first heartbeat.
+    let said = format!(
+        "no parameter file yet at {}: defaults, created on the first PARAM_SET",
+        parm.display()
+    );
     assert!(
-        text.contains(&format!(
-            "no parameter file yet at {}: defaults, created on the first PARAM_SET",
-            parm.display()
-        )),
-        "{text}"
+        common::eventually(Duration::from_secs(5), || r.text().contains(&said)),
+        "{}",
+        r.text()
     );
     assert_eq!(c.set_param("YAW_KP", 321.0).unwrap(), 321.0);
     drop(c);
@@ -368,10 +373,11 @@ fn a_dive_is_recorded_without_asking_within_the_cap() {
     );
     let r = Run::start(&home.join("w"), &home, &["--sitl", "--gcs", &gcs]);
     let mut c = station(port).expect("a vehicle");
-    let text = r.text();
+    let said = format!("config from {}", cfg.display());
     assert!(
-        text.contains(&format!("config from {}", cfg.display())),
-        "{text}"
+        common::eventually(Duration::from_secs(5), || r.text().contains(&said)),
+        "{}",
+        r.text()
     );
     let at_start = tlogs(&logs);
     // The year-old ones went (age); last week's and the new one fit in 1 MB.

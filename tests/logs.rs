@@ -371,6 +371,11 @@ const STOP: u8 = 3;
 /// with the phase the test is in.
 fn play_board(pty: Pty, phase: Arc<AtomicU8>) -> std::thread::JoinHandle<Vec<Cycle>> {
     std::thread::spawn(move || {
+        // A board keeps its pace whatever else the computer does (this one
+        // plays the hardware): at the daemon's real-time priority, a loaded
+        // machine cannot stall it past BRD_TIMEOUT_MS and drop the vehicle
+        // to MANUAL.
+        rovpilot::realtime::raise(rovpilot::realtime::DEFAULT_RT_PRIORITY);
         let (mut master, _slave) = (pty.master, pty.slave);
         let fl = fcntl(master.as_raw_fd(), FcntlArg::F_GETFL).unwrap();
         fcntl(

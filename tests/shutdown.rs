@@ -64,6 +64,23 @@ fn board(
         let t0 = Instant::now();
         let (mut next_imu, mut next_hb) = (t0, t0);
         let mut buf = [0u8; 4096];
+        let mut read_all = |master: &mut File, log: &mut BoardLog, split: &mut Splitter| {
+            while let Some(n) = (!deaf).then(|| master.read(&mut buf).ok()).flatten() {
+                if n == 0 {
+                    break;
+                }
+                let at = Instant::now();
+                split.push(&buf[..n], |f| {
+                    if f.comp_id() != 1 {
+                        return;
+                    }
+                    if let Ok(MavMessage::RC_CHANNELS_OVERRIDE(o)) = f.decode() {
+                        log.overrides
+                            .push((at, [o.chan1_raw, o.chan2_raw, o.chan3_raw]));
+                    }
+                });
+            }
+        };
         while !stop.load(Ordering::Relaxed) {
             let now = Instant::now();
             if now >= next_hb {
@@ -84,23 +101,13 @@ fn board(
                 }));
                 let _ = master.write_all(f.bytes());
             }
-            while let Some(n) = (!deaf).then(|| master.read(&mut buf).ok()).flatten() {
-                if n == 0 {
-                    break;
-                }
-                let at = Instant::now();
-                split.push(&buf[..n], |f| {
-                    if f.comp_id() != 1 {
-                        return;
-                    }
-                    if let Ok(MavMessage::RC_CHANNELS_OVERRIDE(o)) = f.decode() {
-                        log.overrides
-                            .push((at, [o.chan1_raw, o.chan2_raw, o.chan3_raw]));
-                    }
-                });
-            }
+            read_all(&mut master, &mut log, &mut split);
             std::thread::sleep(Duration::from_millis(1));
         }
+        // Stopped once the daemon has exited: what it wrote is all in the
+        // pty's buffer now, and read to the end, however late this thread
+        // ran (no sleep to guess how long that takes).
+        read_all(&mut master, &mut log, &mut split);
         log
     })
 }
@@ -125,8 +132,19 @@ fn listen(
             .unwrap();
         let mut split = Splitter::new();
         let mut buf = [0u8; 65536];
-        while !stop.load(Ordering::Relaxed) {
-            let Ok(n) = sock.recv(&mut buf) else { continue };
+        let mut stopping = false;
+        loop {
+            // After the stop, what the daemon sent before it exited is all
+            // in the socket's buffer: read until it is empty.
+            if !stopping && stop.load(Ordering::Relaxed) {
+                stopping = true;
+                sock.set_nonblocking(true).unwrap();
+            }
+            let n = match sock.recv(&mut buf) {
+                Ok(n) => n,
+                Err(_) if stopping => break,
+                Err(_) => continue,
+            };
             split.push(&buf[..n], |f| {
                 if f.comp_id() != 1 {
                     return;
@@ -403,8 +421,8 @@ fn sigterm_in_a_param_storm_stops_cleanly() {
     }
     let (status, took) = exit.unwrap();
     let signalled = signalled.unwrap();
-    // What was sent before the exit has arrived by now.
-    std::thread::sleep(Duration::from_millis(100));
+    // The daemon has exited: the board and the listener read what it sent
+    // to the end of their buffers, and stop.
     stop.store(true, Ordering::Relaxed);
     listener.join().unwrap();
     let board = board.join().unwrap();

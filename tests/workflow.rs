@@ -53,6 +53,10 @@ impl InProcessDaemon {
         };
         let (tx, rx) = tokio::sync::oneshot::channel::<()>();
         let thread = std::thread::spawn(move || {
+            // As `rovpilot run` raises its own: at 60x the board and the hub
+            // step 3,000 times a second, which a loaded machine would slow
+            // at the normal priority (fewer samples in the experiment's 4 s).
+            rovpilot::realtime::raise(rovpilot::realtime::DEFAULT_RT_PRIORITY);
             let rt = tokio::runtime::Builder::new_current_thread()
                 .enable_all()
                 .build()

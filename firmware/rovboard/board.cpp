@@ -34,6 +34,20 @@ AnalogReadings analog;
 uint16_t late_samples;  // cycles that started a whole period late
 uint32_t next_vcc_text_ms;
 
+// The 1 Hz report goes out one message per control cycle: at once, its
+// burst (SYS_STATUS and up to nine NAMED_VALUE_INTs, about 300 bytes, 26 ms
+// at 115200) would hold the next sample behind it on the line, and the
+// topside would wait 38 ms for that cycle. Its figures are taken when it
+// is due; `report_next` is the message to send next (0: none).
+struct Report {
+  uint8_t next;
+  bool slot;  // a control cycle has passed since the last message
+  uint16_t load_permille;
+  uint32_t cyc, imu, tx, rx;
+};
+Report report;
+const uint8_t REPORT_ITEMS = 10;
+
 // A Vcc under VCC_LOW_MV, at most every VCC_TEXT_PERIOD_MS.
 void check_vcc(uint32_t now_ms) {
   if (analog.vcc_mv == 0 || analog.vcc_mv >= VCC_LOW_MV) return;
@@ -81,6 +95,54 @@ void sample_cycle() {
   cycle_record(PART_IMU, t0, t1);
   cycle_record(PART_TX, t1, t2);
   cycle_record(PART_SAMPLE, t0, t2);
+  report.slot = true;
+}
+
+// Takes the report's figures now; its messages follow, one a cycle.
+void start_report() {
+  uint32_t sample_cycles = cycle_take_max_cpu_cycles(PART_SAMPLE);
+  // Load: the worst control cycle as a share of its period, in permille.
+  report.load_permille = sample_cycles / (F_CPU / 1000000UL) * 1000 / SAMPLE_PERIOD_US;
+  report.cyc = sample_cycles;
+  report.imu = cycle_take_max_cpu_cycles(PART_IMU);
+  report.tx = cycle_take_max_cpu_cycles(PART_TX);
+  report.rx = cycle_take_max_cpu_cycles(PART_RX);
+  report.next = 1;
+  report.slot = false;
+}
+
+// Sends the report's next message; false when it has none left. The counts
+// that are zero on a healthy board are sent only when they are not.
+bool send_report_item(uint32_t now_ms) {
+  while (report.next > 0 && report.next <= REPORT_ITEMS) {
+    uint8_t item = report.next++;
+    switch (item) {
+      case 1: link_send_sys_status(imu_health(), analog.supply_mv, report.load_permille); return true;
+      case 2: link_send_named_int("CYC_MAX", (int32_t)report.cyc, now_ms); return true;
+      case 3: link_send_named_int("IMU_MAX", (int32_t)report.imu, now_ms); return true;
+      case 4: link_send_named_int("TX_MAX", (int32_t)report.tx, now_ms); return true;
+      case 5: link_send_named_int("RX_MAX", (int32_t)report.rx, now_ms); return true;
+      case 6: link_send_named_int("TURB_MV", analog.turbidity_mv, now_ms); return true;
+      case 7: link_send_named_int("LATE", late_samples, now_ms); return true;
+      // Thruster commands refused for their sender (none on a healthy link).
+      case 8:
+        if (!link_counters().refused) break;
+        link_send_named_int("CMD_RFSD", link_counters().refused, now_ms);
+        return true;
+      // Times the hang guard stopped the thrusters (none on a healthy board).
+      case 9:
+        if (!safety_hang_stops()) break;
+        link_send_named_int("HANGSTOP", safety_hang_stops(), now_ms);
+        return true;
+      // Writes that waited for room in the transmit ring (since boot).
+      case 10:
+        if (!link_counters().tx_waits) break;
+        link_send_named_int("TX_WAIT", link_counters().tx_waits, now_ms);
+        return true;
+    }
+  }
+  report.next = 0;
+  return false;
 }
 
 // At most one housekeeping job per pass, so a pass stays short.
@@ -96,24 +158,11 @@ void housekeeping(uint32_t now_ms) {
     analog_read(&analog);
     link_send_power(analog);
     check_vcc(now_ms);
-  } else if ((int32_t)(now_ms - next_report_ms) >= 0) {
+  } else if (report.next == 0 && (int32_t)(now_ms - next_report_ms) >= 0) {
     next_report_ms += REPORT_PERIOD_MS;
-    uint32_t sample_cycles = cycle_take_max_cpu_cycles(PART_SAMPLE);
-    // Load: the worst control cycle as a share of its period, in permille.
-    uint32_t load = sample_cycles / (F_CPU / 1000000UL) * 1000 / SAMPLE_PERIOD_US;
-    link_send_sys_status(imu_health(), analog.supply_mv, (uint16_t)load);
-    link_send_named_int("CYC_MAX", (int32_t)sample_cycles, now_ms);
-    link_send_named_int("IMU_MAX", (int32_t)cycle_take_max_cpu_cycles(PART_IMU), now_ms);
-    link_send_named_int("TX_MAX", (int32_t)cycle_take_max_cpu_cycles(PART_TX), now_ms);
-    link_send_named_int("RX_MAX", (int32_t)cycle_take_max_cpu_cycles(PART_RX), now_ms);
-    link_send_named_int("TURB_MV", analog.turbidity_mv, now_ms);
-    link_send_named_int("LATE", late_samples, now_ms);
-    // Thruster commands refused for their sender (none on a healthy link).
-    if (link_counters().refused) link_send_named_int("CMD_RFSD", link_counters().refused, now_ms);
-    // Times the hang guard stopped the thrusters (none on a healthy board).
-    if (safety_hang_stops()) link_send_named_int("HANGSTOP", safety_hang_stops(), now_ms);
-    // Writes that waited for room in the transmit ring (since boot).
-    if (link_counters().tx_waits) link_send_named_int("TX_WAIT", link_counters().tx_waits, now_ms);
+    start_report();
+  } else if (report.next != 0 && report.slot && send_report_item(now_ms)) {
+    report.slot = false;
   } else if ((int32_t)(now_ms - next_imu_svc_ms) >= 0) {
     // Half a second after the report's burst, so the transmit ring never
     // holds both (a full ring makes the next control cycle wait).

@@ -186,6 +186,13 @@ pub struct RunArgs {
     /// page under any other name (DNS rebinding) is refused.
     #[arg(long, value_name = "NAME", value_delimiter = ',')]
     pub web_hosts: Vec<String>,
+    /// SCHED_FIFO priority of the control loop's thread (hub, board link, built-in board),
+    /// 1-99, where the system allows it (root, CAP_SYS_NICE, LimitRTPRIO), else nice -10;
+    /// 0 leaves it at the normal priority. Not raised while the built-in board runs
+    /// faster than real time.
+    #[arg(long, value_name = "N", default_value_t = rovpilot::realtime::DEFAULT_RT_PRIORITY,
+          value_parser = clap::value_parser!(u8).range(0..=99))]
+    pub rt_priority: u8,
     #[command(flatten)]
     pub sim: SimArgs,
 }
@@ -378,6 +385,12 @@ pub struct SitlArgs {
     /// Play a scenario file through the whole daemon (in this process) instead.
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
+    /// SCHED_FIFO priority of the board's thread (as `run --rt-priority`; a board keeps its
+    /// pace on a loaded machine); 0: the normal priority. Not raised faster than real time
+    /// or with --scenario.
+    #[arg(long, value_name = "N", default_value_t = rovpilot::realtime::DEFAULT_RT_PRIORITY,
+          value_parser = clap::value_parser!(u8).range(0..=99))]
+    pub rt_priority: u8,
     /// Run the board's real firmware (firmware/build/rovboard.elf) in an emulated ATmega2560,
     /// in real time on a pty (`--link pty[:PATH]`), its pins driving the plant.
     #[arg(long, value_name = "ELF", conflicts_with = "scenario")]

@@ -100,6 +100,11 @@ pub fn run(a: RunArgs, config: Option<Found>) -> anyhow::Result<()> {
         tracing::info!("{}", found.describe());
     }
     let cfg = run_config(&a)?;
+    // The hub, the board's link and the built-in board run on this thread
+    // (the runtime is current-thread), the web server and the writers on
+    // threads of their own.
+    let faster = matches!(&cfg.board, BoardSpec::Sitl(_, pace) if *pace != Pace::Times(1.0));
+    raise_priority(if faster { 0 } else { a.rt_priority }, faster);
     runtime()?.block_on(async {
         let signals = Signals::new().context("listening for SIGTERM and SIGINT")?;
         // The hub polls its shutdown future on every turn of its loop: a
@@ -115,6 +120,18 @@ pub fn run(a: RunArgs, config: Option<Found>) -> anyhow::Result<()> {
         .await
         .map_err(anyhow::Error::from)
     })
+}
+
+/// Raises this thread ([`rovpilot::realtime`]) and says what it got.
+fn raise_priority(rt_priority: u8, faster_than_real_time: bool) {
+    use rovpilot::realtime::{raise, Priority};
+    match raise(rt_priority) {
+        Priority::Normal(_) if faster_than_real_time => tracing::info!(
+            "control loop at the normal priority: the simulation runs faster than real time"
+        ),
+        p @ Priority::Normal(_) if rt_priority > 0 => tracing::warn!("control loop at {p}"),
+        p => tracing::info!("control loop at {p}"),
+    }
 }
 
 /// Exit status after a second signal cut the clean stop short (128 + SIGINT,
@@ -152,7 +169,9 @@ impl Signals {
         tracing::info!("{name}: stopping cleanly (a second signal exits at once)");
         tokio::spawn(async move {
             let name = self.next().await;
-            tracing::warn!("{name} again: exiting now");
+            // Written here, not through the log's thread: the exit below
+            // does not wait for that thread.
+            eprintln!("rovpilot: {name} again: exiting now");
             std::process::exit(EXIT_SECOND_SIGNAL);
         });
     }
@@ -240,6 +259,8 @@ pub fn sitl(a: SitlArgs) -> anyhow::Result<()> {
         );
     }
     let link = a.link.as_deref().unwrap_or("pty");
+    let faster = pace != Pace::Times(1.0);
+    raise_priority(if faster { 0 } else { a.rt_priority }, faster);
     if let Some(elf) = &a.firmware {
         return firmware(
             elf,

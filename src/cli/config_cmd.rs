@@ -25,6 +25,8 @@ const EXAMPLES: &[(&str, &str)] = &[
     ("quadratic_drag", "0.05"),
     ("speed", r#""1""#),
     ("sitl_reverse", "[]"),
+    ("web_origins", r#"["http://192.168.2.1:8080"]"#),
+    ("web_hosts", r#"["topside.local"]"#),
 ];
 
 pub fn config(cmd: ConfigCmd) -> anyhow::Result<()> {

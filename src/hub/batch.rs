@@ -84,6 +84,9 @@ impl Hub {
         }
         self.flush_vehicle();
         self.flush_links();
+        if let Some(r) = self.recorder.as_mut() {
+            r.end_batch();
+        }
         self.deferred = later;
         self.batch_now_us = None;
     }

@@ -30,11 +30,10 @@ impl Hub {
         ) {
             // What is recorded so far is on disk, whole records, before the
             // file being written is listed (or listed again for a download).
-            if let Some(t) = self.config.recorder.as_mut() {
-                if let Err(e) = t.flush() {
-                    tracing::error!("{e}");
-                }
+            if let Some(r) = self.recorder.as_mut() {
+                r.flush();
             }
+            self.follow_recording();
         }
         let now_us = self.frame_time_us();
         self.logs.handle(from, frame, now_us);

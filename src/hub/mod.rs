@@ -55,6 +55,7 @@ use crate::link::{
 use crate::logs::LogServer;
 use crate::mav::Frame;
 use crate::params::persist::{Persister, Written};
+use crate::recorder::background::Background;
 use crate::recorder::Recorder;
 use crate::router::{Router, VEHICLE_LINK};
 use crate::signing::Signer;
@@ -193,6 +194,10 @@ pub struct Hub {
     signing: signing::Signing,
     /// The LOG_* protocol over `config.log_dir`.
     logs: LogServer,
+    /// `config.recorder` on its thread, and the file the log server was
+    /// last told is being written.
+    recorder: Option<Background>,
+    recording: Option<PathBuf>,
     /// Scratch list of the log server's frames.
     log_frames: Vec<(LinkId, Frame)>,
     /// Frames routed since start.
@@ -201,22 +206,32 @@ pub struct Hub {
     batch_now_us: Option<u64>,
     /// The status JSON, published once a second ([`Hub::with_status_watch`]).
     status_watch: Option<tokio::sync::watch::Sender<Arc<str>>>,
+    /// The status file's writer, started with the first status.
+    status_writer: Option<status::StatusWriter>,
 }
 
 impl Hub {
     /// Builds the hub around the vehicle and the writer of its parameters;
     /// fails only when the signing writer's thread cannot be started.
-    pub fn new(vehicle: Vehicle, config: HubConfig, persister: Persister) -> std::io::Result<Hub> {
+    pub fn new(
+        vehicle: Vehicle,
+        mut config: HubConfig,
+        persister: Persister,
+    ) -> std::io::Result<Hub> {
         let mut router = Router::new();
         router.add_local((vehicle.sys_id(), AUTOPILOT_COMP_ID), VEHICLE_LINK);
         let signing = signing::Signing::new(config.signer.clone(), config.signing_files.clone())?;
+        let recording = config.recorder.as_ref().map(|r| r.path().to_path_buf());
         let logs = LogServer::new(
             config.log_dir.clone(),
-            config.recorder.as_ref().map(Recorder::path),
+            recording.as_deref(),
             vehicle.sys_id(),
             AUTOPILOT_COMP_ID,
         );
+        let recorder = config.recorder.take().map(Background::start).transpose()?;
         Ok(Hub {
+            recorder,
+            recording,
             signing,
             logs,
             log_frames: Vec::new(),
@@ -236,6 +251,7 @@ impl Hub {
             routed: 0,
             batch_now_us: None,
             status_watch: None,
+            status_writer: None,
         })
     }
 
@@ -333,8 +349,10 @@ impl Hub {
         self.vehicle.persisted(w.seq, result);
     }
 
+    /// Hands `frame` to the recorder's thread (with the armed state: an
+    /// arming starts the dive's own file).
     fn record(&mut self, frame: &Frame) {
-        let Some(r) = self.config.recorder.as_mut() else {
+        let Some(r) = self.recorder.as_mut() else {
             return;
         };
         let now = SystemTime::now();
@@ -342,19 +360,18 @@ impl Hub {
             .duration_since(UNIX_EPOCH)
             .map(|d| d.as_micros() as u64)
             .unwrap_or(0);
-        // A new file per arming: the dive starts its own log.
-        let result = match r.set_armed(self.vehicle.armed(), now) {
-            Ok(Some(path)) => {
-                tracing::info!("armed: recording to {}", path.display());
-                self.logs.set_current(path);
-                r.write(us, frame)
+        r.set_armed(self.vehicle.armed(), now);
+        r.write(us, frame);
+    }
+
+    /// Tells the log server of a new file the recorder's thread started.
+    fn follow_recording(&mut self) {
+        let now = self.recorder.as_ref().and_then(Background::path);
+        if now != self.recording {
+            if let Some(p) = &now {
+                self.logs.set_current(p);
             }
-            Ok(None) => r.write(us, frame),
-            Err(e) => Err(e),
-        };
-        if let Err(e) = result {
-            tracing::error!("{e}; recording stopped");
-            self.config.recorder = None;
+            self.recording = now;
         }
     }
 

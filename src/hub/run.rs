@@ -185,12 +185,12 @@ impl Hub {
         self.flush_links();
         if now >= timers.status {
             timers.status = now + STATUS_PERIOD;
-            self.write_status();
-            if let Some(r) = self.config.recorder.as_mut() {
-                if let Err(e) = r.tick(std::time::SystemTime::now()) {
-                    tracing::error!("{e}");
-                }
+            self.write_status(false);
+            self.vehicle.next_cycle_window();
+            if let Some(r) = self.recorder.as_mut() {
+                r.tick(std::time::SystemTime::now());
             }
+            self.follow_recording();
         }
         if now >= timers.stats {
             timers.stats = now + self.config.stats_interval;

@@ -97,14 +97,14 @@ impl Hub {
         tokio::task::yield_now().await;
         tracing::info!("stopping: {} of {n} link queues written out", n - stuck);
 
-        if let Some(t) = self.config.recorder.take() {
-            let path = t.path().display().to_string();
+        if let Some(t) = self.recorder.take() {
+            let path = t.path().map_or(String::new(), |p| p.display().to_string());
             match t.finish() {
                 Ok(()) => tracing::info!("stopping: {path} flushed and closed"),
                 Err(e) => tracing::error!("stopping: {e}"),
             }
         }
-        self.write_status();
+        self.write_status(true);
         self.log_stats();
         tracing::info!("stopped; {} frames left unread", q.dropped);
     }

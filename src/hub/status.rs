@@ -32,6 +32,10 @@ struct Status<'a> {
     log_data_sent: u64,
     /// The `.tlog` being written, if recording.
     recording: Option<String>,
+    /// Frames not recorded because the disk could not keep up.
+    recording_dropped: u64,
+    /// The control cycles: count, samples missed, the gaps between them.
+    control: &'a crate::vehicle::cycles::CycleStats,
 }
 
 /// One link.
@@ -110,10 +114,12 @@ impl Hub {
             refused_commands: self.vehicle.refused_commands,
             log_data_sent: self.logs.data_frames,
             recording: self
-                .config
                 .recorder
                 .as_ref()
-                .map(|r| r.path().display().to_string()),
+                .and_then(|r| r.path())
+                .map(|p| p.display().to_string()),
+            recording_dropped: self.recorder.as_ref().map_or(0, |r| r.dropped()),
+            control: self.vehicle.cycle_stats(),
         };
         // Plain structs of numbers and strings: serialising cannot fail.
         let mut s = serde_json::to_string(&status).unwrap_or_default();
@@ -121,8 +127,11 @@ impl Hub {
         s
     }
 
-    /// Rewrites the status file, if there is one.
-    pub(super) fn write_status(&self) {
+    /// Publishes the status: to the page's watch, and the file rewritten
+    /// by the status writer's thread (a write to disk never runs on the
+    /// control loop's thread); at the stop (`now`), written here, whole,
+    /// before the daemon ends.
+    pub(super) fn write_status(&mut self, now: bool) {
         let watched = self
             .status_watch
             .as_ref()
@@ -132,15 +141,65 @@ impl Hub {
         }
         // One snapshot for the page and the file alike.
         let json = self.status_json();
-        if let Some(path) = &self.config.status_path {
-            let tmp = path.with_extension("json.tmp");
-            let r = std::fs::write(&tmp, &json).and_then(|_| std::fs::rename(&tmp, path));
-            if let Err(e) = r {
-                tracing::warn!("{}: {e}", path.display());
+        if let Some(tx) = watched {
+            tx.send_replace(json.as_str().into());
+        }
+        let Some(path) = self.config.status_path.clone() else {
+            return;
+        };
+        if now {
+            self.status_writer = None;
+            write_file(&path, &json);
+            return;
+        }
+        let writer = self
+            .status_writer
+            .get_or_insert_with(|| StatusWriter::start(path));
+        writer.send(json);
+    }
+}
+
+/// Writes the status file so a reader never sees half of it: a temporary
+/// file renamed over the old one.
+fn write_file(path: &std::path::Path, json: &str) {
+    let tmp = path.with_extension("json.tmp");
+    let r = std::fs::write(&tmp, json).and_then(|_| std::fs::rename(&tmp, path));
+    if let Err(e) = r {
+        tracing::warn!("{}: {e}", path.display());
+    }
+}
+
+/// The thread that rewrites the status file with the newest status it was
+/// sent (older ones still waiting are skipped).
+pub(super) struct StatusWriter {
+    tx: Option<std::sync::mpsc::Sender<String>>,
+}
+
+impl StatusWriter {
+    fn start(path: std::path::PathBuf) -> StatusWriter {
+        let (tx, rx) = std::sync::mpsc::channel::<String>();
+        let spawned = std::thread::Builder::new()
+            .name("status-writer".into())
+            .spawn(move || {
+                while let Ok(mut json) = rx.recv() {
+                    while let Ok(newer) = rx.try_recv() {
+                        json = newer;
+                    }
+                    write_file(&path, &json);
+                }
+            });
+        match spawned {
+            Ok(_) => StatusWriter { tx: Some(tx) },
+            Err(e) => {
+                tracing::warn!("the status file's thread could not start: {e}; no status file");
+                StatusWriter { tx: None }
             }
         }
-        if let Some(tx) = watched {
-            tx.send_replace(json.into());
+    }
+
+    fn send(&self, json: String) {
+        if let Some(tx) = &self.tx {
+            let _ = tx.send(json);
         }
     }
 }

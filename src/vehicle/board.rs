@@ -126,8 +126,19 @@ impl Vehicle {
         self.last_sample_us = Some(now_us);
         if let Some(a) = self.estimator.attitude() {
             self.turns.update(a.yaw_rad);
+            self.cycles.record(now_us, a.time_us);
         }
         self.run_control(now_us);
+    }
+
+    /// How the control cycles have come since start.
+    pub fn cycle_stats(&self) -> &super::cycles::CycleStats {
+        &self.cycles
+    }
+
+    /// The status was written: the next window of the gaps begins.
+    pub fn next_cycle_window(&mut self) {
+        self.cycles.next_window();
     }
 
     /// The board's latest turbidity reading, if it has sent one.

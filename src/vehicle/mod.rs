@@ -24,6 +24,7 @@ pub mod board;
 mod brake_tests;
 pub mod buttons;
 pub mod commands;
+pub mod cycles;
 pub mod failsafe;
 #[cfg(test)]
 mod failsafe_tests;
@@ -130,6 +131,8 @@ pub struct Vehicle {
     js: buttons::Joystick,
     /// The tether's turns (TetherTrn).
     turns: indicators::TurnCounter,
+    /// How the control cycles came (the status file's `control`).
+    cycles: cycles::CycleStats,
     /// Daemon time of the last arming or disarming.
     armed_at_us: Option<u64>,
     /// Heading hold's target and controller.
@@ -212,6 +215,7 @@ impl Vehicle {
             last_pilot_us: None,
             js: buttons::Joystick::default(),
             turns: indicators::TurnCounter::default(),
+            cycles: cycles::CycleStats::default(),
             armed_at_us: None,
             hold: heading::HeadingHold::default(),
             fs: failsafe::FailsafeState::default(),

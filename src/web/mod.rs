@@ -61,6 +61,8 @@ pub enum WebError {
         addr: SocketAddr,
         err: std::io::Error,
     },
+    #[error("the web server's thread could not start: {0}")]
+    Thread(std::io::Error),
 }
 
 /// Where the web server listens and what its links may do.
@@ -159,14 +161,55 @@ struct WebState {
     ctx: WebContext,
 }
 
-/// Binds the server and runs it in the background until the hub stops.
-/// `Ok(None)`: the default address was taken, and the daemon goes on
+/// Binds the server and runs it on a thread of its own until the hub stops:
+/// nothing the browser end does (JSON for a page, a log's series, the
+/// settings store's writes, a slow client) runs on the control loop's
+/// thread. `Ok(None)`: the default address was taken, and the daemon goes on
 /// without it.
 pub async fn start(
     cfg: WebConfig,
     hub: HubTx,
     ctx: WebContext,
 ) -> Result<Option<SocketAddr>, WebError> {
+    let (bound_tx, bound_rx) = tokio::sync::oneshot::channel();
+    std::thread::Builder::new()
+        .name("rovpilot-web".into())
+        .spawn(move || {
+            let rt = match tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+            {
+                Ok(rt) => rt,
+                Err(e) => {
+                    let _ = bound_tx.send(Err(WebError::Thread(e)));
+                    return;
+                }
+            };
+            rt.block_on(async move {
+                match bind(cfg, hub, ctx).await {
+                    Ok(Some((addr, serve))) => {
+                        let _ = bound_tx.send(Ok(Some(addr)));
+                        serve.await;
+                    }
+                    Ok(None) => {
+                        let _ = bound_tx.send(Ok(None));
+                    }
+                    Err(e) => {
+                        let _ = bound_tx.send(Err(e));
+                    }
+                }
+            });
+        })
+        .map_err(WebError::Thread)?;
+    bound_rx.await.unwrap_or(Ok(None))
+}
+
+/// Binds the address and brings the REST link up; the server to run.
+async fn bind(
+    cfg: WebConfig,
+    hub: HubTx,
+    ctx: WebContext,
+) -> Result<Option<(SocketAddr, impl std::future::Future<Output = ()>)>, WebError> {
     let listener = match tokio::net::TcpListener::bind(cfg.addr).await {
         Ok(l) => l,
         Err(e) if !cfg.explicit => {
@@ -201,7 +244,8 @@ pub async fn start(
     ));
     let stopped = async move { hub.closed().await };
     let listener = guard::NoDelayListener(listener);
-    tokio::spawn(async move {
+    tracing::info!("web page and mavlink2rest API on http://{addr}/");
+    Ok(Some((addr, async move {
         let served = axum::serve(
             listener,
             app.into_make_service_with_connect_info::<guard::Conn>(),
@@ -211,9 +255,7 @@ pub async fn start(
         if let Err(e) = served {
             tracing::error!("web server: {e}");
         }
-    });
-    tracing::info!("web page and mavlink2rest API on http://{addr}/");
-    Ok(Some(addr))
+    })))
 }
 
 fn routes(state: Arc<WebState>) -> Router {

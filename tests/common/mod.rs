@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 pub mod gcs;
+pub mod load;
 
 use std::net::{TcpStream, UdpSocket};
 use std::path::{Path, PathBuf};

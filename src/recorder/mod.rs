@@ -7,7 +7,10 @@
 //! Out: `DIR/rovpilot-YYYYmmdd-HHMMSS.tlog` files (UTC), and the names of
 //! the files a prune removed. Only files of that name are ever deleted:
 //! other `.tlog`s a user keeps in the folder are listed by the log server
-//! but never pruned. Synchronous, file I/O only; the hub calls it.
+//! but never pruned. Synchronous, file I/O only; the daemon runs it on a
+//! thread of its own ([`background`]), the scenario player's hub as well.
+
+pub mod background;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
