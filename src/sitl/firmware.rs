@@ -392,7 +392,8 @@ pub struct Trace {
 /// Runs `board` in real time (`pacing.speed`) on a new pseudo-terminal;
 /// prints its path (and links `link` to it). `control` may unplug and replug
 /// the pty; the run ends at [`PtyControl::Stop`] or when `control` closes.
-/// With `trace`, returns what went each way.
+/// With `trace`, returns what went each way. At real time the calling
+/// thread is raised to [`crate::realtime`]'s priority, as a board's.
 pub fn run_pty(
     mut board: FirmwareBoard,
     link: Option<PathBuf>,
@@ -400,6 +401,12 @@ pub fn run_pty(
     control: Option<std::sync::mpsc::Receiver<PtyControl>>,
     trace: bool,
 ) -> Result<Trace, FirmwareError> {
+    // The board keeps its pace whatever else the computer runs: at real
+    // time this thread runs at the control loop's priority where the system
+    // allows (faster than real time, it is a simulation and stays normal).
+    if pacing.speed <= 1.0 {
+        crate::realtime::raise(crate::realtime::DEFAULT_RT_PRIORITY);
+    }
     let mut pty = Some(plug(link.as_deref())?);
     let mut t = Trace::default();
     let (mut split_up, mut split_down) = (Splitter::new(), Splitter::new());
