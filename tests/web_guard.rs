@@ -113,7 +113,8 @@ async fn arm_over(
     None
 }
 
-fn start(dir: &std::path::Path, port: u16) -> Daemon {
+/// `run --sitl` with its web end on `port` and the `--web-origins` given.
+fn start(dir: &std::path::Path, port: u16, origins: &str) -> Daemon {
     let gcs = format!("udpin:127.0.0.1:{}", free_udp_port());
     let web = port.to_string();
     let d = Daemon::start(
@@ -129,7 +130,7 @@ fn start(dir: &std::path::Path, port: u16) -> Daemon {
             "--web",
             &web,
             "--web-origins",
-            COCKPIT,
+            origins,
         ],
         dir,
     );
@@ -141,7 +142,7 @@ fn start(dir: &std::path::Path, port: u16) -> Daemon {
 fn a_foreign_page_cannot_command_and_a_listed_one_can() {
     let dir = temp_dir("web-guard");
     let port = free_tcp_port();
-    let _d = start(&dir, port);
+    let _d = start(&dir, port, COCKPIT);
     let host = format!("127.0.0.1:{port}");
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
@@ -272,26 +273,7 @@ fn a_foreign_page_cannot_command_and_a_listed_one_can() {
 fn any_origin_is_allowed_only_when_asked_for_with_a_warning() {
     let dir = temp_dir("web-guard-any");
     let port = free_tcp_port();
-    let gcs = format!("udpin:127.0.0.1:{}", free_udp_port());
-    let web = port.to_string();
-    let _d = Daemon::start(
-        &[
-            "run",
-            "--sitl",
-            "--gcs",
-            &gcs,
-            "--params",
-            "p.parm",
-            "--log",
-            "off",
-            "--web",
-            &web,
-            "--web-origins",
-            "*",
-        ],
-        &dir,
-    );
-    assert!(wait_tcp(port));
+    let _d = start(&dir, port, "*");
     let host = format!("127.0.0.1:{port}");
     let (status, head, _) = post(port, &host, Some(EVIL), &arm_json());
     assert_eq!(status, 200);

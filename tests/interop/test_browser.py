@@ -43,6 +43,18 @@ pytestmark = pytest.mark.skipif(
     reason="needs chromium and chromedriver (Debian packages)")
 
 
+def chromium(window, logs, extra=()):
+    """Headless Chromium through chromedriver: `window` "W,H", the log
+    types to keep, more flags."""
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = CHROMIUM
+    for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+              f"--window-size={window}", *extra):
+        opts.add_argument(a)
+    opts.set_capability("goog:loggingPrefs", {t: "ALL" for t in logs})
+    return webdriver.Chrome(service=Service(CHROMEDRIVER), options=opts)
+
+
 def wait_port(port, timeout=10):
     end = time.time() + timeout
     while time.time() < end:
@@ -75,13 +87,7 @@ class Page:
     """The browser on the daemon's page."""
 
     def __init__(self, port):
-        opts = webdriver.ChromeOptions()
-        opts.binary_location = CHROMIUM
-        for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                  f"--window-size={WIDTH},{HEIGHT}"):
-            opts.add_argument(a)
-        opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
-        self.d = webdriver.Chrome(service=Service(CHROMEDRIVER), options=opts)
+        self.d = chromium(f"{WIDTH},{HEIGHT}", ["browser"])
         # The viewport itself 1280x800, whatever the window's frame takes.
         self.d.execute_cdp_cmd("Emulation.setDeviceMetricsOverride", {
             "width": WIDTH, "height": HEIGHT, "deviceScaleFactor": 1, "mobile": False})

@@ -31,10 +31,9 @@ from pathlib import Path
 import pytest
 
 from conftest import ROOT, Daemon, free_port
-from test_browser import CHROMEDRIVER, CHROMIUM, wait_port
+from test_browser import CHROMEDRIVER, CHROMIUM, chromium, wait_port
 
 webdriver = pytest.importorskip("selenium.webdriver")
-from selenium.webdriver.chrome.service import Service  # noqa: E402
 from selenium.webdriver.common.action_chains import ActionChains  # noqa: E402
 from selenium.webdriver.common.by import By  # noqa: E402
 
@@ -78,15 +77,9 @@ class Browser:
     """Headless Chromium with a fresh profile and its network log."""
 
     def __init__(self, profile):
-        opts = webdriver.ChromeOptions()
-        opts.binary_location = CHROMIUM
-        for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                  "--window-size=1600,900", "--no-first-run", "--disable-background-networking",
-                  "--disable-component-update", "--disable-sync", "--disable-quic",
-                  f"--user-data-dir={profile}"):
-            opts.add_argument(a)
-        opts.set_capability("goog:loggingPrefs", {"performance": "ALL"})
-        self.d = webdriver.Chrome(service=Service(CHROMEDRIVER), options=opts)
+        self.d = chromium("1600,900", ["performance"], (
+            "--no-first-run", "--disable-background-networking", "--disable-component-update",
+            "--disable-sync", "--disable-quic", f"--user-data-dir={profile}"))
         self.requests = {}  # requestId -> [wall time s, method, url, status]
 
     def network(self, host):
