@@ -48,18 +48,21 @@ fn the_same_seed_gives_the_same_table_and_controllers_rank_as_measured() {
         .iter()
         .find(|r| r.controller.ends_with("(default)"))
         .expect("the default's row");
-    let robust = row(&a.rows, "PI 155.18");
+    let robust = row(&a.rows, "PI 96.7");
     let sub = row(&a.rows, "ArduSub Sub defaults");
-    // Every controller holds the heading under the disturbance profile.
-    for r in [ga, default, robust, sub] {
+    // Every controller holds the heading under the disturbance profile;
+    // the robust PI, whose hard 60 deg on the sampled loop at +50 %
+    // inertia keeps its gains low, least tightly.
+    for (r, limit) in [(ga, 4.0), (default, 4.0), (robust, 8.0), (sub, 4.0)] {
         assert!(
-            r.station_rms_deg < 4.0,
+            r.station_rms_deg < limit,
             "{}: {}",
             r.controller,
             r.station_rms_deg
         );
         assert!(r.drift_deg.is_finite(), "{}", r.controller);
     }
+    assert!(robust.station_rms_deg > ga.station_rms_deg);
     // The brake: the paper's PI stops a full-rate yaw within 2 deg;
     // ArduSub's own rule (zero rate 250 ms, then capture) bounces back.
     assert!(ga.bounce_back_deg < 2.0, "{}", ga.bounce_back_deg);

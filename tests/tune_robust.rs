@@ -1,9 +1,11 @@
 //! `rovpilot tune --method robust` as a script sees it: its JSON (feasible,
-//! violations, per-inertia figures), its margins checked by an independent
-//! computation (a dense frequency sweep of C(jw) G(jw) evaluated here from
-//! the plant's numerator and denominator, not `margins.rs`), and its gains
-//! flown through the daemon in lock-step (a 0.5 rad GUIDED step within 5 %
-//! of `rovpilot analyze`).
+//! the margins met, violations, per-inertia figures), its margins checked by
+//! an independent computation of the loop as it runs at 50 Hz (a dense
+//! frequency sweep of C(z) G(z) on the unit circle, the plant's hold
+//! discretised here in closed form from its poles and residues, not by
+//! `margins.rs`'s matrix exponential), and its gains flown through the
+//! daemon in lock-step (a 0.5 rad GUIDED step within 5 % of `rovpilot
+//! analyze`).
 
 mod common;
 
@@ -25,32 +27,62 @@ fn plant(name: &str) -> (Vec<f64>, Vec<f64>) {
     }
 }
 
-/// `p(jw)` by Horner, as (re, im).
-fn eval(p: &[f64], w: f64) -> (f64, f64) {
-    p.iter().fold((0.0, 0.0), |(re, im), c| {
-        // (re + j im) (j w) + c
-        (-im * w + c, re * w)
-    })
+/// A complex number, as (re, im): the test's own arithmetic.
+type C = (f64, f64);
+
+fn mul(a: C, b: C) -> C {
+    (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
 }
 
-/// Phase margin (deg) and gain margin (dB, `None`: infinite) of
-/// `L(jw) = (kp jw + ki) / (jw) * b(jw) / a(jw)`, from a dense log sweep
-/// with linear interpolation between samples.
-fn sweep_margins(kp: f64, ki: f64, num: &[f64], den: &[f64]) -> (f64, Option<f64>) {
-    let l = |w: f64| {
-        let (br, bi) = eval(num, w);
-        let (ar, ai) = eval(den, w);
-        // (ki + j kp w) / (j w) = kp - j ki / w
-        let (cr, ci) = (kp, -ki / w);
-        let (nr, ni) = (cr * br - ci * bi, cr * bi + ci * br);
-        let d = ar * ar + ai * ai;
-        ((nr * ar + ni * ai) / d, (ni * ar - nr * ai) / d)
-    };
+fn div(a: C, b: C) -> C {
+    let d = b.0 * b.0 + b.1 * b.1;
+    ((a.0 * b.0 + a.1 * b.1) / d, (a.1 * b.0 - a.0 * b.1) / d)
+}
+
+/// `p(x)` for real coefficients, highest power first.
+fn eval_real(p: &[f64], x: f64) -> f64 {
+    p.iter().fold(0.0, |acc, c| acc * x + c)
+}
+
+/// The loop as it runs at 50 Hz, computed here without the daemon's
+/// matrix exponential: the plant's poles (it is second order, with real
+/// distinct poles at every inertia) and residues, each held by the
+/// zero-order hold over `dt` in closed form, `r/p (e^pT - 1)/(z - e^pT)`,
+/// and the PI as `control::Pi` steps it, `kp + ki T z/(z - 1)`.
+fn sampled_loop(kp: f64, ki: f64, num: &[f64], den: &[f64], dt: f64) -> impl Fn(f64) -> C {
+    let (a, b, c) = (den[0], den[1], den[2]);
+    let disc = (b * b - 4.0 * a * c).sqrt();
+    let poles = [(-b + disc) / (2.0 * a), (-b - disc) / (2.0 * a)];
+    // Residue of N/D at p: N(p) / D'(p).
+    let terms: Vec<(f64, f64)> = poles
+        .iter()
+        .map(|&p| {
+            let r = eval_real(num, p) / (2.0 * a * p + b);
+            (r / p * ((p * dt).exp() - 1.0), (p * dt).exp())
+        })
+        .collect();
+    let (kp, ki) = (kp, ki);
+    move |w: f64| {
+        let z = ((w * dt).cos(), (w * dt).sin());
+        let g = terms.iter().fold((0.0, 0.0), |acc, &(k, e)| {
+            let t = div((k, 0.0), (z.0 - e, z.1));
+            (acc.0 + t.0, acc.1 + t.1)
+        });
+        let ci = mul(div(z, (z.0 - 1.0, z.1)), (ki * dt, 0.0));
+        mul((kp + ci.0, ci.1), g)
+    }
+}
+
+/// Phase margin (deg) and gain margin (dB, `None`: infinite) of the loop
+/// `l`, from a dense log sweep up to `w_max` with linear interpolation
+/// between samples.
+fn sweep_margins(l: impl Fn(f64) -> C, w_max: f64) -> (f64, Option<f64>) {
     let n = 400_000;
+    let span = w_max.log10() + 4.0;
     let (mut pm, mut gm) = (None, None);
     let mut prev: Option<(f64, f64, f64)> = None; // (|L|, unwrapped phase deg, w)
     for k in 0..=n {
-        let w = 10f64.powf(-4.0 + 7.0 * k as f64 / n as f64);
+        let w = 10f64.powf(-4.0 + span * k as f64 / n as f64);
         let (re, im) = l(w);
         let mag = (re * re + im * im).sqrt();
         let mut ph = im.atan2(re).to_degrees();
@@ -102,7 +134,10 @@ fn robust_gains_margins_agree_with_an_independent_sweep_and_fly_through_the_daem
             let k = p["inertia_scale"].as_f64().unwrap();
             let mut d = den.clone();
             d[0] *= k;
-            let (pm, gm) = sweep_margins(kp, ki, &num, &d);
+            let dt = v["sample_period_s"].as_f64().unwrap();
+            assert_eq!(dt, 0.02, "the board's 50 Hz");
+            let nyquist = std::f64::consts::PI / dt * (1.0 - 1e-6);
+            let (pm, gm) = sweep_margins(sampled_loop(kp, ki, &num, &d, dt), nyquist);
             let got_pm = p["phase_margin_deg"].as_f64().unwrap();
             assert!(
                 (got_pm - pm).abs() < 0.05,
@@ -113,11 +148,23 @@ fn robust_gains_margins_agree_with_an_independent_sweep_and_fly_through_the_daem
                 (Some(a), Some(b)) => assert!((a - b).abs() < 0.05, "{name} x{k}: GM {a} vs {b}"),
                 other => panic!("{name} x{k}: GM {other:?}"),
             }
-            // A reported PM violation is the same shortfall the sweep sees.
-            let missed = violations.iter().any(|x| {
-                x["requirement"] == "phase_margin_deg" && x["inertia_scale"].as_f64() == Some(k)
-            });
-            assert_eq!(missed, pm < 60.0, "{name} x{k}: PM {pm}");
+            // The margins are hard: met at every inertia, as the sweep sees.
+            assert!(pm >= 60.0 - 0.05, "{name} x{k}: PM {pm}");
+            assert!(gm.is_none_or(|g| g >= 10.0), "{name} x{k}: GM {gm:?}");
+            eprintln!(
+                "{name} x{k}: kp {kp:.2} ki {ki:.2}: sampled PM {pm:.1} deg (tuner {got_pm:.1}), GM {}",
+                gm.map_or("inf".into(), |g| format!("{g:.1} dB"))
+            );
+        }
+        assert_eq!(v["margins_met"], true, "{name}: {v}");
+        // What is missed is a time requirement, named with its shortfall.
+        for x in violations {
+            let r = x["requirement"].as_str().unwrap();
+            assert!(
+                ["overshoot_pct", "settling2_s", "peak_s"].contains(&r),
+                "{x}"
+            );
+            assert!(x["by"].as_f64().unwrap() > 0.0, "{x}");
         }
 
         // Fly them: a 0.5 rad GUIDED step through the daemon, in lock-step,

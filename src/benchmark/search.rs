@@ -19,12 +19,12 @@ use crate::control::ardusub_yaw::{YawConfig, PWM_PER_UNIT};
 use crate::model::plants::Model;
 use crate::scenario::criteria;
 
-/// The robust tuner's best trade-off (`rovpilot tune --method robust
+/// The robust tuner's gains (`rovpilot tune --method robust
 /// --plant tf|armax`, docs/design.md): kp, ki.
 pub fn robust_gains(model: &Model) -> Option<(f32, f32)> {
     match model {
-        Model::Tf => Some((155.18, 43.32)),
-        Model::Armax => Some((217.11, 39.22)),
+        Model::Tf => Some((96.70, 24.52)),
+        Model::Armax => Some((64.05, 17.25)),
         _ => None,
     }
 }

@@ -135,6 +135,10 @@ pub struct TuneArgs {
     /// Robust: loop gain margin required at every inertia, dB.
     #[arg(long, default_value_t = 10.0)]
     pub gm_db: f64,
+    /// Robust: the loop's sample rate, Hz, its margins are taken at (the board's IMU rate;
+    /// 0: the continuous loop, as the paper's table 7).
+    #[arg(long, default_value_t = 50.0)]
+    pub sample_hz: f64,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,

@@ -189,6 +189,7 @@ fn tuner(a: &TuneArgs) -> Result<Box<dyn Tuner>, TuneError> {
         r: a.r,
         pm_min_deg: a.pm_deg,
         gm_min_db: a.gm_db,
+        sample_hz: a.sample_hz,
     };
     build(&a.method, &settings)
 }

@@ -159,6 +159,11 @@ impl DiscretePlant {
         std::mem::swap(&mut self.x, &mut self.next);
     }
 
+    /// The hold's exact discretisation: `x[k+1] = Ad x[k] + Bd u[k]`.
+    pub fn matrices(&self) -> (&DMatrix<f64>, &DVector<f64>) {
+        (&self.ad, &self.bd)
+    }
+
     /// Output y = C x.
     pub fn output(&self) -> f64 {
         self.ss.c.dot(&self.x)

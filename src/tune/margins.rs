@@ -1,9 +1,12 @@
-//! Gain and phase margins of a loop gain `L(s)` from its frequency response,
-//! by a logarithmic sweep refined with bisection at each crossing.
+//! Gain and phase margins of a loop from its frequency response, by a
+//! logarithmic sweep refined with bisection at each crossing: of a
+//! continuous loop gain `L(s)` ([`margins`]), and of the loop as the
+//! vehicle runs it ([`sampled_margins`]): the discrete PI on the plant seen
+//! through the board's sampler and the thrusters' zero-order hold.
 
-use nalgebra::Complex;
+use nalgebra::{Complex, DMatrix};
 
-use crate::model::lti::TransferFunction;
+use crate::model::lti::{DiscretePlant, PlantError, StateSpace, TransferFunction};
 use crate::model::poly;
 
 /// Stability margins.
@@ -44,14 +47,72 @@ fn bisect(mut lo: f64, mut hi: f64, f: impl Fn(f64) -> f64) -> f64 {
 
 /// Margins of `l` over 1e-4 .. 1e4 rad/s (the smallest of each kind).
 pub fn margins(l: &TransferFunction) -> Margins {
+    margins_of(|w| response(l, w), 1e4)
+}
+
+/// Margins of the sampled loop: the PI stepped every `dt_s` as
+/// [`crate::control::Pi`] steps it (the integral takes the current error
+/// before the output is formed: `C(z) = kp + ki dt z / (z - 1)`), on the
+/// plant `g` driven through a zero-order hold over each period and sampled
+/// at its start (the hold's exact discretisation, `G(z) = c (zI - Ad)^-1
+/// Bd`), over 1e-4 rad/s to just below the Nyquist frequency `pi / dt`.
+/// The sampler's delay (half a period at low frequency) shows as the lost
+/// phase, and a finite gain margin near Nyquist.
+pub fn sampled_margins(
+    g: &TransferFunction,
+    kp: f64,
+    ki: f64,
+    dt_s: f64,
+) -> Result<Margins, PlantError> {
+    let (num, den) = zoh_transfer_function(g, dt_s)?;
+    let response = |w: f64| {
+        let z = Complex::from_polar(1.0, w * dt_s);
+        let gz = poly::eval(&num, z) / poly::eval(&den, z);
+        let cz = Complex::new(kp, 0.0) + z / (z - 1.0) * (ki * dt_s);
+        cz * gz
+    };
+    Ok(margins_of(
+        response,
+        std::f64::consts::PI / dt_s * (1.0 - 1e-6),
+    ))
+}
+
+/// `g` held by a zero-order hold over `dt_s` and sampled: the pulse transfer
+/// function `G(z) = c (zI - Ad)^-1 Bd` of its exact discretisation, as
+/// (numerator, denominator) in z, highest power first, by Faddeev-LeVerrier
+/// (`adj(zI - Ad) = sum M_k z^(n-k)`, `det(zI - Ad) = sum c_k z^k`).
+pub fn zoh_transfer_function(
+    g: &TransferFunction,
+    dt_s: f64,
+) -> Result<(Vec<f64>, Vec<f64>), PlantError> {
+    let plant = DiscretePlant::new(StateSpace::from_tf(g)?, dt_s)?;
+    let (ad, bd) = plant.matrices();
+    let c = &plant.ss.c;
+    let n = ad.nrows();
+    let mut m = DMatrix::<f64>::identity(n, n);
+    let mut den = vec![1.0];
+    let mut num = Vec::with_capacity(n);
+    for k in 1..=n {
+        num.push(c.dot(&(&m * bd)));
+        let am = ad * &m;
+        let ck = -am.trace() / k as f64;
+        den.push(ck);
+        m = am + DMatrix::identity(n, n) * ck;
+    }
+    Ok((num, den))
+}
+
+/// Margins of the frequency response `resp` over 1e-4 rad/s .. `w_max`.
+fn margins_of(resp: impl Fn(f64) -> Complex<f64>, w_max: f64) -> Margins {
     let n = 20_000;
+    let span = w_max.log10() + 4.0;
     let ws: Vec<f64> = (0..=n)
-        .map(|k| 10f64.powf(-4.0 + 8.0 * k as f64 / n as f64))
+        .map(|k| 10f64.powf(-4.0 + span * k as f64 / n as f64))
         .collect();
     let mut unwrapped = Vec::with_capacity(ws.len());
     let mut prev: Option<f64> = None;
     for &w in &ws {
-        let p = phase_deg(response(l, w));
+        let p = phase_deg(resp(w));
         let p = match prev {
             Some(q) => p + 360.0 * ((q - p) / 360.0).round(),
             None => p,
@@ -67,11 +128,10 @@ pub fn margins(l: &TransferFunction) -> Margins {
     };
     for k in 0..n {
         let (w0, w1) = (ws[k], ws[k + 1]);
-        let (m0, m1) = (response(l, w0).norm(), response(l, w1).norm());
+        let (m0, m1) = (resp(w0).norm(), resp(w1).norm());
         if out.phase_margin_deg.is_none() && (m0 - 1.0) * (m1 - 1.0) <= 0.0 && m0 != m1 {
-            let wc = bisect(w0, w1, |w| response(l, w).norm() - 1.0);
-            let ph = unwrapped[k]
-                + (phase_deg(response(l, wc)) - unwrapped[k] + 180.0).rem_euclid(360.0)
+            let wc = bisect(w0, w1, |w| resp(w).norm() - 1.0);
+            let ph = unwrapped[k] + (phase_deg(resp(wc)) - unwrapped[k] + 180.0).rem_euclid(360.0)
                 - 180.0;
             out.gain_crossover_rad_s = Some(wc);
             out.phase_margin_deg = Some(180.0 + ph);
@@ -83,12 +143,12 @@ pub fn margins(l: &TransferFunction) -> Margins {
         if out.gain_margin_db.is_none() && c0 != c1 {
             let target = c0.max(c1) * 360.0 - 180.0;
             let wp = bisect(w0, w1, |w| {
-                let p = phase_deg(response(l, w));
+                let p = phase_deg(resp(w));
                 let u = unwrapped[k] + (p - unwrapped[k] + 180.0).rem_euclid(360.0) - 180.0;
                 u - target
             });
             out.phase_crossover_rad_s = Some(wp);
-            out.gain_margin_db = Some(-20.0 * response(l, wp).norm().log10());
+            out.gain_margin_db = Some(-20.0 * resp(wp).norm().log10());
         }
     }
     out
@@ -117,6 +177,53 @@ mod tests {
         let m = margins(&l);
         assert!((m.phase_crossover_rad_s.unwrap() - 3f64.sqrt()).abs() < 1e-6);
         assert!((m.gain_margin_db.unwrap() - 20.0 * 4f64.log10()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_pulse_transfer_function_is_the_holds() {
+        // 1/(s + 1) held over dt: (1 - e^-dt) / (z - e^-dt).
+        let g = TransferFunction {
+            num: vec![1.0],
+            den: vec![1.0, 1.0],
+        };
+        let (num, den) = zoh_transfer_function(&g, 0.1).unwrap();
+        let e = (-0.1f64).exp();
+        assert!((num[0] - (1.0 - e)).abs() < 1e-12, "{num:?}");
+        assert!((den[1] + e).abs() < 1e-12, "{den:?}");
+        // Equation 18's steady state: G(1) = G(0).
+        let g = TransferFunction::paper_tf();
+        let (num, den) = zoh_transfer_function(&g, 0.02).unwrap();
+        let one = nalgebra::Complex::new(1.0, 0.0);
+        let dc = (poly::eval(&num, one) / poly::eval(&den, one)).re;
+        assert!((dc - g.dc_gain()).abs() < 1e-9 * g.dc_gain().abs(), "{dc}");
+    }
+
+    #[test]
+    fn the_sampled_loop_loses_the_holds_half_period_of_phase() {
+        let g = TransferFunction::paper_tf();
+        let cont = margins(&loop_gain(&g, 260.0, 70.0));
+        let wc = cont.gain_crossover_rad_s.unwrap();
+        // A fast sampler is the continuous loop.
+        let fast = sampled_margins(&g, 260.0, 70.0, 1e-4).unwrap();
+        assert!(
+            (fast.phase_margin_deg.unwrap() - cont.phase_margin_deg.unwrap()).abs() < 0.05,
+            "{fast:?} {cont:?}"
+        );
+        // At 50 Hz: about wc dt / 2 of phase lost (the hold's delay), and a
+        // finite gain margin where the continuous loop has none.
+        let dt = 0.02;
+        let s = sampled_margins(&g, 260.0, 70.0, dt).unwrap();
+        let lost = cont.phase_margin_deg.unwrap() - s.phase_margin_deg.unwrap();
+        let delay = (wc * dt / 2.0).to_degrees();
+        assert!(
+            (lost - delay).abs() < 0.3,
+            "lost {lost} deg, hold {delay} deg"
+        );
+        assert!(cont.gain_margin_db.is_none());
+        let gm = s.gain_margin_db.expect("a finite gain margin");
+        assert!(gm > 10.0 && gm < 60.0, "{gm}");
+        assert!(s.phase_crossover_rad_s.unwrap() < std::f64::consts::PI / dt);
+        assert!(sampled_margins(&g, 260.0, 70.0, 0.0).is_err());
     }
 
     #[test]

@@ -34,6 +34,9 @@ pub struct DesignSettings {
     pub pm_min_deg: f64,
     /// Robust: loop gain margin, at least, dB.
     pub gm_min_db: f64,
+    /// Robust: the loop's sample rate its margins are taken at, Hz (0: the
+    /// continuous loop).
+    pub sample_hz: f64,
 }
 
 impl Default for DesignSettings {
@@ -51,6 +54,7 @@ impl Default for DesignSettings {
             r: lqr.r,
             pm_min_deg: rb.pm_min_deg,
             gm_min_db: rb.gm_min_db,
+            sample_hz: 1.0 / rb.sample_period_s,
         }
     }
 }
@@ -103,11 +107,17 @@ pub static TUNERS: &[Method] = &[
     },
     Method {
         name: "robust",
-        summary: "table 6 step requirements and --pm-deg/--gm-db margins at inertia 0.5..1.5, grid + pattern search",
+        summary: "--pm-deg/--gm-db margins of the loop sampled at --sample-hz (hard), then table 6's step requirements, at inertia 0.5..1.5; log grid + pattern search",
         build: |s| {
             Ok(Box::new(robust_pi::RobustPi::new(robust_pi::RobustConfig {
                 pm_min_deg: s.pm_min_deg,
                 gm_min_db: s.gm_min_db,
+                // 0 Hz: the continuous loop; a negative rate is refused.
+                sample_period_s: if s.sample_hz == 0.0 {
+                    0.0
+                } else {
+                    1.0 / s.sample_hz
+                },
                 ..robust_pi::RobustConfig::default()
             })?))
         },

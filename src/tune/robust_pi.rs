@@ -1,17 +1,23 @@
-//! The robust PI tuner (`rovpilot tune --method robust`, issue 25 item 3):
-//! the paper's cost (ITAE of the 0.5 rad step, nominal inertia) minimised
-//! subject to the paper's step requirements (section 5: overshoot at most
-//! 20 %, 2 % settling under 5 s, peak time at most 3 s) and loop-gain margins
-//! (phase margin at least 60 deg, gain margin at least 10 dB) at every
-//! inertia scale of the sweep (0.5 to 1.5).
+//! The robust PI tuner (`rovpilot tune --method robust`): the paper's cost
+//! (ITAE of the 0.5 rad step, nominal inertia) minimised subject to the
+//! loop's margins (phase margin at least 60 deg, gain margin at least 10 dB)
+//! and the paper's step requirements (section 5: overshoot at most 20 %, 2 %
+//! settling under 5 s, peak time at most 3 s) at every inertia scale of the
+//! sweep (0.5 to 1.5).
+//!
+//! The margins are those of the loop as it runs: the discrete PI on the
+//! plant seen through the board's 50 Hz sampler and the thrusters' hold
+//! ([`super::margins::sampled_margins`]; `sample_period_s` 0 is the
+//! continuous loop of the paper). They are hard: a candidate that misses a
+//! margin anywhere ranks below every candidate that meets them all. The
+//! time requirements come next, then the cost.
 //!
 //! The search is deterministic: a grid over (kp, ki), then a pattern search
 //! (compass steps halved on failure) run by the shared [`super::search`]
-//! loop. Candidates rank by total constraint violation first (each
-//! requirement's shortfall relative to its threshold, summed over inertias),
-//! then by cost; when no candidate is feasible the best trade-off comes back
-//! with `feasible: false` and its violations (which requirement, at which
-//! inertia, by how much).
+//! loop. Within each tier candidates rank by their shortfall (each
+//! requirement's, relative to its threshold, summed over inertias). The
+//! outcome says whether the margins were met, and which time requirements
+//! were missed, at which inertia and by how much.
 //!
 //! In: [`RobustConfig`] (checked by [`RobustPi::new`]), a [`Problem`]. Out:
 //! an [`Outcome`] whose figures hold `feasible`, `violations` and the
@@ -22,7 +28,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::cost::Objective;
 use super::error::{check, check_bounds};
-use super::margins::margins;
+use super::margins::{margins, sampled_margins, Margins};
 use super::robust::{inertia_sweep, SimSettings};
 use super::search::{self, Iteration, Limits, Search};
 use super::tuner::{Observer, Outcome, Problem, TuneError, Tuner};
@@ -52,6 +58,8 @@ pub struct RobustConfig {
     pub grid_points: usize,
     /// Pattern-search iterations after the grid.
     pub refine_iterations: usize,
+    /// The loop's sample period for its margins, s (0: the continuous loop).
+    pub sample_period_s: f64,
 }
 
 impl Default for RobustConfig {
@@ -65,11 +73,17 @@ impl Default for RobustConfig {
             peak_max_s: 3.0,
             kp_bounds_pwm_per_rad: (10.0, 600.0),
             ki_bounds_pwm_per_rad_s: (1.0, 300.0),
-            grid_points: 16,
+            grid_points: 20,
             refine_iterations: 40,
+            // The board's IMU at 50 Hz, answered each sample.
+            sample_period_s: 0.02,
         }
     }
 }
+
+/// The relative shortfall a step figure counts for when it never came (a
+/// step that never settled): more than any measured within the run.
+const NEVER: f64 = 20.0;
 
 /// One requirement missed at one inertia.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -105,6 +119,8 @@ pub struct Assessment {
     pub violations: Vec<Violation>,
     /// Sum of shortfalls, each relative to its threshold (0: feasible).
     pub total_violation: f64,
+    /// The margins' share of it (0: the margins hold at every inertia).
+    pub margin_violation: f64,
 }
 
 impl RobustConfig {
@@ -121,6 +137,7 @@ impl RobustConfig {
             points: Vec::new(),
             violations: Vec::new(),
             total_violation: 0.0,
+            margin_violation: 0.0,
         };
         for (i, &k) in self.inertia_scales.iter().enumerate() {
             let p = PlantSpec {
@@ -132,25 +149,34 @@ impl RobustConfig {
             let stable = crate::model::poly::roots(&cl.den)
                 .iter()
                 .all(|r| r.re < 0.0);
-            let m = margins(&super::loop_gain(&tf, kp, ki));
+            let m = self.loop_margins(&tf, kp, ki);
             let (os, ts, tp) = match sweep.as_ref().ok().and_then(|s| s.get(i)) {
                 Some(pt) => (pt.metrics.overshoot_pct, pt.metrics.ts2_s, pt.metrics.tp_s),
                 None => (f64::NAN, f64::NAN, f64::NAN),
             };
-            let mut miss = |requirement, value: f64, limit: f64, by: f64, rel: f64| {
-                out.violations.push(Violation {
-                    inertia_scale: k,
-                    requirement,
-                    value,
-                    limit,
-                    by,
-                });
-                out.total_violation += rel;
-            };
+            let mut miss =
+                |requirement: &'static str, value: f64, limit: f64, by: f64, rel: f64| {
+                    out.violations.push(Violation {
+                        inertia_scale: k,
+                        requirement,
+                        value,
+                        limit,
+                        by,
+                    });
+                    out.total_violation += rel;
+                    if requirement.ends_with("margin_deg")
+                        || requirement.ends_with("margin_db")
+                        || requirement == "stable"
+                    {
+                        out.margin_violation += rel;
+                    }
+                };
             if !stable {
                 miss("stable", f64::NAN, 0.0, f64::NAN, 10.0);
             }
             let upper = |v: f64, lim: f64| if v.is_nan() { f64::INFINITY } else { v - lim };
+            // A step that never settles (or never peaks) within the run
+            // counts more than any that does, late.
             for (name, v, lim) in [
                 ("overshoot_pct", os, self.overshoot_max_pct),
                 ("settling2_s", ts, self.settling2_max_s),
@@ -158,7 +184,7 @@ impl RobustConfig {
             ] {
                 let by = upper(v, lim);
                 if by > 0.0 {
-                    miss(name, v, lim, by, (by / lim).min(5.0));
+                    miss(name, v, lim, by, (by / lim).min(NEVER));
                 }
             }
             let pm = m.phase_margin_deg.unwrap_or(f64::NAN);
@@ -172,7 +198,10 @@ impl RobustConfig {
                     (by / self.pm_min_deg).min(5.0),
                 );
             }
-            if let Some(gm) = m.gain_margin_db {
+            if let Some(gm) = m
+                .gain_margin_db
+                .map(|g| if g.is_nan() { f64::NEG_INFINITY } else { g })
+            {
                 let by = self.gm_min_db - gm;
                 if by > 0.0 {
                     miss(
@@ -194,6 +223,16 @@ impl RobustConfig {
             });
         }
         out
+    }
+
+    /// The loop's margins: sampled at `sample_period_s`, or continuous.
+    fn loop_margins(&self, tf: &crate::model::lti::TransferFunction, kp: f64, ki: f64) -> Margins {
+        let continuous = || margins(&super::loop_gain(tf, kp, ki));
+        if self.sample_period_s > 0.0 {
+            sampled_margins(tf, kp, ki, self.sample_period_s).unwrap_or_else(|_| continuous())
+        } else {
+            continuous()
+        }
     }
 }
 
@@ -234,6 +273,18 @@ impl RobustPi {
         }
         check_bounds("kp_bounds_pwm_per_rad", cfg.kp_bounds_pwm_per_rad)?;
         check_bounds("ki_bounds_pwm_per_rad_s", cfg.ki_bounds_pwm_per_rad_s)?;
+        // The grid is log-spaced.
+        for (name, b) in [
+            ("kp_bounds_pwm_per_rad", cfg.kp_bounds_pwm_per_rad),
+            ("ki_bounds_pwm_per_rad_s", cfg.ki_bounds_pwm_per_rad_s),
+        ] {
+            check(
+                b.0 > 0.0,
+                name,
+                "a positive lower bound (the grid is log-spaced)",
+                b.0,
+            )?;
+        }
         check(
             cfg.grid_points >= 2,
             "grid_points",
@@ -246,6 +297,12 @@ impl RobustPi {
             "at least 1",
             cfg.refine_iterations,
         )?;
+        check(
+            cfg.sample_period_s.is_finite() && (0.0..=1.0).contains(&cfg.sample_period_s),
+            "sample_period_s",
+            "0 (continuous) up to 1 s",
+            cfg.sample_period_s,
+        )?;
         Ok(RobustPi { cfg })
     }
 
@@ -254,28 +311,37 @@ impl RobustPi {
     }
 }
 
-/// Violation first, then cost, as one number for the search loop.
-fn score(violation: f64, cost: f64) -> f64 {
-    if violation > 0.0 {
-        1e6 * (1.0 + violation) + cost.min(1e5)
+/// The margins first (hard), then the time requirements, then the cost, as
+/// one number for the search loop.
+fn score(a: &Assessment, cost: f64) -> f64 {
+    let time = a.total_violation - a.margin_violation;
+    let cost = cost.min(1e5);
+    if a.margin_violation > 0.0 {
+        1e12 * (1.0 + a.margin_violation) + 1e6 * time.min(1e5)
+    } else if time > 0.0 {
+        1e6 * (1.0 + time) + cost
     } else {
         cost
     }
 }
 
-/// The grid then the compass search.
+/// The grid then the compass search, both on the gains' logarithms: a
+/// margin that holds at kp 60 may fail at 100, and a step of a tenth of the
+/// box would jump over the only gains that meet it.
 struct Pattern<'c> {
     cfg: &'c RobustConfig,
     plant: PlantSpec,
     limit_pwm: f32,
     best: ((f64, f64), f64),
+    /// Factors each gain is multiplied and divided by; square-rooted when
+    /// no move helps.
     step: (f64, f64),
 }
 
 impl Pattern<'_> {
     fn eval(&self, o: &Objective, kp: f64, ki: f64) -> f64 {
         let a = self.cfg.assess(&self.plant, kp, ki, self.limit_pwm);
-        score(a.total_violation, o.cost(kp, ki))
+        score(&a, o.cost(kp, ki))
     }
 }
 
@@ -289,10 +355,10 @@ impl Search for Pattern<'_> {
         let (lo_p, hi_p) = self.cfg.kp_bounds_pwm_per_rad;
         let (lo_i, hi_i) = self.cfg.ki_bounds_pwm_per_rad_s;
         let mut moved = false;
-        for (dp, di) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
+        for (dp, di) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
             let c = (
-                (kp + dp * self.step.0).clamp(lo_p, hi_p),
-                (ki + di * self.step.1).clamp(lo_i, hi_i),
+                (kp * self.step.0.powi(dp)).clamp(lo_p, hi_p),
+                (ki * self.step.1.powi(di)).clamp(lo_i, hi_i),
             );
             let s = self.eval(o, c.0, c.1);
             if s < self.best.1 {
@@ -301,7 +367,7 @@ impl Search for Pattern<'_> {
             }
         }
         if !moved {
-            self.step = (self.step.0 / 2.0, self.step.1 / 2.0);
+            self.step = (self.step.0.sqrt(), self.step.1.sqrt());
         }
     }
 }
@@ -326,7 +392,9 @@ impl Tuner for RobustPi {
             stall: None,
         };
         let n = cfg.grid_points;
-        let at = |(lo, hi): (f64, f64), i: usize| lo + (hi - lo) * i as f64 / (n - 1) as f64;
+        // Log-spaced: lo, lo r, lo r^2, ... hi.
+        let ratio = |(lo, hi): (f64, f64)| (hi / lo).powf(1.0 / (n - 1) as f64);
+        let at = |b: (f64, f64), i: usize| b.0 * ratio(b).powi(i as i32);
         let mut o = search::run(problem, seed, limits, observer, |o, _| {
             let mut p = Pattern {
                 cfg,
@@ -334,9 +402,8 @@ impl Tuner for RobustPi {
                 limit_pwm,
                 best: ((f64::NAN, f64::NAN), f64::INFINITY),
                 step: (
-                    (cfg.kp_bounds_pwm_per_rad.1 - cfg.kp_bounds_pwm_per_rad.0) / (n - 1) as f64,
-                    (cfg.ki_bounds_pwm_per_rad_s.1 - cfg.ki_bounds_pwm_per_rad_s.0)
-                        / (n - 1) as f64,
+                    ratio(cfg.kp_bounds_pwm_per_rad),
+                    ratio(cfg.ki_bounds_pwm_per_rad_s),
                 ),
             };
             for i in 0..n {
@@ -369,6 +436,8 @@ fn report(
 ) -> Result<serde_json::Map<String, serde_json::Value>, TuneError> {
     let v = serde_json::json!({
         "feasible": a.violations.is_empty(),
+        "margins_met": a.margin_violation == 0.0,
+        "sample_period_s": cfg.sample_period_s,
         "total_violation": a.total_violation,
         "violations": a.violations,
         "inertia": a.points,
@@ -387,9 +456,14 @@ fn report(
 /// The same as text.
 fn lines(cfg: &RobustConfig, a: &Assessment) -> Vec<String> {
     let f = |v: Option<f64>| v.map_or("inf".to_string(), |v| format!("{v:.1}"));
+    let sampler = if cfg.sample_period_s > 0.0 {
+        format!("the loop sampled at {:.0} Hz", 1.0 / cfg.sample_period_s)
+    } else {
+        "the continuous loop".to_string()
+    };
     let mut out = vec![format!(
-        "requirements at inertia {:?}: overshoot <= {} %, 2 % settling <= {} s, peak <= {} s, PM >= {} deg, GM >= {} dB",
-        cfg.inertia_scales, cfg.overshoot_max_pct, cfg.settling2_max_s, cfg.peak_max_s, cfg.pm_min_deg, cfg.gm_min_db
+        "requirements at inertia {:?}: PM >= {} deg and GM >= {} dB ({sampler}; hard), then overshoot <= {} %, 2 % settling <= {} s, peak <= {} s",
+        cfg.inertia_scales, cfg.pm_min_deg, cfg.gm_min_db, cfg.overshoot_max_pct, cfg.settling2_max_s, cfg.peak_max_s
     )];
     for p in &a.points {
         out.push(format!(
@@ -405,7 +479,12 @@ fn lines(cfg: &RobustConfig, a: &Assessment) -> Vec<String> {
     if a.violations.is_empty() {
         out.push("feasible: every requirement met at every inertia".into());
     } else {
-        out.push("infeasible: best trade-off (least violation, then cost); missed:".into());
+        out.push(if a.margin_violation == 0.0 {
+            "margins met at every inertia; the time requirements that cannot be met with them:"
+                .into()
+        } else {
+            "infeasible: no gains met the margins; the least violation, then cost; missed:".into()
+        });
         for v in &a.violations {
             out.push(format!(
                 "  {} at inertia x{:.2}: {:.2} against {:.2} (by {:.2})",
