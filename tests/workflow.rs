@@ -129,7 +129,17 @@ fn experiment_records_a_log_that_identifies_equation_18() {
         ..prbs(&d.url, 4.0)
     };
     let done = experiment::experiment(&s, &mut |n| notes.push(n.clone())).unwrap();
-    // The board's frames reach this client: only the start is noted.
+    // The board's frames reach this client: only the start is noted, and
+    // the progress once a second (each second's 50th stick tick: 3 in the
+    // 4 s, or fewer should the client fall behind its ticks).
+    let progress: Vec<f64> = notes
+        .iter()
+        .filter_map(|n| match n {
+            Note::Progress { elapsed_s, .. } => Some(*elapsed_s),
+            _ => None,
+        })
+        .collect();
+    notes.retain(|n| !matches!(n, Note::Progress { .. }));
     assert!(
         matches!(
             notes.as_slice(),
@@ -139,6 +149,12 @@ fn experiment_records_a_log_that_identifies_equation_18() {
             }]
         ),
         "{notes:?}"
+    );
+    assert!((1..=3).contains(&progress.len()), "{progress:?}");
+    assert!(progress.windows(2).all(|w| w[0] < w[1]), "{progress:?}");
+    assert!(
+        progress.iter().all(|t| *t > 0.5 && *t < 4.0),
+        "{progress:?}"
     );
     assert_eq!(done.tlog, s.tlog);
     assert!(done.ticks >= 150, "{done:?}");

@@ -5,14 +5,15 @@
 use std::io::{BufRead, Write};
 
 use super::args::AutotuneArgs;
-use super::ident::experiment_settings;
+use super::ident::{experiment_settings, NoteShower};
 use rovpilot::workflow::autotune::{self, AutotuneSettings, Observer};
 use rovpilot::workflow::experiment::{Note, Outcome};
 
-/// The stages on stdout, the experiment's notes on stderr, and the question
-/// on the terminal unless `--yes`.
+/// The stages on stdout, the experiment's notes on stderr (its progress as
+/// a bar), and the question on the terminal unless `--yes`.
 struct Terminal {
     yes: bool,
+    notes: NoteShower,
 }
 
 impl Observer for Terminal {
@@ -21,10 +22,11 @@ impl Observer for Terminal {
     }
 
     fn experiment_note(&mut self, note: &Note) {
-        eprintln!("{note}");
+        self.notes.show(note);
     }
 
     fn experiment_done(&mut self, outcome: &Outcome) {
+        self.notes.done();
         println!("{outcome}");
     }
 
@@ -61,6 +63,12 @@ pub fn autotune(a: AutotuneArgs) -> anyhow::Result<()> {
         ga: rovpilot::tune::ga::GaConfig::default(),
         ga_seed: a.ga_seed,
     };
-    autotune::autotune(&s, &mut Terminal { yes: a.yes })?;
+    let mut terminal = Terminal {
+        yes: a.yes,
+        notes: NoteShower::default(),
+    };
+    let done = autotune::autotune(&s, &mut terminal);
+    terminal.notes.done();
+    done?;
     Ok(())
 }

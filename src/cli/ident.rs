@@ -4,7 +4,7 @@
 
 use super::args::{ExperimentArgs, IdentModel, IdentifyArgs};
 use rovpilot::ident::Kind;
-use rovpilot::workflow::experiment::{self, ExperimentSettings};
+use rovpilot::workflow::experiment::{self, ExperimentSettings, Note};
 use rovpilot::workflow::identify::{self, IdentifySettings};
 
 /// The experiment the arguments describe (also autotune's).
@@ -22,9 +22,52 @@ pub fn experiment_settings(a: &ExperimentArgs) -> ExperimentSettings {
 }
 
 pub fn experiment(a: ExperimentArgs) -> anyhow::Result<()> {
-    let done = experiment::experiment(&experiment_settings(&a), &mut |n| eprintln!("{n}"))?;
-    println!("{done}");
+    let mut shown = NoteShower::default();
+    let done = experiment::experiment(&experiment_settings(&a), &mut |n| shown.show(n));
+    shown.done();
+    println!("{}", done?);
     Ok(())
+}
+
+/// The experiment's notes on stderr, its progress as a bar (drawn on a
+/// terminal only: indicatif draws nothing otherwise).
+#[derive(Default)]
+pub struct NoteShower {
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl NoteShower {
+    pub fn show(&mut self, n: &Note) {
+        match n {
+            Note::Progress {
+                elapsed_s,
+                duration_s,
+            } => {
+                let bar = self.bar.get_or_insert_with(|| {
+                    let b = indicatif::ProgressBar::new(duration_s.ceil() as u64);
+                    b.set_style(
+                        indicatif::ProgressStyle::with_template(
+                            "experiment {bar:30} {pos}/{len} s (eta {eta})",
+                        )
+                        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                    );
+                    b
+                });
+                bar.set_position(elapsed_s.round() as u64);
+            }
+            n => match &self.bar {
+                Some(b) => b.suspend(|| eprintln!("{n}")),
+                None => eprintln!("{n}"),
+            },
+        }
+    }
+
+    /// The signal is over: the bar goes.
+    pub fn done(&mut self) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
+        }
+    }
 }
 
 pub fn identify(a: IdentifyArgs) -> anyhow::Result<()> {

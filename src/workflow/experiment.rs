@@ -70,6 +70,8 @@ pub enum Note {
         period_s: f64,
         duration_s: f64,
     },
+    /// Once a second while the signal runs: how far it is (a progress bar).
+    Progress { elapsed_s: f64, duration_s: f64 },
 }
 
 impl std::fmt::Display for Note {
@@ -91,6 +93,10 @@ impl std::fmt::Display for Note {
                 "experiment: {signal:?} of {amplitude_pwm} PWM, period {period_s} s, for {duration_s} s \
                  (a mode change or disarm stops it)"
             ),
+            Note::Progress {
+                elapsed_s,
+                duration_s,
+            } => write!(f, "experiment: {elapsed_s:.0} of {duration_s:.0} s"),
         }
     }
 }
@@ -284,9 +290,16 @@ pub fn experiment(
     while t0.elapsed().as_secs_f64() < s.duration_s {
         let r = sig.at(t0.elapsed().as_secs_f64()).round() as i16;
         c.send(&sticks(r))?;
-        // A ground station's heartbeat, once a second (the GCS failsafe).
+        // A ground station's heartbeat, once a second (the GCS failsafe),
+        // and the caller told how far the signal is.
         if ticks.is_multiple_of(50) {
             c.send(&gcs_heartbeat())?;
+            if ticks > 0 {
+                note(&Note::Progress {
+                    elapsed_s: t0.elapsed().as_secs_f64(),
+                    duration_s: s.duration_s,
+                });
+            }
         }
         ticks += 1;
         c.poll(|f| match state(f) {
