@@ -81,8 +81,11 @@ fn the_same_seed_gives_the_same_table_and_controllers_rank_as_measured() {
         assert_eq!(d, p, "{name}");
     }
     assert!(ga.step30_overshoot_pct > 5.0, "{}", ga.step30_overshoot_pct);
-    for os in [default.step30_overshoot_pct, default.step90_overshoot_pct] {
-        assert!(os < 0.5, "{os}");
+    for (os, paper) in [
+        (default.step30_overshoot_pct, ga.step30_overshoot_pct),
+        (default.step90_overshoot_pct, ga.step90_overshoot_pct),
+    ] {
+        assert!(os < 0.5 * paper, "{os} against the paper's loop's {paper}");
     }
     assert!(default.step30_rise_s > ga.step30_rise_s);
     // The robust design trades speed for no overshoot.

@@ -148,7 +148,7 @@ with_ardusub_params! {
         "STABILIZE: after a yaw stick release, the brake's zero-rate loop proportional gain (then the heading it stops at is held)";
     YAW_BRK_I, Float, 900.0, 0.0, 5000.0, "PWM/rad",
         "STABILIZE: the brake's zero-rate loop integral gain";
-    YAW_INPUT_TC, Float, 0.9, 0.0, 5.0, "s",
+    YAW_INPUT_TC, Float, 0.35, 0.0, 5.0, "s",
         "Heading hold (YAW_CTRL 0): time constant of the shaping of a commanded heading (GUIDED's CONDITION_YAW and attitude targets reach the PI through 1/(tc s + 1)^2, so a step is taken as a smooth turn); 0 flies the paper's loop unshaped";
     SURF_PWM, Float, 200.0, 0.0, 400.0, "PWM",
         "SURFACE: upward thrust of the vertical thruster, offset from neutral";

@@ -179,15 +179,19 @@ fn guided_step_through_the_vehicle_matches_the_offline_simulation() {
         let m = step_metrics(&t, &y, &u, 0.02, 0.0, 0.5);
         let close = |a: f64, b: f64| (a - b).abs() <= 0.05 * b.abs().max(1e-9);
         let what = format!("YAW_INPUT_TC {tc}: {m:?} against {m_sim:?}");
-        if tc > 0.0 {
-            // No overshoot, so no peak time to compare; the rise instead.
-            assert!(m.overshoot_pct < 0.5 && m_sim.overshoot_pct < 0.5, "{what}");
-            assert!(close(m.rise_s, m_sim.rise_s), "rise: {what}");
-        } else {
-            assert!(close(m.tp_s, m_sim.tp_s), "tp: {what}");
-            assert!(close(m.overshoot_pct, m_sim.overshoot_pct), "os: {what}");
-        }
+        assert!(close(m.tp_s, m_sim.tp_s), "tp: {what}");
+        assert!(close(m.overshoot_pct, m_sim.overshoot_pct), "os: {what}");
         assert!(close(m.ts2_s, m_sim.ts2_s), "ts2: {what}");
+        if tc > 0.0 {
+            // The default meets the paper's table 6 (peak within 3 s,
+            // overshoot at most 20 %, 2 % settling under 5 s), with less
+            // overshoot than the paper's loop.
+            assert!(
+                m.tp_s <= 3.0 && m.overshoot_pct <= 20.0 && m.ts2_s < 5.0,
+                "{what}"
+            );
+            assert!(m.overshoot_pct < 15.0, "{what}");
+        }
         assert!(m.ss_error < 0.005, "{what}");
     }
 }

@@ -80,11 +80,14 @@ def test_default_and_paper_steps_through_the_daemon_match_the_offline_simulation
         tc = read_param(m, "YAW_INPUT_TC")
         assert tc > 0, f"YAW_INPUT_TC is {tc}: the default shapes a step"
         got, sim = fly_step(m, ["--input-tc", str(tc)])
-        # Shaped: no overshoot to speak of, and the loop's figures as analyze
-        # predicts them; the peak time of a response without a peak is noise.
-        assert sim["overshoot_pct"] < 1.0 and got["overshoot_pct"] < 1.5, (got, sim)
-        for k in ("rise_s", "ts2_s", "ts5_s"):
+        # Shaped: the loop's figures as analyze predicts them, and within the
+        # paper's table 6 (peak within 3 s, overshoot at most 20 %, 2 %
+        # settling under 5 s).
+        for k in ("tp_s", "overshoot_pct", "rise_s", "ts2_s", "ts5_s"):
             assert abs(got[k] - sim[k]) <= 0.05 * abs(sim[k]), f"shaped {k}: {got[k]:.3f} vs {sim[k]:.3f}"
+        assert got["tp_s"] <= 3.0 and got["overshoot_pct"] <= 20.0 and got["ts2_s"] < 5.0, got
+        print(f"default YAW_INPUT_TC {tc}: peak {got['tp_s']:.2f} s, overshoot "
+              f"{got['overshoot_pct']:.1f} %, 2 % settling {got['ts2_s']:.2f} s")
         assert got["ss_error"] < 0.01
 
         # The paper's loop: YAW_INPUT_TC 0 set as a ground station sets it.
