@@ -13,7 +13,10 @@
 //!   rate loop), ArduSub's heading hold as a pure controller (YAW_CTRL 1),
 //!   the PI's shaping of a commanded heading (YAW_INPUT_TC), offline
 //!   closed-loop step simulation, step-response metrics.
-//! - [`estimator`]: attitude from the board's IMU (the paper's complementary filter).
+//! - [`sensors`]: the sensor room: attitude from the board's IMU (the
+//!   paper's complementary filter, the gyro's bias learnt while running),
+//!   the compass correction, the field check, and the sphere, ellipsoid and
+//!   circle fits the calibrations use.
 //! - [`mixer`]: surge/yaw/heave demands to thruster pulses.
 //! - [`tune`]: closed-loop transfer functions, poles, stability margins, and
 //!   the tuners (root locus, GA, MPA, LQR) behind one interface, the search
@@ -91,7 +94,6 @@ pub mod benchmark;
 pub mod control;
 pub mod daemon;
 pub mod endpoint;
-pub mod estimator;
 pub mod fuzzing;
 pub mod gcs_client;
 pub mod hub;
@@ -106,6 +108,7 @@ pub mod plot;
 pub mod realtime;
 pub mod recorder;
 pub mod router;
+pub mod sensors;
 pub mod scenario;
 pub mod signing;
 pub mod sitl;

@@ -1,5 +1,5 @@
 //! The layering the crate root promises, checked on the source:
-//! - the maths (`model/`, `control/`, `tune/`, `estimator`, `mixer`)
+//! - the maths (`model/`, `control/`, `tune/`, `sensors/`, `mixer`)
 //!   imports nothing of the daemon, the wire, the files, the vehicle or the
 //!   tools, and no tokio, so it can be tested and benchmarked without sockets;
 //! - the engineering workflow (`ident/`, `plot/`) may read logs (the wire's
@@ -46,7 +46,7 @@ struct Layer {
 const LAYERS: &[Layer] = &[
     Layer {
         name: "maths",
-        modules: &["model", "control", "tune", "estimator.rs", "mixer.rs"],
+        modules: &["model", "control", "tune", "sensors", "mixer.rs"],
         forbidden: &[
             DAEMON,
             &[

@@ -5,7 +5,7 @@
 use mavlink::dialects::ardupilotmega::*;
 use proptest::prelude::*;
 use rovpilot::control::{Pi, PiConfig};
-use rovpilot::estimator::{wrap_pi, Estimator, EstimatorConfig, ImuSample};
+use rovpilot::sensors::estimator::{wrap_pi, Estimator, EstimatorConfig, ImuSample};
 use rovpilot::mav::{Encoder, Splitter};
 use rovpilot::params::{ParamStore, PARAMS};
 

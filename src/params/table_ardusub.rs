@@ -13,7 +13,7 @@
 /// Calls `params!` with the main table's entries (`$main`) followed by these.
 macro_rules! with_ardusub_params {
     ($($main:tt)*) => {
-        params! {
+        with_sensor_params! {
             $($main)*
     // The pilot's gamepad (ArduSub's JS_* and BTNn_*).
     JS_GAIN_MAX, Float, 1.0, 0.2, 1.0, "",
@@ -269,10 +269,6 @@ macro_rules! with_ardusub_params {
         "fixed: the board's IMU is calibrated on the board; non-zero so ground stations count the accelerometer as calibrated";
     AHRS_ORIENTATION, Int8, 0.0, 0.0, 0.0, "",
         "fixed: the board's IMU is mounted level, forward (rotation none)";
-    COMPASS_DEV_ID, Int32, 0.0, 0.0, 0.0, "",
-        "fixed: rovpilot has no ArduPilot compass 1; the board's magnetometer reaches it through SCALED_IMU";
-    COMPASS_USE, Int8, 0.0, 0.0, 0.0, "",
-        "fixed: rovpilot has no ArduPilot compass 1";
     COMPASS_DEV_ID2, Int32, 0.0, 0.0, 0.0, "",
         "fixed: rovpilot has no ArduPilot compass 2; the board's magnetometer reaches it through SCALED_IMU";
     COMPASS_USE2, Int8, 0.0, 0.0, 0.0, "",
@@ -281,12 +277,6 @@ macro_rules! with_ardusub_params {
         "fixed: rovpilot has no ArduPilot compass 3; the board's magnetometer reaches it through SCALED_IMU";
     COMPASS_USE3, Int8, 0.0, 0.0, 0.0, "",
         "fixed: rovpilot has no ArduPilot compass 3";
-    COMPASS_OFS_X, Float, 0.0, 0.0, 0.0, "mGauss",
-        "fixed: rovpilot has no ArduPilot compass calibration";
-    COMPASS_OFS_Y, Float, 0.0, 0.0, 0.0, "mGauss",
-        "fixed: rovpilot has no ArduPilot compass calibration";
-    COMPASS_OFS_Z, Float, 0.0, 0.0, 0.0, "mGauss",
-        "fixed: rovpilot has no ArduPilot compass calibration";
     COMPASS_OFS2_X, Float, 0.0, 0.0, 0.0, "mGauss",
         "fixed: rovpilot has no ArduPilot compass calibration";
     COMPASS_OFS2_Y, Float, 0.0, 0.0, 0.0, "mGauss",
@@ -299,8 +289,6 @@ macro_rules! with_ardusub_params {
         "fixed: rovpilot has no ArduPilot compass calibration";
     COMPASS_OFS3_Z, Float, 0.0, 0.0, 0.0, "mGauss",
         "fixed: rovpilot has no ArduPilot compass calibration";
-    COMPASS_DEC, Float, 0.0, 0.0, 0.0, "rad",
-        "fixed: rovpilot has no ArduPilot compass (headings are magnetic)";
     // Outputs (SERVOn_FUNCTION, ArduPilot's output function numbers).
     SERVO1_FUNCTION, Int16, 33.0, 33.0, 33.0, "",
         "fixed: Motor1: the port rear thruster (board channel 1)";

@@ -152,7 +152,7 @@ fn board_of(scn: &Scenario) -> Result<SitlBoard, RunError> {
     bc.sensor = scn.sensor;
     bc.gyro_bias_rad_s = scn.gyro_bias_deg_s.to_radians();
     if !scn.magnetometer {
-        bc.earth_field_mgauss = [0.0; 3];
+        bc.magnetometer = false;
     }
     if !scn.sensor_noise {
         bc.gyro_noise_rad_s = 0.0;

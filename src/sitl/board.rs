@@ -20,6 +20,9 @@ use crate::mixer::{Outputs, NEUTRAL, NEUTRAL_PWM};
 use crate::model::lti::PlantError;
 use crate::model::plants::{Plant, PlantSpec};
 use crate::model::wrap_pi;
+use nalgebra::Vector3;
+
+use super::world::{to_body, SimParams, Truth};
 
 pub use crate::mav::{BOARD_COMP_ID, VEHICLE_COMP_ID};
 
@@ -64,8 +67,12 @@ pub struct BoardConfig {
     pub accel_noise_mg: f64,
     /// Standard deviation of the magnetometer's noise, mGauss.
     pub mag_noise_mgauss: f64,
-    /// Earth field (north, east, down), mGauss; all zero: no magnetometer.
-    pub earth_field_mgauss: [f64; 3],
+    /// Whether the IMU has its magnetometer (false: the field reads 0).
+    pub magnetometer: bool,
+    /// The world around the plant: the earth's field, the board's magnetic
+    /// distortions, the gyro's bias, the bench tumble (`SIM_*`, settable
+    /// while running by PARAM_SET from the vehicle).
+    pub sim: SimParams,
     /// Seed of the noise generator.
     pub seed: u64,
     /// Commands older than this are replaced by neutral.
@@ -105,7 +112,8 @@ impl Default for BoardConfig {
             gyro_bias_walk: 0.0,
             accel_noise_mg: 5.0,
             mag_noise_mgauss: 2.0,
-            earth_field_mgauss: [200.0, 0.0, 400.0],
+            magnetometer: true,
+            sim: SimParams::default(),
             seed: 1,
             override_timeout_s: 0.5,
             initial_yaw_rad: 0.0,
@@ -144,7 +152,14 @@ pub struct SitlBoard {
     mean_rate_rad_s: f64,
     /// Time the next POWER_STATUS is due.
     next_power_us: u64,
+    /// The true attitude (level in the water, or the bench tumble).
+    truth: Truth,
+    /// Time the next SIM_STATE is due.
+    next_state_us: u64,
 }
+
+/// SIM_STATE's rate: the truth a test compares the estimate with.
+pub const SIM_STATE_HZ: f64 = 10.0;
 
 impl SitlBoard {
     pub fn new(config: BoardConfig) -> Result<SitlBoard, PlantError> {
@@ -174,6 +189,25 @@ impl SitlBoard {
             next_hb_us: 0,
             mean_rate_rad_s: 0.0,
             next_power_us: 0,
+            truth: Truth::default(),
+            next_state_us: 0,
+        })
+    }
+
+    /// The true attitude as (roll, pitch, yaw) in rad, yaw wrapped to +-pi.
+    pub fn attitude_rad(&self) -> (f64, f64, f64) {
+        let (r, p, y) = self.truth.attitude(self.yaw_rad()).euler_angles();
+        (r, p, wrap_pi(y))
+    }
+
+    /// Each thruster's signed current, A (port rear, starboard rear,
+    /// vertical): in proportion to its pulse's offset, in the direction it
+    /// drives its motor.
+    pub fn thruster_currents_a(&self) -> [f64; 3] {
+        std::array::from_fn(|i| {
+            let d = (self.pulses[i] as f64 - NEUTRAL_PWM as f64) / 400.0;
+            let d = if self.config.reversed[i] { -d } else { d };
+            self.config.thruster_full_a * d
         })
     }
 
@@ -257,7 +291,17 @@ impl SitlBoard {
         if (frame.sys_id(), frame.comp_id()) != (self.config.sys_id, VEHICLE_COMP_ID) {
             return;
         }
-        if let Ok(MavMessage::RC_CHANNELS_OVERRIDE(o)) = frame.decode() {
+        let msg = frame.decode();
+        if let Ok(MavMessage::PARAM_SET(p)) = &msg {
+            // The vehicle hands the simulated world its SIM_* values.
+            if (p.target_system, p.target_component) == (self.config.sys_id, BOARD_COMP_ID) {
+                if let Ok(name) = p.param_id.to_str() {
+                    self.config.sim.set(name, p.param_value as f64);
+                }
+            }
+            return;
+        }
+        if let Ok(MavMessage::RC_CHANNELS_OVERRIDE(o)) = msg {
             // Only commands addressed to the board itself: a ground station's
             // override for the autopilot (component 1, or 0) must not reach
             // the thrusters around it.
@@ -293,8 +337,18 @@ impl SitlBoard {
         // MPU-9250's low-pass filter), so its samples sum to the turn made,
         // the coloured disturbance's included.
         self.mean_rate_rad_s = (self.plant.yaw_rad() - before) * self.config.imu_rate_hz;
+        self.truth.step(
+            self.config.sim.tumble_deg_s,
+            self.yaw_rad(),
+            self.mean_rate_rad_s,
+            1.0 / self.config.imu_rate_hz,
+        );
         self.t_us += self.period_us();
-        let mut out = Vec::with_capacity(4);
+        let mut out = Vec::with_capacity(5);
+        if self.t_us >= self.next_state_us {
+            self.next_state_us = self.t_us + (1e6 / SIM_STATE_HZ) as u64;
+            out.push(self.enc.encode(&MavMessage::SIM_STATE(self.sim_state())));
+        }
         if self.t_us >= self.next_hb_us {
             self.next_hb_us = self.t_us + 1_000_000;
             out.push(self.enc.encode(&MavMessage::HEARTBEAT(HEARTBEAT_DATA {
@@ -368,35 +422,72 @@ impl SitlBoard {
         }
     }
 
+    /// SIM_STATE: the true attitude and rates (depth 0: the surface).
+    fn sim_state(&self) -> SIM_STATE_DATA {
+        let q = self.truth.attitude(self.yaw_rad());
+        let (roll, pitch, yaw) = self.attitude_rad();
+        let w = self.truth.rates_rad_s();
+        let f = to_body(&q, Vector3::new(0.0, 0.0, -9.80665));
+        SIM_STATE_DATA {
+            q1: q.w as f32,
+            q2: q.i as f32,
+            q3: q.j as f32,
+            q4: q.k as f32,
+            roll: roll as f32,
+            pitch: pitch as f32,
+            yaw: yaw as f32,
+            xacc: f.x as f32,
+            yacc: f.y as f32,
+            zacc: f.z as f32,
+            xgyro: w.x as f32,
+            ygyro: w.y as f32,
+            zgyro: w.z as f32,
+            ..Default::default()
+        }
+    }
+
+    /// The MPU-9250's sample: the true body rates with the gyro's bias and
+    /// noise, gravity's specific force, and the field as the board's
+    /// surroundings make it (rounded to the link's units).
     fn imu(&mut self, _u: f64) -> SCALED_IMU_DATA {
-        let r = self.mean_rate_rad_s;
         let walk = self.config.gyro_bias_walk * (1.0 / self.config.imu_rate_hz).sqrt();
         for i in 0..3 {
             let w = self.noise(walk);
             self.bias[i] += w;
         }
-        let psi = self.yaw_rad();
-        let [bn, be, bd] = self.config.earth_field_mgauss;
-        let (s, c) = psi.sin_cos();
-        let gz = r + self.bias[2] + self.noise(self.config.gyro_noise_rad_s);
-        let gx = self.bias[0] + self.noise(self.config.gyro_noise_rad_s);
-        let gy = self.bias[1] + self.noise(self.config.gyro_noise_rad_s);
+        let att = self.truth.attitude(self.yaw_rad());
+        let sim = &self.config.sim;
+        let rate = self.truth.rates_rad_s() + Vector3::from(self.bias) + Vector3::from(sim.gyro_bias_rad_s);
+        let field = sim.distort(to_body(&att, sim.earth_ned_mgauss()), self.thruster_currents_a());
+        let force = to_body(&att, Vector3::new(0.0, 0.0, -1000.0));
+        let gn = self.config.gyro_noise_rad_s;
+        let gz = rate.z + self.noise(gn);
+        let gx = rate.x + self.noise(gn);
+        let gy = rate.y + self.noise(gn);
         let an = self.config.accel_noise_mg;
         let mn = self.config.mag_noise_mgauss;
-        let has_mag = bn != 0.0 || be != 0.0 || bd != 0.0;
-        let mag = |v: f64, n: f64| if has_mag { (v + n).round() as i16 } else { 0 };
+        let has_mag = self.config.magnetometer;
+        let mag = |v: f64, n: f64| {
+            if has_mag {
+                (v + n).round().clamp(i16::MIN as f64, i16::MAX as f64) as i16
+            } else {
+                0
+            }
+        };
         let (nx, ny, nz) = (self.noise(mn), self.noise(mn), self.noise(mn));
+        let acc = |v: f64, n: f64| (v + n).round() as i16;
+        let gyro = |v: f64| (v * 1000.0).round().clamp(i16::MIN as f64, i16::MAX as f64) as i16;
         SCALED_IMU_DATA {
             time_boot_ms: (self.t_us / 1000) as u32,
-            xacc: self.noise(an).round() as i16,
-            yacc: self.noise(an).round() as i16,
-            zacc: (-1000.0 + self.noise(an)).round() as i16,
-            xgyro: (gx * 1000.0).round() as i16,
-            ygyro: (gy * 1000.0).round() as i16,
-            zgyro: (gz * 1000.0).round() as i16,
-            xmag: mag(bn * c + be * s, nx),
-            ymag: mag(-bn * s + be * c, ny),
-            zmag: mag(bd, nz),
+            xacc: acc(force.x, self.noise(an)),
+            yacc: acc(force.y, self.noise(an)),
+            zacc: acc(force.z, self.noise(an)),
+            xgyro: gyro(gx),
+            ygyro: gyro(gy),
+            zgyro: gyro(gz),
+            xmag: mag(field.x, nx),
+            ymag: mag(field.y, ny),
+            zmag: mag(field.z, nz),
             temperature: 2500,
         }
     }

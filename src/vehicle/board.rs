@@ -11,7 +11,7 @@
 use mavlink::dialects::ardupilotmega::*;
 
 use super::{payload, Vehicle};
-use crate::estimator::{Attitude, ImuSample};
+use crate::sensors::estimator::Attitude;
 use crate::mav::Frame;
 use crate::mixer::{MixerLimits, NEUTRAL};
 use crate::params::Param;
@@ -53,19 +53,15 @@ impl Vehicle {
         if self.board_id.is_none() {
             self.board_id = Some((frame.sys_id(), frame.comp_id()));
         }
+        self.hand_sim_params();
         let sample = match frame.decode() {
             Ok(MavMessage::SCALED_IMU(m)) => {
                 self.board_imu = Some(m.clone());
-                ImuSample {
-                    time_us: m.time_boot_ms as u64 * 1000,
-                    gyro_rad_s: [
-                        m.xgyro as f32 * 1e-3,
-                        m.ygyro as f32 * 1e-3,
-                        m.zgyro as f32 * 1e-3,
-                    ],
-                    accel: [m.xacc as f32, m.yacc as f32, m.zacc as f32],
-                    mag: [m.xmag as f32, m.ymag as f32, m.zmag as f32],
-                }
+                self.corrected_sample(&m)
+            }
+            Ok(MavMessage::SIM_STATE(st)) => {
+                self.on_sim_state(st);
+                return;
             }
             Ok(MavMessage::ATTITUDE(a)) => {
                 let att = Attitude {
@@ -115,7 +111,10 @@ impl Vehicle {
             // A zero field is "no magnetometer" to the estimator.
             sample.mag = [0.0; 3];
         }
+        self.estimator.config = self.estimator_config();
         if self.estimator.update(&sample).is_some() {
+            self.report_mag_use();
+            self.calibration_sample(now_us);
             self.on_sample(now_us);
         }
     }

@@ -93,6 +93,11 @@ impl Vehicle {
         // ArduPilot), so a station that arms before its first HEARTBEAT is
         // not disarmed by the GCS failsafe a tick later.
         self.gcs_contact(now_us);
+        match self.calibration_command(c.id, c.params, sender, now_us) {
+            Some(super::calibration::Answer::Now(r)) => return self.send_ack(c.id, r, sender),
+            Some(super::calibration::Answer::Later) => return,
+            None => {}
+        }
         let result = self.run_command(&c, now_us);
         if c.id == cmd::COMPONENT_ARM_DISARM && result == MavResult::MAV_RESULT_ACCEPTED {
             // An accepted arm starts the failsafe's clock afresh.
@@ -265,7 +270,7 @@ impl Vehicle {
     }
 
     /// COMMAND_ACK laid out by hand, so any command number can be acknowledged.
-    fn send_ack(&mut self, command: u16, result: MavResult, to: (u8, u8)) {
+    pub(super) fn send_ack(&mut self, command: u16, result: MavResult, to: (u8, u8)) {
         if !matches!(
             result,
             MavResult::MAV_RESULT_ACCEPTED | MavResult::MAV_RESULT_IN_PROGRESS

@@ -72,6 +72,9 @@ impl Vehicle {
         if needs_attitude && !self.attitude_fresh(now_us) {
             return Some("no fresh attitude from the board");
         }
+        if self.params.value(Param::ARMING_CHECK) != 0.0 {
+            return self.sensor_prearm_failure();
+        }
         None
     }
 

@@ -17,9 +17,12 @@
 //! (the PARAM protocol), [`pilot`] (stick input), [`buttons`] (the gamepad's
 //! buttons), [`mission`] (the mission protocol: home, empty fence and rally),
 //! [`services`] (FTP answers, TIMESYNC), [`telemetry`] (streams and their rates),
+//! [`sensing`] (the IMU through the calibrations into the estimator, the
+//! simulated world), [`calibration`] (gyro, level and compass calibrations),
 //! [`payload`] (the turbidity sensor and the board's STATUSTEXTs, passed on).
 
 pub mod board;
+pub mod calibration;
 #[cfg(test)]
 mod brake_tests;
 pub mod buttons;
@@ -45,6 +48,7 @@ mod msgs_tests;
 pub mod param_proto;
 pub mod payload;
 pub mod pilot;
+pub mod sensing;
 pub mod services;
 pub mod telemetry;
 #[cfg(test)]
@@ -54,7 +58,7 @@ use crate::params::Param;
 use mavlink::dialects::ardupilotmega::*;
 use mavlink::MessageData;
 
-use crate::estimator::{Attitude, Estimator, EstimatorConfig};
+use crate::sensors::estimator::{Attitude, Estimator, EstimatorConfig};
 use crate::mav::{Encoder, Frame};
 use crate::mixer::{Outputs, NEUTRAL};
 use crate::params::ParamStore;
@@ -166,6 +170,11 @@ pub struct Vehicle {
     /// Why the parameters are not the user's (a broken file): arming and
     /// PARAM_SET are refused while this is set.
     params_problem: Option<String>,
+    /// The sensing's state: the simulated world handed over, the compass's
+    /// use told, the last raw sample and SIM_STATE.
+    sense: sensing::Sensing,
+    /// The calibration running, if any.
+    cal: calibration::Calibrations,
 }
 
 /// Whether the vehicle reads a ground station's message of id `id`
@@ -231,6 +240,8 @@ impl Vehicle {
             rejected_frames: 0,
             refused_commands: 0,
             params_problem: None,
+            sense: sensing::Sensing::default(),
+            cal: calibration::Calibrations::default(),
         }
     }
 

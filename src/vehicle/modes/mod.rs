@@ -22,7 +22,7 @@ mod surface;
 
 use mavlink::dialects::ardupilotmega::MavSeverity;
 
-use crate::estimator::Attitude;
+use crate::sensors::estimator::Attitude;
 use crate::mixer::{Demand, Outputs};
 use crate::params::{Param, ParamStore};
 

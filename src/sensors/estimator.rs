@@ -1,11 +1,17 @@
 //! Attitude estimation from the board's IMU samples (pure maths, no I/O).
 //!
-//! In: SCALED_IMU-style samples (gyro rad/s, accelerometer, magnetometer, a
-//! timestamp). Out: roll, pitch, yaw and body rates. Roll and pitch use the
-//! paper's complementary filter (equations 1 and 2 of
+//! In: IMU samples already corrected by the calibrations ([`super::mag`]'s
+//! compass correction, the gyro's offsets), and the settings. Out: roll,
+//! pitch, true heading and body rates, the gyro's yaw bias as learnt, and
+//! whether the compass is trusted. Roll and pitch use the paper's
+//! complementary filter (equations 1 and 2 of
 //! `shared/paper/yaw-rov-paper.txt`); yaw integrates the gyro, as the paper's
-//! board does, and is pulled towards the tilt-compensated magnetometer heading
-//! with a slow complementary gain when a magnetometer is present.
+//! board does, pulled towards the tilt-compensated magnetometer heading by a
+//! second-order complementary filter: its proportional path (time constant
+//! `yaw_mag_tc_s`) corrects the heading and its integral path learns the
+//! gyro's yaw bias, so a bias that changes while running leaves no standing
+//! error. While the field disagrees with the earth's as calibrated
+//! ([`super::field`]) the heading leans on the gyro alone.
 //!
 //! Equation 1 as printed weights the accelerometer by `alpha = tc/(tc + 1/fs)`,
 //! which is close to 1 and would make the gyro useless; the conventional form,
@@ -13,6 +19,8 @@
 //! accelerometer, so `tc` is the filter's time constant.
 
 pub use crate::model::angle::wrap_pi;
+
+use super::field::{FieldCheck, FieldVerdict};
 
 /// One IMU sample in SI units.
 #[derive(Debug, Clone, Copy, Default)]
@@ -23,7 +31,7 @@ pub struct ImuSample {
     pub gyro_rad_s: [f32; 3],
     /// Specific force, any consistent unit (only its direction is used).
     pub accel: [f32; 3],
-    /// Magnetic field in the body frame, any unit; all zero when absent.
+    /// Magnetic field in the body frame, mGauss; all zero when absent.
     pub mag: [f32; 3],
 }
 
@@ -48,8 +56,19 @@ pub struct EstimatorConfig {
     pub tilt_tc_s: f32,
     /// Time constant with which the magnetometer corrects the integrated yaw.
     pub yaw_mag_tc_s: f32,
+    /// Whether the integral path learns the gyro's yaw bias (critically
+    /// damped with the proportional path).
+    pub learn_bias: bool,
     /// A gap between samples longer than this restarts the filter.
     pub max_gap_s: f32,
+    /// Magnetic declination, added to the magnetic heading (COMPASS_DEC).
+    pub declination_rad: f32,
+    /// Whether the magnetometer is used at all (COMPASS_USE).
+    pub use_mag: bool,
+    /// The earth's field as calibrated, to check the readings against.
+    pub field: FieldCheck,
+    /// Level trims subtracted from roll and pitch (AHRS_TRIM_X/Y).
+    pub trim_rad: [f32; 2],
 }
 
 impl Default for EstimatorConfig {
@@ -57,20 +76,45 @@ impl Default for EstimatorConfig {
         EstimatorConfig {
             tilt_tc_s: 0.5,
             yaw_mag_tc_s: 10.0,
+            learn_bias: true,
             max_gap_s: 0.5,
+            declination_rad: 0.0,
+            use_mag: true,
+            field: FieldCheck::default(),
+            trim_rad: [0.0; 2],
         }
     }
 }
+
+/// What the heading leans on now.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MagUse {
+    /// No magnetometer readings (absent, unhealthy, or COMPASS_USE 0).
+    None,
+    /// The field agrees with the earth's: fused.
+    Fused,
+    /// The field is disturbed: the gyro alone, until it agrees again.
+    Disturbed(FieldVerdict),
+}
+
+/// The bias the integral path may learn, rad/s (about 6 deg/s).
+pub const MAX_BIAS_RAD_S: f32 = 0.1;
 
 /// The estimator's state between samples.
 #[derive(Debug, Clone)]
 pub struct Estimator {
     /// Settings.
     pub config: EstimatorConfig,
-    /// Last estimate, `None` until the first sample.
+    /// Last estimate (untrimmed), `None` until the first sample.
     last: Option<Attitude>,
     /// Samples folded in since the last restart (for the initial alignment).
     samples: u32,
+    /// The gyro's yaw bias as learnt, rad/s.
+    yaw_bias_rad_s: f32,
+    /// What the heading leaned on at the last sample.
+    mag_use: MagUse,
+    /// Samples in a row the field has agreed, while disturbed.
+    agreeing: u32,
 }
 
 impl Estimator {
@@ -79,10 +123,14 @@ impl Estimator {
             config,
             last: None,
             samples: 0,
+            yaw_bias_rad_s: 0.0,
+            mag_use: MagUse::None,
+            agreeing: 0,
         }
     }
 
-    /// Forgets the state; the next sample starts the filter afresh.
+    /// Forgets the state; the next sample starts the filter afresh (the
+    /// bias learnt is kept: it belongs to the gyro, not to the motion).
     pub fn reset(&mut self) {
         self.last = None;
         self.samples = 0;
@@ -93,8 +141,23 @@ impl Estimator {
         self.last = Some(att);
     }
 
+    /// The estimate, with the level trims applied.
     pub fn attitude(&self) -> Option<Attitude> {
-        self.last
+        self.last.map(|mut a| {
+            a.roll_rad -= self.config.trim_rad[0];
+            a.pitch_rad -= self.config.trim_rad[1];
+            a
+        })
+    }
+
+    /// The gyro's yaw bias as learnt, rad/s.
+    pub fn yaw_bias_rad_s(&self) -> f32 {
+        self.yaw_bias_rad_s
+    }
+
+    /// What the heading leaned on at the last sample.
+    pub fn mag_use(&self) -> MagUse {
+        self.mag_use
     }
 
     /// Folds in one sample. Non-finite samples are ignored (the estimate stays).
@@ -106,7 +169,7 @@ impl Estimator {
             .chain(s.mag.iter())
             .all(|v| v.is_finite());
         if !finite {
-            return self.last;
+            return self.attitude();
         }
         let [ax, ay, az] = s.accel;
         let have_acc = ax * ax + ay * ay + az * az > 0.0;
@@ -122,35 +185,41 @@ impl Estimator {
             let dt = s.time_us as f64 - l.time_us as f64;
             dt > 0.0 && dt <= self.config.max_gap_s as f64 * 1e6
         });
-        let (roll, pitch, yaw_gyro, dt) = match prev {
+        let (roll, pitch, yaw_prev, dt) = match prev {
             None => (acc_roll, acc_pitch, None, 0.0),
             Some(l) => {
                 let dt = (s.time_us - l.time_us) as f32 * 1e-6;
                 let alpha = self.config.tilt_tc_s / (self.config.tilt_tc_s + dt);
                 let roll = alpha * (l.roll_rad + p * dt) + (1.0 - alpha) * acc_roll;
                 let pitch = alpha * (l.pitch_rad + q * dt) + (1.0 - alpha) * acc_pitch;
-                (roll, pitch, Some((l.yaw_rad, l.yaw_rate_rad_s)), dt)
+                (roll, pitch, Some(l.yaw_rad), dt)
             }
         };
-        // Euler yaw rate from body rates.
+        // Euler yaw rate from body rates, less the bias learnt.
         let cp = pitch.cos().max(1e-3);
-        let yaw_rate = (q * roll.sin() + r * roll.cos()) / cp;
-        let mag_yaw = mag_heading(s.mag, roll, pitch);
+        let yaw_rate = (q * roll.sin() + r * roll.cos()) / cp - self.yaw_bias_rad_s;
+        let mag_yaw = self.fused_heading(s.mag, roll, pitch);
         // The gyro reports the rate averaged over the sample period (the
         // MPU-9250's low-pass filter): rate times period is the turn since
         // the last sample.
-        let predict = |(y, _r0): (f32, f32)| y + yaw_rate * dt;
-        let yaw = match (yaw_gyro, mag_yaw) {
+        let yaw = match (yaw_prev, mag_yaw) {
             (None, Some(m)) => m,
             (None, None) => 0.0,
-            (Some(prev), None) => wrap_pi(predict(prev)),
+            (Some(prev), None) => wrap_pi(prev + yaw_rate * dt),
             (Some(prev), Some(m)) => {
-                let pred = predict(prev);
+                let pred = prev + yaw_rate * dt;
+                let err = wrap_pi(m - pred);
                 // Initial alignment: average the first magnetometer headings
                 // (gain 1/n) until the complementary gain takes over.
-                let k =
-                    (dt / (self.config.yaw_mag_tc_s + dt)).max(1.0 / (self.samples as f32 + 1.0));
-                wrap_pi(pred + k * wrap_pi(m - pred))
+                let tc = self.config.yaw_mag_tc_s;
+                let k = (dt / (tc + dt)).max(1.0 / (self.samples as f32 + 1.0));
+                if self.config.learn_bias && self.samples > 50 {
+                    // Critical damping: ki = (1 / tc)^2 / 4.
+                    let ki = 0.25 / (tc * tc);
+                    self.yaw_bias_rad_s = (self.yaw_bias_rad_s - ki * err * dt)
+                        .clamp(-MAX_BIAS_RAD_S, MAX_BIAS_RAD_S);
+                }
+                wrap_pi(pred + k * err)
             }
         };
         self.samples = if prev.is_some() {
@@ -168,22 +237,61 @@ impl Estimator {
             yaw_rate_rad_s: yaw_rate,
         };
         self.last = Some(att);
-        Some(att)
+        self.attitude()
+    }
+
+    /// The true heading the magnetometer gives, if it is used and trusted
+    /// now; updates [`Self::mag_use`].
+    fn fused_heading(&mut self, mag: [f32; 3], roll: f32, pitch: f32) -> Option<f32> {
+        let level = if self.config.use_mag {
+            level_field(mag, roll, pitch)
+        } else {
+            None
+        };
+        let Some(h) = level else {
+            self.mag_use = MagUse::None;
+            return None;
+        };
+        let verdict = self.config.field.check(h);
+        // Back to the compass only after it has agreed for a while (2 s at
+        // 50 Hz): a field at the edge of its tolerance does not flap.
+        self.mag_use = match (self.mag_use, verdict) {
+            (_, Some(v)) => {
+                self.agreeing = 0;
+                MagUse::Disturbed(v)
+            }
+            (MagUse::Disturbed(v), None) if self.agreeing < 100 => {
+                self.agreeing += 1;
+                MagUse::Disturbed(v)
+            }
+            _ => MagUse::Fused,
+        };
+        if self.mag_use != MagUse::Fused {
+            return None;
+        }
+        let [xh, yh, _] = h;
+        Some(wrap_pi((-yh).atan2(xh) + self.config.declination_rad))
     }
 }
 
-/// Tilt-compensated magnetic heading, or `None` without a magnetometer.
-pub fn mag_heading(mag: [f32; 3], roll: f32, pitch: f32) -> Option<f32> {
+/// The body-frame field turned into the level frame (north-ish, east-ish,
+/// down) by roll and pitch, or `None` without a magnetometer.
+pub fn level_field(mag: [f32; 3], roll: f32, pitch: f32) -> Option<[f32; 3]> {
     let [mx, my, mz] = mag;
     if mx * mx + my * my + mz * mz <= 0.0 {
         return None;
     }
     let (sr, cr) = roll.sin_cos();
     let (sp, cp) = pitch.sin_cos();
-    // Rotate the body-frame field into the level frame.
     let xh = mx * cp + my * sr * sp + mz * cr * sp;
     let yh = my * cr - mz * sr;
-    Some(wrap_pi((-yh).atan2(xh)))
+    let zv = -mx * sp + my * sr * cp + mz * cr * cp;
+    Some([xh, yh, zv])
+}
+
+/// Tilt-compensated magnetic heading, or `None` without a magnetometer.
+pub fn mag_heading(mag: [f32; 3], roll: f32, pitch: f32) -> Option<f32> {
+    level_field(mag, roll, pitch).map(|[xh, yh, _]| wrap_pi((-yh).atan2(xh)))
 }
 
 #[cfg(test)]

@@ -1,0 +1,24 @@
+//! The sensor room (pure maths, no I/O): what turns the board's raw IMU
+//! into a heading the pilot can trust.
+//!
+//! - [`estimator`]: attitude from the corrected samples (the paper's
+//!   complementary filter), the gyro's yaw bias learnt while running, the
+//!   compass leaned on only while its field is the earth's.
+//! - [`mag`]: the compass correction the calibrations found (hard iron,
+//!   soft iron, each thruster's field), applied to every reading.
+//! - [`field`]: the check of a reading's strength and inclination against
+//!   the earth's field as calibrated.
+//! - [`compass_cal`]: the onboard bench calibration, as ArduPilot's
+//!   CompassCalibrator behaves.
+//! - [`fit`]: sphere and ellipsoid fits (Levenberg-Marquardt) in three
+//!   dimensions (the bench) or two (the water).
+//!
+//! In: raw samples and calibration terms as plain numbers. Out: corrected
+//! samples, attitudes, fits. The vehicle maps its parameters to these and
+//! drives the calibrations; nothing here knows MAVLink or parameters.
+
+pub mod compass_cal;
+pub mod estimator;
+pub mod field;
+pub mod fit;
+pub mod mag;
