@@ -48,13 +48,16 @@ impl TlogWriter {
 
     /// Records one frame at `unix_us`.
     pub fn write(&mut self, unix_us: u64, frame: &Frame) -> Result<(), TlogError> {
-        self.out
-            .write_all(&unix_us.to_be_bytes())
-            .and_then(|_| self.out.write_all(frame.bytes()))
-            .map_err(|e| TlogError::Io {
-                path: self.path.clone(),
-                err: e,
-            })
+        // One write per record: the buffer never lets half a record out.
+        let mut record = [0u8; 8 + 280];
+        let bytes = frame.bytes();
+        let n = 8 + bytes.len().min(280);
+        record[..8].copy_from_slice(&unix_us.to_be_bytes());
+        record[8..n].copy_from_slice(&bytes[..n - 8]);
+        self.out.write_all(&record[..n]).map_err(|e| TlogError::Io {
+            path: self.path.clone(),
+            err: e,
+        })
     }
 
     pub fn flush(&mut self) -> Result<(), TlogError> {

@@ -5,9 +5,9 @@
 use mavlink::dialects::ardupilotmega::*;
 use proptest::prelude::*;
 use rovpilot::control::{Pi, PiConfig};
-use rovpilot::sensors::estimator::{wrap_pi, Estimator, EstimatorConfig, ImuSample};
 use rovpilot::mav::{Encoder, Splitter};
 use rovpilot::params::{ParamStore, PARAMS};
+use rovpilot::sensors::estimator::{wrap_pi, Estimator, EstimatorConfig, ImuSample};
 
 fn any_f32() -> impl Strategy<Value = f32> {
     prop_oneof![

@@ -32,7 +32,8 @@ enum Job {
     Frames(Vec<(u64, Frame)>),
     Armed(bool, SystemTime),
     Tick(SystemTime),
-    Flush,
+    /// Flush, then say so (the listing waits for it).
+    Flush(std::sync::mpsc::Sender<()>),
     Finish(Sender<Result<(), TlogError>>),
 }
 
@@ -112,10 +113,15 @@ impl Background {
         let _ = self.jobs.send(Job::Tick(now));
     }
 
-    /// Writes out what is queued (before the log server lists the files).
+    /// Writes out what is queued and waits (at most a second) until it is
+    /// in the file: the log server lists the files' sizes next, and a size
+    /// read while a write is under way can end inside a record.
     pub fn flush(&mut self) {
         self.end_batch();
-        let _ = self.jobs.send(Job::Flush);
+        let (tx, rx) = std::sync::mpsc::channel();
+        if self.jobs.send(Job::Flush(tx)).is_ok() {
+            let _ = rx.recv_timeout(std::time::Duration::from_secs(1));
+        }
     }
 
     /// The file being written (`None`: recording stopped on an error).
@@ -177,7 +183,11 @@ fn run(mut rec: Recorder, jobs: Receiver<Job>, shared: &Shared) {
                 }
             }),
             Job::Tick(now) => rec.tick(now),
-            Job::Flush => rec.flush(),
+            Job::Flush(done) => {
+                let r = rec.flush();
+                let _ = done.send(());
+                r
+            }
         };
         if let Err(e) = result {
             stop(e, shared);

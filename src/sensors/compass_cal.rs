@@ -35,7 +35,10 @@ impl CalStatus {
     pub fn finished(self) -> bool {
         matches!(
             self,
-            CalStatus::Success | CalStatus::Failed | CalStatus::BadOrientation | CalStatus::BadRadius
+            CalStatus::Success
+                | CalStatus::Failed
+                | CalStatus::BadOrientation
+                | CalStatus::BadRadius
         )
     }
 }
@@ -135,17 +138,17 @@ impl CompassCal {
         if self.status == CalStatus::WaitingToStart && now_us >= self.start_us {
             self.status = CalStatus::RunningStepOne;
         }
-        if !matches!(self.status, CalStatus::RunningStepOne | CalStatus::RunningStepTwo) {
+        if !matches!(
+            self.status,
+            CalStatus::RunningStepOne | CalStatus::RunningStepTwo
+        ) {
             return;
         }
         if !raw.iter().chain(down.iter()).all(|v| v.is_finite()) || raw == [0.0; 3] {
             return;
         }
         let spacing = min_spacing(self.model.radius);
-        let far = self
-            .samples
-            .iter()
-            .all(|(s, _)| dist(s, &raw) >= spacing);
+        let far = self.samples.iter().all(|(s, _)| dist(s, &raw) >= spacing);
         if !far {
             return;
         }
@@ -191,7 +194,9 @@ impl CompassCal {
         let (d, o) = m.diag_offdiag();
         let ok = fitness <= self.limits.fitness_mgauss
             && (150.0..950.0).contains(&m.radius)
-            && m.offsets.iter().all(|v| v.abs() < self.limits.offsets_max_mgauss)
+            && m.offsets
+                .iter()
+                .all(|v| v.abs() < self.limits.offsets_max_mgauss)
             && d.iter().all(|v| (0.2..5.0).contains(v))
             && o.iter().all(|v| v.abs() < 1.0);
         if !ok {
@@ -308,12 +313,18 @@ mod tests {
         let mut q = UnitQuaternion::identity();
         let mut seed = 7u64;
         let mut rnd = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((seed >> 33) as f64 / (1u64 << 31) as f64) - 0.5
         };
         for i in 0..(50 * 600u64) {
             let t = i as f64 * 0.02;
-            let axis = Vector3::new((0.23 * t).sin() + 0.4, (0.17 * t + 1.0).cos(), (0.11 * t + 2.0).sin() * 0.8);
+            let axis = Vector3::new(
+                (0.23 * t).sin() + 0.4,
+                (0.17 * t + 1.0).cos(),
+                (0.11 * t + 2.0).sin() * 0.8,
+            );
             q *= UnitQuaternion::from_scaled_axis(axis.normalize() * 60f64.to_radians() * 0.02);
             let b = q.inverse_transform_vector(&earth);
             let m = inv * b - ofs + Vector3::new(rnd(), rnd(), rnd()) * noise;
@@ -352,7 +363,10 @@ mod tests {
     fn nothing_is_taken_before_the_delay() {
         let mut cal = CompassCal::new(CalLimits::default(), 0, 2.0, false);
         cal.push([100.0, 0.0, 0.0], [0.0, 0.0, 1.0], 1_000_000);
-        assert_eq!((cal.status(), cal.completion_pct()), (CalStatus::WaitingToStart, 0));
+        assert_eq!(
+            (cal.status(), cal.completion_pct()),
+            (CalStatus::WaitingToStart, 0)
+        );
         cal.push([100.0, 0.0, 0.0], [0.0, 0.0, 1.0], 2_000_000);
         assert_eq!(cal.status(), CalStatus::RunningStepOne);
     }

@@ -136,6 +136,13 @@ impl Estimator {
         self.samples = 0;
     }
 
+    /// Forgets the heading and the bias learnt (a new compass calibration:
+    /// what was fused before was fused wrong); the next samples align afresh.
+    pub fn realign(&mut self) {
+        self.reset();
+        self.yaw_bias_rad_s = 0.0;
+    }
+
     /// Takes an attitude fused elsewhere (a board that sends ATTITUDE).
     pub fn set(&mut self, att: Attitude) {
         self.last = Some(att);
@@ -213,7 +220,12 @@ impl Estimator {
                 // (gain 1/n) until the complementary gain takes over.
                 let tc = self.config.yaw_mag_tc_s;
                 let k = (dt / (tc + dt)).max(1.0 / (self.samples as f32 + 1.0));
-                if self.config.learn_bias && self.samples > 50 {
+                // The bias is learnt only near level and slow in roll and
+                // pitch, where the compass's heading is good (not while the
+                // vehicle is tumbled on the bench).
+                let steady =
+                    roll.abs() < 0.35 && pitch.abs() < 0.35 && p.abs() < 0.5 && q.abs() < 0.5;
+                if self.config.learn_bias && self.samples > 50 && steady {
                     // Critical damping: ki = (1 / tc)^2 / 4.
                     let ki = 0.25 / (tc * tc);
                     self.yaw_bias_rad_s = (self.yaw_bias_rad_s - ki * err * dt)

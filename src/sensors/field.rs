@@ -92,7 +92,10 @@ mod tests {
         assert_eq!(c.check([0.0, 200.0, 400.0]), None, "any heading");
         assert_eq!(c.check([400.0, 0.0, 800.0]), Some(FieldVerdict::Strength));
         // Same strength, the field flattened towards the horizon.
-        assert_eq!(c.check([300.0, 0.0, 333.0]), Some(FieldVerdict::Inclination));
+        assert_eq!(
+            c.check([300.0, 0.0, 333.0]),
+            Some(FieldVerdict::Inclination)
+        );
         assert_eq!(FieldCheck::default().check([1e4, 0.0, 0.0]), None);
         let (s, i) = FieldCheck::measure([200.0, 0.0, 400.0]);
         assert!((s - 447.2).abs() < 0.1 && (i.to_degrees() - 63.43).abs() < 0.01);

@@ -145,7 +145,8 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
         let cols = self.params().len();
         let mut jac = DMatrix::zeros(self.samples.len(), cols);
         for (row, s) in self.samples.iter().enumerate() {
-            let w = DVector::from_iterator(n, s.iter().zip(&self.model.offsets).map(|(a, b)| a + b));
+            let w =
+                DVector::from_iterator(n, s.iter().zip(&self.model.offsets).map(|(a, b)| a + b));
             let v = &self.model.matrix * &w;
             let norm = v.norm();
             if norm <= 0.0 {
@@ -241,7 +242,12 @@ mod tests {
 
     #[test]
     fn the_jacobian_is_the_residuals_derivative() {
-        let samples = distorted(Matrix3::identity() * 1.1, Vector3::new(10.0, -5.0, 3.0), 400.0, 30);
+        let samples = distorted(
+            Matrix3::identity() * 1.1,
+            Vector3::new(10.0, -5.0, 3.0),
+            400.0,
+            30,
+        );
         for terms in [Terms::Sphere, Terms::Ellipsoid] {
             let mut start = initial_guess(&samples);
             start.matrix[(0, 1)] = 0.05;
@@ -269,7 +275,12 @@ mod tests {
         assert!(m.fitness(&samples) < 0.5, "{}", m.fitness(&samples));
         // The matrix up to the radius's scale.
         let scale = m.radius / 447.0;
-        assert!((m.matrix.clone() * (1.0 / scale) - DMatrix::from_iterator(3, 3, e.iter().copied())).abs().max() < 0.01);
+        assert!(
+            (m.matrix.clone() * (1.0 / scale) - DMatrix::from_iterator(3, 3, e.iter().copied()))
+                .abs()
+                .max()
+                < 0.01
+        );
     }
 
     #[test]
@@ -281,7 +292,11 @@ mod tests {
             })
             .collect();
         let m = fit(&samples);
-        assert!((m.offsets[0] - 40.0).abs() < 0.5 && (m.offsets[1] + 25.0).abs() < 0.5, "{:?}", m.offsets);
+        assert!(
+            (m.offsets[0] - 40.0).abs() < 0.5 && (m.offsets[1] + 25.0).abs() < 0.5,
+            "{:?}",
+            m.offsets
+        );
         assert!(m.fitness(&samples) < 0.5);
     }
 }

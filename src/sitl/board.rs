@@ -11,6 +11,7 @@
 //! back to neutral when commands stop for [`BoardConfig::override_timeout_s`].
 
 use mavlink::dialects::ardupilotmega::*;
+use mavlink::MessageData;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -291,17 +292,10 @@ impl SitlBoard {
         if (frame.sys_id(), frame.comp_id()) != (self.config.sys_id, VEHICLE_COMP_ID) {
             return;
         }
-        let msg = frame.decode();
-        if let Ok(MavMessage::PARAM_SET(p)) = &msg {
-            // The vehicle hands the simulated world its SIM_* values.
-            if (p.target_system, p.target_component) == (self.config.sys_id, BOARD_COMP_ID) {
-                if let Ok(name) = p.param_id.to_str() {
-                    self.config.sim.set(name, p.param_value as f64);
-                }
-            }
+        if self.take_sim_param(frame) {
             return;
         }
-        if let Ok(MavMessage::RC_CHANNELS_OVERRIDE(o)) = msg {
+        if let Ok(MavMessage::RC_CHANNELS_OVERRIDE(o)) = frame.decode() {
             // Only commands addressed to the board itself: a ground station's
             // override for the autopilot (component 1, or 0) must not reach
             // the thrusters around it.
@@ -320,6 +314,25 @@ impl SitlBoard {
             }
             self.last_cmd_us = Some(self.t_us);
         }
+    }
+
+    /// A PARAM_SET from the vehicle to the board: the simulated world takes
+    /// its `SIM_*` value (a name it does not have, or a value out of range,
+    /// changes nothing). True when `frame` was a PARAM_SET.
+    pub fn take_sim_param(&mut self, frame: &Frame) -> bool {
+        if frame.msg_id() != PARAM_SET_DATA::ID
+            || (frame.sys_id(), frame.comp_id()) != (self.config.sys_id, VEHICLE_COMP_ID)
+        {
+            return false;
+        }
+        if let Ok(MavMessage::PARAM_SET(p)) = frame.decode() {
+            if (p.target_system, p.target_component) == (self.config.sys_id, BOARD_COMP_ID) {
+                if let Ok(name) = p.param_id.to_str() {
+                    self.config.sim.set(name, p.param_value as f64);
+                }
+            }
+        }
+        true
     }
 
     /// Advances one sample period; returns the frames the board sends.
@@ -457,8 +470,13 @@ impl SitlBoard {
         }
         let att = self.truth.attitude(self.yaw_rad());
         let sim = &self.config.sim;
-        let rate = self.truth.rates_rad_s() + Vector3::from(self.bias) + Vector3::from(sim.gyro_bias_rad_s);
-        let field = sim.distort(to_body(&att, sim.earth_ned_mgauss()), self.thruster_currents_a());
+        let rate = self.truth.rates_rad_s()
+            + Vector3::from(self.bias)
+            + Vector3::from(sim.gyro_bias_rad_s);
+        let field = sim.distort(
+            to_body(&att, sim.earth_ned_mgauss()),
+            self.thruster_currents_a(),
+        );
         let force = to_body(&att, Vector3::new(0.0, 0.0, -1000.0));
         let gn = self.config.gyro_noise_rad_s;
         let gz = rate.z + self.noise(gn);

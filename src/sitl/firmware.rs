@@ -109,6 +109,8 @@ pub struct FirmwareBoard {
     outputs: OutputKind,
     /// Every pulse measured since the last [`Self::take_pulses`].
     log: Vec<Pulse>,
+    /// The world's SIM_STATE frames waiting for the line.
+    sim_out: Vec<Frame>,
 }
 
 impl FirmwareBoard {
@@ -141,6 +143,7 @@ impl FirmwareBoard {
             pins: PinReader::default(),
             outputs: cfg.outputs,
             log: Vec::new(),
+            sim_out: Vec::new(),
         };
         b.step_model();
         Ok(b)
@@ -180,6 +183,18 @@ impl FirmwareBoard {
     /// The emulated chip, for what only a test looks at (MCUSR, the PC).
     pub fn avr(&self) -> &Avr {
         &self.avr
+    }
+
+    /// SIM_STATE frames made since the last call: the world's truth, which
+    /// the runner puts on the line between the board's frames.
+    pub fn take_sim_frames(&mut self) -> Vec<Frame> {
+        std::mem::take(&mut self.sim_out)
+    }
+
+    /// A frame from the topside: a PARAM_SET of a `SIM_*` value is the
+    /// world's (the firmware gets it too, and ignores it).
+    pub fn apply_sim_param(&mut self, frame: &Frame) {
+        self.model.take_sim_param(frame);
     }
 
     /// The plant's true heading, rad.
@@ -272,10 +287,15 @@ impl FirmwareBoard {
         ));
         self.model.handle(&cmd);
         for f in self.model.step() {
-            if let Ok(MavMessage::SCALED_IMU(s)) = f.decode() {
-                if let Some(m) = self.avr.twi_device() {
-                    m.set_sample(&s);
+            match f.decode() {
+                Ok(MavMessage::SCALED_IMU(s)) => {
+                    if let Some(m) = self.avr.twi_device() {
+                        m.set_sample(&s);
+                    }
                 }
+                // The simulator's truth, beside the board's own frames.
+                Ok(MavMessage::SIM_STATE(_)) if self.sim_out.len() < 16 => self.sim_out.push(f),
+                _ => {}
             }
         }
     }
@@ -410,6 +430,9 @@ pub fn run_pty(
     let mut pty = Some(plug(link.as_deref())?);
     let mut t = Trace::default();
     let (mut split_up, mut split_down) = (Splitter::new(), Splitter::new());
+    // Where the board's frames end on the line (the world's SIM_STATE goes
+    // between them), and the topside's frames the world reads (SIM_*).
+    let (mut boundary, mut to_world) = (Splitter::new(), Splitter::new());
     let t0 = Instant::now();
     let t0_us = board.time_us();
     t.wall_start = Some(t0);
@@ -449,6 +472,12 @@ pub fn run_pty(
         let from = pending_out.len();
         pending_out.extend(tx.iter().map(|(_, b)| *b));
         line.up.apply(&mut pending_out[from..]);
+        boundary.push(&pending_out[from..], |_| {});
+        if boundary.pending() == 0 {
+            for f in board.take_sim_frames() {
+                pending_out.extend_from_slice(f.bytes());
+            }
+        }
         t.bytes_up += tx.len() as u64;
         if trace {
             for (at, b) in &tx {
@@ -488,6 +517,7 @@ pub fn run_pty(
                         })
                     });
                 }
+                to_world.push(&buf[..n], |f| board.apply_sim_param(&f));
                 line.down.apply(&mut buf[..n]);
                 board.send(&buf[..n]);
             }

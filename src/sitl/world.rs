@@ -150,7 +150,10 @@ impl SimParams {
     /// What the magnetometer reads for the earth's field `body` (body
     /// frame) with the thrusters drawing `currents_a` (signed, A).
     pub fn distort(&self, body: Vector3<f64>, currents_a: [f64; 3]) -> Vector3<f64> {
-        let e_inv = self.soft_iron().try_inverse().unwrap_or_else(Matrix3::identity);
+        let e_inv = self
+            .soft_iron()
+            .try_inverse()
+            .unwrap_or_else(Matrix3::identity);
         let mot = Vector3::from(self.mag_mot_mgauss_a);
         let motors: Vector3<f64> = (0..3)
             .map(|i| mot.component_mul(&Vector3::from(MOTOR_WEIGHTS[i])) * currents_a[i])
@@ -291,7 +294,8 @@ mod tests {
         for _ in 0..(50 * 60) {
             t.step(60.0, 0.0, 0.0, 0.02);
             let b = to_body(&t.attitude(0.0), p.earth_ned_mgauss());
-            let i = (b.x > 0.0) as usize | ((b.y > 0.0) as usize) << 1 | ((b.z > 0.0) as usize) << 2;
+            let i =
+                (b.x > 0.0) as usize | ((b.y > 0.0) as usize) << 1 | ((b.z > 0.0) as usize) << 2;
             octants[i] = true;
         }
         assert!(octants.iter().all(|o| *o), "{octants:?}");
@@ -316,13 +320,25 @@ mod table_tests {
             .map(|d| d.name)
             .filter(|n| n.starts_with("SIM_"))
             .collect();
-        assert_eq!(in_table, SIM_PARAMS.iter().map(|d| d.name).collect::<Vec<_>>());
+        assert_eq!(
+            in_table,
+            SIM_PARAMS.iter().map(|d| d.name).collect::<Vec<_>>()
+        );
         for d in SIM_PARAMS {
             let i = ParamStore::index_of(d.name).unwrap();
             let (def, v) = store.get_index(i).unwrap();
             let w = world.get(d.name).unwrap();
-            assert!((v as f64 - w).abs() < 1e-3, "{}: table {v}, world {w}", d.name);
-            assert_eq!((def.min as f64, def.max as f64), (d.min, d.max), "{}", d.name);
+            assert!(
+                (v as f64 - w).abs() < 1e-3,
+                "{}: table {v}, world {w}",
+                d.name
+            );
+            assert_eq!(
+                (def.min as f64, def.max as f64),
+                (d.min, d.max),
+                "{}",
+                d.name
+            );
         }
     }
 }

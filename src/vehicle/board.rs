@@ -11,10 +11,10 @@
 use mavlink::dialects::ardupilotmega::*;
 
 use super::{payload, Vehicle};
-use crate::sensors::estimator::Attitude;
 use crate::mav::Frame;
 use crate::mixer::{MixerLimits, NEUTRAL};
 use crate::params::Param;
+use crate::sensors::estimator::Attitude;
 
 impl Vehicle {
     pub(super) fn board_timeout_us(&self) -> u64 {

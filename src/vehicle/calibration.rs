@@ -111,7 +111,10 @@ impl Vehicle {
             return Some(Answer::Now(self.accept_mag_cal()));
         }
         if self.armed {
-            self.status_text(MavSeverity::MAV_SEVERITY_WARNING, "Disarm to allow calibration");
+            self.status_text(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                "Disarm to allow calibration",
+            );
             return Some(Answer::Now(MavResult::MAV_RESULT_FAILED));
         }
         if id == cmd::DO_START_MAG_CAL {
@@ -133,7 +136,10 @@ impl Vehicle {
                 next_report_us: 0,
                 reports: 0,
             });
-            self.status_text(MavSeverity::MAV_SEVERITY_INFO, "Compass calibration started");
+            self.status_text(
+                MavSeverity::MAV_SEVERITY_INFO,
+                "Compass calibration started",
+            );
             return Some(Answer::Now(MavResult::MAV_RESULT_ACCEPTED));
         }
         // PREFLIGHT_CALIBRATION: one kind per command, as ArduPilot.
@@ -150,7 +156,10 @@ impl Vehicle {
             return Some(Answer::Now(MavResult::MAV_RESULT_UNSUPPORTED));
         };
         if self.sense.raw.is_none() || !self.attitude_fresh(now_us) {
-            self.status_text(MavSeverity::MAV_SEVERITY_WARNING, "Calibration: no IMU samples from the board");
+            self.status_text(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                "Calibration: no IMU samples from the board",
+            );
             return Some(Answer::Now(MavResult::MAV_RESULT_FAILED));
         }
         match &self.cal.still {
@@ -200,7 +209,12 @@ impl Vehicle {
         let sd = |f: &dyn Fn(&RawImu) -> [f32; 3], m: [f32; 3]| -> f32 {
             let mut worst: f32 = 0.0;
             for i in 0..3 {
-                let var = s.samples.iter().map(|r| (f(r)[i] - m[i]).powi(2)).sum::<f32>() / n;
+                let var = s
+                    .samples
+                    .iter()
+                    .map(|r| (f(r)[i] - m[i]).powi(2))
+                    .sum::<f32>()
+                    / n;
                 worst = worst.max(var.sqrt());
             }
             worst
@@ -216,15 +230,25 @@ impl Vehicle {
             }
             _ => 0.0,
         };
-        let moving = sd(&acc, acc_m) > STILL_ACCEL_SD_MG
-            || sd(&gyr, gyr_m) > STILL_GYRO_SD_RAD_S
-            || turn > STILL_TURN_RAD;
+        let (acc_sd, gyr_sd) = (sd(&acc, acc_m), sd(&gyr, gyr_m));
+        let moving = if acc_sd > STILL_ACCEL_SD_MG {
+            Some(format!("accel {acc_sd:.0} mg"))
+        } else if gyr_sd > STILL_GYRO_SD_RAD_S {
+            Some(format!("gyro {:.1} deg/s", gyr_sd.to_degrees()))
+        } else if turn > STILL_TURN_RAD {
+            Some(format!("turned {:.1} deg", turn.to_degrees()))
+        } else {
+            None
+        };
         let cmd = cmd::PREFLIGHT_CALIBRATION;
-        if moving {
+        if let Some(why) = moving {
             if s.kind == Still::Gyro {
                 self.cal.gyro_failed = true;
             }
-            self.status_text(MavSeverity::MAV_SEVERITY_WARNING, "Calibration failed: vehicle moving, hold it still");
+            self.status_text(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                &format!("Calibration failed: vehicle moving ({why})"),
+            );
             self.send_ack(cmd, MavResult::MAV_RESULT_FAILED, s.requester);
             return;
         }
@@ -246,7 +270,10 @@ impl Vehicle {
                 let roll = (-ay).atan2(-az);
                 let pitch = ax.atan2(ay.hypot(az));
                 if roll.abs() > MAX_TRIM_RAD || pitch.abs() > MAX_TRIM_RAD {
-                    self.status_text(MavSeverity::MAV_SEVERITY_WARNING, "trim over maximum of 10 degrees");
+                    self.status_text(
+                        MavSeverity::MAV_SEVERITY_WARNING,
+                        "trim over maximum of 10 degrees",
+                    );
                     self.send_ack(cmd, MavResult::MAV_RESULT_FAILED, s.requester);
                     return;
                 }
@@ -304,8 +331,11 @@ impl Vehicle {
             let saved = m.saved;
             if m.reports == 1 {
                 let text = match (&r, status) {
-                    (Some(r), CalStatus::Success) => format!("Compass calibrated: fitness {:.1} mGauss", r.fitness_mgauss),
-                    _ => "Compass calibration failed: turn the vehicle through every orientation".to_string(),
+                    (Some(r), CalStatus::Success) => {
+                        format!("Compass calibrated: fitness {:.1} mGauss", r.fitness_mgauss)
+                    }
+                    _ => "Compass calibration failed: turn the vehicle through every orientation"
+                        .to_string(),
                 };
                 self.status_text(MavSeverity::MAV_SEVERITY_INFO, &text);
             }
@@ -376,6 +406,7 @@ impl Vehicle {
             (Param::COMPASS_FLD_INC, f(r.inclination_deg)),
             (Param::COMPASS_DEV_ID, BOARD_MAG_DEV_ID),
         ]);
+        self.estimator.realign();
     }
 
     /// Sets parameters the vehicle found itself and has them written; each

@@ -22,10 +22,12 @@
 //! [`payload`] (the turbidity sensor and the board's STATUSTEXTs, passed on).
 
 pub mod board;
-pub mod calibration;
 #[cfg(test)]
 mod brake_tests;
 pub mod buttons;
+pub mod calibration;
+#[cfg(test)]
+mod calibration_tests;
 pub mod commands;
 pub mod cycles;
 pub mod failsafe;
@@ -58,10 +60,10 @@ use crate::params::Param;
 use mavlink::dialects::ardupilotmega::*;
 use mavlink::MessageData;
 
-use crate::sensors::estimator::{Attitude, Estimator, EstimatorConfig};
 use crate::mav::{Encoder, Frame};
 use crate::mixer::{Outputs, NEUTRAL};
 use crate::params::ParamStore;
+use crate::sensors::estimator::{Attitude, Estimator, EstimatorConfig};
 use modes::{FlightMode, Mode};
 use param_proto::PendingSet;
 use telemetry::Streams;

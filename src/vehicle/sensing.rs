@@ -59,17 +59,41 @@ impl Vehicle {
         let v3 = |a: Param, b: Param, c: Param| [p.value(a), p.value(b), p.value(c)];
         let per_motor = if p.value(Param::COMPASS_PMOT_EN) != 0.0 {
             [
-                v3(Param::COMPASS_PMOT1_X, Param::COMPASS_PMOT1_Y, Param::COMPASS_PMOT1_Z),
-                v3(Param::COMPASS_PMOT2_X, Param::COMPASS_PMOT2_Y, Param::COMPASS_PMOT2_Z),
-                v3(Param::COMPASS_PMOT3_X, Param::COMPASS_PMOT3_Y, Param::COMPASS_PMOT3_Z),
+                v3(
+                    Param::COMPASS_PMOT1_X,
+                    Param::COMPASS_PMOT1_Y,
+                    Param::COMPASS_PMOT1_Z,
+                ),
+                v3(
+                    Param::COMPASS_PMOT2_X,
+                    Param::COMPASS_PMOT2_Y,
+                    Param::COMPASS_PMOT2_Z,
+                ),
+                v3(
+                    Param::COMPASS_PMOT3_X,
+                    Param::COMPASS_PMOT3_Y,
+                    Param::COMPASS_PMOT3_Z,
+                ),
             ]
         } else {
             [[0.0; 3]; 3]
         };
         MagCorrection {
-            offsets_mgauss: v3(Param::COMPASS_OFS_X, Param::COMPASS_OFS_Y, Param::COMPASS_OFS_Z),
-            diag: v3(Param::COMPASS_DIA_X, Param::COMPASS_DIA_Y, Param::COMPASS_DIA_Z),
-            offdiag: v3(Param::COMPASS_ODI_X, Param::COMPASS_ODI_Y, Param::COMPASS_ODI_Z),
+            offsets_mgauss: v3(
+                Param::COMPASS_OFS_X,
+                Param::COMPASS_OFS_Y,
+                Param::COMPASS_OFS_Z,
+            ),
+            diag: v3(
+                Param::COMPASS_DIA_X,
+                Param::COMPASS_DIA_Y,
+                Param::COMPASS_DIA_Z,
+            ),
+            offdiag: v3(
+                Param::COMPASS_ODI_X,
+                Param::COMPASS_ODI_Y,
+                Param::COMPASS_ODI_Z,
+            ),
             per_motor_mgauss_a: per_motor,
         }
     }

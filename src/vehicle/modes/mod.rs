@@ -22,9 +22,9 @@ mod surface;
 
 use mavlink::dialects::ardupilotmega::MavSeverity;
 
-use crate::sensors::estimator::Attitude;
 use crate::mixer::{Demand, Outputs};
 use crate::params::{Param, ParamStore};
+use crate::sensors::estimator::Attitude;
 
 use super::heading::HeadingHold;
 

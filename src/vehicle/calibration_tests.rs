@@ -1,0 +1,341 @@
+//! The calibrations and the heading against the simulated truth
+//! (SIM_STATE), with the simulated board in lock-step.
+
+use mavlink::dialects::ardupilotmega::*;
+
+use super::hold_tests::Loop;
+use super::*;
+use crate::sensors::estimator::wrap_pi;
+
+/// The simulated board's distortion these tests calibrate away.
+const DISTORTION: &[(&str, f32)] = &[
+    ("SIM_MAG1_OFS_X", 130.0),
+    ("SIM_MAG1_OFS_Y", -90.0),
+    ("SIM_MAG1_OFS_Z", 50.0),
+    ("SIM_MAG1_DIA_X", 1.05),
+    ("SIM_MAG1_DIA_Y", 0.97),
+    ("SIM_MAG1_ODI_X", 0.02),
+    ("SIM_MAG1_ODI_Z", -0.03),
+];
+
+impl Loop {
+    /// The estimated heading less the true one, rad (the truth of this
+    /// very sample: SIM_STATE, at 10 Hz, lags it by up to 100 ms).
+    fn heading_error(&self) -> f32 {
+        assert!(
+            self.v.sense.sim_state.is_some(),
+            "SIM_STATE reached the vehicle"
+        );
+        let truth = self.board.attitude_rad().2 as f32;
+        wrap_pi(self.v.attitude().unwrap().yaw_rad - truth)
+    }
+
+    /// Sends a command and steps until its ack comes (at most `s` seconds).
+    fn command_waiting(&mut self, cmd: MavCmd, p: [f32; 7], s: f64) -> MavResult {
+        let m = MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            target_system: 1,
+            target_component: 1,
+            command: cmd,
+            param1: p[0],
+            param2: p[1],
+            param3: p[2],
+            param4: p[3],
+            param5: p[4],
+            param6: p[5],
+            param7: p[6],
+            confirmation: 0,
+        });
+        let start = self.seen.len();
+        self.send(m);
+        for _ in 0..(s * 50.0) as usize {
+            if let Some(r) = self.seen[start..].iter().find_map(|(_, m)| match m {
+                MavMessage::COMMAND_ACK(a) if a.command == cmd => Some(a.result),
+                _ => None,
+            }) {
+                return r;
+            }
+            self.step();
+        }
+        panic!("no ack for {cmd:?} in {s} s");
+    }
+
+    fn texts_since(&self, start: usize) -> Vec<String> {
+        self.seen[start..]
+            .iter()
+            .filter_map(|(_, m)| match m {
+                MavMessage::STATUSTEXT(t) => Some(t.text.to_str().unwrap_or("").to_string()),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// Turns the vehicle, armed in MANUAL on a slow yaw stick, through a
+    /// full turn; returns the heading error's (max, RMS) against the
+    /// truth, deg.
+    fn full_turn_error_deg(&mut self) -> (f32, f32) {
+        self.set_param("FS_PILOT_INPUT", 0.0);
+        assert_eq!(self.mode(19.0), MavResult::MAV_RESULT_ACCEPTED);
+        assert_eq!(
+            self.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0]),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        let (mut turned, mut last) = (0.0f32, self.board.attitude_rad().2 as f32);
+        let (mut worst, mut ss, mut n) = (0.0f32, 0.0f32, 0);
+        while turned.abs() < std::f32::consts::TAU {
+            self.stick(250);
+            self.run_s(0.1);
+            let yaw = self.board.attitude_rad().2 as f32;
+            turned += wrap_pi(yaw - last);
+            last = yaw;
+            let e = self.heading_error().to_degrees();
+            worst = worst.max(e.abs());
+            ss += e * e;
+            n += 1;
+            assert!(n < 3000, "the turn took over 300 s");
+        }
+        self.stick(0);
+        self.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [0.0, 0.0, 0.0, 0.0]);
+        (worst, (ss / n as f32).sqrt())
+    }
+}
+
+fn sim_loop() -> Loop {
+    // The first-principles plant: it turns on as long as it is pushed (the
+    // paper's fitted transfer function settles at an angle for a constant
+    // push, so it never makes a full turn).
+    let mut cfg = crate::sitl::board::BoardConfig::default();
+    cfg.plant.model = crate::model::plants::Model::FirstPrinciples;
+    let mut l = Loop::with_board(cfg);
+    // The first SIM_STATE calibrates the compass to the clean world, as
+    // ArduPilot's SITL starts.
+    l.run_s(1.0);
+    assert_eq!(
+        l.v.params.value(Param::COMPASS_DEV_ID),
+        calibration::BOARD_MAG_DEV_ID
+    );
+    l
+}
+
+#[test]
+fn the_bench_calibration_finds_the_simulated_distortion() {
+    let mut l = sim_loop();
+    for (n, v) in DISTORTION {
+        l.set_param(n, *v);
+    }
+    l.run_s(12.0);
+    let before = l.full_turn_error_deg();
+    l.set_param("SIM_TUMBLE_RATE", 60.0);
+    let start = l.seen.len();
+    assert_eq!(
+        l.command_waiting(
+            MavCmd::MAV_CMD_DO_START_MAG_CAL,
+            [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+            1.0
+        ),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    let mut report = None;
+    for _ in 0..(600 * 50) {
+        l.step();
+        if let Some(r) = l.seen[start..].iter().find_map(|(_, m)| match m {
+            MavMessage::MAG_CAL_REPORT(r) => Some(r.clone()),
+            _ => None,
+        }) {
+            report = Some(r);
+            break;
+        }
+    }
+    let took_s = (l.now_us - l.seen[start].0) as f64 * 1e-6;
+    let r = report.expect("a MAG_CAL_REPORT within 10 minutes of tumbling");
+    assert_eq!(r.cal_status, MagCalStatus::MAG_CAL_SUCCESS, "{r:?}");
+    assert_eq!(r.autosaved, 1);
+    let progress = l.seen[start..]
+        .iter()
+        .filter(|(_, m)| matches!(m, MavMessage::MAG_CAL_PROGRESS(_)))
+        .count();
+    assert!(
+        progress as f64 >= took_s * 3.0,
+        "{progress} progress reports in {took_s} s"
+    );
+    let ofs = [
+        Param::COMPASS_OFS_X,
+        Param::COMPASS_OFS_Y,
+        Param::COMPASS_OFS_Z,
+    ]
+    .map(|p| l.v.params.value(p));
+    for (got, want) in ofs.iter().zip([130.0, -90.0, 50.0]) {
+        assert!((got - want).abs() < 10.0, "COMPASS_OFS {ofs:?}");
+    }
+    // Back in the water: the heading settles on the calibrated compass.
+    l.set_param("SIM_TUMBLE_RATE", 0.0);
+    l.run_s(90.0);
+    let after = l.full_turn_error_deg();
+    eprintln!(
+        "bench calibration: {took_s:.0} s tumbling, fitness {:.2} mGauss, offsets {ofs:?}; full turn error max/RMS before {:.1}/{:.1} deg, after {:.2}/{:.2} deg",
+        r.fitness, before.0, before.1, after.0, after.1
+    );
+    assert!(before.0 > 10.0, "the distortion shows before: {before:?}");
+    assert!(after.0 < 4.0 && after.1 < 2.0, "after: {after:?}");
+}
+
+#[test]
+fn gyro_calibration_saves_the_offsets_still_and_refuses_a_moving_vehicle() {
+    let mut l = sim_loop();
+    l.set_param("SIM_GYR1_BIAS_Z", 0.02);
+    l.run_s(1.0);
+    let start = l.seen.len();
+    let gyro = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    assert_eq!(
+        l.command_waiting(MavCmd::MAV_CMD_PREFLIGHT_CALIBRATION, gyro, 0.5),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    let z = l.v.params.value(Param::INS_GYROFFS_Z);
+    assert!((z - 0.02).abs() < 0.002, "INS_GYROFFS_Z {z}");
+    assert!(l.v.prearm_failure(l.now_us).is_none());
+    // Turning on the bench: refused, with the reason, and arming with it.
+    l.set_param("SIM_TUMBLE_RATE", 30.0);
+    l.run_s(1.0);
+    assert_eq!(
+        l.command_waiting(MavCmd::MAV_CMD_PREFLIGHT_CALIBRATION, gyro, 0.5),
+        MavResult::MAV_RESULT_FAILED
+    );
+    assert!(l
+        .texts_since(start)
+        .iter()
+        .any(|t| t.contains("vehicle moving")));
+    assert_eq!(
+        (l.v.params.value(Param::INS_GYROFFS_Z) - z).abs(),
+        0.0,
+        "kept"
+    );
+    assert_eq!(l.v.prearm_failure(l.now_us), Some("Gyros not calibrated"));
+    // Level: the SITL is level.
+    l.set_param("SIM_TUMBLE_RATE", 0.0);
+    l.run_s(2.0);
+    let level = [0.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0];
+    assert_eq!(
+        l.command_waiting(MavCmd::MAV_CMD_PREFLIGHT_CALIBRATION, level, 0.5),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    assert!(l.v.params.value(Param::AHRS_TRIM_X).abs() < 0.01);
+    assert!(
+        l.texts_since(start)
+            .iter()
+            .any(|t| t.starts_with("Trim OK")),
+        "{:?}",
+        l.texts_since(start)
+    );
+    // Armed: refused (a good gyro calibration first: the failed one keeps
+    // the vehicle from arming).
+    assert_eq!(
+        l.command_waiting(MavCmd::MAV_CMD_PREFLIGHT_CALIBRATION, gyro, 0.5),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    l.set_param("FS_PILOT_INPUT", 0.0);
+    assert_eq!(
+        l.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0]),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    assert_eq!(
+        l.command_waiting(MavCmd::MAV_CMD_PREFLIGHT_CALIBRATION, gyro, 0.5),
+        MavResult::MAV_RESULT_FAILED
+    );
+}
+
+#[test]
+fn a_gyro_bias_that_appears_while_holding_leaves_no_standing_error() {
+    let mut l = sim_loop();
+    l.set_param("FS_PILOT_INPUT", 0.0);
+    assert_eq!(l.mode(0.0), MavResult::MAV_RESULT_ACCEPTED, "STABILIZE");
+    assert_eq!(
+        l.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0]),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    let held = l.board.yaw_rad();
+    l.set_param("SIM_GYR1_BIAS_Z", 1f32.to_radians());
+    let mut worst_true_deg: f64 = 0.0;
+    for _ in 0..600 {
+        l.run_s(1.0);
+        worst_true_deg = worst_true_deg.max((l.board.yaw_rad() - held).to_degrees().abs());
+    }
+    let est = l.heading_error().to_degrees();
+    let drift = (l.board.yaw_rad() - held).to_degrees();
+    eprintln!(
+        "gyro bias step 1 deg/s: after 600 s heading error {est:.2} deg, true drift {drift:.2} deg (worst {worst_true_deg:.1}), bias learnt {:.3} deg/s",
+        l.v.estimator.yaw_bias_rad_s().to_degrees()
+    );
+    assert!(est.abs() < 2.0 && drift.abs() < 2.0, "{est} {drift}");
+    assert!((l.v.estimator.yaw_bias_rad_s().to_degrees() - 1.0).abs() < 0.1);
+}
+
+#[test]
+fn a_disturbed_field_is_not_fused_and_the_pilot_is_told() {
+    let mut l = sim_loop();
+    l.set_param("COMPASS_FLD_STR", 447.2);
+    l.set_param("COMPASS_FLD_INC", 63.4);
+    l.run_s(2.0);
+    let start = l.seen.len();
+    l.set_param("SIM_MAG_STRENGTH", 700.0);
+    l.run_s(1.0);
+    assert!(
+        l.texts_since(start)
+            .iter()
+            .any(|t| t.starts_with("Compass disturbed (field strength)")),
+        "{:?}",
+        l.texts_since(start)
+    );
+    assert_eq!(
+        l.v.prearm_failure(l.now_us),
+        Some("Compass field inconsistent with calibration")
+    );
+    l.set_param("SIM_MAG_STRENGTH", 447.2);
+    l.run_s(3.0);
+    assert!(l
+        .texts_since(start)
+        .iter()
+        .any(|t| t == "Compass field good again"));
+    assert_eq!(l.v.prearm_failure(l.now_us), None);
+}
+
+#[test]
+fn the_pre_arm_checks_refuse_an_uncalibrated_compass() {
+    let mut l = sim_loop();
+    let start = l.seen.len();
+    l.set_param("COMPASS_DEV_ID", 0.0);
+    assert_eq!(
+        l.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0]),
+        MavResult::MAV_RESULT_FAILED
+    );
+    assert!(l
+        .texts_since(start)
+        .iter()
+        .any(|t| t == "PreArm: Compass not calibrated"));
+    l.set_param("COMPASS_DEV_ID", calibration::BOARD_MAG_DEV_ID);
+    l.set_param("COMPASS_OFS_X", 1900.0);
+    assert_eq!(
+        l.v.prearm_failure(l.now_us),
+        Some("Compass offsets too high")
+    );
+    l.set_param("COMPASS_USE", 0.0);
+    assert_eq!(
+        l.v.prearm_failure(l.now_us),
+        None,
+        "no compass, no compass checks"
+    );
+    l.set_param("COMPASS_USE", 1.0);
+    l.set_param("ARMING_CHECK", 0.0);
+    assert_eq!(l.v.prearm_failure(l.now_us), None);
+}
+
+#[test]
+fn attitude_yaw_is_the_true_heading_with_the_declination_applied() {
+    let mut l = sim_loop();
+    l.set_param("SIM_MAG_DEC", 20.0);
+    l.run_s(120.0);
+    let magnetic = l.heading_error().to_degrees();
+    l.set_param("COMPASS_DEC", 20f32.to_radians());
+    l.run_s(120.0);
+    let true_heading = l.heading_error().to_degrees();
+    assert!((magnetic + 20.0).abs() < 2.0, "{magnetic}");
+    assert!(true_heading.abs() < 1.0, "{true_heading}");
+}
