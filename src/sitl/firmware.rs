@@ -433,6 +433,7 @@ pub fn run_pty(
     // Where the board's frames end on the line (the world's SIM_STATE goes
     // between them), and the topside's frames the world reads (SIM_*).
     let (mut boundary, mut to_world) = (Splitter::new(), Splitter::new());
+    let mut app_spoke_us: Option<u64> = None;
     let t0 = Instant::now();
     let t0_us = board.time_us();
     t.wall_start = Some(t0);
@@ -472,11 +473,21 @@ pub fn run_pty(
         let from = pending_out.len();
         pending_out.extend(tx.iter().map(|(_, b)| *b));
         line.up.apply(&mut pending_out[from..]);
-        boundary.push(&pending_out[from..], |_| {});
-        if boundary.pending() == 0 {
+        // The world's truth rides only beside a running application: after
+        // a frame of its own, and never while the bootloader has the line
+        // (a MAVLink frame then would wake the topside's link, and its
+        // answer would hold the bootloader in its programming loop).
+        let mut spoke = false;
+        boundary.push(&pending_out[from..], |_| spoke = true);
+        if spoke {
+            app_spoke_us = Some(now_us);
+        }
+        if spoke && boundary.pending() == 0 {
             for f in board.take_sim_frames() {
                 pending_out.extend_from_slice(f.bytes());
             }
+        } else if app_spoke_us.is_none_or(|t| now_us.saturating_sub(t) > 40_000) {
+            board.take_sim_frames();
         }
         t.bytes_up += tx.len() as u64;
         if trace {
