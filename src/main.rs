@@ -64,6 +64,7 @@ fn real_main() -> anyhow::Result<()> {
         Cmd::Experiment(a) => ident::experiment(a),
         Cmd::Identify(a) => ident::identify(a),
         Cmd::Autotune(a) => autotune::autotune(a),
+        Cmd::Calibrate { cmd } => cli::calibrate::calibrate(cmd),
         Cmd::Params { cmd } => commands::params(cmd),
         Cmd::Config { cmd } => cli::config_cmd::config(cmd),
     }

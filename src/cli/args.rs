@@ -96,6 +96,12 @@ pub enum Cmd {
     /// constraints), verify in SITL, then set the gains on the vehicle once
     /// confirmed; `--restore FILE` puts the previous gains back.
     Autotune(AutotuneArgs),
+    /// Calibrate a running vehicle's sensors as a ground station: `compass`,
+    /// in the water by turning on its own thrusters (or from a recorded dive).
+    Calibrate {
+        #[command(subcommand)]
+        cmd: super::calibrate::CalibrateCmd,
+    },
     /// Read or write the parameter file offline.
     Params {
         #[command(subcommand)]

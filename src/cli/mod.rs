@@ -3,7 +3,7 @@
 //! identification's in [`args_ident`]) and what each
 //! subcommand does: [`commands`] (run, sitl, scenarios, params), [`design`]
 //! (analyze, compare, tune), [`plots`], [`ident`] (experiment, identify),
-//! [`autotune`]; the config file [`config`] (found, checked, merged
+//! [`autotune`], [`calibrate`]; the config file [`config`] (found, checked, merged
 //! under the flags), [`config_cmd`] (its example and check) and the state
 //! folders [`dirs`]. Not part of the library.
 
@@ -12,6 +12,7 @@ pub mod args_bench;
 pub mod args_design;
 pub mod args_ident;
 pub mod autotune;
+pub mod calibrate;
 pub mod commands;
 pub mod config;
 pub mod config_cmd;

@@ -38,7 +38,7 @@ macro_rules! with_sensor_params {
         "Compass soft-iron matrix, xz (set by a calibration)";
     COMPASS_ODI_Z, Float, 0.0, -1.0, 1.0, "",
         "Compass soft-iron matrix, yz (set by a calibration)";
-    COMPASS_DEC, Float, 0.0, -3.142, 3.142, "rad",
+    COMPASS_DEC, Float, 0.0, -3.15, 3.15, "rad",
         "Magnetic declination, added to the magnetic heading: ATTITUDE's yaw is the true heading";
     COMPASS_OFFS_MAX, Int16, 1800.0, 500.0, 3000.0, "mGauss",
         "Largest compass offset the pre-arm check and the calibrations accept";

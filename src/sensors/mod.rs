@@ -12,6 +12,8 @@
 //!   CompassCalibrator behaves.
 //! - [`fit`]: sphere and ellipsoid fits (Levenberg-Marquardt) in three
 //!   dimensions (the bench) or two (the water).
+//! - [`water_cal`]: the calibration in the water, yaw only: the horizontal
+//!   terms from two level turns, judged by the gyro.
 //!
 //! In: raw samples and calibration terms as plain numbers. Out: corrected
 //! samples, attitudes, fits. The vehicle maps its parameters to these and
@@ -22,3 +24,4 @@ pub mod estimator;
 pub mod field;
 pub mod fit;
 pub mod mag;
+pub mod water_cal;

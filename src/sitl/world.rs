@@ -270,8 +270,10 @@ mod tests {
 
     #[test]
     fn thrusters_add_their_weighted_field() {
-        let mut p = SimParams::default();
-        p.mag_mot_mgauss_a = [3.0, 0.0, -1.0];
+        let p = SimParams {
+            mag_mot_mgauss_a: [3.0, 0.0, -1.0],
+            ..SimParams::default()
+        };
         let m = p.distort(Vector3::zeros(), [0.0, 2.0, 0.0]);
         assert!((m - Vector3::new(4.2, 0.0, -1.4)).norm() < 1e-9, "{m}");
     }

@@ -199,20 +199,19 @@ impl Vehicle {
         let mean = |f: &dyn Fn(&RawImu) -> [f32; 3]| -> [f32; 3] {
             let mut m = [0.0; 3];
             for r in &s.samples {
-                let v = f(r);
-                for i in 0..3 {
-                    m[i] += v[i] / n;
+                for (acc, v) in m.iter_mut().zip(f(r)) {
+                    *acc += v / n;
                 }
             }
             m
         };
         let sd = |f: &dyn Fn(&RawImu) -> [f32; 3], m: [f32; 3]| -> f32 {
             let mut worst: f32 = 0.0;
-            for i in 0..3 {
+            for (i, mean) in m.iter().enumerate() {
                 let var = s
                     .samples
                     .iter()
-                    .map(|r| (f(r)[i] - m[i]).powi(2))
+                    .map(|r| (f(r)[i] - mean).powi(2))
                     .sum::<f32>()
                     / n;
                 worst = worst.max(var.sqrt());
@@ -339,7 +338,7 @@ impl Vehicle {
                 };
                 self.status_text(MavSeverity::MAV_SEVERITY_INFO, &text);
             }
-            let r = r.unwrap_or_else(|| crate::sensors::compass_cal::CalResult {
+            let r = r.unwrap_or(crate::sensors::compass_cal::CalResult {
                 offsets_mgauss: [0.0; 3],
                 diag: [1.0; 3],
                 offdiag: [0.0; 3],

@@ -339,3 +339,75 @@ fn attitude_yaw_is_the_true_heading_with_the_declination_applied() {
     assert!((magnetic + 20.0).abs() < 2.0, "{magnetic}");
     assert!(true_heading.abs() < 1.0, "{true_heading}");
 }
+
+/// Turns the vehicle in MANUAL and fits the turn as `rovpilot calibrate
+/// compass` does (the board's raw SCALED_IMU), then saves the result.
+fn water_calibration(l: &mut Loop) -> crate::sensors::water_cal::WaterFit {
+    use crate::sensors::water_cal::{fit_turn, TurnSample, WaterLimits};
+    l.set_param("FS_PILOT_INPUT", 0.0);
+    assert_eq!(l.mode(19.0), MavResult::MAV_RESULT_ACCEPTED);
+    assert_eq!(
+        l.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0]),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    let mut samples: Vec<TurnSample> = Vec::new();
+    let mut turned = 0.0;
+    while turned < 4.0 * std::f64::consts::PI + 0.3 {
+        l.stick(600);
+        l.step();
+        let m = l.v.board_imu.clone().unwrap();
+        let s = TurnSample {
+            time_s: m.time_boot_ms as f64 * 1e-3,
+            mag_mgauss: [m.xmag, m.ymag, m.zmag].map(|v| v as f64),
+            yaw_rate_rad_s: m.zgyro as f64 * 1e-3,
+            accel_mg: [m.xacc, m.yacc, m.zacc].map(|v| v as f64),
+        };
+        if let Some(p) = samples.last() {
+            turned += s.yaw_rate_rad_s * (s.time_s - p.time_s);
+        }
+        samples.push(s);
+        assert!(samples.len() < 50 * 600, "two turns took over 10 minutes");
+    }
+    l.stick(0);
+    l.run_s(1.0);
+    l.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [0.0, 0.0, 0.0, 0.0]);
+    let f = fit_turn(&samples, &l.v.mag_correction(), &WaterLimits::default()).unwrap();
+    for (n, v) in [
+        ("COMPASS_OFS_X", f.offsets_mgauss[0]),
+        ("COMPASS_OFS_Y", f.offsets_mgauss[1]),
+        ("COMPASS_DIA_X", f.diag[0]),
+        ("COMPASS_DIA_Y", f.diag[1]),
+        ("COMPASS_ODI_X", f.offdiag_xy),
+        ("COMPASS_ODI_Y", 0.0),
+        ("COMPASS_ODI_Z", 0.0),
+    ] {
+        l.set_param(n, v as f32);
+    }
+    f
+}
+
+#[test]
+fn the_water_calibration_fixes_the_heading_of_a_level_turn() {
+    let mut l = sim_loop();
+    for (n, v) in DISTORTION {
+        l.set_param(n, *v);
+    }
+    l.run_s(30.0);
+    let before = l.full_turn_error_deg();
+    let f = water_calibration(&mut l);
+    l.run_s(90.0);
+    let after = l.full_turn_error_deg();
+    eprintln!(
+        "water calibration: turned {:.0} deg, offsets {:.1}/{:.1} mGauss, residual {:.2} mGauss, gyro {:.2} deg RMS; full turn error max/RMS before {:.1}/{:.1} deg, after {:.2}/{:.2} deg",
+        f.turned_rad.to_degrees(), f.offsets_mgauss[0], f.offsets_mgauss[1], f.fitness_mgauss,
+        f.gyro_rms_rad.to_degrees(), before.0, before.1, after.0, after.1
+    );
+    // The xz and yz soft iron of DISTORTION show as horizontal offset in a
+    // level turn (their product with the vertical field), which is what the
+    // heading needs.
+    assert!(
+        (f.offsets_mgauss[0] - 130.0).abs() < 15.0 && (f.offsets_mgauss[1] + 90.0).abs() < 15.0,
+        "{f:?}"
+    );
+    assert!(after.0 <= 4.0 && after.1 <= 2.0, "after {after:?}");
+}

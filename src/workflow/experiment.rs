@@ -170,7 +170,7 @@ pub enum ExperimentError {
 }
 
 /// Neutral sticks (ArduSub: z 500 is no vertical thrust).
-fn sticks(r: i16) -> MavMessage {
+pub(super) fn sticks(r: i16) -> MavMessage {
     MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
         target: 1,
         r,
@@ -180,7 +180,7 @@ fn sticks(r: i16) -> MavMessage {
 }
 
 /// Armed and mode, from the autopilot's heartbeat `f`.
-fn state(f: &crate::mav::Frame) -> Option<(bool, u32)> {
+pub(super) fn state(f: &crate::mav::Frame) -> Option<(bool, u32)> {
     if f.msg_id() != 0 || f.comp_id() != 1 {
         return None;
     }

@@ -12,6 +12,8 @@
 //! - [`experiment`]: an identification experiment driven as a ground station
 //!   through [`crate::gcs_client`] (talks to a running daemon, may record a
 //!   `.tlog`).
+//! - [`calibrate`]: the compass calibration in the water, driven as a
+//!   ground station (or from a recorded dive's `.tlog`).
 //! - [`autotune`]: experiment, identification, constrained GA, lock-step SITL
 //!   verification and, once confirmed, the gains on the vehicle, every stage
 //!   in a report folder.
@@ -25,6 +27,7 @@
 //! ([`crate::ident`], [`crate::tune`], [`crate::plot`]) know nothing of it.
 
 pub mod autotune;
+pub mod calibrate;
 pub mod compare;
 pub mod experiment;
 pub mod identify;
