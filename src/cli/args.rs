@@ -97,7 +97,8 @@ pub enum Cmd {
     /// confirmed; `--restore FILE` puts the previous gains back.
     Autotune(AutotuneArgs),
     /// Calibrate a running vehicle's sensors as a ground station: `compass`,
-    /// in the water by turning on its own thrusters (or from a recorded dive).
+    /// in the water by turning on its own thrusters (or from a recorded
+    /// dive); `motors`, each thruster's field on the compass.
     Calibrate {
         #[command(subcommand)]
         cmd: super::calibrate::CalibrateCmd,

@@ -15,6 +15,48 @@ pub enum CalibrateCmd {
     /// thrusters in MANUAL through two full turns (or fit a recorded
     /// dive's), fit the horizontal hard and soft iron, set them, disarm.
     Compass(CompassArgs),
+    /// Each thruster's field on the compass (compassmot, per thruster): the
+    /// vehicle runs each thruster through its range in turn while disarmed,
+    /// fits the field per amp and saves COMPASS_PMOTn_*.
+    Motors(MotorsArgs),
+}
+
+#[derive(Args)]
+pub struct MotorsArgs {
+    /// Where the vehicle is.
+    #[arg(long, value_name = "URL", default_value = "tcp:127.0.0.1:5760")]
+    pub connect: String,
+    /// Do not ask before the thrusters move.
+    #[arg(long)]
+    pub yes: bool,
+}
+
+fn ask(question: &str) -> anyhow::Result<()> {
+    print!("{question} [y/N] ");
+    std::io::stdout().flush()?;
+    let mut line = String::new();
+    std::io::stdin().lock().read_line(&mut line)?;
+    if !line.trim().eq_ignore_ascii_case("y") {
+        anyhow::bail!("not confirmed; nothing moved");
+    }
+    Ok(())
+}
+
+fn motors(a: MotorsArgs) -> anyhow::Result<()> {
+    if !a.yes {
+        ask("each thruster will run to 70 % both ways, one at a time, for 42 s; clear around the vehicle?")?;
+    }
+    let saved = calibrate::calibrate_motors(&a.connect, &mut |s| {
+        eprintln!(
+            "thrust {:5.1} %  current {:5.2} A  interference {:3} %",
+            s.throttle_pct, s.current_a, s.interference_pct
+        )
+    })?;
+    for (name, v) in &saved {
+        println!("{name:<16} {v}");
+    }
+    println!("saved on the vehicle (COMPASS_PMOT_EN 1)");
+    Ok(())
 }
 
 #[derive(Args)]
@@ -45,7 +87,10 @@ pub struct CompassArgs {
 }
 
 pub fn calibrate(cmd: CalibrateCmd) -> anyhow::Result<()> {
-    let CalibrateCmd::Compass(a) = cmd;
+    let a = match cmd {
+        CalibrateCmd::Compass(a) => a,
+        CalibrateCmd::Motors(a) => return motors(a),
+    };
     if !(a.turns.is_finite() && a.turns >= 2.0) {
         anyhow::bail!("--turns must be at least 2 (the fit needs two full turns)");
     }

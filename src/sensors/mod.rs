@@ -12,6 +12,8 @@
 //!   CompassCalibrator behaves.
 //! - [`fit`]: sphere and ellipsoid fits (Levenberg-Marquardt) in three
 //!   dimensions (the bench) or two (the water).
+//! - [`motor_cal`]: each thruster's field per amp, with the gyro to
+//!   take the turn it makes out.
 //! - [`water_cal`]: the calibration in the water, yaw only: the horizontal
 //!   terms from two level turns, judged by the gyro.
 //!
@@ -24,4 +26,5 @@ pub mod estimator;
 pub mod field;
 pub mod fit;
 pub mod mag;
+pub mod motor_cal;
 pub mod water_cal;

@@ -411,3 +411,105 @@ fn the_water_calibration_fixes_the_heading_of_a_level_turn() {
     );
     assert!(after.0 <= 4.0 && after.1 <= 2.0, "after {after:?}");
 }
+
+impl Loop {
+    /// STABILIZE, then surge 0 -> 70 % -> 0 (30 s each): how far the true
+    /// heading moved from where it was held, deg.
+    fn surge_step_heading_deg(&mut self) -> f64 {
+        self.set_param("FS_PILOT_INPUT", 0.0);
+        self.set_param("JS_GAIN_DEFAULT", 1.0);
+        assert_eq!(self.mode(0.0), MavResult::MAV_RESULT_ACCEPTED);
+        assert_eq!(
+            self.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0]),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        self.run_s(5.0);
+        let held = self.board.yaw_rad();
+        let mut worst: f64 = 0.0;
+        for (x, secs) in [(0i16, 5.0), (700, 30.0), (0, 30.0)] {
+            for _ in 0..(secs * 10.0) as usize {
+                self.send(MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
+                    target: 1,
+                    x,
+                    z: 500,
+                    ..Default::default()
+                }));
+                self.run_s(0.1);
+                worst = worst.max((self.board.yaw_rad() - held).to_degrees().abs());
+            }
+        }
+        self.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [0.0, 0.0, 0.0, 0.0]);
+        worst
+    }
+}
+
+#[test]
+fn compassmot_finds_each_thrusters_field_and_surge_no_longer_turns_the_vehicle() {
+    let mut l = sim_loop();
+    for (n, v) in [
+        ("SIM_MAG_MOT_X", 10.0),
+        ("SIM_MAG_MOT_Y", -8.0),
+        ("SIM_MAG_MOT_Z", 5.0),
+    ] {
+        l.set_param(n, v);
+    }
+    l.run_s(5.0);
+    let before = l.surge_step_heading_deg();
+    l.run_s(2.0);
+    let start = l.seen.len();
+    let motors = [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+    assert_eq!(
+        l.command_waiting(MavCmd::MAV_CMD_PREFLIGHT_CALIBRATION, motors, 1.0),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    l.run_s(45.0);
+    assert!(
+        l.texts_since(start)
+            .iter()
+            .any(|t| t.starts_with("Calibration successful")),
+        "{:?}",
+        l.texts_since(start)
+    );
+    let status = l.seen[start..]
+        .iter()
+        .filter(|(_, m)| matches!(m, MavMessage::COMPASSMOT_STATUS(_)))
+        .count();
+    assert!(status >= 80, "COMPASSMOT_STATUS at 2 Hz: {status}");
+    assert_eq!(l.v.params.value(Param::COMPASS_PMOT_EN), 1.0);
+    // Each thruster's compensation is the negative of its weighted field.
+    let weights = crate::sitl::world::MOTOR_WEIGHTS;
+    let mot = [10.0, -8.0, 5.0];
+    let got = [
+        [
+            Param::COMPASS_PMOT1_X,
+            Param::COMPASS_PMOT1_Y,
+            Param::COMPASS_PMOT1_Z,
+        ],
+        [
+            Param::COMPASS_PMOT2_X,
+            Param::COMPASS_PMOT2_Y,
+            Param::COMPASS_PMOT2_Z,
+        ],
+        [
+            Param::COMPASS_PMOT3_X,
+            Param::COMPASS_PMOT3_Y,
+            Param::COMPASS_PMOT3_Z,
+        ],
+    ]
+    .map(|t| t.map(|p| l.v.params.value(p) as f64));
+    for t in 0..3 {
+        for a in 0..3 {
+            let want = -weights[t][a] * mot[a];
+            assert!(
+                (got[t][a] - want).abs() < 0.5,
+                "thruster {t}: {:?} want {want}",
+                got[t]
+            );
+        }
+    }
+    l.run_s(30.0);
+    let after = l.surge_step_heading_deg();
+    eprintln!("compassmot: {got:?}; surge steps 0 -> 70 % -> 0 in STABILIZE move the true heading {before:.1} deg before, {after:.2} deg after");
+    assert!(before > 3.0, "the interference shows before: {before}");
+    assert!(after <= 1.5, "after: {after}");
+}

@@ -52,6 +52,9 @@ impl Vehicle {
             (None, Some(d)) => mixer::mix(d, &lim),
             _ => NEUTRAL,
         };
+        if let Some(p) = self.motor_cal_outputs(now_us) {
+            self.outputs = p;
+        }
         self.send_outputs(now_us);
         self.apply_requests(req, now_us);
     }

@@ -335,6 +335,11 @@ impl Vehicle {
             self.handle_command(cmd, sender, now_us);
             return;
         }
+        if frame.msg_id() == COMMAND_ACK_DATA::ID && self.cal.motor_running() {
+            // MAVProxy's `compassmot` stops with a COMMAND_ACK of its own.
+            self.stop_motor_cal("stopped by the ground station");
+            return;
+        }
         if !reads(frame.msg_id()) {
             // Routed past the vehicle undecoded (telemetry between ground
             // stations, say); a message id the dialect does not know is

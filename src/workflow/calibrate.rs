@@ -323,3 +323,90 @@ fn neutral(c: &mut Client) -> Result<(), ClientError> {
     c.flush();
     Ok(())
 }
+
+/// One COMPASSMOT_STATUS as the motor calibration reports it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MotorStatus {
+    pub current_a: f32,
+    pub throttle_pct: f32,
+    pub interference_pct: u16,
+}
+
+/// `rovpilot calibrate motors`: asks the vehicle for its compassmot
+/// (MAV_CMD_PREFLIGHT_CALIBRATION param6 1, as MAVProxy's `compassmot`),
+/// shows its COMPASSMOT_STATUS, and returns the compensation it saved.
+pub fn calibrate_motors(
+    connect: &str,
+    status: &mut dyn FnMut(&MotorStatus),
+) -> Result<Vec<(String, f32)>, CalibrateError> {
+    let mut c = Client::connect(connect)?;
+    let hb = c
+        .wait(Duration::from_secs(3), |f| state(f).is_some())?
+        .ok_or(CalibrateError::NoHeartbeat)?;
+    if state(&hb).is_some_and(|(armed, _)| armed) {
+        return Err(CalibrateError::Stopped(
+            "the vehicle is armed: disarm it first".into(),
+        ));
+    }
+    let cmd = MavCmd::MAV_CMD_PREFLIGHT_CALIBRATION;
+    c.drain();
+    c.send(&MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        target_system: 1,
+        target_component: 1,
+        command: cmd,
+        param6: 1.0,
+        ..Default::default()
+    }))?;
+    let first = c
+        .wait(Duration::from_secs(3), |f| {
+            crate::gcs_client::ack_result(f, cmd).is_some()
+        })?
+        .and_then(|f| crate::gcs_client::ack_result(&f, cmd));
+    if first != Some(0) {
+        return Err(CalibrateError::Stopped(format!(
+            "the vehicle refused (result {first:?}): {:?}",
+            c.statustexts.last()
+        )));
+    }
+    let end = Instant::now() + Duration::from_secs(120);
+    let mut last = Instant::now();
+    let result = loop {
+        if Instant::now() > end {
+            return Err(CalibrateError::Stopped("no result in 120 s".into()));
+        }
+        if last.elapsed() > Duration::from_secs(1) {
+            c.send(&gcs_heartbeat())?;
+            last = Instant::now();
+        }
+        let f = c.wait(Duration::from_millis(200), |f| {
+            f.comp_id() == 1
+                && (crate::gcs_client::ack_result(f, cmd).is_some()
+                    || f.msg_id() == COMPASSMOT_STATUS_DATA::ID)
+        })?;
+        let Some(f) = f else { continue };
+        if let Ok(MavMessage::COMPASSMOT_STATUS(m)) = f.decode() {
+            status(&MotorStatus {
+                current_a: m.current,
+                throttle_pct: m.throttle as f32 / 10.0,
+                interference_pct: m.interference,
+            });
+            continue;
+        }
+        break crate::gcs_client::ack_result(&f, cmd);
+    };
+    if result != Some(0) {
+        return Err(CalibrateError::Stopped(format!(
+            "compassmot ended with result {result:?}: {:?}",
+            c.statustexts.last()
+        )));
+    }
+    let mut out = Vec::new();
+    for t in 1..=3 {
+        for a in ["X", "Y", "Z"] {
+            let name = format!("COMPASS_PMOT{t}_{a}");
+            let v = c.get_param(&name)?;
+            out.push((name, v));
+        }
+    }
+    Ok(out)
+}

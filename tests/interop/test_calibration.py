@@ -31,8 +31,13 @@ def test_mavproxy_magcal_finds_the_simulated_offsets_and_gyrocal_saves(tmp_path)
         assert float(m.group(2)) < 16.0
         # MAVProxy accepts every report; the result was autosaved already.
         mp.expect(r"DO_ACCEPT_MAG_CAL: ACCEPTED")
+        # The saved values' echoes follow once they are on disk.
         for name, want in [("COMPASS_OFS_X", 130), ("COMPASS_OFS_Y", -90), ("COMPASS_OFS_Z", 50)]:
+            end = time.time() + 5
             got = param_value(mp, name)
+            while abs(got - want) >= 10.0 and time.time() < end:
+                time.sleep(0.5)
+                got = param_value(mp, name)
             assert abs(got - want) < 10.0, f"{name} {got}"
         mp.cmd("param set SIM_TUMBLE_RATE 0")
         time.sleep(2.0)
@@ -43,6 +48,21 @@ def test_mavproxy_magcal_finds_the_simulated_offsets_and_gyrocal_saves(tmp_path)
         time.sleep(1.0)
         mp.cmd("gyrocal")
         mp.expect_all(r"PREFLIGHT_CALIBRATION: FAILED", r"vehicle moving", timeout=10)
+        mp.cmd("param set SIM_TUMBLE_RATE 0")
+        time.sleep(3.0)
+        mp.cmd("gyrocal")
+        m = mp.expect(r"PREFLIGHT_CALIBRATION: (ACCEPTED|FAILED)", timeout=10)
+        assert m.group(1) == "ACCEPTED", "\n".join(mp.seen[-15:])
+        # compassmot: the vehicle runs its thrusters one at a time and says
+        # what each adds (42 s of simulated time).
+        for name, value in [("SIM_MAG_MOT_X", 10), ("SIM_MAG_MOT_Y", -8), ("SIM_MAG_MOT_Z", 5)]:
+            mp.cmd(f"param set {name} {value}")
+        time.sleep(1.0)
+        mp.cmd("compassmot")
+        mp.expect_all(r"COMPASSMOT_STATUS", r"Calibration successful", timeout=60)
+        # At 4x real time a sample can meet the pulse before last: within 20 %.
+        assert abs(param_value(mp, "COMPASS_PMOT1_X") + 10) < 2.0
+        assert param_value(mp, "COMPASS_PMOT_EN") == 1
     finally:
         mp.close()
         d.stop()
@@ -99,5 +119,23 @@ def test_the_water_calibration_turns_the_vehicle_and_saves_what_it_found(tmp_pat
                             "--arm", "--yes", "--max-time", "3"],
                            capture_output=True, text=True, timeout=60, env=isolated_env(tmp_path))
         assert r.returncode != 0 and "too small" in r.stderr, r.stderr
+    finally:
+        d.stop()
+
+
+def test_calibrate_motors_from_the_command_line(tmp_path):
+    params = tmp_path / "params" / "rovpilot.parm"
+    params.parent.mkdir(parents=True)
+    params.write_text("SIM_MAG_MOT_X 10\nSIM_MAG_MOT_Y -8\nSIM_MAG_MOT_Z 5\n")
+    d = Daemon(tmp_path, extra=["--speed", "4"])
+    try:
+        time.sleep(2)
+        r = subprocess.run([BIN, "calibrate", "motors", "--connect", f"tcp:127.0.0.1:{d.tcp_port}", "--yes"],
+                           capture_output=True, text=True, timeout=120, env=isolated_env(tmp_path))
+        assert r.returncode == 0, r.stderr + r.stdout
+        assert "interference" in r.stderr
+        got = {l.split()[0]: float(l.split()[1]) for l in r.stdout.splitlines() if l.startswith("COMPASS_")}
+        # The vertical thruster sits nearest the board (weight 1.3).
+        assert abs(got["COMPASS_PMOT3_X"] + 13) < 2.6 and abs(got["COMPASS_PMOT1_Y"] - 8) < 1.6, got
     finally:
         d.stop()
