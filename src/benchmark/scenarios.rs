@@ -32,7 +32,7 @@ pub enum Case {
     Step90,
     /// Full-rate yaw held 3 s on the stick, released (STABILIZE).
     Bounce,
-    /// Heading hold with a 1 deg/s gyro bias (STABILIZE).
+    /// Heading hold with a 1 deg/s gyro bias appearing at 10 s (STABILIZE).
     Drift,
 }
 
@@ -73,7 +73,12 @@ impl Case {
                 tl.push((BOUNCE_STICK_S.1, Action::Stick(0.0)));
                 (0, BOUNCE_STICK_S.1 + 10.0)
             }
-            Case::Drift => (0, set.drift_s),
+            Case::Drift => {
+                // The bias appears once the heading is held (issue 34): what
+                // the estimator does with a bias it did not start with.
+                tl.push((DRIFT_FROM_S, Action::GyroBias(1.0)));
+                (0, set.drift_s)
+            }
         };
         tl.insert(0, (0.0, Action::Mode(mode)));
         Scenario {
@@ -96,7 +101,7 @@ impl Case {
             sensor: crate::sitl::board::SensorOutput::Imu,
             no_failsafe: false,
             params: c.params.clone(),
-            gyro_bias_deg_s: if self == Case::Drift { 1.0 } else { 0.0 },
+            gyro_bias_deg_s: 0.0,
         }
     }
 }
@@ -148,11 +153,9 @@ mod tests {
         let s = Case::Station.scenario(&set, Model::Tf, 1.0, &a);
         assert!(s.timeline.windows(2).all(|w| w[0].0 <= w[1].0));
         assert_eq!(s.timeline.last().unwrap().1, Action::Disturbance(0.0));
-        assert_eq!(
-            Case::Drift
-                .scenario(&set, Model::Tf, 1.0, &a)
-                .gyro_bias_deg_s,
-            1.0
-        );
+        assert!(Case::Drift
+            .scenario(&set, Model::Tf, 1.0, &a)
+            .timeline
+            .contains(&(DRIFT_FROM_S, Action::GyroBias(1.0))));
     }
 }

@@ -24,6 +24,7 @@
 //! at 2 step 0.5            # heading step, rad, from the current target (CONDITION_YAW, rate 0)
 //! at 12 disturbance 40     # constant disturbance torque from now on, as PWM
 //! at 15 stick 0.3          # yaw stick position, -1..1 (MANUAL_CONTROL r)
+//! at 20 gyro_bias 1        # the gyro's z bias from now on, deg/s (SIM_GYR1_BIAS_Z)
 //! check overshoot_pct < 25 # a criterion on every step's figures (any field of analyze --json)
 //! check heading_rms_deg < 3 from 10 to 60   # over a window (s; default: the whole run)
 //! check bounce_back_deg < 2                 # on every stick release in the window
@@ -72,6 +73,9 @@ pub enum Action {
     Disturbance(f64),
     /// Set the yaw stick, -1..1.
     Stick(f64),
+    /// Set the board's gyro bias on z from now on, deg/s (SIM_GYR1_BIAS_Z):
+    /// a bias that appears while running.
+    GyroBias(f64),
 }
 
 /// A pass/fail criterion.
@@ -321,9 +325,16 @@ impl Scenario {
                             }
                             Action::Stick(v)
                         }
+                        "gyro_bias" => {
+                            let v = num(3)?;
+                            if v.abs() > 50.0 {
+                                return Err(err("gyro_bias must be within -50..50 deg/s".into()));
+                            }
+                            Action::GyroBias(v)
+                        }
                         o => {
                             return Err(err(format!(
-                                "unknown action `{o}`: mode, step, disturbance or stick"
+                                "unknown action `{o}`: mode, step, disturbance, stick or gyro_bias"
                             )))
                         }
                     };

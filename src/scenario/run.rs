@@ -263,6 +263,7 @@ fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, R
                     }
                 }
                 Action::Disturbance(d) => p.sim().config.disturbance_pwm = *d,
+                Action::GyroBias(b) => p.sim().config.sim.gyro_bias_rad_s[2] = b.to_radians(),
                 Action::Stick(s) => {
                     // The new stick goes out at once, and an acknowledged
                     // command behind it makes sure the daemon has it before
