@@ -521,3 +521,33 @@ fn steady_state_timings() {
         "{n}"
     );
 }
+
+#[test]
+fn the_firmware_reads_the_simulated_distortion_set_by_name() {
+    let mut r = Rig::new(None);
+    // Booted (the IMU's checks and bias) and still.
+    r.run(2_500_000);
+    let mean_x = |m: &[[i16; 3]]| m.iter().map(|v| v[0] as f64).sum::<f64>() / m.len() as f64;
+    let at = r.now();
+    let clean = mean_x(&r.mags(at - 500_000, at));
+    // The vehicle hands the world SIM_MAG1_OFS_X: the board reads the field
+    // less it, through its own I2C reads of the emulated AK8963.
+    let set = Encoder::new(1, 1).encode(&MavMessage::PARAM_SET(PARAM_SET_DATA {
+        param_value: 130.0,
+        target_system: 1,
+        target_component: 158,
+        param_id: "SIM_MAG1_OFS_X".into(),
+        param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+    }));
+    r.b.apply_sim_param(&set);
+    r.run(1_000_000);
+    let at2 = r.now();
+    let distorted = mean_x(&r.mags(at2 - 500_000, at2));
+    eprintln!(
+        "firmware's x field: clean {clean:.1}, with SIM_MAG1_OFS_X 130: {distorted:.1} mGauss"
+    );
+    assert!(
+        (clean - distorted - 130.0).abs() < 6.0,
+        "{clean} -> {distorted}"
+    );
+}
