@@ -193,7 +193,15 @@ def test_cockpit_flies_the_vehicle_with_its_default_submarine_views(tmp_path, co
         # and the pilot-input failsafe disarms each arming after 3 s.
         for n in (1, 2):
             b.arm_from_slider()
-            b.until(f"armed ({n})", lambda: b.arm_label() == "Armed", 10)
+            try:
+                b.until(f"armed ({n})", lambda: b.arm_label() == "Armed", 10)
+            except AssertionError:
+                # A drag the page did not take (seen once on a loaded
+                # machine, with no command reaching the vehicle): the pilot
+                # slides again.
+                print(f"arming {n}: the slide did not take; sliding again")
+                b.arm_from_slider()
+                b.until(f"armed ({n})", lambda: b.arm_label() == "Armed", 10)
             armed_at = time.monotonic()
             b.until(f"disarmed by the failsafe ({n})", lambda: b.arm_label() == "Disarmed", 10)
             # (FS_PILOT_TIMEOUT 3 s after the arming; the page shows each
