@@ -19,6 +19,7 @@
 //! [`services`] (FTP answers, TIMESYNC), [`telemetry`] (streams and their rates),
 //! [`sensing`] (the IMU through the calibrations into the estimator, the
 //! simulated world), [`calibration`] (gyro, level and compass calibrations),
+//! [`compassmot`] (each thruster's field on the compass),
 //! [`payload`] (the turbidity sensor and the board's STATUSTEXTs, passed on).
 
 pub mod board;
@@ -29,6 +30,7 @@ pub mod calibration;
 #[cfg(test)]
 mod calibration_tests;
 pub mod commands;
+pub mod compassmot;
 pub mod cycles;
 pub mod failsafe;
 #[cfg(test)]

@@ -105,20 +105,7 @@ impl Vehicle {
         let old = self.params.get_index(index).map_or(0.0, |(_, v)| v);
         match self.params.set(&name, s.param_value) {
             Ok((_, false)) => self.send_param(index),
-            Ok((_, true)) => {
-                self.persist_seq += 1;
-                let seq = self.persist_seq;
-                self.persist.push(PersistRequest {
-                    seq,
-                    store: self.params.clone(),
-                });
-                self.pending_sets.push(PendingSet {
-                    seq,
-                    index,
-                    old,
-                    new: s.param_value,
-                });
-            }
+            Ok((_, true)) => self.write_and_echo(&[(index, old, s.param_value)]),
             Err(e) => {
                 let text = match &e {
                     ParamError::OutOfRange { min, max, .. } => {
@@ -131,6 +118,29 @@ impl Vehicle {
                 self.status_text(MavSeverity::MAV_SEVERITY_WARNING, &text);
                 self.send_param(index);
             }
+        }
+    }
+
+    /// Has the store written as it is now, and each change (index, old,
+    /// new) echoed once the write lands (undone if it fails): a ground
+    /// station's PARAM_SET and the values a calibration found alike.
+    pub(super) fn write_and_echo(&mut self, changed: &[(usize, f32, f32)]) {
+        if changed.is_empty() {
+            return;
+        }
+        self.persist_seq += 1;
+        let seq = self.persist_seq;
+        self.persist.push(PersistRequest {
+            seq,
+            store: self.params.clone(),
+        });
+        for &(index, old, new) in changed {
+            self.pending_sets.push(PendingSet {
+                seq,
+                index,
+                old,
+                new,
+            });
         }
     }
 
