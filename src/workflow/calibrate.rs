@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 use mavlink::dialects::ardupilotmega::*;
 use mavlink::MessageData;
 
-use super::experiment::{state, sticks};
+use super::experiment::{ready_in_manual, state, sticks, NotReady};
 use crate::gcs_client::{gcs_heartbeat, Client, ClientError};
 use crate::sensors::mag::MagCorrection;
 use crate::sensors::water_cal::{fit_turn, TurnSample, WaterCalError, WaterFit, WaterLimits};
@@ -90,6 +90,18 @@ pub enum CalibrateError {
     NotSaved { name: String, got: f32, want: f32 },
     #[error("nothing to do: give --connect, --log, or both")]
     Nothing,
+}
+
+impl From<NotReady> for CalibrateError {
+    fn from(n: NotReady) -> Self {
+        match n {
+            NotReady::Disarmed => CalibrateError::Disarmed,
+            NotReady::ArmRefused { result, last_text } => {
+                CalibrateError::ArmRefused { result, last_text }
+            }
+            NotReady::ManualRefused(r) => CalibrateError::ManualRefused(r),
+        }
+    }
 }
 
 /// The fit and what was set.
@@ -228,25 +240,7 @@ fn turn(
         .wait(Duration::from_secs(3), |f| state(f).is_some())?
         .ok_or(CalibrateError::NoHeartbeat)?;
     let (armed, mode) = state(&hb).ok_or(CalibrateError::NoHeartbeat)?;
-    let we_armed = !armed;
-    if !armed {
-        if !s.arm {
-            return Err(CalibrateError::Disarmed);
-        }
-        let r = c.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0])?;
-        if r != 0 {
-            return Err(CalibrateError::ArmRefused {
-                result: r,
-                last_text: c.statustexts.last().cloned(),
-            });
-        }
-    }
-    if mode != MANUAL {
-        let r = c.command(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, MANUAL as f32, 0.0, 0.0])?;
-        if r != 0 {
-            return Err(CalibrateError::ManualRefused(r));
-        }
-    }
+    let we_armed = ready_in_manual::<CalibrateError>(c, (armed, mode), s.arm)?;
     let goal = s.turns * std::f64::consts::TAU;
     let mut samples: Vec<TurnSample> = Vec::new();
     let (t0, tick) = (Instant::now(), Duration::from_millis(20));

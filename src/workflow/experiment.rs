@@ -169,6 +169,58 @@ pub enum ExperimentError {
     },
 }
 
+/// Why a vehicle would not be readied (armed, in MANUAL) for a tool that
+/// drives its thrusters; each tool's error has a variant for each.
+pub(super) enum NotReady {
+    Disarmed,
+    ArmRefused {
+        result: u8,
+        last_text: Option<String>,
+    },
+    ManualRefused(u8),
+}
+
+impl From<NotReady> for ExperimentError {
+    fn from(n: NotReady) -> Self {
+        match n {
+            NotReady::Disarmed => ExperimentError::Disarmed,
+            NotReady::ArmRefused { result, last_text } => {
+                ExperimentError::ArmRefused { result, last_text }
+            }
+            NotReady::ManualRefused(r) => ExperimentError::ManualRefused(r),
+        }
+    }
+}
+
+/// Arms the vehicle (if it is disarmed and `may_arm`) and puts it in
+/// MANUAL, from its (armed, mode) now; returns whether this armed it.
+pub(super) fn ready_in_manual<E: From<NotReady> + From<ClientError>>(
+    c: &mut Client,
+    (armed, mode): (bool, u32),
+    may_arm: bool,
+) -> Result<bool, E> {
+    if !armed {
+        if !may_arm {
+            return Err(NotReady::Disarmed.into());
+        }
+        let r = c.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0])?;
+        if r != 0 {
+            return Err(NotReady::ArmRefused {
+                result: r,
+                last_text: c.statustexts.last().cloned(),
+            }
+            .into());
+        }
+    }
+    if mode != MANUAL {
+        let r = c.command(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, MANUAL as f32, 0.0, 0.0])?;
+        if r != 0 {
+            return Err(NotReady::ManualRefused(r).into());
+        }
+    }
+    Ok(!armed)
+}
+
 /// Neutral sticks (ArduSub: z 500 is no vertical thrust).
 pub(super) fn sticks(r: i16) -> MavMessage {
     MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
@@ -238,24 +290,7 @@ pub fn experiment(
     if s.tlog.is_some() && !board_frames_reach(&mut c)? {
         note(&Note::NoBoardFrames);
     }
-    if !armed {
-        if !s.arm {
-            return Err(ExperimentError::Disarmed);
-        }
-        let r = c.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0])?;
-        if r != 0 {
-            return Err(ExperimentError::ArmRefused {
-                result: r,
-                last_text: c.statustexts.last().cloned(),
-            });
-        }
-    }
-    if mode != MANUAL {
-        let r = c.command(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, MANUAL as f32, 0.0, 0.0])?;
-        if r != 0 {
-            return Err(ExperimentError::ManualRefused(r));
-        }
-    }
+    ready_in_manual::<ExperimentError>(&mut c, (armed, mode), s.arm)?;
     // Full stick is JS_GAIN_DEFAULT of the thrusters' symmetric span.
     let js = c.get_param("JS_GAIN_DEFAULT")? as f64;
     let (lo, hi) = (
