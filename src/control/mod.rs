@@ -1,4 +1,5 @@
-//! Heading control, pure maths: the paper's PI controller on yaw
+//! Heading and depth control, pure maths. Depth: ArduSub's vertical
+//! position-velocity-acceleration cascade ([`depth`]). Heading: the paper's PI controller on yaw
 //! ([`pi`]), ArduSub's heading hold (angle P into a rate PID, with its
 //! input shaping and release rule: [`ardusub_yaw`]), the PI's reference
 //! shaping of a commanded heading ([`shaping`]), the offline closed-loop simulation of a step through a plant
@@ -10,6 +11,7 @@
 //! controller code, so what is simulated is what flies.
 
 pub mod ardusub_yaw;
+pub mod depth;
 pub mod metrics;
 pub mod pi;
 pub mod shaping;

@@ -127,6 +127,10 @@ macro_rules! with_sensor_params {
         "SITL: earth field inclination, below the horizon";
     SIM_TUMBLE_RATE, Float, 0.0, 0.0, 360.0, "deg/s",
         "SITL: the bench tumble through every orientation, as for a calibration (0: in the water)";
+    SIM_BUOYANCY, Float, 0.2, -20.0, 20.0, "N",
+        "SITL: the vehicle's net buoyancy (positive floats; ArduSub's autotest changes it while running)";
+    SIM_WATER_DEPTH, Float, 10.0, 0.5, 100.0, "m",
+        "SITL: the water's depth, where the bottom stops the vehicle";
         }
     };
 }

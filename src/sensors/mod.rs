@@ -1,5 +1,5 @@
 //! The sensor room (pure maths, no I/O): what turns the board's raw IMU
-//! into a heading the pilot can trust.
+//! into a heading the pilot can trust, and its pressure into depth.
 //!
 //! - [`estimator`]: attitude from the corrected samples (the paper's
 //!   complementary filter), the gyro's yaw bias learnt while running, the
@@ -8,6 +8,8 @@
 //!   soft iron, each thruster's field), applied to every reading.
 //! - [`field`]: the check of a reading's strength and inclination against
 //!   the earth's field as calibrated.
+//! - [`depth`]: depth from the pressure sensor, its climb rate from the
+//!   accelerometer (ArduPilot's inertial navigation, one axis).
 //! - [`compass_cal`]: the onboard bench calibration, as ArduPilot's
 //!   CompassCalibrator behaves.
 //! - [`fit`]: sphere and ellipsoid fits (Levenberg-Marquardt) in three
@@ -22,6 +24,7 @@
 //! drives the calibrations; nothing here knows MAVLink or parameters.
 
 pub mod compass_cal;
+pub mod depth;
 pub mod estimator;
 pub mod field;
 pub mod fit;

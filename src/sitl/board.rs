@@ -5,10 +5,12 @@
 //! 2 starboard rear, 3 vertical; channel 4 the lights). Out, every sample
 //! period: SERVO_OUTPUT_RAW (servo 1-3 thrusters, 4 lights), SCALED_IMU from a
 //! model of the MPU-9250 (gyro with white noise, accelerometer, magnetometer
-//! rotated by the true heading), a HEARTBEAT once a second, and POWER_STATUS
+//! rotated by the true heading), a HEARTBEAT once a second, POWER_STATUS
 //! at [`BoardConfig::supply_report_hz`] with the supply rail (the tether feed)
-//! in `Vservo`, sagging under thrust ([`SitlBoard::supply_v`]). Thrusters fall
-//! back to neutral when commands stop for [`BoardConfig::override_timeout_s`].
+//! in `Vservo`, sagging under thrust ([`SitlBoard::supply_v`]), and the
+//! depth sensor's SCALED_PRESSURE2 at [`BARO_HZ`] from the vehicle's heave in
+//! its water ([`super::water`]). Thrusters fall back to neutral when
+//! commands stop for [`BoardConfig::override_timeout_s`].
 
 use mavlink::dialects::ardupilotmega::*;
 use mavlink::MessageData;
@@ -23,6 +25,7 @@ use crate::model::plants::{Plant, PlantSpec};
 use crate::model::wrap_pi;
 use nalgebra::Vector3;
 
+use super::water::{Water, GRAVITY_M_S2};
 use super::world::{to_body, SimParams, Truth};
 
 pub use crate::mav::{BOARD_COMP_ID, VEHICLE_COMP_ID};
@@ -101,6 +104,13 @@ pub struct BoardConfig {
     pub idle_a: f64,
     /// POWER_STATUS rate, Hz (0: none).
     pub supply_report_hz: f64,
+    /// Whether the board has its depth sensor (false: no SCALED_PRESSURE2).
+    pub depth_sensor: bool,
+    /// Standard deviation of the depth sensor's pressure noise, Pa (the
+    /// Bar30's resolution at OSR 8192 is 20 Pa, 2 mm of water).
+    pub baro_noise_pa: f64,
+    /// Depth at start, m (0: floating at the surface).
+    pub initial_depth_m: f64,
 }
 
 impl Default for BoardConfig {
@@ -127,6 +137,9 @@ impl Default for BoardConfig {
             thruster_full_a: 10.0,
             idle_a: 0.3,
             supply_report_hz: 2.0,
+            depth_sensor: true,
+            baro_noise_pa: 10.0,
+            initial_depth_m: 0.0,
         }
     }
 }
@@ -157,10 +170,20 @@ pub struct SitlBoard {
     truth: Truth,
     /// Time the next SIM_STATE is due.
     next_state_us: u64,
+    /// Heave and surge in the water.
+    water: Water,
+    /// Time the next SCALED_PRESSURE2 is due.
+    next_baro_us: u64,
+    /// The depth sensor's noise, drawn apart so the IMU's noise sequence
+    /// stays the seed's.
+    baro_rng: ChaCha8Rng,
 }
 
 /// SIM_STATE's rate: the truth a test compares the estimate with.
 pub const SIM_STATE_HZ: f64 = 10.0;
+
+/// The depth sensor's rate (the firmware's D1/D2 cycle at OSR 4096), Hz.
+pub const BARO_HZ: f64 = 25.0;
 
 impl SitlBoard {
     pub fn new(config: BoardConfig) -> Result<SitlBoard, PlantError> {
@@ -177,6 +200,12 @@ impl SitlBoard {
         {
             return Err(PlantError::NotFinite);
         }
+        let water = Water::new(
+            Default::default(),
+            Default::default(),
+            config.initial_depth_m,
+        );
+        let baro_seed = config.seed ^ 0xBA30;
         Ok(SitlBoard {
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             enc: Encoder::new(config.sys_id, BOARD_COMP_ID),
@@ -192,6 +221,9 @@ impl SitlBoard {
             next_power_us: 0,
             truth: Truth::default(),
             next_state_us: 0,
+            water,
+            next_baro_us: 0,
+            baro_rng: ChaCha8Rng::seed_from_u64(baro_seed),
         })
     }
 
@@ -199,6 +231,24 @@ impl SitlBoard {
     pub fn attitude_rad(&self) -> (f64, f64, f64) {
         let (r, p, y) = self.truth.attitude(self.yaw_rad()).euler_angles();
         (r, p, wrap_pi(y))
+    }
+
+    /// The vehicle in its water: true depth, vertical speed, surge.
+    pub fn water(&self) -> &Water {
+        &self.water
+    }
+
+    /// Each thruster's offset from neutral as it pushes (port and starboard
+    /// forward, vertical up), us: a reversed thruster pushes the other way.
+    pub fn thrust_offsets_pwm(&self) -> [f64; 3] {
+        std::array::from_fn(|i| {
+            let d = self.pulses[i] as f64 - NEUTRAL_PWM as f64;
+            if self.config.reversed[i] {
+                -d
+            } else {
+                d
+            }
+        })
     }
 
     /// Each thruster's signed current, A (port rear, starboard rear,
@@ -346,6 +396,9 @@ impl SitlBoard {
         let u = self.differential_pwm() + self.config.disturbance_pwm;
         let before = self.plant.yaw_rad();
         self.plant.step(u);
+        let dt_s = 1.0 / self.config.imu_rate_hz;
+        self.water
+            .step(self.thrust_offsets_pwm(), &self.config.sim, dt_s);
         // The gyro reports the rate averaged over the sample period (the
         // MPU-9250's low-pass filter), so its samples sum to the turn made,
         // the coloured disturbance's included.
@@ -361,6 +414,17 @@ impl SitlBoard {
         if self.t_us >= self.next_state_us {
             self.next_state_us = self.t_us + (1e6 / SIM_STATE_HZ) as u64;
             out.push(self.enc.encode(&MavMessage::SIM_STATE(self.sim_state())));
+        }
+        if self.config.depth_sensor && self.t_us >= self.next_baro_us {
+            self.next_baro_us = self.t_us + (1e6 / BARO_HZ) as u64;
+            let sd = self.config.baro_noise_pa;
+            let n = if sd > 0.0 {
+                Normal::new(0.0, sd).map_or(0.0, |d| d.sample(&mut self.baro_rng))
+            } else {
+                0.0
+            };
+            let m = self.water.scaled_pressure2((self.t_us / 1000) as u32, n);
+            out.push(self.enc.encode(&MavMessage::SCALED_PRESSURE2(m)));
         }
         if self.t_us >= self.next_hb_us {
             self.next_hb_us = self.t_us + 1_000_000;
@@ -435,12 +499,21 @@ impl SitlBoard {
         }
     }
 
-    /// SIM_STATE: the true attitude and rates (depth 0: the surface).
+    /// The specific force the accelerometer feels, in NED, m/s^2: the
+    /// heave's acceleration less gravity (at rest, 1 g up).
+    fn specific_force_ned(&self) -> Vector3<f64> {
+        Vector3::new(0.0, 0.0, self.water.accel_down_m_s2() - GRAVITY_M_S2)
+    }
+
+    /// SIM_STATE: the true attitude, rates, specific force, depth (`alt`,
+    /// negative below the surface) and velocity (`vd` down, `vn`/`ve` the
+    /// surge along the heading).
     fn sim_state(&self) -> SIM_STATE_DATA {
         let q = self.truth.attitude(self.yaw_rad());
         let (roll, pitch, yaw) = self.attitude_rad();
         let w = self.truth.rates_rad_s();
-        let f = to_body(&q, Vector3::new(0.0, 0.0, -9.80665));
+        let f = to_body(&q, self.specific_force_ned());
+        let u = self.water.surge_speed_m_s();
         SIM_STATE_DATA {
             q1: q.w as f32,
             q2: q.i as f32,
@@ -455,6 +528,10 @@ impl SitlBoard {
             xgyro: w.x as f32,
             ygyro: w.y as f32,
             zgyro: w.z as f32,
+            alt: -self.water.depth_m() as f32,
+            vd: self.water.speed_down_m_s() as f32,
+            vn: (u * yaw.cos()) as f32,
+            ve: (u * yaw.sin()) as f32,
             ..Default::default()
         }
     }
@@ -477,7 +554,7 @@ impl SitlBoard {
             to_body(&att, sim.earth_ned_mgauss()),
             self.thruster_currents_a(),
         );
-        let force = to_body(&att, Vector3::new(0.0, 0.0, -1000.0));
+        let force = to_body(&att, self.specific_force_ned() * (1000.0 / GRAVITY_M_S2));
         let gn = self.config.gyro_noise_rad_s;
         let gz = rate.z + self.noise(gn);
         let gx = rate.x + self.noise(gn);
@@ -512,163 +589,5 @@ impl SitlBoard {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use mavlink::MessageData;
-
-    #[test]
-    fn attitude_board_reports_the_wrapped_heading() {
-        let mut b = SitlBoard::new(BoardConfig {
-            sensor: SensorOutput::Attitude,
-            initial_yaw_rad: 3.0,
-            gyro_noise_rad_s: 0.0,
-            ..BoardConfig::default()
-        })
-        .unwrap();
-        b.handle(&override_frame(1700, 1300));
-        let mut last = None;
-        for _ in 0..200 {
-            for f in b.step() {
-                b.handle(&override_frame(1700, 1300));
-                if let Ok(MavMessage::ATTITUDE(a)) = f.decode() {
-                    last = Some(a);
-                }
-            }
-        }
-        let a = last.expect("ATTITUDE frames");
-        let truth = wrap_pi(b.yaw_rad());
-        assert!(b.yaw_rad() > std::f64::consts::PI, "the turn crossed pi");
-        assert!((a.yaw as f64 - truth).abs() < 1e-6, "{} vs {truth}", a.yaw);
-        assert!(a.yawspeed.abs() > 0.01);
-    }
-
-    fn override_frame(p: u16, s: u16) -> Frame {
-        Encoder::new(1, 1).encode(&MavMessage::RC_CHANNELS_OVERRIDE(
-            RC_CHANNELS_OVERRIDE_DATA {
-                chan1_raw: p,
-                chan2_raw: s,
-                chan3_raw: 1500,
-                target_system: 1,
-                target_component: BOARD_COMP_ID,
-                ..Default::default()
-            },
-        ))
-    }
-
-    #[test]
-    fn only_the_vehicle_drives_the_thrusters() {
-        let mut b = SitlBoard::new(BoardConfig::default()).unwrap();
-        // A ground station (255, 190) addressing the board itself.
-        let from_gcs = Encoder::new(255, 190).encode(&MavMessage::RC_CHANNELS_OVERRIDE(
-            RC_CHANNELS_OVERRIDE_DATA {
-                chan1_raw: 1900,
-                chan2_raw: 1100,
-                target_system: 1,
-                target_component: BOARD_COMP_ID,
-                ..Default::default()
-            },
-        ));
-        // Another component of the vehicle's own system is refused too.
-        let from_other = Encoder::new(1, 191).encode(&from_gcs.decode().unwrap());
-        for f in [&from_gcs, &from_other] {
-            b.handle(f);
-            b.step();
-            assert_eq!(b.pulses(), NEUTRAL, "obeyed {}:{}", f.sys_id(), f.comp_id());
-        }
-        b.handle(&override_frame(1900, 1100));
-        b.step();
-        assert_eq!(b.pulses()[0], 1900, "the vehicle's own command");
-    }
-
-    #[test]
-    fn reports_turbidity_once_a_second() {
-        let mut b = SitlBoard::new(BoardConfig::default()).unwrap();
-        let mut mv = Vec::new();
-        for _ in 0..(50 * 10) {
-            for f in b.step() {
-                if let Ok(MavMessage::NAMED_VALUE_INT(n)) = f.decode() {
-                    assert_eq!(n.name.to_str().unwrap(), "TURB_MV");
-                    mv.push(n.value);
-                }
-            }
-        }
-        assert_eq!(mv.len(), 10, "{mv:?}");
-        assert!(mv.iter().all(|v| (3600..=4100).contains(v)), "{mv:?}");
-        assert!(
-            mv.windows(2).any(|w| w[0] != w[1]),
-            "a varying signal: {mv:?}"
-        );
-    }
-
-    #[test]
-    fn turns_when_commanded_and_goes_neutral_when_commands_stop() {
-        let mut b = SitlBoard::new(BoardConfig::default()).unwrap();
-        for _ in 0..100 {
-            b.handle(&override_frame(1600, 1400));
-            b.step();
-        }
-        assert_eq!(b.differential_pwm(), 100.0);
-        let yaw = b.yaw_rad();
-        assert!(yaw > 0.1, "{yaw}");
-        for _ in 0..30 {
-            b.step();
-        }
-        assert_eq!(b.pulses(), NEUTRAL);
-    }
-
-    #[test]
-    fn supply_sags_under_thrust_and_is_reported() {
-        let mut b = SitlBoard::new(BoardConfig::default()).unwrap();
-        let power = |frames: &[Frame]| {
-            frames.iter().find_map(|f| match f.decode() {
-                Ok(MavMessage::POWER_STATUS(p)) => Some(p.Vservo),
-                _ => None,
-            })
-        };
-        let frames: Vec<Frame> = (0..50).flat_map(|_| b.step()).collect();
-        let n = frames
-            .iter()
-            .filter(|f| f.msg_id() == POWER_STATUS_DATA::ID)
-            .count();
-        assert_eq!(n, 2, "2 Hz");
-        // At rest: 12 V less 0.3 A through 0.1 ohm.
-        assert_eq!(power(&frames), Some(11_970));
-        // Both rear thrusters at full offset: 20 A more, 2 V less.
-        let mut seen = Vec::new();
-        for _ in 0..50 {
-            b.handle(&override_frame(1900, 1100));
-            seen.extend(b.step());
-        }
-        assert!((b.supply_current_a() - 20.3).abs() < 1e-9);
-        assert!((b.supply_v() - 9.97).abs() < 1e-9);
-        assert_eq!(power(&seen), Some(9_970));
-    }
-
-    #[test]
-    fn same_seed_same_samples() {
-        let run = || {
-            let mut b = SitlBoard::new(BoardConfig::default()).unwrap();
-            (0..20)
-                .flat_map(|_| b.step())
-                .map(|f| f.bytes().to_vec())
-                .collect::<Vec<_>>()
-        };
-        assert_eq!(run(), run());
-    }
-
-    #[test]
-    fn sends_heartbeat_and_imu() {
-        let mut b = SitlBoard::new(BoardConfig::default()).unwrap();
-        let frames: Vec<Frame> = (0..50).flat_map(|_| b.step()).collect();
-        let hb = frames
-            .iter()
-            .filter(|f| f.msg_id() == HEARTBEAT_DATA::ID)
-            .count();
-        let imu = frames
-            .iter()
-            .filter(|f| f.msg_id() == SCALED_IMU_DATA::ID)
-            .count();
-        assert_eq!((hb, imu), (1, 50));
-        assert!(frames.iter().all(|f| f.comp_id() == BOARD_COMP_ID));
-    }
-}
+#[path = "board_tests.rs"]
+mod tests;

@@ -19,6 +19,7 @@ pub mod pins;
 pub mod pty;
 #[cfg(feature = "emulator")]
 pub mod usart;
+pub mod water;
 pub mod world;
 
 use std::sync::{Arc, Mutex};

@@ -2,7 +2,8 @@
 //! true attitude (the plant's heading, level, or the bench tumble a person
 //! gives a vehicle to calibrate it), the earth's field, what the board's
 //! surroundings do to it (hard iron, soft iron, the thrusters' currents),
-//! and the gyro's bias, set by ArduPilot's SITL parameter names.
+//! the gyro's bias, and the water's buoyancy and depth (which
+//! [`super::water`] acts on), set by ArduPilot's SITL parameter names.
 //!
 //! In: `SIM_*` values by name (PARAM_SET from the vehicle, see
 //! [`SimParams::set`]), the plant's heading, the thrusters' signed currents
@@ -50,6 +51,10 @@ pub struct SimParams {
     pub inclination_deg: f64,
     /// The bench tumble's rate, deg/s (`SIM_TUMBLE_RATE`; 0: in the water).
     pub tumble_deg_s: f64,
+    /// Net buoyancy, N (`SIM_BUOYANCY`; positive floats).
+    pub buoyancy_n: f64,
+    /// The water's depth where the vehicle is, m (`SIM_WATER_DEPTH`).
+    pub water_depth_m: f64,
 }
 
 impl Default for SimParams {
@@ -67,6 +72,8 @@ impl Default for SimParams {
             declination_deg: 0.0,
             inclination_deg: 2.0f64.atan().to_degrees(),
             tumble_deg_s: 0.0,
+            buoyancy_n: crate::model::heave::TRIM_BUOYANCY_N,
+            water_depth_m: 10.0,
         }
     }
 }
@@ -108,6 +115,8 @@ sim_defs! {
     "SIM_MAG_DEC", -180.0, 180.0, |p| p.declination_deg;
     "SIM_MAG_INC", -90.0, 90.0, |p| p.inclination_deg;
     "SIM_TUMBLE_RATE", 0.0, 360.0, |p| p.tumble_deg_s;
+    "SIM_BUOYANCY", -20.0, 20.0, |p| p.buoyancy_n;
+    "SIM_WATER_DEPTH", 0.5, 100.0, |p| p.water_depth_m;
 }
 
 impl SimParams {
