@@ -18,7 +18,7 @@ pub struct Demand {
     pub surge_pwm: f32,
     /// Differential thrust (positive turns to starboard, yaw increasing), PWM offset.
     pub yaw_pwm: f32,
-    /// Vertical thrust (positive down, as z is down), PWM offset.
+    /// Vertical thrust (positive up, as ArduSub's throttle), PWM offset.
     pub heave_pwm: f32,
 }
 
@@ -82,6 +82,13 @@ pub fn differential_pwm(o: &Outputs, lim: &MixerLimits) -> f32 {
         dir * (o[i] as f32 - NEUTRAL_PWM as f32)
     };
     (d(0) - d(1)) / 2.0
+}
+
+/// The vertical thruster's offset a set of pulses applies, undoing its
+/// direction (positive up).
+pub fn heave_pwm(o: &Outputs, lim: &MixerLimits) -> f32 {
+    let dir = if lim.direction[2] < 0.0 { -1.0 } else { 1.0 };
+    dir * (o[2] as f32 - NEUTRAL_PWM as f32)
 }
 
 #[cfg(test)]

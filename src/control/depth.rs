@@ -114,6 +114,23 @@ pub fn sqrt_controller(error: f64, p: f64, accel_max: f64) -> f64 {
     }
 }
 
+/// The position error from which the square-root controller asks for
+/// `speed_m_s` (the inverse of [`sqrt_controller`]).
+pub fn stopping_distance_m(speed_m_s: f64, p: f64, accel_max: f64) -> f64 {
+    if p <= 0.0 {
+        return f64::INFINITY;
+    }
+    if accel_max <= 0.0 {
+        return speed_m_s / p;
+    }
+    let linear = accel_max / (p * p);
+    if speed_m_s <= linear * p {
+        speed_m_s / p
+    } else {
+        speed_m_s * speed_m_s / (2.0 * accel_max) + linear / 2.0
+    }
+}
+
 /// The pilot's climb rate from the throttle stick (-1..1, positive up), as
 /// ArduSub's `get_pilot_desired_climb_rate`: nothing within the dead zone
 /// (a fraction of the stick), then linear to the speed limit.
@@ -161,6 +178,10 @@ pub struct DepthController {
     err_filt: f64,
     last_err: Option<f64>,
     terms: PscTerms,
+    /// The thruster saturated in the last update: +1 up, -1 down, 0 not.
+    saturated: i8,
+    /// The climb measured in the last update, m/s.
+    last_climb_m_s: f64,
 }
 
 impl DepthController {
@@ -197,6 +218,18 @@ impl DepthController {
             0.0
         };
         let step = lim.accel_m_s2 * dt_s;
+        // Where the thruster is at its limit the vehicle cannot go faster
+        // that way: the desired velocity does not run ahead of the one it
+        // has (ArduPilot's motor-limit flags), so the target stays with it
+        // and a release stops where the vehicle is.
+        let mut vel = self.vel_desired_m_s;
+        if self.saturated < 0 && vel < self.last_climb_m_s {
+            vel = self.last_climb_m_s.min(0.0);
+        }
+        if self.saturated > 0 && vel > self.last_climb_m_s {
+            vel = self.last_climb_m_s.max(0.0);
+        }
+        self.vel_desired_m_s = vel;
         let dv = (cmd - self.vel_desired_m_s).clamp(-step, step);
         self.vel_desired_m_s += dv;
         self.accel_desired_m_s2 = dv / dt_s;
@@ -230,8 +263,15 @@ impl DepthController {
         {
             return self.output_pwm(self.integ);
         }
-        // Position: the correction is limited to what the vehicle can
-        // stop from, and the velocity to the pilot's limits.
+        // Position: the target is kept within the distance the largest
+        // correction speed comes from (the leash), the correction limited
+        // to what the vehicle can stop from, the velocity to the limits.
+        let leash = stopping_distance_m(
+            lim.speed_up_m_s.max(lim.speed_dn_m_s),
+            g.pos_p,
+            lim.accel_m_s2,
+        );
+        self.target_alt_m = self.target_alt_m.clamp(alt_m - leash, alt_m + leash);
         let e_pos = self.target_alt_m - alt_m;
         let vel_target = (self.vel_desired_m_s + sqrt_controller(e_pos, g.pos_p, lim.accel_m_s2))
             .clamp(-lim.speed_dn_m_s, lim.speed_up_m_s);
@@ -259,6 +299,15 @@ impl DepthController {
         if !((unclamped >= full && i_step > 0.0) || (unclamped <= -full && i_step < 0.0)) {
             self.integ = (self.integ + i_step).clamp(-g.acc_imax, g.acc_imax);
         }
+        let out = p + self.integ + d;
+        self.saturated = if out >= full {
+            1
+        } else if out <= -full {
+            -1
+        } else {
+            0
+        };
+        self.last_climb_m_s = climb_m_s;
         let scale = PWM_PER_THROTTLE / 1000.0;
         self.terms = PscTerms {
             accel_target_m_s2: accel_target,

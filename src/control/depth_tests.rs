@@ -163,3 +163,26 @@ fn gain_grid() {
         }
     }
 }
+
+#[test]
+fn the_stopping_distance_inverts_the_sqrt_controller() {
+    for e in [0.01, 0.05, 0.1, 0.5, 2.0] {
+        let v = sqrt_controller(e, 1.5, 0.25);
+        assert!((stopping_distance_m(v, 1.5, 0.25) - e).abs() < 1e-9, "{e}");
+    }
+}
+
+#[test]
+fn a_saturated_dive_does_not_leave_the_target_behind() {
+    // Floating at 1.2 N the thruster's 2.25 N dives slower than asked.
+    let g = PscGains::default();
+    let b = TRIM_BUOYANCY_N + 1.0;
+    let (d, c, _) = fly(&g, 1.0, 20.0, |_| -0.15, |_| b);
+    let depth = *d.last().unwrap();
+    // The target stays within the leash (10 cm at the defaults), not the
+    // metres a free-running target would be ahead after 20 s.
+    let leash = stopping_distance_m(0.15, g.pos_p, lim().accel_m_s2);
+    assert!((leash - 0.1).abs() < 0.01, "{leash}");
+    let gap = -c.target_alt_m - depth;
+    assert!(gap.abs() <= leash + 1e-9, "target {gap} m ahead");
+}

@@ -13,6 +13,8 @@ pub mod file;
 pub mod persist;
 pub mod reference;
 #[macro_use]
+mod table_depth;
+#[macro_use]
 mod table_sensors;
 #[macro_use]
 mod table_ardusub;

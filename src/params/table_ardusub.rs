@@ -191,7 +191,7 @@ macro_rules! with_ardusub_params {
     POS_XY_P, Float, 0.0, 0.0, 0.0, "",
         "fixed: rovpilot has no position or depth control";
     POS_Z_P, Float, 0.0, 0.0, 0.0, "",
-        "fixed: rovpilot has no position or depth control";
+        "fixed: ArduSub 3.5\'s name, unused; depth hold\'s gains are the PSC_* parameters";
     VEL_XY_P, Float, 0.0, 0.0, 0.0, "",
         "fixed: rovpilot has no position or depth control";
     VEL_XY_I, Float, 0.0, 0.0, 0.0, "",
@@ -199,17 +199,17 @@ macro_rules! with_ardusub_params {
     VEL_XY_IMAX, Float, 0.0, 0.0, 0.0, "",
         "fixed: rovpilot has no position or depth control";
     VEL_Z_P, Float, 0.0, 0.0, 0.0, "",
-        "fixed: rovpilot has no position or depth control";
+        "fixed: ArduSub 3.5\'s name, unused; depth hold\'s gains are the PSC_* parameters";
     ACCEL_Z_D, Float, 0.0, 0.0, 0.0, "",
-        "fixed: rovpilot has no position or depth control";
+        "fixed: ArduSub 3.5\'s name, unused; depth hold\'s gains are the PSC_* parameters";
     ACCEL_Z_FILT, Float, 0.0, 0.0, 0.0, "",
-        "fixed: rovpilot has no position or depth control";
+        "fixed: ArduSub 3.5\'s name, unused; depth hold\'s gains are the PSC_* parameters";
     ACCEL_Z_I, Float, 0.0, 0.0, 0.0, "",
-        "fixed: rovpilot has no position or depth control";
+        "fixed: ArduSub 3.5\'s name, unused; depth hold\'s gains are the PSC_* parameters";
     ACCEL_Z_IMAX, Float, 0.0, 0.0, 0.0, "",
-        "fixed: rovpilot has no position or depth control";
+        "fixed: ArduSub 3.5\'s name, unused; depth hold\'s gains are the PSC_* parameters";
     ACCEL_Z_P, Float, 0.0, 0.0, 0.0, "",
-        "fixed: rovpilot has no position or depth control";
+        "fixed: ArduSub 3.5\'s name, unused; depth hold\'s gains are the PSC_* parameters";
     WPNAV_ACCEL, Float, 0.0, 0.0, 0.0, "",
         "fixed: rovpilot has no waypoint navigation";
     WPNAV_ACCEL_Z, Float, 0.0, 0.0, 0.0, "",

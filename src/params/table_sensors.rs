@@ -7,12 +7,14 @@
 //! simulated board and a real board ignores.
 //!
 //! In: nothing at run time; declarations only. Out: entries for
-//! [`super::table`]'s `params!` list, through `with_sensor_params!`.
+//! [`super::table`]'s `params!` list, through `with_sensor_params!` (the
+//! depth room's, `table_depth.rs`, follow).
 
-/// Calls `params!` with everything before (`$before`) followed by these.
+/// Calls `with_depth_params!` with everything before (`$before`)
+/// followed by these.
 macro_rules! with_sensor_params {
     ($($before:tt)*) => {
-        params! {
+        with_depth_params! {
             $($before)*
     // The compass (the board's AK8963), corrected as ArduPilot does:
     // D * (raw + OFS) + sum of each thruster's field.

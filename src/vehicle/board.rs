@@ -1,6 +1,7 @@
 //! The vehicle's side of the board link: what the board sends (SCALED_IMU
 //! or ATTITUDE, which run the control cycle; POWER_STATUS, the payload's
-//! NAMED_VALUE_INT, STATUSTEXT, SYS_STATUS's sensor health) and what it is
+//! NAMED_VALUE_INT, STATUSTEXT, SYS_STATUS's sensor health, the depth
+//! sensor's SCALED_PRESSURE2) and what it is
 //! sent (the thruster pulses as RC_CHANNELS_OVERRIDE, addressed to the
 //! board that spoke first), with the board's liveness and the mixer's
 //! limits from the parameters.
@@ -59,6 +60,10 @@ impl Vehicle {
                 self.board_imu = Some(m.clone());
                 self.corrected_sample(&m)
             }
+            Ok(MavMessage::SCALED_PRESSURE2(m)) => {
+                self.on_board_pressure(&m, now_us);
+                return;
+            }
             Ok(MavMessage::SIM_STATE(st)) => {
                 self.on_sim_state(st);
                 return;
@@ -75,6 +80,7 @@ impl Vehicle {
                 };
                 if [a.roll, a.pitch, a.yaw].iter().all(|v| v.is_finite()) {
                     self.estimator.set(att);
+                    self.depth_step_without_imu(att.time_us);
                     self.on_sample(now_us);
                 }
                 return;
@@ -101,6 +107,7 @@ impl Vehicle {
                     st.onboard_control_sensors_present | st.onboard_control_sensors_enabled;
                 self.board_mag_unhealthy =
                     claimed.contains(mag) && !st.onboard_control_sensors_health.contains(mag);
+                self.on_board_baro_health(&st);
                 return;
             }
             _ => return,
@@ -112,7 +119,8 @@ impl Vehicle {
             sample.mag = [0.0; 3];
         }
         self.estimator.config = self.estimator_config();
-        if self.estimator.update(&sample).is_some() {
+        if let Some(att) = self.estimator.update(&sample) {
+            self.depth_imu_step(&sample, &att);
             self.report_mag_use();
             self.calibration_sample(now_us);
             self.on_sample(now_us);

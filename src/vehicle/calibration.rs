@@ -174,9 +174,13 @@ impl Vehicle {
             );
             return Some(Answer::Now(MavResult::MAV_RESULT_ACCEPTED));
         }
+        if kind.is_none() && p[2] == 1.0 {
+            // The depth sensor's zero, here (ArduSub's baro calibration).
+            return Some(Answer::Now(self.baro_calibrate()));
+        }
         let Some(kind) = kind else {
-            // Compass (param2: use DO_START_MAG_CAL), baro, accelerometer:
-            // not here.
+            // Compass (param2: use DO_START_MAG_CAL), accelerometer: not
+            // here.
             return Some(Answer::Now(MavResult::MAV_RESULT_UNSUPPORTED));
         };
         if !fresh {

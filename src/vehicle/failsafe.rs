@@ -198,13 +198,31 @@ impl Vehicle {
                 self.set_armed(false, true, now_us);
             }
             3 | 4 => {
-                let (m, text) = if action == 3 {
-                    (Mode::STABILIZE, "GCS failsafe: holding heading")
+                // Depth hold (ArduSub's 3) holds the heading too; without
+                // a depth sensor the heading alone is held.
+                let choices: &[(Mode, &str)] = if action == 3 {
+                    &[
+                        (Mode::ALT_HOLD, "GCS failsafe: holding depth"),
+                        (Mode::STABILIZE, "GCS failsafe: holding heading"),
+                    ]
                 } else {
-                    (Mode::SURFACE, "GCS failsafe: surfacing")
+                    &[(Mode::SURFACE, "GCS failsafe: surfacing")]
                 };
-                self.status_text(MavSeverity::MAV_SEVERITY_CRITICAL, text);
-                if !self.attitude_fresh(now_us) || self.enter_mode(m).is_err() {
+                let fresh = self.attitude_fresh(now_us);
+                let entered = fresh
+                    && choices.iter().any(|(m, text)| {
+                        if self.enter_mode(*m).is_ok() {
+                            self.status_text(MavSeverity::MAV_SEVERITY_CRITICAL, text);
+                            true
+                        } else {
+                            false
+                        }
+                    });
+                if !entered {
+                    self.status_text(
+                        MavSeverity::MAV_SEVERITY_CRITICAL,
+                        "GCS failsafe: disarming",
+                    );
                     self.set_armed(false, true, now_us);
                 }
             }

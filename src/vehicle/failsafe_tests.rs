@@ -110,7 +110,9 @@ fn low_supply_warns_once_then_acts_and_clears_with_hysteresis() {
         if act == 2.0 {
             assert!(!r.v.armed());
         } else {
-            assert_eq!(r.v.mode(), Mode::SURFACE);
+            // At the surface already: SURFACE hands over to ALT_HOLD there.
+            assert!(r.texts().iter().any(|t| t == "Mode SURFACE"));
+            assert!([Mode::SURFACE, Mode::ALT_HOLD].contains(&r.v.mode()));
         }
     }
 }

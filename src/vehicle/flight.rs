@@ -33,12 +33,15 @@ impl Vehicle {
                     _ => 0.0,
                 };
                 let fresh = self.pilot_fresh(now_us);
+                let depth = self.depth_status(now_us);
                 let mut cycle = Cycle {
                     now_us,
                     attitude: att,
                     dt_s,
                     pilot: self.pilot_demand(now_us),
                     yaw_stick: if fresh { self.sticks.yaw } else { 0.0 },
+                    heave_stick: if fresh { self.sticks.heave } else { 0.0 },
+                    depth,
                     params: &self.params,
                     hold: &mut self.hold,
                     requests: &mut req,
@@ -66,6 +69,12 @@ impl Vehicle {
         }
         for (p, value) in req.set_params {
             self.set_param_as_gcs(p, value);
+        }
+        if let Some((m, sev, text)) = req.switch_to {
+            self.status_text(sev, &text);
+            if self.enter_mode(m).is_err() {
+                self.enter_manual();
+            }
         }
         if let Some(back) = req.finished {
             if self.enter_mode(back).is_err() || !self.attitude_fresh(now_us) {
@@ -187,12 +196,16 @@ impl Vehicle {
     pub(super) fn enter_mode(&mut self, m: Mode) -> Result<(), String> {
         if m != self.mode {
             let mut unit = m.make();
-            let applied_yaw_pwm = mixer::differential_pwm(&self.outputs, &self.mixer_limits());
+            let lim = self.mixer_limits();
+            let applied_yaw_pwm = mixer::differential_pwm(&self.outputs, &lim);
+            let applied_heave_pwm = mixer::heave_pwm(&self.outputs, &lim);
             let mut ctx = EnterCtx {
                 from: self.mode,
                 armed: self.armed,
                 attitude: self.estimator.attitude(),
                 applied_yaw_pwm,
+                applied_heave_pwm,
+                depth: self.depth_status(self.last_sample_us.unwrap_or(0)),
                 params: &self.params,
                 hold: &mut self.hold,
             };

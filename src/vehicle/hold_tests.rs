@@ -335,6 +335,7 @@ fn modes_need_attitude_and_entry_is_bumpless() {
             "MANUAL",
             "STABILIZE",
             "ACRO",
+            "ALT_HOLD",
             "GUIDED",
             "SURFACE",
             "MOTOR_DETECT"
@@ -343,8 +344,11 @@ fn modes_need_attitude_and_entry_is_bumpless() {
 }
 
 #[test]
-fn surface_drives_the_vertical_thruster_up() {
-    let mut l = Loop::new(false);
+fn surface_without_a_depth_sensor_drives_the_vertical_thruster_up() {
+    let mut l = Loop::with_board(BoardConfig {
+        depth_sensor: false,
+        ..BoardConfig::default()
+    });
     l.run_s(1.0);
     l.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0]);
     l.mode(9.0);

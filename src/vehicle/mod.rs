@@ -19,7 +19,8 @@
 //! [`services`] (FTP answers, TIMESYNC), [`telemetry`] (streams and their rates),
 //! [`sensing`] (the IMU through the calibrations into the estimator, the
 //! simulated world), [`calibration`] (gyro, level and compass calibrations),
-//! [`compassmot`] (each thruster's field on the compass),
+//! [`compassmot`] (each thruster's field on the compass), [`depth`] (the
+//! depth sensor, its estimate, zeroing and reports),
 //! [`payload`] (the turbidity sensor and the board's STATUSTEXTs, passed on).
 
 pub mod board;
@@ -32,6 +33,9 @@ mod calibration_tests;
 pub mod commands;
 pub mod compassmot;
 pub mod cycles;
+pub mod depth;
+#[cfg(test)]
+mod depth_tests;
 pub mod failsafe;
 #[cfg(test)]
 mod failsafe_tests;
@@ -179,6 +183,8 @@ pub struct Vehicle {
     sense: sensing::Sensing,
     /// The calibration running, if any.
     cal: calibration::Calibrations,
+    /// The depth sensor and its estimate.
+    depth: depth::Depth,
 }
 
 /// Whether the vehicle reads a ground station's message of id `id`
@@ -246,6 +252,7 @@ impl Vehicle {
             params_problem: None,
             sense: sensing::Sensing::default(),
             cal: calibration::Calibrations::default(),
+            depth: depth::Depth::default(),
         }
     }
 

@@ -218,7 +218,6 @@ fn refused_modes_give_ardusubs_reason_and_available_modes_only_enterable_ones() 
     let mut l = Loop::new(false);
     l.run_s(1.0);
     for (n, why) in [
-        (2.0, "Mode change failed: ALT_HOLD need alt estimate"),
         (16.0, "Mode change failed: POSHOLD requires position"),
         (21.0, "Mode change failed: SURFTRAK need alt estimate"),
     ] {
@@ -241,7 +240,7 @@ fn refused_modes_give_ardusubs_reason_and_available_modes_only_enterable_ones() 
     for n in &numbers {
         assert!(l.mode(*n as f32) == MavResult::MAV_RESULT_ACCEPTED, "{n}");
     }
-    assert_eq!(numbers, [19, 0, 1, 4, 9, 20]);
+    assert_eq!(numbers, [19, 0, 1, 2, 4, 9, 20]);
 }
 
 fn buttons(l: &mut Loop, bits: u16, x: i16) {

@@ -34,10 +34,15 @@ pub enum Stream {
     /// ArduSub's indicators, NAMED_VALUE_FLOAT `CamTilt` ... `RFTarget`
     /// ([`super::indicators`]; the EXTENDED_STATUS group, as ArduSub).
     Indicators,
+    /// AHRS2: attitude and depth (Cockpit's depth widget; EXTRA3).
+    Ahrs2,
+    /// SCALED_PRESSURE2: the depth sensor's pressure and the water's
+    /// temperature, as the vehicle's own (RAW_SENSORS).
+    ScaledPressure2,
 }
 
 /// How many streams there are.
-const N_STREAMS: usize = 12;
+const N_STREAMS: usize = 14;
 
 impl Stream {
     pub const ALL: [Stream; N_STREAMS] = [
@@ -53,6 +58,8 @@ impl Stream {
         Stream::BatteryStatus,
         Stream::ScaledImu,
         Stream::Indicators,
+        Stream::Ahrs2,
+        Stream::ScaledPressure2,
     ];
 
     pub fn msg_id(self) -> u32 {
@@ -69,6 +76,8 @@ impl Stream {
             Stream::BatteryStatus => BATTERY_STATUS_DATA::ID,
             Stream::ScaledImu => SCALED_IMU_DATA::ID,
             Stream::Indicators => NAMED_VALUE_FLOAT_DATA::ID,
+            Stream::Ahrs2 => AHRS2_DATA::ID,
+            Stream::ScaledPressure2 => SCALED_PRESSURE2_DATA::ID,
         }
     }
 
@@ -92,6 +101,8 @@ impl Stream {
             Stream::ScaledImu => None,
             // ArduSub's SR0_EXT_STAT default.
             Stream::Indicators => Some(500_000),
+            Stream::Ahrs2 => Some(250_000),
+            Stream::ScaledPressure2 => Some(500_000),
         }
     }
 
@@ -106,7 +117,9 @@ impl Stream {
     fn group(id: MavDataStream) -> &'static [Stream] {
         match id {
             MavDataStream::MAV_DATA_STREAM_ALL => &Stream::ALL,
-            MavDataStream::MAV_DATA_STREAM_RAW_SENSORS => &[Stream::ScaledImu],
+            MavDataStream::MAV_DATA_STREAM_RAW_SENSORS => {
+                &[Stream::ScaledImu, Stream::ScaledPressure2]
+            }
             MavDataStream::MAV_DATA_STREAM_EXTENDED_STATUS => {
                 &[Stream::SysStatus, Stream::GpsRawInt, Stream::Indicators]
             }
@@ -114,7 +127,9 @@ impl Stream {
             MavDataStream::MAV_DATA_STREAM_POSITION => &[Stream::GlobalPositionInt],
             MavDataStream::MAV_DATA_STREAM_EXTRA1 => &[Stream::Attitude, Stream::PidTuning],
             MavDataStream::MAV_DATA_STREAM_EXTRA2 => &[Stream::VfrHud],
-            MavDataStream::MAV_DATA_STREAM_EXTRA3 => &[Stream::SystemTime, Stream::BatteryStatus],
+            MavDataStream::MAV_DATA_STREAM_EXTRA3 => {
+                &[Stream::SystemTime, Stream::BatteryStatus, Stream::Ahrs2]
+            }
             _ => &[],
         }
     }
@@ -217,6 +232,7 @@ impl Vehicle {
         let att = self.estimator.attitude().unwrap_or_default();
         let heading_deg = wrap_pi(att.yaw_rad).to_degrees().rem_euclid(360.0);
         let holding = self.armed && self.mode.holds_heading();
+        let (alt_m, climb_m_s) = self.reported_alt(now_us);
         Some(match s {
             Stream::SysStatus => MavMessage::SYS_STATUS(self.sys_status(now_us)),
             Stream::Attitude => MavMessage::ATTITUDE(ATTITUDE_DATA {
@@ -229,8 +245,14 @@ impl Vehicle {
                 yawspeed: att.yaw_rate_rad_s,
             }),
             Stream::GlobalPositionInt => {
+                // Depth as ArduSub reports it with no position: home at
+                // the surface, so alt and relative_alt agree (mm, up).
+                let alt_mm = (alt_m * 1000.0).round() as i32;
                 MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
                     time_boot_ms,
+                    alt: alt_mm,
+                    relative_alt: alt_mm,
+                    vz: (-climb_m_s * 100.0).round() as i16,
                     hdg: ((heading_deg * 100.0).round() as u16) % 36000,
                     ..Default::default()
                 })
@@ -239,6 +261,8 @@ impl Vehicle {
                 heading: (heading_deg.round() as i16) % 360,
                 throttle: (((self.outputs[0] as f32 + self.outputs[1] as f32) / 2.0 - 1500.0).abs()
                     / 4.0) as u16,
+                alt: alt_m,
+                climb: climb_m_s,
                 ..Default::default()
             }),
             Stream::ServoOutputRaw => MavMessage::SERVO_OUTPUT_RAW(SERVO_OUTPUT_RAW_DATA {
@@ -302,6 +326,10 @@ impl Vehicle {
                 time_boot_ms,
                 ..self.board_imu.clone()?
             }),
+            Stream::Ahrs2 => MavMessage::AHRS2(self.ahrs2(now_us)),
+            Stream::ScaledPressure2 => {
+                MavMessage::SCALED_PRESSURE2(self.scaled_pressure2(time_boot_ms)?)
+            }
         })
     }
 
@@ -320,6 +348,9 @@ impl Vehicle {
         if self.board_has_mag {
             present |= S::MAV_SYS_STATUS_SENSOR_3D_MAG;
         }
+        if self.depth_present() {
+            present |= S::MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE;
+        }
         let supply_mv = self.supply_mv(now_us);
         if self.supply.is_some() {
             present |= S::MAV_SYS_STATUS_SENSOR_BATTERY;
@@ -333,6 +364,9 @@ impl Vehicle {
         }
         if self.board_alive(now_us) {
             health |= S::MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
+        }
+        if self.depth_status(now_us).healthy {
+            health |= S::MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE;
         }
         if self.prearm_failure(now_us).is_none() {
             health |= S::MAV_SYS_STATUS_PREARM_CHECK;

@@ -14,6 +14,7 @@
 //! its own.
 
 pub mod acro;
+mod alt_hold;
 mod guided;
 mod manual;
 mod motor_detect;
@@ -22,11 +23,13 @@ mod surface;
 
 use mavlink::dialects::ardupilotmega::MavSeverity;
 
+use crate::control::depth::{PscGains, PscLimits};
 use crate::mixer::{Demand, Outputs};
 use crate::params::{Param, ParamStore};
 use crate::sensors::estimator::Attitude;
 
-use super::heading::HeadingHold;
+use super::depth::DepthStatus;
+use super::heading::{HeadingHold, StickInput};
 
 /// ArduSub's mode table (custom_mode values), all of it, for naming.
 pub const ARDUSUB_MODES: &[(u32, &str)] = &[
@@ -48,15 +51,16 @@ pub static REGISTRY: &[&ModeInfo] = &[
     &manual::INFO,
     &stabilize::INFO,
     &acro::INFO,
+    &alt_hold::INFO,
     &guided::INFO,
     &surface::INFO,
     &motor_detect::INFO,
 ];
 
-/// ArduSub's modes that need what this vehicle has not (a depth sensor, a
-/// position estimate), with the reason ArduSub gives when it refuses them.
+/// ArduSub's modes that need what this vehicle has not (a position
+/// estimate, a rangefinder), with the reason ArduSub gives when it refuses
+/// them.
 pub const REFUSED: &[(u32, &str)] = &[
-    (2, "Mode change failed: ALT_HOLD need alt estimate"),
     (3, "Mode change failed: AUTO requires position"),
     (7, "Mode change failed: CIRCLE requires position"),
     (16, "Mode change failed: POSHOLD requires position"),
@@ -123,6 +127,10 @@ pub struct EnterCtx<'a> {
     pub attitude: Option<Attitude>,
     /// Differential PWM being applied now (for a bumpless start).
     pub applied_yaw_pwm: f32,
+    /// The vertical thruster's offset being applied now, us (up).
+    pub applied_heave_pwm: f32,
+    /// The depth sensor and its estimate.
+    pub depth: DepthStatus,
     pub params: &'a ParamStore,
     pub hold: &'a mut HeadingHold,
 }
@@ -139,6 +147,10 @@ pub struct Cycle<'a> {
     pub pilot: Demand,
     /// The yaw stick, -1..1 (0 when the input is stale).
     pub yaw_stick: f32,
+    /// The throttle stick, -1..1, positive up (0 when the input is stale).
+    pub heave_stick: f32,
+    /// The depth sensor and its estimate.
+    pub depth: DepthStatus,
     pub params: &'a ParamStore,
     pub hold: &'a mut HeadingHold,
     /// What the mode asks of the vehicle besides thrust.
@@ -158,6 +170,9 @@ pub struct Requests {
     pub set_params: Vec<(Param, f32)>,
     /// Done: return to this mode and disarm.
     pub finished: Option<Mode>,
+    /// Switch to this mode, staying armed (SURFACE done; a depth mode
+    /// that lost its sensor), with the reason the pilot is told.
+    pub switch_to: Option<(Mode, MavSeverity, String)>,
 }
 
 /// A mode's identity: a handle on its [`ModeInfo`] in the registry.
@@ -178,6 +193,7 @@ impl Mode {
     pub const GUIDED: Mode = Mode(&guided::INFO);
     pub const SURFACE: Mode = Mode(&surface::INFO);
     pub const ACRO: Mode = Mode(&acro::INFO);
+    pub const ALT_HOLD: Mode = Mode(&alt_hold::INFO);
     pub const MOTOR_DETECT: Mode = Mode(&motor_detect::INFO);
 
     /// Every mode rovpilot flies, in AVAILABLE_MODES order.
@@ -243,6 +259,54 @@ fn engage_heading(ctx: &mut EnterCtx<'_>) {
     );
 }
 
+/// STABILIZE's yaw, which the heading modes with a pilot share: the stick
+/// turns the held heading; released, the vehicle is braked and the heading
+/// it stopped at is held.
+fn pilot_heading(c: &mut Cycle<'_>, a: &Attitude) -> f32 {
+    let input = StickInput {
+        stick: c.yaw_stick,
+        dead_zone: c.params.value(Param::YAW_DZ),
+        rate_max_rad_s: c.params.value(Param::YAW_RATE_MAX).to_radians(),
+    };
+    match c.hold.steer(
+        input,
+        a.time_us,
+        a.yaw_rad,
+        a.yaw_rate_rad_s,
+        c.dt_s,
+        c.params,
+    ) {
+        Some(brake_pwm) => brake_pwm,
+        None => c
+            .hold
+            .control(a.yaw_rad, a.yaw_rate_rad_s, c.dt_s, c.params),
+    }
+}
+
+/// The depth controller's gains from the `PSC_*` parameters.
+fn psc_gains(p: &ParamStore) -> PscGains {
+    let v = |q: Param| p.value(q) as f64;
+    PscGains {
+        pos_p: v(Param::PSC_POSZ_P),
+        vel_p: v(Param::PSC_VELZ_P),
+        acc_p: v(Param::PSC_ACCZ_P),
+        acc_i: v(Param::PSC_ACCZ_I),
+        acc_d: v(Param::PSC_ACCZ_D),
+        acc_imax: v(Param::PSC_ACCZ_IMAX),
+        acc_filt_hz: v(Param::PSC_ACCZ_FLTE),
+    }
+}
+
+/// The pilot's vertical limits from `PILOT_SPEED_UP/DN` and `PILOT_ACCEL_Z`.
+fn psc_limits(p: &ParamStore) -> PscLimits {
+    let v = |q: Param| p.value(q) as f64;
+    PscLimits::from_pilot_cm(
+        v(Param::PILOT_SPEED_UP),
+        v(Param::PILOT_SPEED_DN),
+        v(Param::PILOT_ACCEL_Z),
+    )
+}
+
 /// The names of the modes rovpilot flies, in registry order, joined by `sep`
 /// (for messages and docs that list them).
 pub fn names(sep: &str) -> String {
@@ -285,6 +349,7 @@ mod tests {
             (Mode::GUIDED, 4, "GUIDED"),
             (Mode::SURFACE, 9, "SURFACE"),
             (Mode::ACRO, 1, "ACRO"),
+            (Mode::ALT_HOLD, 2, "ALT_HOLD"),
             (Mode::MOTOR_DETECT, 20, "MOTOR_DETECT"),
         ] {
             assert_eq!((m.number(), m.name()), (n, name));

@@ -7,8 +7,7 @@
 
 use super::{Cycle, EnterCtx, FlightMode, ModeInfo};
 use crate::mixer::Demand;
-use crate::params::Param;
-use crate::vehicle::heading::{HeadingHold, StickInput};
+use crate::vehicle::heading::HeadingHold;
 
 pub static INFO: ModeInfo = ModeInfo {
     number: 0,
@@ -33,24 +32,7 @@ impl FlightMode for Stabilize {
         let Some(a) = c.attitude else {
             return Demand::default();
         };
-        let input = StickInput {
-            stick: c.yaw_stick,
-            dead_zone: c.params.value(Param::YAW_DZ),
-            rate_max_rad_s: c.params.value(Param::YAW_RATE_MAX).to_radians(),
-        };
-        let yaw_pwm = match c.hold.steer(
-            input,
-            a.time_us,
-            a.yaw_rad,
-            a.yaw_rate_rad_s,
-            c.dt_s,
-            c.params,
-        ) {
-            Some(brake_pwm) => brake_pwm,
-            None => c
-                .hold
-                .control(a.yaw_rad, a.yaw_rate_rad_s, c.dt_s, c.params),
-        };
+        let yaw_pwm = super::pilot_heading(c, &a);
         Demand { yaw_pwm, ..c.pilot }
     }
 
