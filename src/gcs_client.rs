@@ -60,6 +60,8 @@ pub struct Client {
     pub sys_id: u8,
     /// Every STATUSTEXT the autopilot sent while this client was reading.
     pub statustexts: Vec<String>,
+    /// The depth the autopilot last reported (AHRS2), m.
+    pub depth_m: Option<f64>,
     /// Where every frame heard is recorded, if anywhere.
     tlog: Option<crate::tlog::TlogWriter>,
 }
@@ -95,6 +97,16 @@ pub fn note_text(f: &Frame, out: &mut Vec<String>) {
             if let Ok(text) = t.text.to_str() {
                 out.push(text.to_string());
             }
+        }
+    }
+}
+
+/// Notes the depth the autopilot reports (AHRS2 `altitude`, negative
+/// below the surface), as a positive depth in m.
+pub fn note_depth(f: &Frame, depth_m: &mut Option<f64>) {
+    if f.msg_id() == AHRS2_DATA::ID && f.comp_id() == 1 {
+        if let Ok(MavMessage::AHRS2(a)) = f.decode() {
+            *depth_m = Some(-a.altitude as f64);
         }
     }
 }
@@ -161,6 +173,7 @@ impl Client {
             split: Splitter::new(),
             sys_id: 1,
             statustexts: Vec::new(),
+            depth_m: None,
             tlog: None,
         })
     }
@@ -197,6 +210,7 @@ impl Client {
     /// Notes texts and records one frame heard.
     fn heard(&mut self, f: &Frame) {
         note_text(f, &mut self.statustexts);
+        note_depth(f, &mut self.depth_m);
         if let Some(t) = self.tlog.as_mut() {
             let _ = t.write(unix_us(), f);
         }

@@ -173,3 +173,30 @@ fn the_default_in_process_link_gives_the_pty_links_figures() {
         "{err}"
     );
 }
+
+/// ArduSub's AltitudeHold autotest as a scenario: its depth criteria pass,
+/// over the in-process link and a pty alike, and a stricter one fails.
+#[test]
+fn the_depth_hold_scenario_passes_and_its_criteria_can_fail() {
+    let dir = common::temp_dir("scenario-depth");
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let file = repo.join("scripts/scenarios/depth-hold.scn");
+    let o = scenario(&file, &dir.join("default"), &["--check"], &dir);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let pty = scenario_json(&file, &dir.join("pty"), "pty");
+    assert_eq!(pty["failures"], Value::Array(vec![]), "{pty}");
+    // The run went to depth and the vehicle reported it.
+    let csv = std::fs::read_to_string(dir.join("pty/run.csv")).unwrap();
+    let deepest = csv
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split(',').nth(7)?.parse::<f64>().ok())
+        .fold(0.0, f64::max);
+    assert!(deepest > 1.8, "{deepest}");
+    let strict = dir.join("strict.scn");
+    let text = std::fs::read_to_string(&file).unwrap();
+    std::fs::write(&strict, text + "check depth_hold_m < 0.001 from 19 to 35\n").unwrap();
+    let o = scenario(&strict, &dir.join("strict"), &["--check"], &dir);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("depth_hold_m"));
+}

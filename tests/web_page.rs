@@ -173,10 +173,17 @@ fn the_page_its_tables_and_the_gains_analysis() {
         .filter(|x| x["flown"] == true)
         .map(|x| x["name"].as_str().unwrap())
         .collect();
-    for mode in ["MANUAL", "STABILIZE", "ACRO", "GUIDED", "SURFACE"] {
+    for mode in [
+        "MANUAL",
+        "STABILIZE",
+        "ACRO",
+        "ALT_HOLD",
+        "GUIDED",
+        "SURFACE",
+    ] {
         assert!(flown.contains(&mode), "{mode} in {flown:?}");
     }
-    assert!(!flown.contains(&"ALT_HOLD"));
+    assert!(!flown.contains(&"POSHOLD"));
 
     // The figures are those of the same simulation on the daemon's plant.
     let g = d.json("/api/gains?kp=300&ki=50");

@@ -22,7 +22,7 @@ use tokio::sync::mpsc;
 
 use super::run::RunError;
 use crate::daemon::{self, BoardSpec, RunConfig};
-use crate::gcs_client::{ack_result, gcs_heartbeat, note_text};
+use crate::gcs_client::{ack_result, gcs_heartbeat, note_depth, note_text};
 use crate::link::{new_link_id, HubEvent, HubTx, LinkCounters, LinkId, LinkTx, Role, LINK_QUEUE};
 use crate::mav::{Encoder, Frame};
 use crate::sitl::board::SitlBoard;
@@ -84,6 +84,8 @@ pub(super) trait Player: Send {
     fn drain(&mut self);
     /// Every STATUSTEXT the autopilot sent the ground station.
     fn statustexts(&self) -> &[String];
+    /// The depth the autopilot last reported (AHRS2), m.
+    fn reported_depth_m(&self) -> Option<f64>;
 }
 
 /// The whole chain of an error, `outer: inner: ...`.
@@ -111,6 +113,7 @@ pub(super) struct HubPlayer {
     sim: SitlBoard,
     sys_id: u8,
     statustexts: Vec<String>,
+    depth_m: Option<f64>,
     /// Frames for the hub, in order, put in its queue from inside the
     /// runtime at the next wait (a send from outside would wake the runtime
     /// through the kernel).
@@ -175,6 +178,7 @@ impl HubPlayer {
             sim,
             sys_id: 1,
             statustexts: Vec::new(),
+            depth_m: None,
             outbox: Vec::with_capacity(8),
         })
     }
@@ -183,7 +187,7 @@ impl HubPlayer {
     /// a frame `pred` accepts (or `limit` passes).
     fn wait_gcs(&mut self, limit: Duration, mut pred: impl FnMut(&Frame) -> bool) -> Option<Frame> {
         let (hub, outbox) = (&self.hub, &mut self.outbox);
-        let (rx, texts) = (&mut self.gcs_rx, &mut self.statustexts);
+        let (rx, texts, depth) = (&mut self.gcs_rx, &mut self.statustexts, &mut self.depth_m);
         self.rt.block_on(async {
             if !flush(hub, outbox).await {
                 return None;
@@ -191,6 +195,7 @@ impl HubPlayer {
             tokio::time::timeout(limit, async {
                 while let Some(f) = rx.recv().await {
                     note_text(&f, texts);
+                    note_depth(&f, depth);
                     if pred(&f) {
                         return Some(f);
                     }
@@ -283,10 +288,15 @@ impl Player for HubPlayer {
     fn drain(&mut self) {
         while let Ok(f) = self.gcs_rx.try_recv() {
             note_text(&f, &mut self.statustexts);
+            note_depth(&f, &mut self.depth_m);
         }
     }
 
     fn statustexts(&self) -> &[String] {
         &self.statustexts
+    }
+
+    fn reported_depth_m(&self) -> Option<f64> {
+        self.depth_m
     }
 }

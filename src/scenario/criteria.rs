@@ -38,6 +38,8 @@ pub const WINDOW_METRICS: &[&str] = &[
     "effort_rms_pwm",
     "effort_tv_pwm",
     "saturation_s",
+    "depth_error_m",
+    "depth_hold_m",
 ];
 
 /// Figures of each stick release.
@@ -153,6 +155,22 @@ pub fn window(samples: &[Sample], from_s: f64, to_s: f64, name: &str) -> Option<
         }
         "effort_rms_pwm" => Some((u.iter().map(|v| v * v).sum::<f64>() / u.len() as f64).sqrt()),
         "effort_tv_pwm" => Some(u.windows(2).map(|w| (w[1] - w[0]).abs()).sum()),
+        "depth_error_m" => idx
+            .iter()
+            .filter_map(|&i| {
+                samples[i]
+                    .depth_est_m
+                    .map(|e| (e - samples[i].depth_m).abs())
+            })
+            .reduce(f64::max),
+        "depth_hold_m" => {
+            let d0 = samples[idx[0]].depth_m;
+            Some(
+                idx.iter()
+                    .map(|&i| (samples[i].depth_m - d0).abs())
+                    .fold(0.0, f64::max),
+            )
+        }
         "saturation_s" => Some(
             idx.iter()
                 .filter(|&&i| samples[i].u_pwm.abs() >= SATURATED_PWM)
@@ -238,6 +256,8 @@ mod tests {
             u_pwm,
             stick,
             disturbance_pwm: 0.0,
+            depth_m: 0.0,
+            depth_est_m: None,
         }
     }
 

@@ -25,9 +25,13 @@
 //! at 12 disturbance 40     # constant disturbance torque from now on, as PWM
 //! at 15 stick 0.3          # yaw stick position, -1..1 (MANUAL_CONTROL r)
 //! at 20 gyro_bias 1        # the gyro's z bias from now on, deg/s (SIM_GYR1_BIAS_Z)
+//! at 25 throttle -1        # throttle stick, -1..1, positive up (MANUAL_CONTROL z)
+//! at 40 buoyancy 1.2       # net buoyancy from now on, N (SIM_BUOYANCY)
 //! check overshoot_pct < 25 # a criterion on every step's figures (any field of analyze --json)
 //! check heading_rms_deg < 3 from 10 to 60   # over a window (s; default: the whole run)
 //! check bounce_back_deg < 2                 # on every stick release in the window
+//! check depth_error_m < 0.05 from 30 to 60   # reported depth against the truth
+//! check depth_hold_m < 0.05 from 35 to 60    # true depth's largest change in the window
 //! check no_failsafe        # fails if any failsafe trips during the run
 //! ```
 //!
@@ -76,6 +80,10 @@ pub enum Action {
     /// Set the board's gyro bias on z from now on, deg/s (SIM_GYR1_BIAS_Z):
     /// a bias that appears while running.
     GyroBias(f64),
+    /// The throttle stick, -1..1, positive up (MANUAL_CONTROL z).
+    Throttle(f64),
+    /// The vehicle's net buoyancy from now on, N (SIM_BUOYANCY).
+    Buoyancy(f64),
 }
 
 /// A pass/fail criterion.
@@ -332,9 +340,23 @@ impl Scenario {
                             }
                             Action::GyroBias(v)
                         }
+                        "throttle" => {
+                            let v = num(3)?;
+                            if v.abs() > 1.0 {
+                                return Err(err("throttle positions are within -1..1".into()));
+                            }
+                            Action::Throttle(v)
+                        }
+                        "buoyancy" => {
+                            let v = num(3)?;
+                            if v.abs() > 20.0 {
+                                return Err(err("buoyancy must be within -20..20 N".into()));
+                            }
+                            Action::Buoyancy(v)
+                        }
                         o => {
                             return Err(err(format!(
-                                "unknown action `{o}`: mode, step, disturbance, stick or gyro_bias"
+                                "unknown action `{o}`: mode, step, disturbance, stick, throttle, buoyancy or gyro_bias"
                             )))
                         }
                     };

@@ -27,6 +27,10 @@ pub struct Sample {
     pub stick: f64,
     /// The disturbance torque the scenario applies, PWM.
     pub disturbance_pwm: f64,
+    /// True depth, m.
+    pub depth_m: f64,
+    /// The depth the vehicle reports (AHRS2), m, once it reports one.
+    pub depth_est_m: Option<f64>,
 }
 
 /// One step's figures.
@@ -336,15 +340,25 @@ impl Report {
     }
 }
 
-/// The run as CSV: time, setpoint, yaw, thruster pulses.
+/// The run as CSV: time, setpoint, yaw, thruster pulses, true and
+/// reported depth (empty before the vehicle reports one).
 pub fn csv(samples: &[Sample]) -> String {
-    let mut s =
-        String::from("time_s,setpoint_rad,yaw_rad,port_pwm,starboard_pwm,vertical_pwm,diff_pwm\n");
+    let mut s = String::from(
+        "time_s,setpoint_rad,yaw_rad,port_pwm,starboard_pwm,vertical_pwm,diff_pwm,depth_m,depth_est_m\n",
+    );
     for p in samples {
+        let est = p.depth_est_m.map_or(String::new(), |d| format!("{d:.4}"));
         let _ = writeln!(
             s,
-            "{:.3},{:.6},{:.6},{},{},{},{:.1}",
-            p.t_s, p.setpoint_rad, p.yaw_rad, p.pulses[0], p.pulses[1], p.pulses[2], p.u_pwm
+            "{:.3},{:.6},{:.6},{},{},{},{:.1},{:.4},{est}",
+            p.t_s,
+            p.setpoint_rad,
+            p.yaw_rad,
+            p.pulses[0],
+            p.pulses[1],
+            p.pulses[2],
+            p.u_pwm,
+            p.depth_m
         );
     }
     s
@@ -375,6 +389,8 @@ mod tests {
                     u_pwm: 0.0,
                     stick: 0.0,
                     disturbance_pwm: 0.0,
+                    depth_m: 0.0,
+                    depth_est_m: None,
                 }
             })
             .collect();

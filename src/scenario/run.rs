@@ -117,6 +117,9 @@ const STEPS_PER_REPORT: usize = 50;
 /// off the board link.
 const SYNC_REQUEST: [f32; 4] = [242.0, 0.0, 0.0, 0.0];
 
+/// REQUEST_MESSAGE of AHRS2 (the vehicle's depth).
+const AHRS2_REQUEST: [f32; 4] = [178.0, 0.0, 0.0, 0.0];
+
 /// Samples between two MANUAL_CONTROL keep-alives.
 const STICK_EVERY: usize = 5;
 
@@ -198,11 +201,12 @@ fn start(scn: &Scenario, dir: &Path, link: BoardLink) -> Result<Box<dyn Player>,
 }
 
 /// The pilot's sticks: yaw at `stick`, heave neutral.
-fn sticks(stick: f64) -> MavMessage {
+/// The pilot's sticks: yaw and throttle (-1..1, positive up).
+fn sticks(stick: f64, throttle: f64) -> MavMessage {
     MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
         target: 1,
         r: (stick * 1000.0) as i16,
-        z: 500,
+        z: (500.0 + throttle * 500.0).round() as i16,
         ..Default::default()
     })
 }
@@ -235,9 +239,14 @@ fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, R
     let p = player.as_mut();
     p.wait_vehicle()?;
     align_and_arm(p)?;
+    // The depth criteria compare the vehicle's reported depth with the
+    // truth at every sample: its AHRS2 is asked for each time (its streams
+    // run on the daemon's clock, which a lock-step run outpaces).
+    let wants_depth = scn.checks.iter().any(|c| c.metric.starts_with("depth_"));
     let t_base = p.sim().time_s();
     let mut setpoint = p.sim().yaw_rad();
     let mut stick = 0.0f64;
+    let mut throttle = 0.0f64;
     let mut steps = Vec::new();
     let mut events = scn.timeline.iter().peekable();
     let wall0 = Instant::now();
@@ -264,12 +273,17 @@ fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, R
                 }
                 Action::Disturbance(d) => p.sim().config.disturbance_pwm = *d,
                 Action::GyroBias(b) => p.sim().config.sim.gyro_bias_rad_s[2] = b.to_radians(),
-                Action::Stick(s) => {
+                Action::Buoyancy(b) => p.sim().config.sim.buoyancy_n = *b,
+                Action::Stick(_) | Action::Throttle(_) => {
                     // The new stick goes out at once, and an acknowledged
                     // command behind it makes sure the daemon has it before
                     // the next sample, over any link.
-                    stick = *s;
-                    p.send(&sticks(stick))?;
+                    match a {
+                        Action::Stick(s) => stick = *s,
+                        Action::Throttle(s) => throttle = *s,
+                        _ => {}
+                    }
+                    p.send(&sticks(stick, throttle))?;
                     p.command(MavCmd::MAV_CMD_REQUEST_MESSAGE, SYNC_REQUEST)?;
                 }
             }
@@ -278,11 +292,13 @@ fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, R
         if k % HEARTBEAT_EVERY == 0 {
             p.send(&gcs_heartbeat())?;
         }
+        if wants_depth {
+            p.command(MavCmd::MAV_CMD_REQUEST_MESSAGE, AHRS2_REQUEST)?;
+        }
         if k % STICK_EVERY == 0 {
-            p.drain();
             // Pilot input is kept fresh (FS_PILOT_TIMEOUT); the value only
             // changes at the events above.
-            let _ = p.send(&sticks(stick));
+            let _ = p.send(&sticks(stick, throttle));
         }
         let sim = p.sim();
         samples.push(Sample {
@@ -293,6 +309,8 @@ fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, R
             u_pwm: sim.differential_pwm(),
             stick,
             disturbance_pwm: sim.config.disturbance_pwm,
+            depth_m: sim.water().depth_m(),
+            depth_est_m: p.reported_depth_m(),
         });
         if k % STEPS_PER_REPORT == 0 {
             let of = scn.duration_s.ceil() as usize;

@@ -198,6 +198,10 @@ impl Player for WirePlayer {
     fn statustexts(&self) -> &[String] {
         &self.gcs.statustexts
     }
+
+    fn reported_depth_m(&self) -> Option<f64> {
+        self.gcs.depth_m
+    }
 }
 
 /// A listening Unix socket at a fresh short path (socket paths are limited to

@@ -215,3 +215,41 @@ fn alt_hold_is_refused_without_a_depth_sensor_and_baro_calibration_zeroes() {
         MavResult::MAV_RESULT_FAILED
     );
 }
+
+#[test]
+fn depth_reaches_every_report() {
+    let mut l = ready(TRIM_BUOYANCY_N as f32);
+    go_and_hold(&mut l, 1.0, 0);
+    let truth = true_depth(&l);
+    let last = |pick: &dyn Fn(&MavMessage) -> Option<f64>| {
+        l.seen
+            .iter()
+            .rev()
+            .find_map(|(_, m)| pick(m))
+            .expect("sent")
+    };
+    let ahrs2 = last(&|m| match m {
+        MavMessage::AHRS2(a) => Some(-a.altitude as f64),
+        _ => None,
+    });
+    let vfr = last(&|m| match m {
+        MavMessage::VFR_HUD(v) => Some(-v.alt as f64),
+        _ => None,
+    });
+    let gpi = last(&|m| match m {
+        MavMessage::GLOBAL_POSITION_INT(g) => Some(-g.relative_alt as f64 / 1000.0),
+        _ => None,
+    });
+    let press = last(&|m| match m {
+        MavMessage::SCALED_PRESSURE2(p) => Some((p.press_abs as f64 * 100.0 - 101_325.0) / 9806.65),
+        _ => None,
+    });
+    for (name, d) in [
+        ("AHRS2", ahrs2),
+        ("VFR_HUD", vfr),
+        ("GLOBAL_POSITION_INT", gpi),
+        ("SCALED_PRESSURE2", press),
+    ] {
+        assert!((d - truth).abs() < 0.05, "{name}: {d} vs {truth}");
+    }
+}

@@ -352,11 +352,11 @@ def test_refusals_show_the_vehicles_reason_and_the_unchanged_value(page):
     page.connected()
     # A mode this vehicle cannot fly: DENIED, with ArduSub's reason.
     sel = page.el("mode-select")
-    page.until(lambda: sel.find_elements(By.CSS_SELECTOR, "option[value='2']"))
-    page.d.execute_script("arguments[0].value = '2'", sel)
+    page.until(lambda: sel.find_elements(By.CSS_SELECTOR, "option[value='16']"))
+    page.d.execute_script("arguments[0].value = '16'", sel)
     page.el("mode-set").click()
     page.until(lambda: page.attr("cmd-result", "data-result") == "MAV_RESULT_DENIED", what="DENIED")
-    page.until(lambda: "ALT_HOLD need alt estimate" in page.el("cmd-result").text, what="the reason")
+    page.until(lambda: "POSHOLD requires position" in page.el("cmd-result").text, what="the reason")
     assert page.el("mode").text == "MANUAL"
     # A value out of range: the vehicle's STATUSTEXT and its value, unchanged.
     page.open("params")

@@ -60,8 +60,15 @@ def test_mavproxy_magcal_finds_the_simulated_offsets_and_gyrocal_saves(tmp_path)
         time.sleep(1.0)
         mp.cmd("compassmot")
         mp.expect_all(r"COMPASSMOT_STATUS", r"Calibration successful", timeout=60)
-        # At 4x real time a sample can meet the pulse before last: within 20 %.
-        assert abs(param_value(mp, "COMPASS_PMOT1_X") + 10) < 2.0
+        # The results' echoes follow once they are on disk, which can be
+        # after the text. At 4x real time a sample can meet the pulse
+        # before last: within 20 %.
+        end = time.time() + 5
+        got = param_value(mp, "COMPASS_PMOT1_X")
+        while abs(got + 10) >= 2.0 and time.time() < end:
+            time.sleep(0.5)
+            got = param_value(mp, "COMPASS_PMOT1_X")
+        assert abs(got + 10) < 2.0, f"COMPASS_PMOT1_X {got}"
         assert param_value(mp, "COMPASS_PMOT_EN") == 1
     finally:
         mp.close()

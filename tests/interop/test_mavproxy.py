@@ -89,7 +89,7 @@ def test_mavproxy_session(daemon, tmp_path):
         time.sleep(1.0)
         assert abs(param_value(mp, "JS_GAIN_DEFAULT") - 0.7) < 1e-6
         # Disarmed and without a fix yet is fine; a mode rovpilot does not fly is not.
-        mp.cmd("mode ALT_HOLD")
+        mp.cmd("mode POSHOLD")
         mp.expect(r"DO_SET_MODE: DENIED")
     finally:
         mp.close()

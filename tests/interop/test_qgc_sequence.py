@@ -301,7 +301,10 @@ def fly_every_mode(q):
                 if not done:
                     set_mode(q, 19)
             else:
-                assert q.wait(3, lambda: q.mode == number), (name, q.mode)
+                # SURFACE at the surface hands over to ALT_HOLD at once,
+                # as ArduSub's does.
+                assert q.wait(3, lambda: q.mode == number or (number, q.mode) == (9, 2)), \
+                    (name, q.mode)
                 outcome[name] = "entered"
         else:
             assert q.mode != number or number == 19, name
@@ -368,10 +371,14 @@ def test_qgroundcontrol_connect_sequence(tmp_path):
         rates = {k: n / 3 for k, n in counts.items()}
         assert set(q.by_comp) == {1}, f"frames from components {q.by_comp}"
         for name, hz in [("ATTITUDE", 20), ("VFR_HUD", 10), ("SYS_STATUS", 2),
-                         ("GLOBAL_POSITION_INT", 3), ("SCALED_IMU", 2), ("SERVO_OUTPUT_RAW", 2)]:
+                         ("GLOBAL_POSITION_INT", 3), ("SCALED_IMU", 2), ("SERVO_OUTPUT_RAW", 2),
+                         ("AHRS2", 3), ("SCALED_PRESSURE2", 2)]:
             assert 0.6 * hz <= rates.get(name, 0) <= 1.5 * hz, (name, rates)
 
         outcome = fly_every_mode(q)
+        # The vehicle has its depth sensor: Depth Hold and Surface fly.
+        assert outcome["Depth Hold"] == "entered", outcome
+        assert outcome["Surface"] == "entered", outcome
         gamepad(q, params)
         print(f"AUTOPILOT_VERSION {v:#x}, capabilities {version.capabilities:#x}; "
               f"AVAILABLE_MODES {modes}")
