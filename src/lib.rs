@@ -7,16 +7,18 @@
 //! wire and the vehicle, which also reads no clock of its own).
 //!
 //! Maths (pure, synchronous; tested and benchmarked without sockets):
-//! - [`model`]: the yaw models: transfer functions and state space with
-//!   exact discretisation, the paper's plant specs, polynomials, angle wrap.
+//! - [`model`]: the vehicle's models: yaw (transfer functions and state
+//!   space with exact discretisation, the paper's plant specs), heave and
+//!   surge, the thruster, polynomials, angle wrap.
 //! - [`control`]: the one PI controller (the paper's heading loop, ACRO's
-//!   rate loop), ArduSub's heading hold as a pure controller (YAW_CTRL 1),
+//!   rate loop), ArduSub's depth cascade (ALT_HOLD's), ArduSub's heading
+//!   hold as a pure controller (YAW_CTRL 1),
 //!   the PI's shaping of a commanded heading (YAW_INPUT_TC), offline
 //!   closed-loop step simulation, step-response metrics.
 //! - [`sensors`]: the sensor room: attitude from the board's IMU (the
 //!   paper's complementary filter, the gyro's bias learnt while running),
-//!   the compass correction, the field check, and the sphere, ellipsoid and
-//!   circle fits the calibrations use.
+//!   the compass correction, the field check, the sphere, ellipsoid and
+//!   circle fits the calibrations use, and depth from the pressure sensor.
 //! - [`mixer`]: surge/yaw/heave demands to thruster pulses.
 //! - [`tune`]: closed-loop transfer functions, poles, stability margins, and
 //!   the tuners (root locus, GA, MPA, LQR) behind one interface, the search
@@ -60,7 +62,7 @@
 //!   transports they name (serial, UDP, TCP, Unix socket), each its own file;
 //!   reconnection; unreachable peers.
 //! - [`sitl`]: the simulated board (pure: sensor models around a plant from
-//!   [`model`]) and its runners: in-process, on a pseudo-terminal, or behind
+//!   [`model`], the water it moves in) and its runners: in-process, on a pseudo-terminal, or behind
 //!   any endpoint, at N times real time or in lock-step; and the board's
 //!   real firmware in an emulated ATmega2560 (simavr) with an MPU-9250
 //!   register model, its pins read as its motor drivers or ESCs read them

@@ -157,7 +157,7 @@ with_ardusub_params! {
     FS_GCS_TIMEOUT, Float, 5.0, 0.1, 120.0, "s",
         "Time without GCS contact (heartbeat, pilot input, command) before the GCS failsafe acts";
     FS_PILOT_INPUT, Int8, 2.0, 0.0, 2.0, "",
-        "Pilot input loss in a mode the sticks drive (MANUAL, STABILIZE, ACRO): 0 neutral only, 1 warn, 2 disarm";
+        "Pilot input loss in a mode the sticks drive (MANUAL, STABILIZE, ACRO, ALT_HOLD): 0 neutral only, 1 warn, 2 disarm";
     FS_PILOT_TIMEOUT, Float, 3.0, 0.1, 3.0, "s",
         "Pilot input older than this is replaced by neutral controls, then FS_PILOT_INPUT acts";
     BRD_TIMEOUT_MS, Int16, 500.0, 100.0, 5000.0, "ms",
