@@ -73,7 +73,9 @@ def test_alt_hold_dives_on_the_stick_and_holds(daemon):
     assert worst_report < 0.05, held
     # Cockpit's water temperature: the sensor's, colder below the surface.
     p = r.last["SCALED_PRESSURE2"]
-    assert p.press_abs > 1013.25 + 80 and 1480 <= p.temperature < 1500, p
+    truth = r.depth()[0]
+    assert abs(p.press_abs - (1013.25 + 98.0665 * truth)) < 2.0, (p.press_abs, truth)
+    assert abs(p.temperature - (1500 - 20 * truth)) <= 2, (p.temperature, truth)
     # SYS_STATUS: the depth sensor present and healthy.
     baro = mavutil.mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
     st = r.last["SYS_STATUS"]
