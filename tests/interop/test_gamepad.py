@@ -148,7 +148,7 @@ def test_refused_modes_say_why_and_available_modes_lists_the_enterable_ones(daem
     m.mav.command_long_send(1, 1, M.MAV_CMD_DO_SET_MODE, 0, 1, 16, 0, 0, 0, 0, 0)
     seen = texts(m, "requires position", 3)
     assert "Mode change failed: POSHOLD requires position" in seen, seen
-    assert command(m, M.MAV_CMD_DO_SET_MODE, 1, 2) == M.MAV_RESULT_DENIED
+    assert command(m, M.MAV_CMD_DO_SET_MODE, 1, 3) == M.MAV_RESULT_DENIED
     m.mav.command_long_send(1, 1, M.MAV_CMD_REQUEST_MESSAGE, 0, 435, 0, 0, 0, 0, 0, 0)
     modes, end = {}, time.time() + 3
     while time.time() < end:
@@ -157,7 +157,7 @@ def test_refused_modes_say_why_and_available_modes_lists_the_enterable_ones(daem
             modes[a.custom_mode] = a.mode_name
             if len(modes) == a.number_modes:
                 break
-    assert modes == {19: "MANUAL", 0: "STABILIZE", 1: "ACRO", 4: "GUIDED",
+    assert modes == {19: "MANUAL", 0: "STABILIZE", 1: "ACRO", 2: "ALT_HOLD", 4: "GUIDED",
                      9: "SURFACE", 20: "MOTOR_DETECT"}
     for n in modes:
         assert command(m, M.MAV_CMD_DO_SET_MODE, 1, n) == 0, f"mode {n} listed but refused"
