@@ -14,6 +14,7 @@ pub mod board;
 pub mod firmware;
 pub mod ihex;
 pub mod mpu9250;
+pub mod ms5837;
 #[cfg(feature = "emulator")]
 pub mod pins;
 pub mod pty;
