@@ -3,7 +3,7 @@
 profile, served from a port of its own, against `rovpilot run --sitl` with
 that origin in --web-origins. Asserts what a pilot sees: the vehicle
 connected, disarmed, in MANUAL; the default Submarine views imported (not
-"You currently have no widgets"); the heading, pilot gain, lights and
+"You currently have no widgets"); the heading, depth, water temperature, pilot gain, lights and
 camera tilt as numbers; arming from the page's slider, and the pilot-input
 failsafe disarming each arming (a browser without a joystick sends no
 MANUAL_CONTROL); and no request in a retry loop, counted from the
@@ -188,6 +188,12 @@ def test_cockpit_flies_the_vehicle_with_its_default_submarine_views(tmp_path, co
         with urllib.request.urlopen(
                 f"http://{vehicle}/v1/mavlink/vehicles/1/components/1/messages/ATTITUDE/message/yaw") as r:
             assert abs(float(yaw) - json.loads(r.read())) < 0.05
+        # Depth and the water's temperature from the depth sensor (AHRS2,
+        # SCALED_PRESSURE2), floating at the surface in 15 degC water.
+        b.until("the depth", lambda: b.lake("/mavlink/1/1/AHRS2/altitude") is not None)
+        assert abs(float(b.lake("/mavlink/1/1/AHRS2/altitude"))) < 0.05
+        b.until("the water temperature", lambda: b.indicator("Water Temp") not in (None, "--"))
+        assert abs(float(b.indicator("Water Temp")) - 15.0) < 0.2, b.indicator("Water Temp")
 
         # Arming from the page's slider; no joystick, so no MANUAL_CONTROL,
         # and the pilot-input failsafe disarms each arming after 3 s.
