@@ -86,3 +86,26 @@ fn compare_lists_the_paper_controllers_in_order() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("expected NAME=KP/KI"));
 }
+
+#[test]
+fn analyze_depth_compares_ardusubs_defaults_with_the_scaled_ones() {
+    let v = json(&["analyze", "depth", "--json", "--psc", "soft=1/4/5/3"]);
+    let c = v["controllers"].as_array().unwrap();
+    let names: Vec<&str> = c.iter().map(|x| x["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["ArduSub's defaults", "rovpilot's defaults", "soft"]);
+    let hold = |i: usize| c[i]["figures"]["hold_dev_m"].as_f64().unwrap();
+    // A BlueROV2's acceleration gains cannot hold this vehicle; the scaled
+    // ones hold it within 5 cm under a 1 N change.
+    assert!(hold(1) < 0.05, "{v}");
+    assert!(hold(0) > 10.0 * hold(1), "{v}");
+    assert_eq!(c[2]["gains"]["vel_p"].as_f64(), Some(4.0));
+    // Seeded: the same figures again.
+    assert_eq!(
+        json(&["analyze", "depth", "--json"])["controllers"][1],
+        c[1]
+    );
+    // A malformed controller is named.
+    let o = rovpilot(&["analyze", "depth", "--psc", "bad=1/2/x/4"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--psc `bad=1/2/x/4`"));
+}

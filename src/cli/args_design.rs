@@ -22,6 +22,29 @@ pub enum AnalyzeCmd {
     /// daemon in lock-step SITL on eq 18 and ARMAX at 0.5/1/1.5 inertia
     /// (station keeping, steps, bounce-back, drift, effort); seeded.
     Benchmark(BenchmarkArgs),
+    /// The depth benchmark: ArduSub's depth cascade on the heave model,
+    /// sensed with noise through the depth estimator (a dive and its
+    /// release, holds under +-1 N of buoyancy, effort), with ArduSub's own
+    /// defaults, rovpilot's scaled ones, the PSC_* given, and (with
+    /// --search) the gains a grid search finds; seeded.
+    Depth(DepthArgs),
+}
+
+#[derive(Args)]
+pub struct DepthArgs {
+    /// PSC_POSZ_P, PSC_VELZ_P, PSC_ACCZ_P, PSC_ACCZ_I of a controller to
+    /// add, NAME=POS/VEL/ACCP/ACCI (repeatable).
+    #[arg(long, value_name = "NAME=POS/VEL/ACCP/ACCI")]
+    pub psc: Vec<String>,
+    /// Also search the gains on a grid (180 flights).
+    #[arg(long)]
+    pub search: bool,
+    /// Seed of the sensors' noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Args)]

@@ -1,5 +1,6 @@
 //! Heading and depth control, pure maths. Depth: ArduSub's vertical
-//! position-velocity-acceleration cascade ([`depth`]). Heading: the paper's PI controller on yaw
+//! position-velocity-acceleration cascade ([`depth`]), flown offline on the
+//! heave model as the depth benchmark ([`depth_sim`]). Heading: the paper's PI controller on yaw
 //! ([`pi`]), ArduSub's heading hold (angle P into a rate PID, with its
 //! input shaping and release rule: [`ardusub_yaw`]), the PI's reference
 //! shaping of a commanded heading ([`shaping`]), the offline closed-loop simulation of a step through a plant
@@ -12,6 +13,7 @@
 
 pub mod ardusub_yaw;
 pub mod depth;
+pub mod depth_sim;
 pub mod metrics;
 pub mod pi;
 pub mod shaping;

@@ -8,9 +8,10 @@
 //! PARAM_SET is) and reported by STATUSTEXT in ArduSub's words; then the
 //! vehicle returns to the mode it came from and disarms.
 //!
-//! The vertical thruster (3) turns nothing the board's IMU can see (its
-//! accelerometer model has no heave), so it is not detectable on this
-//! vehicle: it is not pulsed and MOT_3_DIRECTION is left alone.
+//! The vertical thruster (3) turns the vehicle about no axis, and ArduSub's
+//! detection reads the gyro alone, so it is not detectable this way (its
+//! push shows in depth, which ArduSub's detection does not use): it is not
+//! pulsed and MOT_3_DIRECTION is left alone.
 
 use mavlink::dialects::ardupilotmega::MavSeverity;
 
