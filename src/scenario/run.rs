@@ -310,7 +310,13 @@ fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, R
             stick,
             disturbance_pwm: sim.config.disturbance_pwm,
             depth_m: sim.water().depth_m(),
-            depth_est_m: p.reported_depth_m(),
+            // Asked for at every sample when a criterion needs it; the
+            // background stream's timing would differ between links.
+            depth_est_m: if wants_depth {
+                p.reported_depth_m()
+            } else {
+                None
+            },
         });
         if k % STEPS_PER_REPORT == 0 {
             let of = scn.duration_s.ceil() as usize;
