@@ -316,7 +316,7 @@ impl DepthController {
             i_pwm: self.integ * scale,
             d_pwm: d * scale,
         };
-        self.output_pwm(p + self.integ + d)
+        self.output_pwm(out)
     }
 
     fn output_pwm(&self, out: f64) -> f64 {

@@ -312,6 +312,14 @@ impl Scenario {
                     if w.len() != 4 {
                         return Err(err(format!("`{line}`: expected `at TIME ACTION VALUE`")));
                     }
+                    // The action's value, refused beyond +-limit.
+                    let bounded = |limit: f64, why: &str| -> Result<f64, ScenarioError> {
+                        let v = num(3)?;
+                        if v.abs() > limit {
+                            return Err(err(why.into()));
+                        }
+                        Ok(v)
+                    };
                     let t = num(1)?;
                     if t < 0.0 {
                         return Err(err("times must be >= 0".into()));
@@ -326,33 +334,17 @@ impl Scenario {
                         })?),
                         "step" => Action::Step(num(3)?),
                         "disturbance" => Action::Disturbance(num(3)?.clamp(-400.0, 400.0)),
-                        "stick" => {
-                            let v = num(3)?;
-                            if v.abs() > 1.0 {
-                                return Err(err("stick positions are within -1..1".into()));
-                            }
-                            Action::Stick(v)
-                        }
-                        "gyro_bias" => {
-                            let v = num(3)?;
-                            if v.abs() > 50.0 {
-                                return Err(err("gyro_bias must be within -50..50 deg/s".into()));
-                            }
-                            Action::GyroBias(v)
-                        }
-                        "throttle" => {
-                            let v = num(3)?;
-                            if v.abs() > 1.0 {
-                                return Err(err("throttle positions are within -1..1".into()));
-                            }
-                            Action::Throttle(v)
-                        }
+                        "stick" => Action::Stick(bounded(1.0, "stick positions are within -1..1")?),
+                        "gyro_bias" => Action::GyroBias(bounded(
+                            50.0,
+                            "gyro_bias must be within -50..50 deg/s",
+                        )?),
+                        "throttle" => Action::Throttle(bounded(
+                            1.0,
+                            "throttle positions are within -1..1",
+                        )?),
                         "buoyancy" => {
-                            let v = num(3)?;
-                            if v.abs() > 20.0 {
-                                return Err(err("buoyancy must be within -20..20 N".into()));
-                            }
-                            Action::Buoyancy(v)
+                            Action::Buoyancy(bounded(20.0, "buoyancy must be within -20..20 N")?)
                         }
                         o => {
                             return Err(err(format!(

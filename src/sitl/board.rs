@@ -255,11 +255,8 @@ impl SitlBoard {
     /// vertical): in proportion to its pulse's offset, in the direction it
     /// drives its motor.
     pub fn thruster_currents_a(&self) -> [f64; 3] {
-        std::array::from_fn(|i| {
-            let d = (self.pulses[i] as f64 - NEUTRAL_PWM as f64) / 400.0;
-            let d = if self.config.reversed[i] { -d } else { d };
-            self.config.thruster_full_a * d
-        })
+        self.thrust_offsets_pwm()
+            .map(|d| self.config.thruster_full_a * (d / 400.0))
     }
 
     /// The turbidity sensor's output, mV: clear water with a slow plume
@@ -294,15 +291,8 @@ impl SitlBoard {
     /// The plant's input: half the difference of the rear thrusters' thrust
     /// offsets (a reversed thruster's pulse pushes the other way).
     pub fn differential_pwm(&self) -> f64 {
-        let thrust = |i: usize| {
-            let d = self.pulses[i] as f64 - NEUTRAL_PWM as f64;
-            if self.config.reversed[i] {
-                -d
-            } else {
-                d
-            }
-        };
-        (thrust(0) - thrust(1)) / 2.0
+        let [p, s, _] = self.thrust_offsets_pwm();
+        (p - s) / 2.0
     }
 
     /// Current drawn from the supply now, A: the electronics plus each

@@ -122,7 +122,7 @@ impl Vehicle {
         let healthy = self.depth.est.healthy(now_us) && !self.depth.board_fault;
         let sg = self.params.value(Param::BARO_SPEC_GRAV) as f64;
         DepthStatus {
-            present: self.depth.est.present() || self.depth.board_fault,
+            present: self.depth_present(),
             healthy,
             estimate: if healthy {
                 self.depth.est.estimate(sg)
