@@ -15,7 +15,6 @@ use super::sensing::RawImu;
 use super::Vehicle;
 use crate::params::Param;
 use crate::sensors::compass_cal::{CalLimits, CalStatus, CompassCal};
-use crate::sensors::estimator::wrap_pi;
 
 /// MAV_CMD numbers handled here.
 pub mod cmd {
@@ -253,13 +252,8 @@ impl Vehicle {
         let gyr = |r: &RawImu| r.gyro_rad_s;
         let (acc_m, gyr_m) = (mean(&acc), mean(&gyr));
         // A steady turn looks like a bias to the gyro; the compass sees it.
-        let turn = match (s.samples.first(), s.samples.last()) {
-            (Some(a), Some(b)) if a.mag_mgauss != [0.0; 3] => {
-                let h = |r: &RawImu| r.mag_mgauss[1].atan2(r.mag_mgauss[0]);
-                wrap_pi(h(b) - h(a)).abs()
-            }
-            _ => 0.0,
-        };
+        let mags: Vec<[f32; 3]> = s.samples.iter().map(|r| r.mag_mgauss).collect();
+        let turn = self.mag_correction().turn_rad(&mags, acc_m);
         let (acc_sd, gyr_sd) = (sd(&acc, acc_m), sd(&gyr, gyr_m));
         let moving = if acc_sd > STILL_ACCEL_SD_MG {
             Some(format!("accel {acc_sd:.0} mg"))

@@ -179,6 +179,36 @@ fn the_bench_calibration_finds_the_simulated_distortion() {
 }
 
 #[test]
+fn a_still_vehicle_passes_the_gyro_calibration_whatever_its_hard_iron() {
+    // The offsets cancel the raw horizontal field, so the raw reading's
+    // angle is noise alone (CI once failed MAVProxy's gyrocal so: "turned
+    // 4.4 deg"); the compass is calibrated for them, as after a magcal.
+    let mut l = sim_loop();
+    let raw = l.v.sense.raw.as_ref().unwrap().mag_mgauss;
+    for (axis, v) in ["X", "Y"].iter().zip(raw) {
+        l.set_param(&format!("SIM_MAG1_OFS_{axis}"), v);
+        l.set_param(&format!("COMPASS_OFS_{axis}"), v);
+    }
+    l.run_s(1.0);
+    let now = l.v.sense.raw.as_ref().unwrap().mag_mgauss;
+    assert!(now[0].hypot(now[1]) < 10.0, "raw horizontal {now:?}");
+    let gyro = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    for _ in 0..10 {
+        assert_eq!(
+            l.command_waiting(MavCmd::MAV_CMD_PREFLIGHT_CALIBRATION, gyro, 0.5),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+    }
+    // And a turn is still seen: the bench tumble refused.
+    l.set_param("SIM_TUMBLE_RATE", 30.0);
+    l.run_s(1.0);
+    assert_eq!(
+        l.command_waiting(MavCmd::MAV_CMD_PREFLIGHT_CALIBRATION, gyro, 0.5),
+        MavResult::MAV_RESULT_FAILED
+    );
+}
+
+#[test]
 fn gyro_calibration_saves_the_offsets_still_and_refuses_a_moving_vehicle() {
     let mut l = sim_loop();
     l.set_param("SIM_GYR1_BIAS_Z", 0.02);
