@@ -63,7 +63,7 @@ impl MagCorrection {
     /// gravity (`accel_mg`, the mean specific force), which a turn about the
     /// vertical swings round.
     pub fn turn_rad(&self, raw: &[[f32; 3]], accel_mg: [f32; 3]) -> f32 {
-        if raw.len() < 2 || raw.iter().any(|r| *r == [0.0; 3]) {
+        if raw.len() < 2 || raw.contains(&[0.0; 3]) {
             return 0.0;
         }
         let q = (raw.len() / 4).max(1);
