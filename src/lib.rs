@@ -65,7 +65,7 @@
 //!   [`model`], the water it moves in) and its runners: in-process, on a pseudo-terminal, or behind
 //!   any endpoint, at N times real time or in lock-step; and the board's
 //!   real firmware in an emulated ATmega2560 (simavr) with an MPU-9250
-//!   register model, its pins read as its motor drivers or ESCs read them
+//!   register model and an MS5837 depth sensor on its I2C bus, its pins read as its motor drivers or ESCs read them
 //!   driving the same plant (the emulator only with
 //!   the `emulator` feature: it builds C against libelf and libclang).
 //! - [`hub`]: the task every frame passes through: signing gate, record,

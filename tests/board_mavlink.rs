@@ -55,8 +55,8 @@ fn each_pinned_message_has_the_daemons_id_and_crc_extra() {
     }
     seen.sort();
     eprintln!("{}", seen.join("\n"));
-    // The eight the board sends or takes.
-    assert_eq!(seen.len(), 8, "{seen:?}");
+    // The nine the board sends or takes.
+    assert_eq!(seen.len(), 9, "{seen:?}");
 }
 
 fn files(dir: &Path, under: &Path, out: &mut Vec<PathBuf>) {

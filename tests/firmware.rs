@@ -114,6 +114,9 @@ fn firmware_boots_streams_the_imu_at_50_hz_and_drives_its_pins() {
     let mut seq: Option<u8> = None;
     let (mut gaps, mut frames_n, mut bytes) = (0u32, 0u32, 0u64);
     let mut cyc_max = 0i32;
+    // The window opens wherever the line is: the bytes before its first
+    // whole frame are the tail of one, not garbage.
+    let mut lead_in: Option<u64> = None;
     while b.time_us() < start_us + 60_000_000 {
         b.run_for_us(100_000).unwrap();
         let tx = b.take_tx();
@@ -136,6 +139,9 @@ fn firmware_boots_streams_the_imu_at_50_hz_and_drives_its_pins() {
                     }
                 }
             });
+            if frames_n > 0 && lead_in.is_none() {
+                lead_in = Some(split.stats.garbage_bytes);
+            }
         }
     }
     let span_s = (b.time_us() - start_us) as f64 * 1e-6;
@@ -150,7 +156,9 @@ fn firmware_boots_streams_the_imu_at_50_hz_and_drives_its_pins() {
     );
     assert!((rate_hz - 50.0).abs() <= 0.5, "{rate_hz} Hz");
     assert_eq!(gaps, 0);
-    assert_eq!((bad.crc_errors, bad.garbage_bytes), (0, 0));
+    let lead_in = lead_in.unwrap_or(0);
+    assert!(lead_in <= 280, "{lead_in} bytes before the first frame");
+    assert_eq!((bad.crc_errors, bad.garbage_bytes), (0, lead_in));
 
     // Commands beyond the range are clamped: 1000 -> 1100 us, 2000 -> 1900 us.
     let cmd = command([1000, 2000, 1000, 2000]);

@@ -7,6 +7,7 @@
 #include "analog.h"
 #include "config.h"
 #include "cycletime.h"
+#include "depth.h"
 #include "imu.h"
 #include "link.h"
 #include "outputs.h"
@@ -31,6 +32,7 @@ uint32_t next_imu_svc_ms;  // the IMU's upkeep time, reported apart
 uint32_t next_sample_us, next_heartbeat_ms, next_power_ms, next_report_ms,
     next_fault_text_ms;
 AnalogReadings analog;
+DepthReading depth;
 uint16_t late_samples;  // cycles that started a whole period late
 uint32_t next_vcc_text_ms;
 
@@ -43,10 +45,10 @@ struct Report {
   uint8_t next;
   bool slot;  // a control cycle has passed since the last message
   uint16_t load_permille;
-  uint32_t cyc, imu, tx, rx;
+  uint32_t cyc, imu, tx, rx, dep;
 };
 Report report;
-const uint8_t REPORT_ITEMS = 10;
+const uint8_t REPORT_ITEMS = 11;
 
 // A Vcc under VCC_LOW_MV, at most every VCC_TEXT_PERIOD_MS.
 void check_vcc(uint32_t now_ms) {
@@ -68,6 +70,14 @@ void report_reset() {
 }
 
 bool imu_ok() { return imu_health().motion_ok; }
+
+void report_depth() {
+  char text[51];
+  depth_describe(text, sizeof(text));
+  DepthFault f = depth_health().fault;
+  link_send_text(f == DEPTH_OK || f == DEPTH_DISABLED ? LINK_SEVERITY_INFO : LINK_SEVERITY_WARNING,
+                 text);
+}
 
 void report_imu() {
   char text[51];
@@ -107,6 +117,7 @@ void start_report() {
   report.imu = cycle_take_max_cpu_cycles(PART_IMU);
   report.tx = cycle_take_max_cpu_cycles(PART_TX);
   report.rx = cycle_take_max_cpu_cycles(PART_RX);
+  report.dep = cycle_take_max_cpu_cycles(PART_DEPTH);
   report.next = 1;
   report.slot = false;
 }
@@ -117,7 +128,7 @@ bool send_report_item(uint32_t now_ms) {
   while (report.next > 0 && report.next <= REPORT_ITEMS) {
     uint8_t item = report.next++;
     switch (item) {
-      case 1: link_send_sys_status(imu_health(), analog.supply_mv, report.load_permille); return true;
+      case 1: link_send_sys_status(imu_health(), depth_health(), analog.supply_mv, report.load_permille); return true;
       case 2: link_send_named_int("CYC_MAX", (int32_t)report.cyc, now_ms); return true;
       case 3: link_send_named_int("IMU_MAX", (int32_t)report.imu, now_ms); return true;
       case 4: link_send_named_int("TX_MAX", (int32_t)report.tx, now_ms); return true;
@@ -139,6 +150,11 @@ bool send_report_item(uint32_t now_ms) {
         if (!link_counters().tx_waits) break;
         link_send_named_int("TX_WAIT", link_counters().tx_waits, now_ms);
         return true;
+      // The depth driver's longest step (a transfer, or the compensation).
+      case 11:
+        if (depth_health().fault == DEPTH_DISABLED) break;
+        link_send_named_int("DEP_MAX", (int32_t)report.dep, now_ms);
+        return true;
     }
   }
   report.next = 0;
@@ -150,6 +166,8 @@ void housekeeping(uint32_t now_ms) {
   if (imu_take_change()) {
     report_imu();  // every change of the IMU's health, as it happens
     next_fault_text_ms = now_ms + FAULT_TEXT_PERIOD_MS;
+  } else if (depth_take_change()) {
+    report_depth();
   } else if ((int32_t)(now_ms - next_heartbeat_ms) >= 0) {
     next_heartbeat_ms += HEARTBEAT_PERIOD_MS;
     link_send_heartbeat(imu_ok());
@@ -171,6 +189,13 @@ void housekeeping(uint32_t now_ms) {
   } else if (!imu_ok() && (int32_t)(now_ms - next_fault_text_ms) >= 0) {
     next_fault_text_ms = now_ms + FAULT_TEXT_PERIOD_MS;
     report_imu();
+  } else if (depth_take(&depth)) {
+    link_send_pressure(depth);
+  } else if (depth_due(micros())) {
+    // The depth sensor's next step (one transfer, or the arithmetic), measured.
+    uint16_t t0 = cycle_ticks();
+    depth_service(micros());
+    cycle_record(PART_DEPTH, t0, cycle_ticks());
   } else {
     // The IMU's upkeep (probe, bus recovery, read-back), measured.
     uint16_t t0 = cycle_ticks();
@@ -193,6 +218,8 @@ void board_setup() {
   analog_begin();
   imu_begin();  // about 0.6 s: reset, checks, gyro bias while still
   report_imu();
+  depth_begin();  // about 4 ms: reset, PROM, CRC
+  report_depth();
   uint32_t now_ms = millis();
   next_heartbeat_ms = now_ms;
   next_power_ms = now_ms + 250;

@@ -63,3 +63,16 @@
 #ifndef ROV_LINK_BAUD
 #define ROV_LINK_BAUD 115200
 #endif
+
+// --- The depth sensor ----------------------------------------------------------
+// A Blue Robotics Bar30 (MS5837-30BA) or Bar02 (MS5837-02BA) on the I2C bus
+// at 0x76, told apart by its PROM: 1 looks for one (and keeps looking every
+// second while none answers), 0 leaves the driver out.
+#ifndef ROV_DEPTH
+#define ROV_DEPTH 1
+#endif
+// Its oversampling, as the datasheet's OSR index: 0..5 for 256..8192. 4
+// (OSR 4096: 0.2 mbar RMS on the Bar30, 9.04 ms a conversion) is ArduSub's.
+#ifndef ROV_DEPTH_OSR
+#define ROV_DEPTH_OSR 4
+#endif

@@ -14,6 +14,7 @@ enum CyclePart : uint8_t {
   PART_TX,      // queuing SERVO_OUTPUT_RAW and SCALED_IMU
   PART_SAMPLE,  // the whole control cycle: outputs noted, IMU read, sent
   PART_IMU_SERVICE,  // the IMU's upkeep in a spare pass (probe, recovery)
+  PART_DEPTH,        // one step of the depth sensor's driver
   PART_COUNT,
 };
 

@@ -125,10 +125,11 @@ void link_send_power(const AnalogReadings &a) {
   mavlink_msg_power_status_send(CH, a.vcc_mv, a.supply_mv, flags);
 }
 
-void link_send_sys_status(const ImuHealth &h, uint16_t supply_mv,
-                          uint16_t load_permille) {
+void link_send_sys_status(const ImuHealth &h, const DepthHealth &d,
+                          uint16_t supply_mv, uint16_t load_permille) {
   const uint32_t motion = MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_3D_ACCEL;
   const uint32_t mag = MAV_SYS_STATUS_SENSOR_3D_MAG;
+  const uint32_t baro = MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE;
   // Present: found now (a chip that stopped answering is not); enabled:
   // what the board uses (no compass on an MPU-6500); health: working now
   // (the magnetometer's data fresh, without overflow or overrun).
@@ -136,12 +137,21 @@ void link_send_sys_status(const ImuHealth &h, uint16_t supply_mv,
   uint32_t present = (found ? motion : 0) | (h.mag_present ? mag : 0);
   uint32_t enabled = motion | (h.has_mag || h.who_am_i == 0 ? mag : 0);
   uint32_t health = (h.motion_ok ? motion : 0) | (h.mag_ok ? mag : 0);
+  // The depth sensor: present once it answers (a bad PROM too), enabled
+  // when built in, healthy while its readings come.
+  if (d.fault != DEPTH_DISABLED) enabled |= baro;
+  if (d.fault == DEPTH_OK || d.fault == DEPTH_BAD_CRC) present |= baro;
+  if (d.healthy) health |= baro;
   link_counters();  // the UART's counts, fresh
   uint16_t errors = counters.bad_frames + counters.overruns;
   mavlink_msg_sys_status_send(CH, present, enabled, health, load_permille,
                               supply_mv, -1, -1, 0, errors,
                               counters.bad_frames, counters.overruns,
                               counters.unknown, h.read_errors, 0, 0, 0);
+}
+
+void link_send_pressure(const DepthReading &r) {
+  mavlink_msg_scaled_pressure2_send(CH, r.time_ms, r.pressure_pa / 100.0f, 0.0f, r.temp_cdeg, 0);
 }
 
 void link_send_named_int(const char *name, int32_t value, uint32_t now_ms) {

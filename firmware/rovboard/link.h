@@ -6,12 +6,14 @@
 // In: bytes from the topside; RC_CHANNELS_OVERRIDE for this board, sent by
 // the vehicle (system ROV_SYSID, component 1) and no one else, goes to
 // outputs. Out: HEARTBEAT, SERVO_OUTPUT_RAW + SCALED_IMU per sample,
-// POWER_STATUS, SYS_STATUS, NAMED_VALUE_INT, STATUSTEXT.
+// SCALED_PRESSURE2 per depth reading, POWER_STATUS, SYS_STATUS,
+// NAMED_VALUE_INT, STATUSTEXT.
 #pragma once
 #include <stdint.h>
 
 #include "analog.h"
 #include "config.h"
+#include "depth.h"
 #include "imu.h"
 #include "outputs.h"
 
@@ -49,8 +51,10 @@ void link_send_sample(const uint16_t applied_us[OUTPUT_CHANNELS],
                       uint32_t applied_at_us, const ImuSample &imu,
                       uint32_t sample_ms);
 void link_send_power(const AnalogReadings &a);
-void link_send_sys_status(const ImuHealth &h, uint16_t supply_mv,
-                          uint16_t load_permille);
+void link_send_sys_status(const ImuHealth &h, const DepthHealth &d,
+                          uint16_t supply_mv, uint16_t load_permille);
+// SCALED_PRESSURE2, as ArduSub sends its external depth sensor's.
+void link_send_pressure(const DepthReading &r);
 void link_send_named_int(const char *name, int32_t value, uint32_t now_ms);
 // STATUSTEXT severities (MAV_SEVERITY), without the MAVLink headers.
 #define LINK_SEVERITY_CRITICAL 2

@@ -2,10 +2,10 @@
 //! touches simavr's C interface.
 //!
 //! In: a firmware ELF, bytes for the link UART's receive line (UART0, 1, 2
-//! or 3, chosen at [`Avr::new`]), millivolts for the analog pins, and an I2C
-//! device ([`Mpu9250`]) answering the TWI master (a device holding the bus
-//! keeps the TWI from completing anything, and sees the lines PD0/PD1 while
-//! the firmware drives them as pins).
+//! or 3, chosen at [`Avr::new`]), millivolts for the analog pins, and the
+//! I2C bus's chips ([`I2cBus`]) answering the TWI master (a chip holding the
+//! bus keeps the TWI from completing anything, and sees the lines PD0/PD1
+//! while the firmware drives them as pins).
 //! Out: that UART's transmitted bytes stamped with the emulated cycle their stop
 //! bit ends at, and the edges of the output pins (the timers' compare
 //! outputs), measured as pulse widths. Time is the CPU's cycle counter. A
@@ -19,7 +19,9 @@ use std::ptr::NonNull;
 
 use simavr_ffi as ffi;
 
+use super::i2c_bus::I2cBus;
 use super::mpu9250::Mpu9250;
+use super::ms5837::Ms5837;
 use super::usart::{find_uart, rx_cycles_per_byte, usart_settings, UsartRegs};
 
 /// Why the emulator could not start or stopped.
@@ -70,7 +72,7 @@ struct Shared {
     /// The pins' callback parameters (pin index and a pointer back here).
     pin_params: Vec<(usize, *mut Shared)>,
     twi_in: *mut ffi::avr_irq_t,
-    twi_device: Option<Mpu9250>,
+    twi_bus: I2cBus,
     /// The TWI's interrupt vector, and whether its flag was just kept from
     /// rising (a device holds the bus: nothing on it completes).
     twi_vector: *mut ffi::avr_int_vector_t,
@@ -213,7 +215,7 @@ const TWI_VECTOR: u8 = 39;
 /// rising by marking the vector pending for simavr's raise (undone after).
 unsafe extern "C" fn on_twi_status(_: *mut ffi::avr_irq_t, _: u32, p: *mut c_void) {
     let s = &mut *(p as *mut Shared);
-    if s.twi_device.as_ref().is_some_and(|d| d.holds_bus()) && !s.twi_vector.is_null() {
+    if s.twi_bus.holds_bus() && !s.twi_vector.is_null() {
         (*s.twi_vector).set_pending(1);
         s.twi_blocked = true;
     }
@@ -233,31 +235,25 @@ unsafe extern "C" fn on_i2c_line(irq: *mut ffi::avr_irq_t, value: u32, p: *mut c
         s.i2c_lines.1 = high;
     }
     let twi_on = *(*s.avr).data.add(TWCR) & TWEN != 0;
-    if let (false, Some(d)) = (twi_on, s.twi_device.as_mut()) {
-        d.lines(s.i2c_lines.0, s.i2c_lines.1);
+    if !twi_on {
+        s.twi_bus.lines(s.i2c_lines.0, s.i2c_lines.1);
     }
 }
 
 unsafe extern "C" fn on_twi(_: *mut ffi::avr_irq_t, value: u32, p: *mut c_void) {
     let s = &mut *(p as *mut Shared);
     let [_, msg, addr, data] = value.to_le_bytes();
-    if let Some(dev) = s.twi_device.as_mut() {
-        if let Some((m, a, d)) = dev.bus(msg, addr, data) {
-            ffi::avr_raise_irq(s.twi_in, u32::from_le_bytes([0, m, a, d]));
-        }
+    let now_us = (s.cycle_base + (*s.avr).cycle) / (F_CPU_HZ / 1_000_000);
+    if let Some((m, a, d)) = s.twi_bus.bus(msg, addr, data, now_us) {
+        ffi::avr_raise_irq(s.twi_in, u32::from_le_bytes([0, m, a, d]));
     }
 }
 
 impl Avr {
     /// Loads `elf` into a new ATmega2560; measures the pins `pins`; puts
-    /// `twi_device` on the I2C bus (None: nothing answers there); the link
-    /// is UART `uart` ('0'..'3').
-    pub fn new(
-        elf: &Path,
-        pins: &[PinId],
-        twi_device: Option<Mpu9250>,
-        uart: char,
-    ) -> Result<Avr, AvrError> {
+    /// the chips of `twi_bus` on the I2C bus; the link is UART `uart`
+    /// ('0'..'3').
+    pub fn new(elf: &Path, pins: &[PinId], twi_bus: I2cBus, uart: char) -> Result<Avr, AvrError> {
         check_elf(elf)?;
         let regs = UsartRegs::of(uart)
             .ok_or_else(|| AvrError::Sim(format!("no UART '{uart}' (the ATmega2560 has 0..3)")))?;
@@ -302,7 +298,7 @@ impl Avr {
                 pulses: VecDeque::new(),
                 pin_params: Vec::new(),
                 twi_in: std::ptr::null_mut(),
-                twi_device,
+                twi_bus,
                 twi_vector: std::ptr::null_mut(),
                 twi_blocked: false,
                 i2c_lines: (true, true),
@@ -552,7 +548,7 @@ impl Avr {
                     *(*a).data.add(TWCR) &= !TWINT;
                     (*sh).twi_blocked = false;
                 }
-                let held = (*sh).twi_device.as_ref().is_some_and(|d| d.holds_sda());
+                let held = (*sh).twi_bus.holds_sda();
                 if held != (*sh).sda_held_shown {
                     self.show_sda_hold();
                 }
@@ -571,7 +567,7 @@ impl Avr {
     unsafe fn show_sda_hold(&mut self) {
         let a = self.raw.as_ptr();
         let s = &mut *self.shared;
-        let held = s.twi_device.as_ref().is_some_and(|d| d.holds_sda());
+        let held = s.twi_bus.holds_sda();
         s.sda_held_shown = held;
         let mut ext: ffi::avr_ioport_external_t = std::mem::zeroed();
         ext.set_name(b'D' as _);
@@ -627,10 +623,16 @@ impl Avr {
         unsafe { (*self.shared).watchdog_resets }
     }
 
-    /// The device on the I2C bus.
-    pub fn twi_device(&mut self) -> Option<&mut Mpu9250> {
+    /// The IMU on the I2C bus.
+    pub fn mpu(&mut self) -> Option<&mut Mpu9250> {
         // SAFETY: as in take_tx.
-        unsafe { (*self.shared).twi_device.as_mut() }
+        unsafe { (*self.shared).twi_bus.mpu.as_mut() }
+    }
+
+    /// The depth sensor on the I2C bus (set it to None to unplug it).
+    pub fn depth_sensor(&mut self) -> &mut Option<Ms5837> {
+        // SAFETY: as in take_tx.
+        unsafe { &mut (*self.shared).twi_bus.depth }
     }
 }
 

@@ -25,7 +25,9 @@ pub use super::avr::Avr;
 pub use super::avr::ResetKind;
 use super::avr::{AvrError, Pulse, F_CPU_HZ};
 use super::board::{BoardConfig, SitlBoard, BOARD_COMP_ID};
+use super::i2c_bus::I2cBus;
 use super::mpu9250::Mpu9250;
+use super::ms5837::{conversion::Variant, Ms5837};
 pub use super::pins::OutputKind;
 use super::pins::{PinReader, CHANNELS, MEASURED_PINS};
 use super::pty::{open_pty, symlink_replace, PtyError};
@@ -60,6 +62,9 @@ pub struct FirmwareConfig {
     pub board: BoardConfig,
     /// An MPU-9250 on the bus; false: nothing answers at 0x68.
     pub mpu_present: bool,
+    /// The depth sensor on the bus (at 0x76, when `board.depth_sensor`):
+    /// a Bar30 or a Bar02.
+    pub depth_variant: Variant,
     /// The supply rail, millivolts.
     pub supply_mv: u32,
     /// The turbidity sensor's output, millivolts.
@@ -86,6 +91,7 @@ impl FirmwareConfig {
             elf: elf.into(),
             board,
             mpu_present: true,
+            depth_variant: Variant::Ba30,
             supply_mv: 12_000,
             turbidity_mv: 4_100,
             bootloader: None,
@@ -126,8 +132,16 @@ impl FirmwareBoard {
         board.accel_noise_mg *= k;
         board.imu_rate_hz = super::mpu9250::INTERNAL_RATE_HZ;
         let model = SitlBoard::new(board)?;
-        let mpu = cfg.mpu_present.then(Mpu9250::new);
-        let mut avr = Avr::new(&cfg.elf, &MEASURED_PINS, mpu, cfg.link_uart)?;
+        let depth = cfg.board.depth_sensor.then(|| {
+            let mut d = Ms5837::new(cfg.depth_variant);
+            d.set_noise(cfg.board.baro_noise_pa, cfg.board.seed ^ 0x5837);
+            d
+        });
+        let bus = I2cBus {
+            mpu: cfg.mpu_present.then(Mpu9250::new),
+            depth,
+        };
+        let mut avr = Avr::new(&cfg.elf, &MEASURED_PINS, bus, cfg.link_uart)?;
         if let Some(hex) = &cfg.bootloader {
             avr.load_bootloader(hex)?;
         }
@@ -161,11 +175,14 @@ impl FirmwareBoard {
     pub fn reset(&mut self, kind: ResetKind, seed: u64) {
         self.avr.reset(kind, seed);
         if matches!(kind, ResetKind::PowerOn | ResetKind::BrownOut) {
-            if let Some(mpu) = self.avr.twi_device() {
+            if let Some(mpu) = self.avr.mpu() {
                 // Its start-up time passes in the Mega's own (65 ms, which
                 // the emulated chip skips).
                 mpu.power_cycle();
                 mpu.skip_startup_ms(AVR_STARTUP_MS);
+            }
+            if let Some(d) = self.avr.depth_sensor().as_mut() {
+                d.power_cycle();
             }
         }
     }
@@ -204,7 +221,17 @@ impl FirmwareBoard {
 
     /// The register model, when one is on the bus.
     pub fn mpu(&mut self) -> Option<&mut Mpu9250> {
-        self.avr.twi_device()
+        self.avr.mpu()
+    }
+
+    /// The depth sensor's model (None: unplugged; set it so to unplug it).
+    pub fn depth_sensor(&mut self) -> &mut Option<Ms5837> {
+        self.avr.depth_sensor()
+    }
+
+    /// The world's water: the true depth, pressure and temperature.
+    pub fn water(&self) -> &super::water::Water {
+        self.model.water()
     }
 
     /// Bytes for the firmware's link UART.
@@ -286,10 +313,18 @@ impl FirmwareBoard {
             },
         ));
         self.model.handle(&cmd);
-        for f in self.model.step() {
+        let frames = self.model.step();
+        let (pa, temp_c) = (
+            self.model.water().pressure_pa(),
+            self.model.water().temperature_c(),
+        );
+        if let Some(d) = self.avr.depth_sensor().as_mut() {
+            d.set_water(pa, temp_c);
+        }
+        for f in frames {
             match f.decode() {
                 Ok(MavMessage::SCALED_IMU(s)) => {
-                    if let Some(m) = self.avr.twi_device() {
+                    if let Some(m) = self.avr.mpu() {
                         m.set_sample(&s);
                     }
                 }

@@ -12,6 +12,7 @@ pub mod avr;
 pub mod board;
 #[cfg(feature = "emulator")]
 pub mod firmware;
+pub mod i2c_bus;
 pub mod ihex;
 pub mod mpu9250;
 pub mod ms5837;

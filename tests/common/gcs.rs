@@ -16,6 +16,10 @@ pub struct Gcs {
     /// Sticks sent as MANUAL_CONTROL at 25 Hz, as QGroundControl's
     /// joystick does (x, y, z, r; None: no joystick).
     pub sticks: Option<[i16; 4]>,
+    /// The vehicle's last VFR_HUD altitude (m, negative down) and the
+    /// simulation's true one (SIM_STATE `alt`).
+    pub alt_m: Option<f32>,
+    pub true_alt_m: Option<f32>,
     next_hb: Instant,
     next_sticks: Instant,
 }
@@ -31,6 +35,8 @@ impl Gcs {
             armed: false,
             texts: Vec::new(),
             sticks: None,
+            alt_m: None,
+            true_alt_m: None,
             next_hb: Instant::now(),
             next_sticks: Instant::now(),
         }
@@ -64,6 +70,7 @@ impl Gcs {
                 }
             }
             let (mode, armed, texts) = (&mut self.mode, &mut self.armed, &mut self.texts);
+            let (alt, true_alt) = (&mut self.alt_m, &mut self.true_alt_m);
             self.c.poll(|f| {
                 if f.comp_id() != 1 {
                     return;
@@ -78,6 +85,8 @@ impl Gcs {
                     Ok(MavMessage::STATUSTEXT(t)) => {
                         texts.push(t.text.to_str().unwrap_or("").to_string());
                     }
+                    Ok(MavMessage::VFR_HUD(v)) => *alt = Some(v.alt),
+                    Ok(MavMessage::SIM_STATE(s)) => *true_alt = Some(s.alt),
                     _ => {}
                 }
             });

@@ -17,13 +17,18 @@
 //! resolution.
 //!
 //! In: simavr's TWI conditions (start with the address byte, written bytes,
-//! read requests, stop), time, the water's pressure and temperature, faults
-//! a test injects (a PROM with a bad CRC, the chip absent). Out: acknowledges
+//! read requests, stop), time, the water's pressure and temperature, the
+//! noise of each pressure conversion (seeded), faults a test injects (a PROM
+//! with a bad CRC, the chip absent, its power cycled). Out: acknowledges
 //! and bytes as the chip would give them.
 
 pub mod conversion;
 #[cfg(test)]
 mod ms5837_tests;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
 
 use super::mpu9250::cond;
 use conversion::{Coefficients, Variant};
@@ -83,6 +88,9 @@ pub struct Ms5837 {
     pub absent: bool,
     /// Conversions started, for tests.
     pub conversions: u32,
+    /// Each pressure conversion's noise: standard deviation, Pa, and its
+    /// generator.
+    noise: Option<(f64, ChaCha8Rng)>,
 }
 
 impl Ms5837 {
@@ -103,7 +111,20 @@ impl Ms5837 {
             away_until_us: 0,
             absent: false,
             conversions: 0,
+            noise: None,
         }
+    }
+
+    /// Gives each pressure conversion white noise of `sd_pa` (0: none).
+    pub fn set_noise(&mut self, sd_pa: f64, seed: u64) {
+        self.noise =
+            (sd_pa > 0.0 && sd_pa.is_finite()).then(|| (sd_pa, ChaCha8Rng::seed_from_u64(seed)));
+    }
+
+    /// The supply drops and comes back: as a RESET (the PROM reloads, the
+    /// chip away for its reload time), whatever was converting is lost.
+    pub fn power_cycle(&mut self) {
+        self.command(CMD_RESET);
     }
 
     /// The PROM as the chip holds it (word 0 with its CRC).
@@ -131,7 +152,14 @@ impl Ms5837 {
             if self.now_us >= done {
                 self.converting = None;
                 let c = Coefficients::from_prom(&self.prom);
-                let (d1, d2) = conversion::raw_for(self.variant, &c, self.pa, self.temp_c, osr);
+                let noise_pa = match (&mut self.noise, kind) {
+                    (Some((sd, rng)), Kind::Pressure) => {
+                        Normal::new(0.0, *sd).map_or(0.0, |d| d.sample(rng))
+                    }
+                    _ => 0.0,
+                };
+                let (d1, d2) =
+                    conversion::raw_for(self.variant, &c, self.pa + noise_pa, self.temp_c, osr);
                 self.adc = Some(match kind {
                     Kind::Pressure => d1,
                     Kind::Temperature => d2,
@@ -184,6 +212,8 @@ impl Ms5837 {
                     now_us: self.now_us,
                     away_until_us: self.now_us + RESET_US,
                     conversions: self.conversions,
+                    absent: self.absent,
+                    noise: self.noise.take(),
                     ..Ms5837::new(self.variant)
                 };
             }
