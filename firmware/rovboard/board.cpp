@@ -71,6 +71,26 @@ void report_reset() {
 
 bool imu_ok() { return imu_health().motion_ok; }
 
+// The ESC build's 50 Hz frame and the sample clock share the crystal, so
+// their phase is fixed from the first sample on: it is set, not left to how
+// long the boot took. A sample starts this long after a frame begins, so
+// its command (back within 12.6 ms at 115200, 4.6 ms at 500000) is in the
+// compare registers before the next frame, 20 - 6 = 14 ms on: none waits a
+// whole frame or is replaced unseen.
+const uint16_t SAMPLE_AFTER_FRAME_US = 6000;
+
+// The first moment at or after at_us that a control cycle may start at.
+uint32_t sample_slot_us(uint32_t at_us) {
+  int16_t phase = outputs_frame_phase_us();
+  if (phase < 0) return at_us;
+  uint32_t now_us = micros();
+  int32_t wait = ((int32_t)SAMPLE_AFTER_FRAME_US - phase) % (int32_t)SAMPLE_PERIOD_US;
+  if (wait < 0) wait += SAMPLE_PERIOD_US;
+  uint32_t slot = now_us + (uint32_t)wait;
+  while ((int32_t)(slot - at_us) < 0) slot += SAMPLE_PERIOD_US;
+  return slot;
+}
+
 void report_depth() {
   char text[51];
   depth_describe(text, sizeof(text));
@@ -226,7 +246,7 @@ void board_setup() {
   next_report_ms = now_ms + 500;
   next_imu_svc_ms = now_ms + 1000;
   next_fault_text_ms = now_ms + FAULT_TEXT_PERIOD_MS;
-  next_sample_us = micros();
+  next_sample_us = sample_slot_us(micros());
   // The hang guard and the watchdog (thrusters at zero within 40 ms of a
   // hang, a reset at 500 ms); the cause of this boot, read first.
   safety_begin();
@@ -241,11 +261,12 @@ void board_loop() {
   outputs_update(millis());
   uint32_t now_us = micros();
   if ((int32_t)(now_us - next_sample_us) >= 0) {
-    // Fixed rate from the crystal; after a stall, start again from now.
+    // Fixed rate from the crystal; after a stall, start again a period on
+    // (in the ESC build, at the frame's phase).
     next_sample_us += SAMPLE_PERIOD_US;
     if ((int32_t)(now_us - next_sample_us) >= 0) {
       late_samples++;
-      next_sample_us = now_us + SAMPLE_PERIOD_US;
+      next_sample_us = sample_slot_us(now_us + SAMPLE_PERIOD_US);
     }
     sample_cycle();
   } else {

@@ -119,6 +119,18 @@ void write_lights(uint16_t us) {
 
 }  // namespace
 
+int16_t outputs_frame_phase_us() {
+#if ROV_OUTPUTS == ROV_OUTPUTS_ESC
+  uint8_t sreg = SREG;
+  cli();
+  uint16_t ticks = TCNT4;  // 0.5 us a tick
+  SREG = sreg;
+  return (int16_t)(ticks / 2);
+#else
+  return -1;
+#endif
+}
+
 void outputs_begin() {
   // Compare registers and direction pins first, then the timer: the first
   // period is already at zero.

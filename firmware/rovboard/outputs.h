@@ -32,5 +32,9 @@ void outputs_applied(uint16_t pulse_us[OUTPUT_CHANNELS]);
 // Every thruster to zero at once, from an interrupt (the hang guard, the
 // watchdog): registers only. The next command drives them again.
 void outputs_stop_from_isr();
+// Where the ESC build's 50 Hz frame is: microseconds since its period began
+// (a new width goes out at the next period's start). -1 in the drivers'
+// builds, whose PWM period (2 ms at 490 Hz) no command waits long for.
+int16_t outputs_frame_phase_us();
 // The build's kind, for the boot banner ("H-bridge", "PWM/DIR", "ESC").
 const char *outputs_kind();
