@@ -16,7 +16,7 @@ pub use super::args_bench::BenchmarkArgs;
 pub use super::args_design::{
     AnalyzeArgs, AnalyzeCmd, CompareArgs, CostArg, FigureArg, FormatArg, PlotArgs, TuneArgs,
 };
-pub use super::args_ident::{AutotuneArgs, ExperimentArgs, IdentModel, IdentifyArgs};
+pub use super::args_ident::{AutotuneArgs, ExperimentArgs, IdentAxis, IdentModel, IdentifyArgs};
 
 /// The parameter file's name in the data folder (`--data-dir`).
 pub const PARAMS_FILE: &str = "rovpilot.parm";

@@ -39,6 +39,10 @@ pub struct DepthArgs {
     /// Also search the gains on a grid (180 flights).
     #[arg(long)]
     pub search: bool,
+    /// Fly it on the heave model `rovpilot identify --axis heave --out FILE`
+    /// fitted to a dive (default: the model's own defaults).
+    #[arg(long, value_name = "FILE")]
+    pub heave: Option<std::path::PathBuf>,
     /// Seed of the sensors' noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,

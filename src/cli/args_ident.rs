@@ -42,10 +42,26 @@ pub enum IdentModel {
     Armax,
 }
 
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum IdentAxis {
+    /// The heading: the rear thrusters' differential PWM to yaw (the paper's).
+    Yaw,
+    /// Depth: the vertical thruster to depth, from a dive's .tlog (the
+    /// board's SERVO_OUTPUT_RAW and SCALED_PRESSURE2); fits the inertia,
+    /// buoyancy and drag (--model and the orders do not apply).
+    Heave,
+}
+
 #[derive(Args)]
 pub struct IdentifyArgs {
     /// A .tlog (rovpilot's or MAVProxy's) or a CSV with t_s, u_pwm and yaw_rad columns.
     pub log: PathBuf,
+    /// Which axis.
+    #[arg(long, value_enum, default_value = "yaw")]
+    pub axis: IdentAxis,
+    /// Heave: the water's specific gravity (BARO_SPEC_GRAV: 1.0 fresh, 1.024 sea).
+    #[arg(long, value_name = "SG", default_value_t = 1.0)]
+    pub spec_grav: f64,
     /// Model structure.
     #[arg(long, value_enum, default_value = "armax")]
     pub model: IdentModel,
@@ -73,7 +89,8 @@ pub struct IdentifyArgs {
     /// ...up to this many seconds.
     #[arg(long, value_name = "S")]
     pub to: Option<f64>,
-    /// Write the model, as `--plant` takes it, to FILE.
+    /// Write the model to FILE: as `--plant` takes it (yaw), as JSON for
+    /// `analyze depth --heave` (heave).
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
     /// Also write the resampled input and output (t_s,u_pwm,yaw_rad) to FILE.

@@ -384,8 +384,18 @@ fn benchmark(b: BenchmarkArgs) -> anyhow::Result<()> {
 /// `analyze depth`: the depth benchmark's table.
 fn depth(a: super::args_design::DepthArgs) -> anyhow::Result<()> {
     use rovpilot::control::depth::{PscGains, PscLimits};
-    use rovpilot::control::depth_sim::{ardusub_gains, fly, search};
+    use rovpilot::control::depth_sim::{ardusub_gains, fly_on, search_on, HeavePlant};
     let lim = PscLimits::from_pilot_cm(15.0, 15.0, 25.0);
+    let plant = match &a.heave {
+        Some(p) => {
+            let fit = rovpilot::workflow::identify_heave::load_heave(p)?;
+            HeavePlant {
+                spec: fit.spec,
+                trim_buoyancy_n: fit.buoyancy_n,
+            }
+        }
+        None => HeavePlant::default(),
+    };
     let mut rows: Vec<(String, PscGains)> = vec![
         ("ArduSub's defaults".into(), ardusub_gains()),
         ("rovpilot's defaults".into(), PscGains::default()),
@@ -416,12 +426,12 @@ fn depth(a: super::args_design::DepthArgs) -> anyhow::Result<()> {
     let mut out: Vec<(String, PscGains, rovpilot::control::depth_sim::DepthFigures)> = rows
         .into_iter()
         .map(|(n, g)| {
-            let f = fly(&g, &lim, a.seed);
+            let f = fly_on(&plant, &g, &lim, a.seed);
             (n, g, f)
         })
         .collect();
     if a.search {
-        let (g, f) = search(&lim, a.seed);
+        let (g, f) = search_on(&plant, &lim, a.seed);
         out.push(("searched".into(), g, f));
     }
     if a.json {
@@ -437,10 +447,26 @@ fn depth(a: super::args_design::DepthArgs) -> anyhow::Result<()> {
             .collect();
         println!(
             "{}",
-            serde_json::json!({ "seed": a.seed, "controllers": v })
+            serde_json::json!({
+                "seed": a.seed,
+                "heave": a.heave.as_ref().map(|p| p.display().to_string()),
+                "inertia_kg": plant.spec.inertia_kg(),
+                "trim_buoyancy_n": plant.trim_buoyancy_n,
+                "controllers": v
+            })
         );
         return Ok(());
     }
+    println!(
+        "heave model: {} (inertia {:.2} kg, trimmed at {:+.2} N, drag {:.2} N s/m + {:.1} N s^2/m^2)",
+        a.heave
+            .as_ref()
+            .map_or("the defaults".to_string(), |p| p.display().to_string()),
+        plant.spec.inertia_kg(),
+        plant.trim_buoyancy_n,
+        plant.spec.drag_lin_n_s_m,
+        plant.spec.drag_quad_n_s2_m2
+    );
     println!(
         "{:<22} {:>16} {:>10} {:>9} {:>9} {:>10} {:>11} {:>11}",
         "controller",

@@ -2,10 +2,11 @@
 //! from the command line, [`rovpilot::workflow::experiment`] and
 //! [`rovpilot::workflow::identify`], and what they return printed.
 
-use super::args::{ExperimentArgs, IdentModel, IdentifyArgs};
+use super::args::{ExperimentArgs, IdentAxis, IdentModel, IdentifyArgs};
 use rovpilot::ident::Kind;
 use rovpilot::workflow::experiment::{self, ExperimentSettings, Note};
 use rovpilot::workflow::identify::{self, IdentifySettings};
+use rovpilot::workflow::identify_heave::{identify_heave, HeaveSettings};
 
 /// The experiment the arguments describe (also autotune's).
 pub fn experiment_settings(a: &ExperimentArgs) -> ExperimentSettings {
@@ -71,6 +72,29 @@ impl NoteShower {
 }
 
 pub fn identify(a: IdentifyArgs) -> anyhow::Result<()> {
+    if a.axis == IdentAxis::Heave {
+        let s = HeaveSettings {
+            log: &a.log,
+            spec_grav: a.spec_grav,
+            validation_fraction: a.validation,
+            from_s: a.from,
+            to_s: a.to,
+            out: a.out.as_deref(),
+        };
+        let fit = identify_heave(&s)?;
+        if a.json {
+            println!("{}", serde_json::to_string(&fit)?);
+        } else {
+            print!("{}", fit.summary());
+            if let Some(out) = &a.out {
+                println!(
+                    "written to {} (rovpilot analyze depth --heave {0})",
+                    out.display()
+                );
+            }
+        }
+        return Ok(());
+    }
     let s = IdentifySettings {
         log: a.log,
         kind: match a.model {

@@ -7,7 +7,8 @@
 //! back), the hold under a 1 N step of buoyancy either way, and the effort
 //! (RMS and total variation of the vertical thrust), for any gains.
 //!
-//! In: gains, limits, a seed. Out: [`DepthFigures`].
+//! In: the heave plant ([`HeavePlant`]: the model's defaults, or one
+//! identified from a dive), gains, limits, a seed. Out: [`DepthFigures`].
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -39,6 +40,23 @@ pub struct DepthFigures {
     pub effort_tv_pwm: f64,
 }
 
+/// The plant the benchmark flies: the heave model and the buoyancy it is
+/// trimmed at (the holds step it by 1 N each way).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeavePlant {
+    pub spec: HeaveSpec,
+    pub trim_buoyancy_n: f64,
+}
+
+impl Default for HeavePlant {
+    fn default() -> Self {
+        HeavePlant {
+            spec: HeaveSpec::default(),
+            trim_buoyancy_n: TRIM_BUOYANCY_N,
+        }
+    }
+}
+
 /// The sensors' noise: pressure, Pa; acceleration, m/s^2.
 const BARO_NOISE_PA: f64 = 10.0;
 const ACCEL_NOISE_M_S2: f64 = 0.05;
@@ -54,9 +72,9 @@ struct Flight {
 }
 
 impl Flight {
-    fn new(depth_m: f64, seed: u64) -> Flight {
+    fn new(spec: HeaveSpec, depth_m: f64, seed: u64) -> Flight {
         let mut f = Flight {
-            heave: Heave::new(HeaveSpec::default(), depth_m),
+            heave: Heave::new(spec, depth_m),
             est: DepthEstimator::default(),
             ctl: DepthController::default(),
             rng: ChaCha8Rng::seed_from_u64(seed),
@@ -116,20 +134,26 @@ impl Flight {
     }
 }
 
-/// Flies the benchmark with these gains and limits.
+/// Flies the benchmark with these gains and limits on the default plant.
 pub fn fly(g: &PscGains, lim: &PscLimits, seed: u64) -> DepthFigures {
+    fly_on(&HeavePlant::default(), g, lim, seed)
+}
+
+/// Flies the benchmark on `plant`.
+pub fn fly_on(plant: &HeavePlant, g: &PscGains, lim: &PscLimits, seed: u64) -> DepthFigures {
+    let trim = plant.trim_buoyancy_n;
     // The dive and its release.
-    let mut f = Flight::new(1.0, seed);
-    f.start(g, lim, TRIM_BUOYANCY_N);
+    let mut f = Flight::new(plant.spec, 1.0, seed);
+    f.start(g, lim, trim);
     for _ in 0..(10.0 / DT_S) as usize {
-        f.sense(TRIM_BUOYANCY_N);
+        f.sense(trim);
         f.control(-lim.speed_dn_m_s, g, lim);
     }
     let released = f.heave.depth_m();
     let mut deepest = released;
     let mut last = released;
     for _ in 0..(20.0 / DT_S) as usize {
-        f.sense(TRIM_BUOYANCY_N);
+        f.sense(trim);
         f.control(0.0, g, lim);
         deepest = deepest.max(f.heave.depth_m());
         last = f.heave.depth_m();
@@ -139,12 +163,12 @@ pub fn fly(g: &PscGains, lim: &PscLimits, seed: u64) -> DepthFigures {
     // The holds under a buoyancy step each way.
     let (mut hold_dev_m, mut sum2, mut n, mut tv) = (0.0f64, 0.0, 0usize, 0.0);
     for (k, step) in [1.0, -1.0].into_iter().enumerate() {
-        let mut f = Flight::new(2.0, seed.wrapping_add(1 + k as u64));
-        f.start(g, lim, TRIM_BUOYANCY_N);
+        let mut f = Flight::new(plant.spec, 2.0, seed.wrapping_add(1 + k as u64));
+        f.start(g, lim, trim);
         let held = f.heave.depth_m();
         let mut prev = f.u_pwm;
         for _ in 0..(30.0 / DT_S) as usize {
-            f.sense(TRIM_BUOYANCY_N + step);
+            f.sense(trim + step);
             f.control(0.0, g, lim);
             hold_dev_m = hold_dev_m.max((f.heave.depth_m() - held).abs());
             sum2 += f.u_pwm * f.u_pwm;
@@ -185,8 +209,14 @@ pub fn cost(f: &DepthFigures) -> f64 {
 }
 
 /// The grid search over the cascade's gains (the acceleration filter and
-/// limit kept): the gains of least [`cost`], and their figures.
+/// limit kept) on the default plant.
 pub fn search(lim: &PscLimits, seed: u64) -> (PscGains, DepthFigures) {
+    search_on(&HeavePlant::default(), lim, seed)
+}
+
+/// The grid search on `plant`: the gains of least [`cost`], and their
+/// figures.
+pub fn search_on(plant: &HeavePlant, lim: &PscLimits, seed: u64) -> (PscGains, DepthFigures) {
     let base = PscGains::default();
     let mut best: Option<(f64, PscGains, DepthFigures)> = None;
     for pos_p in [0.75, 1.0, 1.5, 2.0, 3.0] {
@@ -200,7 +230,7 @@ pub fn search(lim: &PscLimits, seed: u64) -> (PscGains, DepthFigures) {
                         acc_i,
                         ..base
                     };
-                    let f = fly(&g, lim, seed);
+                    let f = fly_on(plant, &g, lim, seed);
                     let c = cost(&f);
                     if best.as_ref().is_none_or(|(bc, _, _)| c < *bc) {
                         best = Some((c, g, f));
@@ -209,7 +239,7 @@ pub fn search(lim: &PscLimits, seed: u64) -> (PscGains, DepthFigures) {
             }
         }
     }
-    let (_, g, f) = best.unwrap_or((0.0, base, fly(&base, lim, seed)));
+    let (_, g, f) = best.unwrap_or((0.0, base, fly_on(plant, &base, lim, seed)));
     (g, f)
 }
 

@@ -6,11 +6,14 @@
 //! 18), or ARX / ARMAX fits converted to continuous ones (as equation 20 was),
 //! with the fit percentage on held-out data and the residual tests.
 //! [`fit`] holds the estimators, [`convert`] the discrete-to-continuous step,
-//! [`validate`] the tests.
+//! [`validate`] the tests. [`heave`] fits the heave model from a dive.
 
 pub mod convert;
 pub mod data;
 pub mod fit;
+pub mod heave;
+#[cfg(test)]
+mod heave_tests;
 pub mod signal;
 pub mod validate;
 

@@ -17,7 +17,7 @@
 use super::thruster::ThrusterSpec;
 
 /// The vertical thruster and the hull in heave.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct HeaveSpec {
     /// Dry mass, kg (the paper's Table 1: 1.68 kg).
     pub mass_kg: f64,
@@ -109,6 +109,24 @@ impl Heave {
             speed_down_m_s: 0.0,
             accel_down_m_s2: 0.0,
             thrust_up_n: 0.0,
+        }
+    }
+
+    /// Moving: at `depth_m`, `speed_down_m_s`, the thruster giving
+    /// `thrust_up_n` (a simulation started from a measured state).
+    pub fn moving(spec: HeaveSpec, depth_m: f64, speed_down_m_s: f64, thrust_up_n: f64) -> Heave {
+        Heave {
+            speed_down_m_s: if speed_down_m_s.is_finite() {
+                speed_down_m_s
+            } else {
+                0.0
+            },
+            thrust_up_n: if thrust_up_n.is_finite() {
+                thrust_up_n
+            } else {
+                0.0
+            },
+            ..Heave::new(spec, depth_m)
         }
     }
 

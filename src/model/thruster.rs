@@ -6,7 +6,7 @@
 //! In: pulse offsets, time steps. Out: force, N.
 
 /// A thruster's static curve and its lag.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ThrusterSpec {
     /// Gain, N per microsecond of offset beyond the dead zone (eq 15).
     pub n_per_pwm: f64,

@@ -19,6 +19,12 @@ use thiserror::Error;
 /// Standard gravity, m/s^2.
 pub const GRAVITY_M_S2: f64 = 9.80665;
 
+/// Pressure per metre of water of specific gravity `spec_grav`, Pa
+/// (ArduSub's: fresh water 1000 kg/m^3 times BARO_SPEC_GRAV).
+pub fn pa_per_m(spec_grav: f64) -> f64 {
+    1000.0 * spec_grav * GRAVITY_M_S2
+}
+
 /// Samples older than this leave the sensor unhealthy (ArduPilot's baro
 /// health: a reading within 500 ms).
 pub const STALE_US: u64 = 500_000;
@@ -171,7 +177,7 @@ impl DepthEstimator {
         } else {
             1.0
         };
-        Some((g - p) / (1000.0 * sg * GRAVITY_M_S2))
+        Some((g - p) / pa_per_m(sg))
     }
 
     /// One filter step at `time_us` with the vertical acceleration

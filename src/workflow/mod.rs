@@ -8,7 +8,9 @@
 //! - [`compare`]: several controllers side by side on one plant, in the
 //!   layout of the paper's table 6 (pure maths, no I/O).
 //! - [`identify`]: a model fitted to an experiment's `.tlog` or CSV (reads
-//!   the log, writes the model and resampled-data files asked for).
+//!   the log, writes the model and resampled-data files asked for);
+//!   [`identify_heave`]: the heave model fitted to a dive's `.tlog` (and
+//!   read back for the depth benchmark).
 //! - [`experiment`]: an identification experiment driven as a ground station
 //!   through [`crate::gcs_client`] (talks to a running daemon, may record a
 //!   `.tlog`).
@@ -31,6 +33,7 @@ pub mod calibrate;
 pub mod compare;
 pub mod experiment;
 pub mod identify;
+pub mod identify_heave;
 
 /// `pass` or `fail`, as the report lines and model files say it.
 pub(crate) fn pass_fail(b: bool) -> &'static str {
