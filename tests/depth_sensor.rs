@@ -278,21 +278,28 @@ fn a_bad_prom_a_missing_sensor_and_an_unplugged_one_are_reported() {
     assert!(!present.contains(baro) && !health.contains(baro));
 }
 
-#[test]
-fn the_daemon_holds_depth_on_the_emulated_board() {
-    use common::gcs::Gcs;
+/// The daemon with `b` as its board (real time, on a pseudo-terminal) and
+/// a ground station with its joystick centred.
+fn daemon_with(b: FirmwareBoard, name: &str) -> (common::Daemon, common::gcs::Gcs) {
     use rovpilot::sitl::firmware::{run_pty, Pacing};
-    use std::time::Duration;
-    const ALT_HOLD: u32 = 2;
-    let dir = common::temp_dir("depth-daemon");
+    let dir = common::temp_dir(name);
     let link = dir.join("board-tty");
-    let b = FirmwareBoard::new(&FirmwareConfig::new(elf(), BoardConfig::default())).unwrap();
     let link2 = link.clone();
     std::thread::spawn(move || run_pty(b, Some(link2), Pacing::default(), None, true));
     let udp = common::free_udp_port();
-    let _d = common::start_with_board(&dir, &link, udp, &[]);
-    let mut g = Gcs::open(udp);
+    let d = common::start_with_board(&dir, &link, udp, &[]);
+    let mut g = common::gcs::Gcs::open(udp);
     g.sticks = Some([0, 0, 500, 0]);
+    (d, g)
+}
+
+const ALT_HOLD: u32 = 2;
+
+#[test]
+fn the_daemon_holds_depth_on_the_emulated_board() {
+    use std::time::Duration;
+    let b = FirmwareBoard::new(&FirmwareConfig::new(elf(), BoardConfig::default())).unwrap();
+    let (_d, mut g) = daemon_with(b, "depth-daemon");
     g.arm();
     let entered = g.pump(Duration::from_secs(10), |g| {
         g.mode == Some(ALT_HOLD) || {
@@ -336,4 +343,53 @@ fn the_daemon_holds_depth_on_the_emulated_board() {
     // VFR_HUD and SIM_STATE arrive at different moments (5 cm of sinking
     // at the most between them).
     assert!(worst_est < 0.08, "estimate {worst_est}");
+}
+
+#[test]
+fn the_daemon_refuses_alt_hold_saying_what_the_board_found() {
+    use std::time::Duration;
+    // A PROM whose CRC fails: the board's text relayed, "Depth sensor
+    // error."; none at all: "Depth sensor is not connected.", as ArduSub.
+    let mut bad = FirmwareBoard::new(&FirmwareConfig::new(elf(), BoardConfig::default())).unwrap();
+    bad.depth_sensor().as_mut().unwrap().corrupt_prom();
+    let none = FirmwareBoard::new(&FirmwareConfig::new(
+        elf(),
+        BoardConfig {
+            depth_sensor: false,
+            ..Default::default()
+        },
+    ))
+    .unwrap();
+    // The board repeats a broken sensor's text every 5 s, for a station
+    // that connects after its boot; a missing one it says once, at boot.
+    for (b, board_says, vehicle_says) in [
+        (bad, Some("depth: PROM CRC bad"), "Depth sensor error."),
+        (none, None, "Depth sensor is not connected."),
+    ] {
+        let (_d, mut g) = daemon_with(b, "depth-refused");
+        // The board's SYS_STATUS comes once a second.
+        g.pump(Duration::from_secs(3), |_| false);
+        // Sent without waiting for its ack (which would read the texts
+        // away), as a ground station's mode menu does.
+        let set_mode = MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            target_system: 1,
+            target_component: 1,
+            command: MavCmd::MAV_CMD_DO_SET_MODE,
+            param1: 1.0,
+            param2: ALT_HOLD as f32,
+            ..Default::default()
+        });
+        g.c.send(&set_mode).unwrap();
+        let refused = g.pump(Duration::from_secs(3), |g| {
+            g.texts.iter().any(|t| t.contains(vehicle_says))
+        });
+        assert!(refused, "{vehicle_says}: {:?}", g.texts);
+        assert_ne!(g.mode, Some(ALT_HOLD));
+        if let Some(board_says) = board_says {
+            let told = g.pump(Duration::from_secs(8), |g| {
+                g.texts.iter().any(|t| t.contains(board_says))
+            });
+            assert!(told, "{board_says}: {:?}", g.texts);
+        }
+    }
 }

@@ -27,6 +27,8 @@ const uint32_t FAULT_TEXT_PERIOD_MS = 5000;
 // (extended fuse 0xFC) resets it at 4.3 V. Below this the pilot is told.
 const uint16_t VCC_LOW_MV = 4600;
 const uint32_t VCC_TEXT_PERIOD_MS = 10000;
+const uint32_t DEPTH_TEXT_PERIOD_MS = 5000;
+uint32_t next_depth_text_ms;
 
 uint32_t next_imu_svc_ms;  // the IMU's upkeep time, reported apart
 uint32_t next_sample_us, next_heartbeat_ms, next_power_ms, next_report_ms,
@@ -187,6 +189,14 @@ void housekeeping(uint32_t now_ms) {
     report_imu();  // every change of the IMU's health, as it happens
     next_fault_text_ms = now_ms + FAULT_TEXT_PERIOD_MS;
   } else if (depth_take_change()) {
+    report_depth();
+    next_depth_text_ms = now_ms + DEPTH_TEXT_PERIOD_MS;
+  } else if (depth_health().fault == DEPTH_BAD_CRC &&
+             (int32_t)(now_ms - next_depth_text_ms) >= 0) {
+    // A sensor that is there but broken, said again for a station that
+    // connects later (a board built without one, or with none plugged
+    // in, says so once).
+    next_depth_text_ms = now_ms + DEPTH_TEXT_PERIOD_MS;
     report_depth();
   } else if ((int32_t)(now_ms - next_heartbeat_ms) >= 0) {
     next_heartbeat_ms += HEARTBEAT_PERIOD_MS;

@@ -52,8 +52,12 @@ impl DepthStatus {
 pub struct Depth {
     est: DepthEstimator,
     /// The board says its depth sensor is faulty (SYS_STATUS'
-    /// ABSOLUTE_PRESSURE present but unhealthy: missing, bad PROM CRC).
+    /// ABSOLUTE_PRESSURE present but unhealthy: a bad PROM CRC, readings
+    /// stopped).
     board_fault: bool,
+    /// The board says it looks for one and none answers (enabled, not
+    /// present: unplugged, or never plugged in).
+    board_absent: bool,
     /// The last pressure message (for the vehicle's own SCALED_PRESSURE2).
     last: Option<SCALED_PRESSURE2_DATA>,
     /// A zeroing was asked for and has not yet completed.
@@ -90,12 +94,15 @@ impl Vehicle {
         }
     }
 
-    /// The board's SYS_STATUS: its depth sensor's fault, if it reports one.
+    /// The board's SYS_STATUS: its depth sensor's fault, or its absence,
+    /// if it reports either.
     pub(super) fn on_board_baro_health(&mut self, st: &SYS_STATUS_DATA) {
         let baro = MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE;
-        let claimed = st.onboard_control_sensors_present | st.onboard_control_sensors_enabled;
-        self.depth.board_fault =
-            claimed.contains(baro) && !st.onboard_control_sensors_health.contains(baro);
+        let present = st.onboard_control_sensors_present.contains(baro);
+        let enabled = st.onboard_control_sensors_enabled.contains(baro);
+        let healthy = st.onboard_control_sensors_health.contains(baro);
+        self.depth.board_fault = present && !healthy;
+        self.depth.board_absent = enabled && !present;
     }
 
     /// One filter step on an IMU sample: the vertical acceleration from the
@@ -119,7 +126,8 @@ impl Vehicle {
 
     /// The depth sensor as the modes see it now.
     pub fn depth_status(&self, now_us: u64) -> DepthStatus {
-        let healthy = self.depth.est.healthy(now_us) && !self.depth.board_fault;
+        let healthy =
+            self.depth.est.healthy(now_us) && !self.depth.board_fault && !self.depth.board_absent;
         let sg = self.params.value(Param::BARO_SPEC_GRAV) as f64;
         DepthStatus {
             present: self.depth_present(),
@@ -180,6 +188,6 @@ impl Vehicle {
 
     /// Whether the board has a depth sensor (SYS_STATUS' present bit).
     pub(super) fn depth_present(&self) -> bool {
-        self.depth.est.present() || self.depth.board_fault
+        (self.depth.est.present() && !self.depth.board_absent) || self.depth.board_fault
     }
 }
