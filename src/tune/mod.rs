@@ -8,7 +8,9 @@
 //! section 10, the [`lqr`] of Annex A on its own Riccati solver
 //! [`riccati`]), the table of them by name ([`registry`]), stability margins
 //! ([`margins`]), robustness and comparisons ([`robust`]), the robust PI tuner over
-//! inertia ([`robust_pi`]), and the
+//! inertia ([`robust_pi`]), the multivariable LQI on the three axes stacked
+//! ([`mimo`]: on the paper's models it splits into three single-axis
+//! LQIs), and the
 //! closed-loop transfer function of the PI loop (equation 25).
 //!
 //! Imports inside `tune/` go one way: `riccati`, `error` at the bottom,
@@ -29,6 +31,7 @@ pub mod error;
 pub mod ga;
 pub mod lqr;
 pub mod margins;
+pub mod mimo;
 pub mod mpa;
 pub mod registry;
 pub mod riccati;
