@@ -109,3 +109,48 @@ fn analyze_depth_compares_ardusubs_defaults_with_the_scaled_ones() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--psc `bad=1/2/x/4`"));
 }
+
+#[test]
+fn analyze_depth_flies_the_same_benchmark_through_the_daemon() {
+    let v = json(&[
+        "--log-level",
+        "warn",
+        "analyze",
+        "depth",
+        "--json",
+        "--daemon",
+    ]);
+    let offline = v["controllers"].as_array().unwrap();
+    let daemon = v["through_the_daemon"].as_array().unwrap();
+    assert_eq!(daemon.len(), offline.len(), "{v}");
+    let f = |r: &Value, k: &str| r[k].as_f64().unwrap();
+    let (theirs, ours) = (&daemon[0], &daemon[1]);
+    assert_eq!(ours["name"], "rovpilot's defaults");
+    // Through the daemon as offline: the scaled gains hold within 5 cm and
+    // capture without bounce; a BlueROV2's cannot hold this vehicle; the
+    // reported depth within 5 cm of the truth.
+    assert!(
+        f(ours, "hold_dev_m") < 0.05 && f(ours, "bounce_m") < 0.02,
+        "{ours}"
+    );
+    assert!(
+        f(theirs, "hold_dev_m") > 10.0 * f(ours, "hold_dev_m"),
+        "{v}"
+    );
+    assert!(f(ours, "est_err_m") < 0.05, "{ours}");
+    let off = &offline[1]["figures"];
+    assert!(
+        (f(ours, "hold_dev_m") / f(off, "hold_dev_m")).ln().abs() < 2f64.ln(),
+        "daemon {ours} against offline {off}"
+    );
+    // Deterministic: the same flight again.
+    let again = json(&[
+        "--log-level",
+        "warn",
+        "analyze",
+        "depth",
+        "--json",
+        "--daemon",
+    ]);
+    assert_eq!(again["through_the_daemon"], v["through_the_daemon"]);
+}

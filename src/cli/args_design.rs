@@ -26,7 +26,8 @@ pub enum AnalyzeCmd {
     /// sensed with noise through the depth estimator (a dive and its
     /// release, holds under +-1 N of buoyancy, effort), with ArduSub's own
     /// defaults, rovpilot's scaled ones, the PSC_* given, and (with
-    /// --search) the gains a grid search finds; seeded.
+    /// --search) the gains a grid search finds; with --daemon, each also
+    /// through the whole daemon in lock-step SITL; seeded.
     Depth(DepthArgs),
 }
 
@@ -39,6 +40,10 @@ pub struct DepthArgs {
     /// Also search the gains on a grid (180 flights).
     #[arg(long)]
     pub search: bool,
+    /// Also fly every controller through the whole daemon in lock-step SITL
+    /// (the built-in board's heave model: --heave applies offline only).
+    #[arg(long)]
+    pub daemon: bool,
     /// Fly it on the heave model `rovpilot identify --axis heave --out FILE`
     /// fitted to a dive (default: the model's own defaults).
     #[arg(long, value_name = "FILE")]

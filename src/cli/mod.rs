@@ -2,7 +2,7 @@
 //! commands' in [`args_design`], `analyze benchmark`'s in [`args_bench`],
 //! identification's in [`args_ident`]) and what each
 //! subcommand does: [`commands`] (run, sitl, scenarios, params), [`design`]
-//! (analyze, compare, tune), [`plots`], [`ident`] (experiment, identify),
+//! (analyze, compare, tune), [`depth`] (analyze depth), [`plots`], [`ident`] (experiment, identify),
 //! [`autotune`], [`calibrate`]; the config file [`config`] (found, checked, merged
 //! under the flags), [`config_cmd`] (its example and check) and the state
 //! folders [`dirs`]. Not part of the library.
@@ -16,6 +16,7 @@ pub mod calibrate;
 pub mod commands;
 pub mod config;
 pub mod config_cmd;
+pub mod depth;
 pub mod design;
 pub mod dirs;
 pub mod ident;

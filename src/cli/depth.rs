@@ -1,0 +1,146 @@
+//! `rovpilot analyze depth` (binary only): the depth benchmark's table,
+//! offline on the heave model (the defaults or one identified from a dive)
+//! and, with `--daemon`, through the whole daemon in lock-step SITL.
+
+use anyhow::{bail, Context};
+
+/// `analyze depth`: the depth benchmark's table.
+pub fn depth(a: super::args_design::DepthArgs) -> anyhow::Result<()> {
+    use rovpilot::control::depth::{PscGains, PscLimits};
+    use rovpilot::control::depth_sim::{ardusub_gains, fly_on, search_on, HeavePlant};
+    let lim = PscLimits::from_pilot_cm(15.0, 15.0, 25.0);
+    let plant = match &a.heave {
+        Some(p) => {
+            let fit = rovpilot::workflow::identify_heave::load_heave(p)?;
+            HeavePlant {
+                spec: fit.spec,
+                trim_buoyancy_n: fit.buoyancy_n,
+            }
+        }
+        None => HeavePlant::default(),
+    };
+    let mut rows: Vec<(String, PscGains)> = vec![
+        ("ArduSub's defaults".into(), ardusub_gains()),
+        ("rovpilot's defaults".into(), PscGains::default()),
+    ];
+    for spec in &a.psc {
+        let (name, v) = spec
+            .split_once('=')
+            .with_context(|| format!("--psc `{spec}`: expected NAME=POS/VEL/ACCP/ACCI"))?;
+        let n: Vec<f64> = v
+            .split('/')
+            .map(|x| x.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .with_context(|| format!("--psc `{spec}`: the gains must be numbers"))?;
+        if n.len() != 4 || n.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
+            bail!("--psc `{spec}`: expected four gains >= 0, POS/VEL/ACCP/ACCI");
+        }
+        rows.push((
+            name.to_string(),
+            PscGains {
+                pos_p: n[0],
+                vel_p: n[1],
+                acc_p: n[2],
+                acc_i: n[3],
+                ..PscGains::default()
+            },
+        ));
+    }
+    let mut out: Vec<(String, PscGains, rovpilot::control::depth_sim::DepthFigures)> = rows
+        .into_iter()
+        .map(|(n, g)| {
+            let f = fly_on(&plant, &g, &lim, a.seed);
+            (n, g, f)
+        })
+        .collect();
+    if a.search {
+        let (g, f) = search_on(&plant, &lim, a.seed);
+        out.push(("searched".into(), g, f));
+    }
+    let daemon_rows = if a.daemon {
+        let work =
+            std::env::temp_dir().join(format!("rovpilot-depth-bench-{}", std::process::id()));
+        let flights: Vec<(String, PscGains)> =
+            out.iter().map(|(n, g, _)| (n.clone(), *g)).collect();
+        let rows = rovpilot::benchmark::depth::run_all(&flights, a.seed, &work);
+        let _ = std::fs::remove_dir_all(&work);
+        rows?
+    } else {
+        Vec::new()
+    };
+    if a.json {
+        let v: Vec<_> = out
+            .iter()
+            .map(|(n, g, f)| {
+                serde_json::json!({
+                    "name": n,
+                    "gains": {"pos_p": g.pos_p, "vel_p": g.vel_p, "acc_p": g.acc_p, "acc_i": g.acc_i},
+                    "figures": f,
+                })
+            })
+            .collect();
+        println!(
+            "{}",
+            serde_json::json!({
+                "seed": a.seed,
+                "heave": a.heave.as_ref().map(|p| p.display().to_string()),
+                "inertia_kg": plant.spec.inertia_kg(),
+                "trim_buoyancy_n": plant.trim_buoyancy_n,
+                "controllers": v,
+                "through_the_daemon": daemon_rows,
+            })
+        );
+        return Ok(());
+    }
+    println!(
+        "heave model: {} (inertia {:.2} kg, trimmed at {:+.2} N, drag {:.2} N s/m + {:.1} N s^2/m^2)",
+        a.heave
+            .as_ref()
+            .map_or("the defaults".to_string(), |p| p.display().to_string()),
+        plant.spec.inertia_kg(),
+        plant.trim_buoyancy_n,
+        plant.spec.drag_lin_n_s_m,
+        plant.spec.drag_quad_n_s2_m2
+    );
+    println!(
+        "{:<22} {:>16} {:>10} {:>9} {:>9} {:>10} {:>11} {:>11}",
+        "controller",
+        "POS/VEL/ACCP/ACCI",
+        "overrun m",
+        "bounce m",
+        "hold m",
+        "est err m",
+        "effort rms",
+        "effort tv"
+    );
+    for (n, g, f) in &out {
+        println!(
+            "{:<22} {:>16} {:>10.4} {:>9.4} {:>9.4} {:>10.4} {:>11.1} {:>11.0}",
+            n,
+            format!("{}/{}/{}/{}", g.pos_p, g.vel_p, g.acc_p, g.acc_i),
+            f.overrun_m,
+            f.bounce_m,
+            f.hold_dev_m,
+            f.est_err_m,
+            f.effort_rms_pwm,
+            f.effort_tv_pwm
+        );
+    }
+    if !daemon_rows.is_empty() {
+        println!("\nthrough the daemon, lock-step SITL (the built-in board's heave model):");
+        for (r, (_, g, _)) in daemon_rows.iter().zip(&out) {
+            println!(
+                "{:<22} {:>16} {:>10.4} {:>9.4} {:>9.4} {:>10.4} {:>11.1} {:>11.0}",
+                r.name,
+                format!("{}/{}/{}/{}", g.pos_p, g.vel_p, g.acc_p, g.acc_i),
+                r.overrun_m,
+                r.bounce_m,
+                r.hold_dev_m,
+                r.est_err_m,
+                r.effort_rms_pwm,
+                r.effort_tv_pwm
+            );
+        }
+    }
+    Ok(())
+}
