@@ -89,7 +89,8 @@
 //! - [`benchmark`]: `analyze benchmark`: every heading controller (the
 //!   paper's PI, its robust and searched gains, ArduSub's cascade with Sub
 //!   defaults and searched) flown through the daemon by the scenario
-//!   runner on each plant case, measured by the scenario criteria.
+//!   runner on each plant case, measured by the scenario criteria; and
+//!   `analyze depth --daemon`: the depth benchmark flown the same way.
 //! - [`fuzzing`]: the fuzz targets' bodies, with the property each checks.
 
 pub mod benchmark;
