@@ -92,7 +92,15 @@ fn analyze_depth_compares_ardusubs_defaults_with_the_scaled_ones() {
     let v = json(&["analyze", "depth", "--json", "--psc", "soft=1/4/5/3"]);
     let c = v["controllers"].as_array().unwrap();
     let names: Vec<&str> = c.iter().map(|x| x["name"].as_str().unwrap()).collect();
-    assert_eq!(names, ["ArduSub's defaults", "rovpilot's defaults", "soft"]);
+    assert_eq!(
+        names,
+        [
+            "ArduSub's defaults",
+            "rovpilot's defaults",
+            "soft",
+            "stacked LQI, depth row"
+        ]
+    );
     let hold = |i: usize| c[i]["figures"]["hold_dev_m"].as_f64().unwrap();
     // A BlueROV2's acceleration gains cannot hold this vehicle; the scaled
     // ones hold it within 5 cm under a 1 N change.

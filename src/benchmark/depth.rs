@@ -9,14 +9,14 @@
 //! the largest error of the reported depth, and the vertical thruster's
 //! effort (RMS and total variation over the holds).
 //!
-//! In: the PSC gains to fly, a seed, a folder for the runs. Out: one
+//! In: the depth laws to fly (the cascade's gains, or the LQI's), a seed, a folder for the runs. Out: one
 //! [`DepthRow`] per controller. Deterministic: a run depends only on its
 //! scenario and seed.
 
 use std::path::Path;
 
 use super::{fly, BenchError};
-use crate::control::depth::PscGains;
+use crate::control::depth_sim::Law;
 use crate::model::heave::TRIM_BUOYANCY_N;
 use crate::scenario::report::Sample;
 use crate::scenario::Scenario;
@@ -41,26 +41,33 @@ pub struct DepthRow {
     pub effort_tv_pwm: f64,
 }
 
-/// The scenario for `g`.
-pub fn scenario_text(g: &PscGains, seed: u64) -> String {
+/// The parameters that select and tune `law`.
+fn law_params(law: &Law) -> String {
+    match law {
+        Law::Psc(g) => format!(
+            "param DEPTH_CTRL 0\nparam PSC_POSZ_P {}\nparam PSC_VELZ_P {}\nparam PSC_ACCZ_P {}\n\
+             param PSC_ACCZ_I {}\nparam PSC_ACCZ_D {}\nparam PSC_ACCZ_IMAX {}\nparam PSC_ACCZ_FLTE {}\n",
+            g.pos_p, g.vel_p, g.acc_p, g.acc_i, g.acc_d, g.acc_imax, g.acc_filt_hz
+        ),
+        Law::Lqi(k) => format!(
+            "param DEPTH_CTRL 1\nparam DEPTH_LQI_P {}\nparam DEPTH_LQI_D {}\nparam DEPTH_LQI_I {}\n",
+            k.pos_pwm_m, k.vel_pwm_m_s, k.int_pwm_m_s
+        ),
+    }
+}
+
+/// The scenario for `law`.
+pub fn scenario_text(law: &Law, seed: u64) -> String {
     format!(
         "# The depth benchmark through the daemon (src/benchmark/depth.rs)\n\
-         plant first-principles\nseed {seed}\nduration {END_S}\n\
-         param PSC_POSZ_P {}\nparam PSC_VELZ_P {}\nparam PSC_ACCZ_P {}\nparam PSC_ACCZ_I {}\n\
-         param PSC_ACCZ_D {}\nparam PSC_ACCZ_IMAX {}\nparam PSC_ACCZ_FLTE {}\n\
+         plant first-principles\nseed {seed}\nduration {END_S}\n{}\
          at 1 mode ALT_HOLD\n\
          at {DIVE_AT_S} throttle -1\nat {RELEASE_AT_S} throttle 0\n\
          at {UP_STEP_AT_S} buoyancy {}\nat {BACK_AT_S} buoyancy {TRIM_BUOYANCY_N}\n\
          at {DOWN_STEP_AT_S} buoyancy {}\n\
          # Asks for the reported depth at every sample.\n\
          check depth_error_m < 100\n",
-        g.pos_p,
-        g.vel_p,
-        g.acc_p,
-        g.acc_i,
-        g.acc_d,
-        g.acc_imax,
-        g.acc_filt_hz,
+        law_params(law),
         TRIM_BUOYANCY_N + 1.0,
         TRIM_BUOYANCY_N - 1.0,
     )
@@ -110,7 +117,7 @@ pub fn figures(name: &str, s: &[Sample]) -> DepthRow {
 
 /// Flies each `(name, gains)` through the daemon, one after another.
 pub fn run_all(
-    controllers: &[(String, PscGains)],
+    controllers: &[(String, Law)],
     seed: u64,
     work_dir: &Path,
 ) -> Result<Vec<DepthRow>, BenchError> {

@@ -7,7 +7,7 @@ use anyhow::{bail, Context};
 /// `analyze depth`: the depth benchmark's table.
 pub fn depth(a: super::args_design::DepthArgs) -> anyhow::Result<()> {
     use rovpilot::control::depth::{PscGains, PscLimits};
-    use rovpilot::control::depth_sim::{ardusub_gains, fly_on, search_on, HeavePlant};
+    use rovpilot::control::depth_sim::{ardusub_gains, fly_law, search_on, HeavePlant, Law};
     let lim = PscLimits::from_pilot_cm(15.0, 15.0, 25.0);
     let plant = match &a.heave {
         Some(p) => {
@@ -46,22 +46,26 @@ pub fn depth(a: super::args_design::DepthArgs) -> anyhow::Result<()> {
             },
         ));
     }
-    let mut out: Vec<(String, PscGains, rovpilot::control::depth_sim::DepthFigures)> = rows
+    let mut out: Vec<(String, Law, rovpilot::control::depth_sim::DepthFigures)> = rows
         .into_iter()
         .map(|(n, g)| {
-            let f = fly_on(&plant, &g, &lim, a.seed);
-            (n, g, f)
+            let f = fly_law(&plant, &Law::Psc(g), &lim, a.seed);
+            (n, Law::Psc(g), f)
         })
         .collect();
     if a.search {
         let (g, f) = search_on(&plant, &lim, a.seed);
-        out.push(("searched".into(), g, f));
+        out.push(("searched".into(), Law::Psc(g), f));
     }
+    // The stacked LQI's depth row, with DEPTH_LQI_*'s defaults (the design
+    // of tune::mimo's depth weights).
+    let lqi = rovpilot::tune::mimo::default_depth_gains();
+    let f = fly_law(&plant, &Law::Lqi(lqi), &lim, a.seed);
+    out.push(("stacked LQI, depth row".into(), Law::Lqi(lqi), f));
     let daemon_rows = if a.daemon {
         let work =
             std::env::temp_dir().join(format!("rovpilot-depth-bench-{}", std::process::id()));
-        let flights: Vec<(String, PscGains)> =
-            out.iter().map(|(n, g, _)| (n.clone(), *g)).collect();
+        let flights: Vec<(String, Law)> = out.iter().map(|(n, g, _)| (n.clone(), *g)).collect();
         let rows = rovpilot::benchmark::depth::run_all(&flights, a.seed, &work);
         let _ = std::fs::remove_dir_all(&work);
         rows?
@@ -74,7 +78,7 @@ pub fn depth(a: super::args_design::DepthArgs) -> anyhow::Result<()> {
             .map(|(n, g, f)| {
                 serde_json::json!({
                     "name": n,
-                    "gains": {"pos_p": g.pos_p, "vel_p": g.vel_p, "acc_p": g.acc_p, "acc_i": g.acc_i},
+                    "gains": gains_json(g),
                     "figures": f,
                 })
             })
@@ -117,7 +121,7 @@ pub fn depth(a: super::args_design::DepthArgs) -> anyhow::Result<()> {
         println!(
             "{:<22} {:>16} {:>10.4} {:>9.4} {:>9.4} {:>10.4} {:>11.1} {:>11.0}",
             n,
-            format!("{}/{}/{}/{}", g.pos_p, g.vel_p, g.acc_p, g.acc_i),
+            label(g),
             f.overrun_m,
             f.bounce_m,
             f.hold_dev_m,
@@ -132,7 +136,7 @@ pub fn depth(a: super::args_design::DepthArgs) -> anyhow::Result<()> {
             println!(
                 "{:<22} {:>16} {:>10.4} {:>9.4} {:>9.4} {:>10.4} {:>11.1} {:>11.0}",
                 r.name,
-                format!("{}/{}/{}/{}", g.pos_p, g.vel_p, g.acc_p, g.acc_i),
+                label(g),
                 r.overrun_m,
                 r.bounce_m,
                 r.hold_dev_m,
@@ -143,4 +147,27 @@ pub fn depth(a: super::args_design::DepthArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// A law's gains as the table shows them: the cascade's POS/VEL/ACCP/ACCI,
+/// the LQI's P/D/I in us per m, m/s and m s.
+fn label(law: &rovpilot::control::depth_sim::Law) -> String {
+    use rovpilot::control::depth_sim::Law;
+    match law {
+        Law::Psc(g) => format!("{}/{}/{}/{}", g.pos_p, g.vel_p, g.acc_p, g.acc_i),
+        Law::Lqi(k) => format!(
+            "{:.0}/{:.0}/{:.0}",
+            k.pos_pwm_m, k.vel_pwm_m_s, k.int_pwm_m_s
+        ),
+    }
+}
+
+fn gains_json(law: &rovpilot::control::depth_sim::Law) -> serde_json::Value {
+    use rovpilot::control::depth_sim::Law;
+    match law {
+        Law::Psc(g) => {
+            serde_json::json!({"pos_p": g.pos_p, "vel_p": g.vel_p, "acc_p": g.acc_p, "acc_i": g.acc_i})
+        }
+        Law::Lqi(k) => serde_json::to_value(k).unwrap_or_default(),
+    }
 }

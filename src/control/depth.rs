@@ -164,6 +164,16 @@ pub struct PscTerms {
     pub d_pwm: f64,
 }
 
+/// The depth row of the stacked LQI ([`crate::tune::mimo`]): thrust per
+/// metre of depth error, per m/s of its rate, per metre-second of its
+/// integral, us.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct LqiGains {
+    pub pos_pwm_m: f64,
+    pub vel_pwm_m_s: f64,
+    pub int_pwm_m_s: f64,
+}
+
 /// The cascade's state.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct DepthController {
@@ -321,6 +331,49 @@ impl DepthController {
 
     fn output_pwm(&self, out: f64) -> f64 {
         (out * PWM_PER_THROTTLE / 1000.0).clamp(-MAX_HEAVE_PWM, MAX_HEAVE_PWM)
+    }
+
+    /// One update of the stacked LQI's depth row ([`LqiGains`]) instead of
+    /// the cascade, on the same shaped target: `u = k_pos e + k_vel e' +
+    /// k_int int(e)` with `e` the target's altitude less the vehicle's, the
+    /// integrator (in us) held where the thruster saturates its way.
+    /// Returns the vertical thruster's offset, us (positive up).
+    pub fn update_lqi(
+        &mut self,
+        alt_m: f64,
+        climb_m_s: f64,
+        k: &LqiGains,
+        lim: &PscLimits,
+        dt_s: f64,
+    ) -> f64 {
+        if ![alt_m, climb_m_s, dt_s].iter().all(|v| v.is_finite()) || dt_s <= 0.0 {
+            return self.output_pwm(self.integ);
+        }
+        // The same leash as the cascade's, at the LQI's own stiffness.
+        let leash = lim.speed_up_m_s.max(lim.speed_dn_m_s) * 2.0;
+        self.target_alt_m = self.target_alt_m.clamp(alt_m - leash, alt_m + leash);
+        let e = self.target_alt_m - alt_m;
+        let de = self.vel_desired_m_s - climb_m_s;
+        // The integrator lives in the cascade's units (bumpless either way).
+        let mut i_pwm = self.integ_pwm();
+        let unclamped = k.pos_pwm_m * e + k.vel_pwm_m_s * de + i_pwm;
+        let i_step = k.int_pwm_m_s * e * dt_s;
+        if !((unclamped >= MAX_HEAVE_PWM && i_step > 0.0)
+            || (unclamped <= -MAX_HEAVE_PWM && i_step < 0.0))
+        {
+            i_pwm = (i_pwm + i_step).clamp(-MAX_HEAVE_PWM, MAX_HEAVE_PWM);
+            self.integ = i_pwm / PWM_PER_THROTTLE * 1000.0;
+        }
+        let out = k.pos_pwm_m * e + k.vel_pwm_m_s * de + i_pwm;
+        self.saturated = if out >= MAX_HEAVE_PWM {
+            1
+        } else if out <= -MAX_HEAVE_PWM {
+            -1
+        } else {
+            0
+        };
+        self.last_climb_m_s = climb_m_s;
+        out.clamp(-MAX_HEAVE_PWM, MAX_HEAVE_PWM)
     }
 
     /// The integrator as thrust, us (what holds the vehicle against its

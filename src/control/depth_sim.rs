@@ -14,7 +14,14 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use super::depth::{DepthController, PscGains, PscLimits};
+use super::depth::{DepthController, LqiGains, PscGains, PscLimits};
+
+/// The depth law flown: ArduSub's cascade, or the stacked LQI's depth row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Law {
+    Psc(PscGains),
+    Lqi(LqiGains),
+}
 use crate::model::heave::{Heave, HeaveSpec, TRIM_BUOYANCY_N};
 use crate::sensors::depth::{DepthEstimator, GRAVITY_M_S2};
 
@@ -109,18 +116,21 @@ impl Flight {
     }
 
     /// One control cycle at `climb_m_s`.
-    fn control(&mut self, climb_m_s: f64, g: &PscGains, lim: &PscLimits) {
+    fn control(&mut self, climb_m_s: f64, law: &Law, lim: &PscLimits) {
         let Some(e) = self.est.estimate(1.0) else {
             return;
         };
         self.ctl.set_climb_rate(climb_m_s, lim, DT_S);
-        self.u_pwm = self
-            .ctl
-            .update(e.alt_m, e.climb_m_s, e.accel_up_m_s2, g, lim, DT_S);
+        self.u_pwm = match law {
+            Law::Psc(g) => self
+                .ctl
+                .update(e.alt_m, e.climb_m_s, e.accel_up_m_s2, g, lim, DT_S),
+            Law::Lqi(k) => self.ctl.update_lqi(e.alt_m, e.climb_m_s, k, lim, DT_S),
+        };
     }
 
     /// Settles the estimate, then starts the controller where it is.
-    fn start(&mut self, g: &PscGains, lim: &PscLimits, b: f64) {
+    fn start(&mut self, g: &Law, lim: &PscLimits, b: f64) {
         for _ in 0..50 {
             self.sense(b);
         }
@@ -141,6 +151,11 @@ pub fn fly(g: &PscGains, lim: &PscLimits, seed: u64) -> DepthFigures {
 
 /// Flies the benchmark on `plant`.
 pub fn fly_on(plant: &HeavePlant, g: &PscGains, lim: &PscLimits, seed: u64) -> DepthFigures {
+    fly_law(plant, &Law::Psc(*g), lim, seed)
+}
+
+/// Flies the benchmark on `plant` with either law.
+pub fn fly_law(plant: &HeavePlant, g: &Law, lim: &PscLimits, seed: u64) -> DepthFigures {
     let trim = plant.trim_buoyancy_n;
     // The dive and its release.
     let mut f = Flight::new(plant.spec, 1.0, seed);

@@ -1,6 +1,7 @@
 //! The depth room's parameters, appended after the sensor room's
 //! (`table_sensors.rs`): ArduSub's vertical position controller (`PSC_*`,
-//! with this vehicle's defaults), the pilot's climb limits, the surface,
+//! with this vehicle's defaults) or the stacked LQI's depth row
+//! (`DEPTH_CTRL`, `DEPTH_LQI_*`), the pilot's climb limits, the surface,
 //! and the depth sensor's water and zero (`BARO_*`).
 //!
 //! In: nothing at run time; declarations only. Out: entries for
@@ -27,6 +28,14 @@ macro_rules! with_depth_params {
         "Depth hold: the acceleration integrator's limit (throttle per 1000: 400 is 320 us, 1.8 N)";
     PSC_ACCZ_FLTE, Float, 10.0, 0.0, 25.0, "Hz",
         "Depth hold: the acceleration error's filter (0: none)";
+    DEPTH_CTRL, Int8, 0.0, 0.0, 1.0, "",
+        "Depth hold's controller: 0 ArduSub's PSC cascade (PSC_*), 1 the stacked LQI's depth row (DEPTH_LQI_*; docs/depth.md)";
+    DEPTH_LQI_P, Float, 19800.0, 0.0, 100000.0, "us/m",
+        "Depth hold, LQI: thrust per metre of depth error";
+    DEPTH_LQI_D, Float, 10700.0, 0.0, 100000.0, "us/(m/s)",
+        "Depth hold, LQI: thrust per m/s of climb-rate error";
+    DEPTH_LQI_I, Float, 7070.0, 0.0, 100000.0, "us/(m s)",
+        "Depth hold, LQI: thrust per metre-second of integrated depth error";
     PILOT_SPEED_UP, Int16, 15.0, 1.0, 100.0, "cm/s",
         "ALT_HOLD: the pilot's largest climb rate (ArduSub's 50, scaled to this vehicle's 0.2 m/s top speed)";
     PILOT_SPEED_DN, Int16, 15.0, 0.0, 100.0, "cm/s",

@@ -80,6 +80,62 @@ pub struct MimoDesign {
     pub poles: Vec<(f64, f64)>,
 }
 
+/// The weights `DEPTH_LQI_*`'s defaults come from: the heave row stiff
+/// enough to hold as the cascade does (`the_depth_row_flown_against_the_cascade`
+/// scans them).
+pub fn depth_weights() -> MimoWeights {
+    let mut w = MimoWeights::default();
+    w.q[3] = 2.4e5;
+    w.q[4] = 1e5;
+    w.q[6] = 5e4;
+    w
+}
+
+/// The paper's models as [`MimoPlant`]: eq 18's yaw (the default plant),
+/// the heave and surge models' inertia and linear drag.
+pub fn paper_plant() -> MimoPlant {
+    use crate::model::{heave::HeaveSpec, plants::PlantSpec, surge::SurgeSpec};
+    let tf = PlantSpec::default().transfer_function();
+    let (n, d) = (&tf.num, &tf.den);
+    let (h, s) = (HeaveSpec::default(), SurgeSpec::default());
+    MimoPlant {
+        yaw_b0: n[n.len() - 1] / d[0],
+        yaw_a1: d.get(1).copied().unwrap_or(0.0) / d[0],
+        yaw_a0: d.get(2).copied().unwrap_or(0.0) / d[0],
+        n_per_pwm: h.thruster.n_per_pwm,
+        surge_inertia_kg: s.mass_kg + s.added_mass_kg,
+        surge_drag_n_s_m: s.drag_lin_n_s_m,
+        heave_inertia_kg: h.inertia_kg(),
+        heave_drag_n_s_m: h.drag_lin_n_s_m,
+    }
+}
+
+/// The depth row of the design on [`paper_plant`] with [`depth_weights`]:
+/// what `DEPTH_LQI_*` default to (rounded).
+pub fn default_depth_gains() -> crate::control::depth::LqiGains {
+    design(&paper_plant(), &depth_weights()).map_or(
+        crate::control::depth::LqiGains {
+            pos_pwm_m: 19_800.0,
+            vel_pwm_m_s: 10_700.0,
+            int_pwm_m_s: 7_070.0,
+        },
+        |d| d.depth_gains(),
+    )
+}
+
+impl MimoDesign {
+    /// The heave row as a depth controller's gains, in altitude terms (the
+    /// design's state is depth, down).
+    pub fn depth_gains(&self) -> crate::control::depth::LqiGains {
+        let row = 2;
+        crate::control::depth::LqiGains {
+            pos_pwm_m: -self.k_axes[(row, 3)],
+            vel_pwm_m_s: -self.k_axes[(row, 4)],
+            int_pwm_m_s: self.k_axes[(row, 6)],
+        }
+    }
+}
+
 /// Which axis each state belongs to: 0 surge, 1 yaw, 2 heave.
 const STATE_AXIS: [usize; 7] = [1, 1, 0, 2, 2, 1, 2];
 
@@ -152,25 +208,7 @@ pub fn design(p: &MimoPlant, w: &MimoWeights) -> Result<MimoDesign, LqrError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::heave::HeaveSpec;
     use crate::model::plants::PlantSpec;
-    use crate::model::surge::SurgeSpec;
-
-    fn paper_plant() -> MimoPlant {
-        let tf = PlantSpec::default().transfer_function();
-        let (n, d) = (&tf.num, &tf.den);
-        let (h, s) = (HeaveSpec::default(), SurgeSpec::default());
-        MimoPlant {
-            yaw_b0: n[n.len() - 1] / d[0],
-            yaw_a1: d[1] / d[0],
-            yaw_a0: d[2] / d[0],
-            n_per_pwm: h.thruster.n_per_pwm,
-            surge_inertia_kg: s.mass_kg + s.added_mass_kg,
-            surge_drag_n_s_m: s.drag_lin_n_s_m,
-            heave_inertia_kg: h.inertia_kg(),
-            heave_drag_n_s_m: h.drag_lin_n_s_m,
-        }
-    }
 
     #[test]
     fn on_the_papers_models_the_lqi_is_three_single_axis_ones() {
@@ -187,6 +225,47 @@ mod tests {
         assert!(d.k_axes[(0, 2)].abs() > 0.0);
         assert!(d.k_axes[(1, 0)].abs() > 0.0 && d.k_axes[(1, 5)].abs() > 0.0);
         assert!(d.k_axes[(2, 3)].abs() > 0.0 && d.k_axes[(2, 6)].abs() > 0.0);
+    }
+
+    #[test]
+    fn the_depth_row_flown_against_the_cascade() {
+        use crate::control::depth::{PscGains, PscLimits};
+        use crate::control::depth_sim::{fly_law, HeavePlant, Law};
+        let lim = PscLimits::from_pilot_cm(15.0, 15.0, 25.0);
+        let plant = HeavePlant::default();
+        let psc = fly_law(&plant, &Law::Psc(PscGains::default()), &lim, 1);
+        for (qz, qw, qi) in [
+            (240.0, 1.0, 50.0),
+            (2.4e4, 1.0, 5e3),
+            (2.4e4, 1e4, 5e3),
+            (2.4e4, 3e4, 5e3),
+            (6e4, 1e4, 1e4),
+            (6e4, 3e4, 2e4),
+            (1e5, 3e4, 2e4),
+            (1e5, 1e5, 5e4),
+            (2.4e5, 1e5, 5e4),
+        ] {
+            let mut w = MimoWeights::default();
+            w.q[3] = qz;
+            w.q[4] = qw;
+            w.q[6] = qi;
+            let k = design(&paper_plant(), &w).unwrap().depth_gains();
+            let f = fly_law(&plant, &Law::Lqi(k), &lim, 1);
+            eprintln!("LQI q_z {qz} q_w {qw} q_int {qi}: kp {:.0} kv {:.0} ki {:.0}: overrun {:.4} bounce {:.4} hold {:.4} tv {:.0}", k.pos_pwm_m, k.vel_pwm_m_s, k.int_pwm_m_s, f.overrun_m, f.bounce_m, f.hold_dev_m, f.effort_tv_pwm);
+        }
+        eprintln!("PSC: {psc:?}");
+        // The defaults' weights: as close a hold as the cascade's with half
+        // its thruster chatter and half its overrun.
+        let k = design(&paper_plant(), &depth_weights())
+            .unwrap()
+            .depth_gains();
+        let f = fly_law(&plant, &Law::Lqi(k), &lim, 1);
+        assert!(f.hold_dev_m < 0.03 && f.bounce_m < 0.02, "{f:?}");
+        assert!(
+            f.effort_tv_pwm < 0.6 * psc.effort_tv_pwm,
+            "{f:?} vs {psc:?}"
+        );
+        assert!(f.overrun_m < psc.overrun_m, "{f:?} vs {psc:?}");
     }
 
     #[test]

@@ -253,3 +253,33 @@ fn depth_reaches_every_report() {
         assert!((d - truth).abs() < 0.05, "{name}: {d} vs {truth}");
     }
 }
+
+#[test]
+fn the_lqi_defaults_are_the_designs_gains_and_alt_hold_flies_on_them() {
+    use crate::params::Param;
+    let k = crate::tune::mimo::default_depth_gains();
+    let p = crate::params::ParamStore::default();
+    for (param, want) in [
+        (Param::DEPTH_LQI_P, k.pos_pwm_m),
+        (Param::DEPTH_LQI_D, k.vel_pwm_m_s),
+        (Param::DEPTH_LQI_I, k.int_pwm_m_s),
+    ] {
+        let got = p.value(param) as f64;
+        assert!(
+            (got / want - 1.0).abs() < 0.01,
+            "{param:?} {got} vs the design's {want}"
+        );
+    }
+    // ArduSub's AltitudeHold, scaled, on DEPTH_CTRL 1: a dive to 2 m held
+    // within 5 cm, under +1 N too.
+    for b in [0.2f32, 1.2] {
+        let mut l = ready(b);
+        l.set_param("DEPTH_CTRL", 1.0);
+        let h = go_and_hold(&mut l, 2.0, 0);
+        eprintln!(
+            "LQI, buoyancy {b} N: captured {:.3} m, held within {:.4} m",
+            h.captured_m, h.hold_dev_m
+        );
+        assert!(h.hold_dev_m < 0.05, "{b} N: {:?}", h.hold_dev_m);
+    }
+}

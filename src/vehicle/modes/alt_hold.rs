@@ -1,6 +1,7 @@
 //! ALT_HOLD (2), ArduSub's depth hold: the heading as in STABILIZE, and
 //! the depth by ArduSub's position-velocity-acceleration cascade
-//! ([`crate::control::depth`]). The throttle stick centred (within
+//! ([`crate::control::depth`]), or with `DEPTH_CTRL` 1 by the stacked
+//! LQI's depth row on the same shaped target. The throttle stick centred (within
 //! THR_DZ) holds the depth; off centre, the vehicle climbs or dives at up
 //! to PILOT_SPEED_UP / PILOT_SPEED_DN, reached and left at PILOT_ACCEL_Z,
 //! so a released stick stops at its stopping point and holds there. At the
@@ -87,12 +88,15 @@ pub(super) fn depth_cycle(
     if rate.abs() < 0.0005 && c.depth.at_surface() {
         ctl.limit_target_below(c.depth.surface_alt_m);
     }
-    ctl.update(
-        est.alt_m,
-        est.climb_m_s,
-        est.accel_up_m_s2,
-        &gains,
-        &lim,
-        dt,
-    ) as f32
+    match super::lqi_gains(c.params) {
+        Some(k) => ctl.update_lqi(est.alt_m, est.climb_m_s, &k, &lim, dt) as f32,
+        None => ctl.update(
+            est.alt_m,
+            est.climb_m_s,
+            est.accel_up_m_s2,
+            &gains,
+            &lim,
+            dt,
+        ) as f32,
+    }
 }

@@ -297,6 +297,16 @@ fn psc_gains(p: &ParamStore) -> PscGains {
     }
 }
 
+/// The stacked LQI's depth row from `DEPTH_LQI_*`, when `DEPTH_CTRL` picks it.
+fn lqi_gains(p: &ParamStore) -> Option<crate::control::depth::LqiGains> {
+    let v = |q: Param| p.value(q) as f64;
+    (p.value(Param::DEPTH_CTRL) == 1.0).then(|| crate::control::depth::LqiGains {
+        pos_pwm_m: v(Param::DEPTH_LQI_P),
+        vel_pwm_m_s: v(Param::DEPTH_LQI_D),
+        int_pwm_m_s: v(Param::DEPTH_LQI_I),
+    })
+}
+
 /// The pilot's vertical limits from `PILOT_SPEED_UP/DN` and `PILOT_ACCEL_Z`.
 fn psc_limits(p: &ParamStore) -> PscLimits {
     let v = |q: Param| p.value(q) as f64;
