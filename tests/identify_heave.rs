@@ -89,7 +89,14 @@ fn a_dive_identifies_the_heave_model_and_the_depth_benchmark_flies_on_it() {
         "{fit}"
     );
     assert!(fit["fit_10s_pct"].as_f64().unwrap() > 85.0, "{fit}");
-    assert!(out.contains("full thrust down: 0.2"), "{out}");
+    // The paper's 0.2 m/s down at full thrust, as the summary says it.
+    let top: f64 = out
+        .split("full thrust down: ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no top speed in {out}"));
+    assert!((top - 0.2).abs() < 0.01, "{top} m/s: {out}");
 
     let o = rovpilot(
         &["analyze", "depth", "--heave", "heave.json", "--json"],
