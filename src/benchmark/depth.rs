@@ -16,7 +16,7 @@
 use std::path::Path;
 
 use super::{fly, BenchError};
-use crate::control::depth_sim::Law;
+use crate::control::depth_sim::{DepthFigures, Law};
 use crate::model::heave::TRIM_BUOYANCY_N;
 use crate::scenario::report::Sample;
 use crate::scenario::Scenario;
@@ -29,16 +29,12 @@ const BACK_AT_S: f64 = 80.0;
 const DOWN_STEP_AT_S: f64 = 110.0;
 const END_S: f64 = 140.0;
 
-/// What one controller did.
+/// What one controller did: the offline benchmark's figures.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct DepthRow {
     pub name: String,
-    pub overrun_m: f64,
-    pub bounce_m: f64,
-    pub hold_dev_m: f64,
-    pub est_err_m: f64,
-    pub effort_rms_pwm: f64,
-    pub effort_tv_pwm: f64,
+    #[serde(flatten)]
+    pub figures: DepthFigures,
 }
 
 /// The parameters that select and tune `law`.
@@ -106,12 +102,14 @@ pub fn figures(name: &str, s: &[Sample]) -> DepthRow {
     let rms = (sum2 / n.max(1) as f64).sqrt();
     DepthRow {
         name: name.to_string(),
-        overrun_m: deepest - released,
-        bounce_m: deepest - last,
-        hold_dev_m,
-        est_err_m,
-        effort_rms_pwm: rms,
-        effort_tv_pwm: tv,
+        figures: DepthFigures {
+            overrun_m: deepest - released,
+            bounce_m: deepest - last,
+            hold_dev_m,
+            est_err_m,
+            effort_rms_pwm: rms,
+            effort_tv_pwm: tv,
+        },
     }
 }
 

@@ -137,12 +137,12 @@ pub fn depth(a: super::args_design::DepthArgs) -> anyhow::Result<()> {
                 "{:<22} {:>16} {:>10.4} {:>9.4} {:>9.4} {:>10.4} {:>11.1} {:>11.0}",
                 r.name,
                 label(g),
-                r.overrun_m,
-                r.bounce_m,
-                r.hold_dev_m,
-                r.est_err_m,
-                r.effort_rms_pwm,
-                r.effort_tv_pwm
+                r.figures.overrun_m,
+                r.figures.bounce_m,
+                r.figures.hold_dev_m,
+                r.figures.est_err_m,
+                r.figures.effort_rms_pwm,
+                r.figures.effort_tv_pwm
             );
         }
     }

@@ -100,7 +100,7 @@ pub enum IdentifyError {
     Ident(#[from] IdentError),
 }
 
-fn io(path: &std::path::Path) -> impl FnOnce(std::io::Error) -> IdentifyError + '_ {
+pub(super) fn io(path: &std::path::Path) -> impl FnOnce(std::io::Error) -> IdentifyError + '_ {
     move |err| IdentifyError::Io {
         path: path.display().to_string(),
         err,

@@ -8,7 +8,7 @@
 
 use std::path::Path;
 
-use super::identify::IdentifyError;
+use super::identify::{io, IdentifyError};
 use crate::ident::heave::{self, HeaveFit, HeaveRecord};
 use crate::mav::Frame;
 
@@ -23,13 +23,6 @@ pub struct HeaveSettings<'a> {
     pub to_s: Option<f64>,
     /// Write the fit as JSON here.
     pub out: Option<&'a Path>,
-}
-
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> IdentifyError + '_ {
-    move |err| IdentifyError::Io {
-        path: path.display().to_string(),
-        err,
-    }
 }
 
 /// Reads the dive, cuts the span, fits, writes the fit if asked.
