@@ -22,7 +22,9 @@
 //! - [`mixer`]: surge/yaw/heave demands to thruster pulses.
 //! - [`tune`]: closed-loop transfer functions, poles, stability margins, and
 //!   the tuners (root locus, GA, MPA, LQR) behind one interface, the search
-//!   loop they share and their registry by name.
+//!   loop they share and their registry by name; each method's design of
+//!   the depth loop beside it (`tune::depth`: ALT_HOLD's law, its poles and
+//!   margins linearised, its figures flown on the depth benchmark).
 //!
 //! MAVLink on the wire, and the files (synchronous; file I/O only):
 //! - [`mav`]: frames as wire bytes: the splitter that finds them in a

@@ -121,12 +121,16 @@ pub struct TuneArgs {
     /// Design method (the tuner registry, `src/tune/registry.rs`).
     #[arg(long, value_parser = tune_methods())]
     pub method: String,
-    /// Root locus: largest overshoot, percent (equation 22).
-    #[arg(long, default_value_t = 20.0)]
-    pub overshoot: f64,
-    /// Root locus: settling time, s (equation 23).
-    #[arg(long, default_value_t = 5.0)]
-    pub settling: f64,
+    /// The loop designed: the heading (YAW_KP/KI, the paper's) or depth
+    /// (ALT_HOLD's PSC_* or DEPTH_LQI_*, flown on the depth benchmark).
+    #[arg(long, value_enum, default_value = "yaw")]
+    pub axis: TuneAxis,
+    /// Root locus: largest overshoot, percent (equation 22) [yaw: 20, depth: 5].
+    #[arg(long)]
+    pub overshoot: Option<f64>,
+    /// Root locus: settling time, s (equation 23) [yaw: 5, depth: 2].
+    #[arg(long)]
+    pub settling: Option<f64>,
     /// Root locus: set the natural frequency directly (the paper's equation 24 uses 1.75).
     #[arg(long)]
     pub wn: Option<f64>,
@@ -161,19 +165,43 @@ pub struct TuneArgs {
     /// LQR: weight on the input.
     #[arg(long, default_value_t = 1.0 / 1000.0)]
     pub r: f64,
-    /// Robust: loop phase margin required at every inertia, deg.
-    #[arg(long, default_value_t = 60.0)]
-    pub pm_deg: f64,
-    /// Robust: loop gain margin required at every inertia, dB.
-    #[arg(long, default_value_t = 10.0)]
-    pub gm_db: f64,
+    /// Robust: loop phase margin required at every inertia, deg [yaw: 60, depth: 30].
+    #[arg(long)]
+    pub pm_deg: Option<f64>,
+    /// Robust: loop gain margin required at every inertia, dB [yaw: 10, depth: 6].
+    #[arg(long)]
+    pub gm_db: Option<f64>,
     /// Robust: the loop's sample rate, Hz, its margins are taken at (the board's IMU rate;
     /// 0: the continuous loop, as the paper's table 7).
     #[arg(long, default_value_t = 50.0)]
     pub sample_hz: f64,
+    /// Depth: the heave model `rovpilot identify --axis heave --out FILE`
+    /// fitted to a dive (default: the model's own defaults).
+    #[arg(long, value_name = "FILE")]
+    pub heave: Option<std::path::PathBuf>,
+    /// Depth LQR: weight on depth, on its speed, on its integral.
+    #[arg(long, default_value_t = 2.4e5)]
+    pub q_depth: f64,
+    #[arg(long, default_value_t = 1e5)]
+    pub q_climb: f64,
+    #[arg(long, default_value_t = 5e4)]
+    pub q_depth_int: f64,
+    /// Depth GA, MPA and robust: population (agents; the robust grid is its
+    /// square root per axis) and iterations.
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(4..=1000))]
+    pub population: u32,
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..=10000))]
+    pub iterations: u32,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+}
+
+/// The loop `rovpilot tune` designs.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TuneAxis {
+    Yaw,
+    Depth,
 }
 
 /// `--method`'s accepted values and their help, from the tuner registry.

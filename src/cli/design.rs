@@ -181,22 +181,26 @@ fn compare(c: CompareArgs) -> anyhow::Result<()> {
 fn tuner(a: &TuneArgs) -> Result<Box<dyn Tuner>, TuneError> {
     use rovpilot::tune::registry::{build, DesignSettings};
     let settings = DesignSettings {
-        overshoot_pct: a.overshoot,
-        settling_s: a.settling,
+        overshoot_pct: a.overshoot.unwrap_or(20.0),
+        settling_s: a.settling.unwrap_or(5.0),
         wn_rad_s: a.wn,
         kp_set: a.kp_set.clone(),
         q_yaw: a.q_yaw,
         q_rate: a.q_rate,
         r: a.r,
-        pm_min_deg: a.pm_deg,
-        gm_min_db: a.gm_db,
+        pm_min_deg: a.pm_deg.unwrap_or(60.0),
+        gm_min_db: a.gm_db.unwrap_or(10.0),
         sample_hz: a.sample_hz,
+        depth_q: (a.q_depth, a.q_climb, a.q_depth_int),
     };
     build(&a.method, &settings)
 }
 
 pub fn tune(a: TuneArgs) -> anyhow::Result<()> {
     use rovpilot::model::plants::PlantSpec;
+    if a.axis == super::args_design::TuneAxis::Depth {
+        return super::tune_depth::tune_depth(a);
+    }
     let tuner = tuner(&a).context("tune settings")?;
     let name = tuner.name();
     if !tuner.seeded() && a.runs > 1 {

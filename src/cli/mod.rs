@@ -21,3 +21,4 @@ pub mod design;
 pub mod dirs;
 pub mod ident;
 pub mod plots;
+pub mod tune_depth;

@@ -157,15 +157,35 @@ pub fn cost_of(plant: &PlantSpec, cfg: &CostConfig, kp: f64, ki: f64) -> Result<
 /// What a search tuner minimises: the [`Evaluator`]'s cost plus the
 /// problem's penalty, with a count of the evaluations.
 pub struct Objective<'a> {
-    evaluator: Evaluator,
+    source: Source<'a>,
     penalty: Option<&'a dyn Fn(f64, f64) -> f64>,
     evaluations: Cell<usize>,
+}
+
+/// Where an objective's cost comes from.
+enum Source<'a> {
+    /// The heading step, simulated.
+    Step(Box<Evaluator>),
+    /// Any cost of two gains (another loop's).
+    Fn(&'a dyn Fn(f64, f64) -> f64),
 }
 
 impl<'a> Objective<'a> {
     pub fn new(evaluator: Evaluator, penalty: Option<&'a dyn Fn(f64, f64) -> f64>) -> Self {
         Objective {
-            evaluator,
+            source: Source::Step(Box::new(evaluator)),
+            penalty,
+            evaluations: Cell::new(0),
+        }
+    }
+
+    /// An objective whose cost is `f` (not finite counts as infinite).
+    pub fn of_fn(
+        f: &'a dyn Fn(f64, f64) -> f64,
+        penalty: Option<&'a dyn Fn(f64, f64) -> f64>,
+    ) -> Self {
+        Objective {
+            source: Source::Fn(f),
             penalty,
             evaluations: Cell::new(0),
         }
@@ -174,7 +194,17 @@ impl<'a> Objective<'a> {
     /// Cost plus penalty of (kp, ki).
     pub fn cost(&self, kp: f64, ki: f64) -> f64 {
         self.evaluations.set(self.evaluations.get() + 1);
-        let c = self.evaluator.cost(kp, ki);
+        let c = match &self.source {
+            Source::Step(e) => e.cost(kp, ki),
+            Source::Fn(f) => {
+                let c = f(kp, ki);
+                if c.is_finite() {
+                    c
+                } else {
+                    f64::INFINITY
+                }
+            }
+        };
         match self.penalty {
             Some(p) => c + p(kp, ki),
             None => c,

@@ -25,6 +25,9 @@ pub enum TuneError {
     /// Penalties need a search tuner; an analytic design cannot honour them.
     #[error("{0} cannot honour penalties (constraints); use a search tuner such as ga")]
     PenaltyUnsupported(&'static str),
+    /// The heading's analytic designs work on its plant, not another loop's cost.
+    #[error("{0} designs the heading loop on its plant; it cannot minimise the {1} cost")]
+    CustomUnsupported(&'static str, &'static str),
     #[error("{0} found no candidate")]
     NoCandidate(&'static str),
 }

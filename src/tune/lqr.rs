@@ -200,6 +200,7 @@ impl Tuner for Lqr {
         observer: &mut dyn Observer,
     ) -> Result<Outcome, TuneError> {
         problem.refuse_penalty(self.name())?;
+        problem.refuse_custom(self.name())?;
         let c = &self.cfg;
         let tf = problem.plant().transfer_function();
         let d = design(&tf, c.q_yaw, c.q_rate, c.r)?;

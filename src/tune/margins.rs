@@ -47,7 +47,33 @@ fn bisect(mut lo: f64, mut hi: f64, f: impl Fn(f64) -> f64) -> f64 {
 
 /// Margins of `l` over 1e-4 .. 1e4 rad/s (the smallest of each kind).
 pub fn margins(l: &TransferFunction) -> Margins {
-    margins_of(|w| response(l, w), 1e4)
+    margins_of(|w| response(l, w), 1e4, Some(low_frequency_phase_deg(l)))
+}
+
+/// The phase `l` starts from as the frequency goes to zero: -90 deg per
+/// integrator (poles at the origin less zeros there), -180 more for a
+/// negative gain. The sweep's phase is unwrapped from this branch, so a
+/// loop with two integrators starts at -180 deg, not +180.
+fn low_frequency_phase_deg(l: &TransferFunction) -> f64 {
+    let trailing = |p: &[f64]| p.iter().rev().take_while(|c| **c == 0.0).count();
+    let (zn, zd) = (trailing(&l.num), trailing(&l.den));
+    let lowest = |p: &[f64], z: usize| p.len().checked_sub(z + 1).map_or(1.0, |i| p[i]);
+    let sign = lowest(&l.num, zn) / lowest(&l.den, zd);
+    -90.0 * (zd as f64 - zn as f64) + if sign < 0.0 { -180.0 } else { 0.0 }
+}
+
+/// Margins of `l` seen through a pure delay of `delay_s` (the phase lag
+/// `w delay_s` exactly, no Pade approximation), up to the Nyquist frequency
+/// of a loop sampled every `dt_s`: how a sampled loop of any controller is
+/// judged where only its continuous loop gain is known (the depth loop's
+/// cascade: the hold's half period plus the periods of transport).
+pub fn delayed_margins(l: &TransferFunction, delay_s: f64, dt_s: f64) -> Margins {
+    let resp = |w: f64| response(l, w) * Complex::from_polar(1.0, -w * delay_s);
+    margins_of(
+        resp,
+        std::f64::consts::PI / dt_s * (1.0 - 1e-6),
+        Some(low_frequency_phase_deg(l)),
+    )
 }
 
 /// Margins of the sampled loop: the PI stepped every `dt_s` as
@@ -74,6 +100,7 @@ pub fn sampled_margins(
     Ok(margins_of(
         response,
         std::f64::consts::PI / dt_s * (1.0 - 1e-6),
+        None,
     ))
 }
 
@@ -102,8 +129,11 @@ pub fn zoh_transfer_function(
     Ok((num, den))
 }
 
-/// Margins of the frequency response `resp` over 1e-4 rad/s .. `w_max`.
-fn margins_of(resp: impl Fn(f64) -> Complex<f64>, w_max: f64) -> Margins {
+/// Margins of the frequency response `resp` over 1e-4 rad/s .. `w_max`,
+/// the phase unwrapped from the branch nearest `start_deg` when given. The
+/// gain margin is the smallest upward one (at a -180 deg crossing where
+/// `|L| < 1`); a conditionally stable loop's lower margin is not reported.
+fn margins_of(resp: impl Fn(f64) -> Complex<f64>, w_max: f64, start_deg: Option<f64>) -> Margins {
     let n = 20_000;
     let span = w_max.log10() + 4.0;
     let ws: Vec<f64> = (0..=n)
@@ -113,9 +143,9 @@ fn margins_of(resp: impl Fn(f64) -> Complex<f64>, w_max: f64) -> Margins {
     let mut prev: Option<f64> = None;
     for &w in &ws {
         let p = phase_deg(resp(w));
-        let p = match prev {
-            Some(q) => p + 360.0 * ((q - p) / 360.0).round(),
-            None => p,
+        let p = match (prev, start_deg) {
+            (Some(q), _) | (None, Some(q)) => p + 360.0 * ((q - p) / 360.0).round(),
+            (None, None) => p,
         };
         unwrapped.push(p);
         prev = Some(p);
@@ -147,8 +177,10 @@ fn margins_of(resp: impl Fn(f64) -> Complex<f64>, w_max: f64) -> Margins {
                 let u = unwrapped[k] + (p - unwrapped[k] + 180.0).rem_euclid(360.0) - 180.0;
                 u - target
             });
-            out.phase_crossover_rad_s = Some(wp);
-            out.gain_margin_db = Some(-20.0 * resp(wp).norm().log10());
+            if resp(wp).norm() < 1.0 {
+                out.phase_crossover_rad_s = Some(wp);
+                out.gain_margin_db = Some(-20.0 * resp(wp).norm().log10());
+            }
         }
     }
     out

@@ -10,11 +10,12 @@
 //! ([`margins`]), robustness and comparisons ([`robust`]), the robust PI tuner over
 //! inertia ([`robust_pi`]), the multivariable LQI on the three axes stacked
 //! ([`mimo`]: on the paper's models it splits into three single-axis
-//! LQIs), and the
+//! LQIs), the registry's methods on the depth loop ([`depth`]), and the
 //! closed-loop transfer function of the PI loop (equation 25).
 //!
 //! Imports inside `tune/` go one way: `riccati`, `error` at the bottom,
-//! then `cost`, `tuner`, `search`, the tuners, `robust`, `robust_pi`, `registry`.
+//! then `cost`, `tuner`, `search`, the tuners, `robust`, `robust_pi`,
+//! `depth` (the depth loop's designs, built on the tuners), `registry`.
 //!
 //! In: a plant ([`crate::model`]), settings, gains. Out: gains, poles,
 //! margins, figures. No I/O, no async: progress goes to an observer the
@@ -27,6 +28,7 @@
 //! `--method` list comes.
 
 pub mod cost;
+pub mod depth;
 pub mod error;
 pub mod ga;
 pub mod lqr;
@@ -43,7 +45,7 @@ pub mod tuner;
 
 pub use cost::{Cost, CostConfig};
 pub use tuner::{
-    Gains, Observer, Outcome, Problem, Progress, Quiet, Termination, TuneError, Tuner,
+    Custom, Gains, Observer, Outcome, Problem, Progress, Quiet, Termination, TuneError, Tuner,
 };
 
 use crate::model::lti::TransferFunction;

@@ -9,6 +9,7 @@
 //! In: a method name and [`DesignSettings`]. Out: a boxed [`Tuner`], or the
 //! [`TuneError`] its constructor gives for bad settings.
 
+use super::depth::{design as depth, DepthDesignFn};
 use super::tuner::{TuneError, Tuner};
 use super::{ga, lqr, mpa, robust_pi, root_locus as rl};
 
@@ -37,6 +38,9 @@ pub struct DesignSettings {
     /// Robust: the loop's sample rate its margins are taken at, Hz (0: the
     /// continuous loop).
     pub sample_hz: f64,
+    /// LQR on the depth loop: weights on depth, its speed and its integral
+    /// (the input's is `r`).
+    pub depth_q: (f64, f64, f64),
 }
 
 impl Default for DesignSettings {
@@ -55,6 +59,10 @@ impl Default for DesignSettings {
             pm_min_deg: rb.pm_min_deg,
             gm_min_db: rb.gm_min_db,
             sample_hz: 1.0 / rb.sample_period_s,
+            depth_q: {
+                let w = super::mimo::depth_weights();
+                (w.q[3], w.q[4], w.q[6])
+            },
         }
     }
 }
@@ -66,6 +74,8 @@ pub struct Method {
     /// One line for `--help`.
     pub summary: &'static str,
     pub build: fn(&DesignSettings) -> Result<Box<dyn Tuner>, TuneError>,
+    /// The same method on the depth loop (`tune --axis depth`).
+    pub depth: DepthDesignFn,
 }
 
 /// The design methods, in the paper's order.
@@ -82,16 +92,19 @@ pub static TUNERS: &[Method] = &[
                 ..rl::RootLocusConfig::default()
             })?))
         },
+        depth: depth::root_locus,
     },
     Method {
         name: "ga",
         summary: "section 8: genetic algorithm, table 4 settings, seeded",
         build: |_| Ok(Box::new(ga::Ga::new(ga::GaConfig::default())?)),
+        depth: depth::ga,
     },
     Method {
         name: "mpa",
         summary: "section 10: marine predators algorithm, table 5 settings, seeded",
         build: |_| Ok(Box::new(mpa::Mpa::new(mpa::MpaConfig::default())?)),
+        depth: depth::mpa,
     },
     Method {
         name: "lqr",
@@ -104,6 +117,7 @@ pub static TUNERS: &[Method] = &[
                 ..lqr::LqrConfig::default()
             })?))
         },
+        depth: depth::lqr,
     },
     Method {
         name: "robust",
@@ -121,6 +135,7 @@ pub static TUNERS: &[Method] = &[
                 ..robust_pi::RobustConfig::default()
             })?))
         },
+        depth: depth::robust,
     },
 ];
 

@@ -383,6 +383,7 @@ impl Tuner for RobustPi {
         seed: u64,
         observer: &mut dyn Observer,
     ) -> Result<Outcome, TuneError> {
+        problem.refuse_custom(self.name())?;
         let cfg = &self.cfg;
         let plant = problem.plant().clone();
         let limit_pwm = problem.cost_config().limit_pwm;

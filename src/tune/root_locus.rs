@@ -224,6 +224,7 @@ impl Tuner for RootLocus {
         observer: &mut dyn Observer,
     ) -> Result<Outcome, TuneError> {
         problem.refuse_penalty(self.name())?;
+        problem.refuse_custom(self.name())?;
         let tf = problem.plant().transfer_function();
         let (zeta, wn) = (self.zeta, self.wn);
         let c = design(&tf, zeta, wn, &self.cfg.kp_set, self.cfg.ki_max);

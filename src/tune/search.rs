@@ -102,7 +102,14 @@ pub fn run<S: Search>(
     let ((kp, ki), cost) = search.best();
     let c_cfg = problem.cost_config();
     let mut figures = serde_json::Map::new();
-    figures.insert("cost_function".into(), serde_json::json!(c_cfg.cost));
+    let (label, horizon) = match problem.custom_name() {
+        Some(name) => (serde_json::json!(name), String::new()),
+        None => (
+            serde_json::json!(c_cfg.cost),
+            format!(" over {} s", c_cfg.horizon_s),
+        ),
+    };
+    figures.insert("cost_function".into(), label);
     Ok(Outcome {
         gains: Gains::Pi { kp, ki },
         cost,
@@ -111,9 +118,10 @@ pub fn run<S: Search>(
         termination,
         figures,
         lines: vec![format!(
-            "cost {:?} over {} s{}",
-            c_cfg.cost,
-            c_cfg.horizon_s,
+            "cost {}{horizon}{}",
+            problem
+                .custom_name()
+                .map_or_else(|| format!("{:?}", c_cfg.cost), str::to_string),
             if problem.has_penalty() {
                 ", with penalties"
             } else {

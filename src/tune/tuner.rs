@@ -18,12 +18,23 @@ use crate::model::plants::PlantSpec;
 /// A penalty on gains: 0 where the constraints hold, positive where not.
 pub type Penalty<'a> = &'a dyn Fn(f64, f64) -> f64;
 
-/// What is tuned: the plant, how the cost is simulated, and the penalties.
+/// What is tuned: the plant, how the cost is simulated, and the penalties;
+/// or, for another loop than the heading's (the depth loop), a cost of two
+/// gains of its own that the search tuners minimise as they are.
 #[derive(Clone)]
 pub struct Problem<'a> {
     plant: PlantSpec,
     cost: CostConfig,
     penalty: Option<Penalty<'a>>,
+    custom: Option<Custom<'a>>,
+}
+
+/// A cost of two gains other than the heading step's: its name (for the
+/// outcome's figures) and the function.
+#[derive(Clone, Copy)]
+pub struct Custom<'a> {
+    pub name: &'static str,
+    pub cost: Penalty<'a>,
 }
 
 impl<'a> Problem<'a> {
@@ -34,7 +45,32 @@ impl<'a> Problem<'a> {
             plant,
             cost,
             penalty: None,
+            custom: None,
         })
+    }
+
+    /// A problem whose cost is `custom` (two gains in, a cost out): only
+    /// the search tuners take it; the heading's analytic designs refuse it.
+    pub fn custom(custom: Custom<'a>) -> Self {
+        Problem {
+            plant: PlantSpec::default(),
+            cost: CostConfig::default(),
+            penalty: None,
+            custom: Some(custom),
+        }
+    }
+
+    /// The custom cost's name, when the problem has one.
+    pub fn custom_name(&self) -> Option<&'static str> {
+        self.custom.map(|c| c.name)
+    }
+
+    /// For the heading's analytic tuners: an error on a custom problem.
+    pub fn refuse_custom(&self, tuner: &'static str) -> Result<(), TuneError> {
+        match self.custom {
+            Some(c) => Err(TuneError::CustomUnsupported(tuner, c.name)),
+            None => Ok(()),
+        }
     }
 
     /// Adds `penalty(kp, ki)` to every cost: constraints as penalties, as
@@ -58,6 +94,9 @@ impl<'a> Problem<'a> {
 
     /// The cost plus penalty, with the plant discretised (search tuners).
     pub fn objective(&self) -> Result<Objective<'a>, TuneError> {
+        if let Some(c) = self.custom {
+            return Ok(Objective::of_fn(c.cost, self.penalty));
+        }
         Ok(Objective::new(
             Evaluator::new(&self.plant, &self.cost)?,
             self.penalty,
