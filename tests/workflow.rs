@@ -195,6 +195,9 @@ impl Observer for Script {
         self.asked = Some((kp, ki));
         Ok(self.answer)
     }
+    fn confirm_set(&mut self, _: &str) -> std::io::Result<bool> {
+        Ok(self.answer)
+    }
 }
 
 fn gains(url: &str) -> (f32, f32) {

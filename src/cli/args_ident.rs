@@ -105,6 +105,29 @@ pub struct IdentifyArgs {
 pub struct AutotuneArgs {
     #[command(flatten)]
     pub experiment: ExperimentArgs,
+    /// The loop tuned: the heading (YAW_KP/KI: a yaw experiment, ARMAX, the
+    /// GA) or depth (ALT_HOLD: a dive of throttle steps in MANUAL, the heave
+    /// model, --method on the depth loop, the depth benchmark through the
+    /// daemon; --duration and --seed are the dive's).
+    #[arg(long, value_enum, default_value = "yaw")]
+    pub axis: super::args_design::TuneAxis,
+    /// Depth: the registry's method on the depth loop.
+    #[arg(long, default_value = "ga")]
+    pub method: String,
+    /// Depth: how long each throttle level of the dive is held, s.
+    #[arg(long, value_name = "S", default_value_t = 3.0)]
+    pub step: f64,
+    /// Depth: the dive stays above this depth, m.
+    #[arg(long, value_name = "M", default_value_t = 5.0)]
+    pub max_depth: f64,
+    /// Depth: BARO_SPEC_GRAV of the water (1.0 fresh, 1.024 sea).
+    #[arg(long, value_name = "SG", default_value_t = 1.0)]
+    pub spec_grav: f64,
+    /// Depth: the search's population and iterations.
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(4..=1000))]
+    pub population: u32,
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..=10000))]
+    pub iterations: u32,
     /// Folder for the report, the experiment's log, the plots and restore.parm.
     #[arg(long, value_name = "DIR", default_value = "autotune")]
     pub report: PathBuf,

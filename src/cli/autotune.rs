@@ -38,11 +38,24 @@ impl Observer for Terminal {
             "set YAW_KP {:.1} and YAW_KI {:.2} on the vehicle? [y/N] ",
             kp, ki
         );
-        std::io::stdout().flush()?;
-        let mut line = String::new();
-        std::io::stdin().lock().read_line(&mut line)?;
-        Ok(line.trim().eq_ignore_ascii_case("y"))
+        ask()
     }
+
+    fn confirm_set(&mut self, what: &str) -> std::io::Result<bool> {
+        if self.yes {
+            return Ok(true);
+        }
+        print!("set {what} on the vehicle? [y/N] ");
+        ask()
+    }
+}
+
+/// A yes from the terminal.
+fn ask() -> std::io::Result<bool> {
+    std::io::stdout().flush()?;
+    let mut line = String::new();
+    std::io::stdin().lock().read_line(&mut line)?;
+    Ok(line.trim().eq_ignore_ascii_case("y"))
 }
 
 pub fn autotune(a: AutotuneArgs) -> anyhow::Result<()> {
@@ -51,6 +64,9 @@ pub fn autotune(a: AutotuneArgs) -> anyhow::Result<()> {
             println!("{name} = {v} (set and echoed)")
         })?;
         return Ok(());
+    }
+    if a.axis == super::args_design::TuneAxis::Depth {
+        return depth(a);
     }
     let s = AutotuneSettings {
         experiment: experiment_settings(&a.experiment),
@@ -70,5 +86,42 @@ pub fn autotune(a: AutotuneArgs) -> anyhow::Result<()> {
     let done = autotune::autotune(&s, &mut terminal);
     terminal.notes.done();
     done?;
+    Ok(())
+}
+
+/// `autotune --axis depth`.
+fn depth(a: AutotuneArgs) -> anyhow::Result<()> {
+    use rovpilot::tune::registry::DesignSettings;
+    use rovpilot::workflow::autotune_depth::{autotune_depth, DepthAutotuneSettings};
+    anyhow::ensure!(
+        rovpilot::tune::registry::method(&a.method).is_some(),
+        "--method {}: one of root-locus, ga, mpa, lqr, robust",
+        a.method
+    );
+    let s = DepthAutotuneSettings {
+        connect: a.experiment.connect.clone(),
+        step_s: a.step,
+        duration_s: a.experiment.duration,
+        seed: a.experiment.seed,
+        arm: a.experiment.arm,
+        max_depth_m: a.max_depth,
+        spec_grav: a.spec_grav,
+        report_dir: a.report.clone(),
+        method: a.method.clone(),
+        design: DesignSettings {
+            overshoot_pct: 5.0,
+            settling_s: 2.0,
+            pm_min_deg: 30.0,
+            gm_min_db: 6.0,
+            ..DesignSettings::default()
+        },
+        population: a.population as usize,
+        iterations: a.iterations as usize,
+    };
+    let mut terminal = Terminal {
+        yes: a.yes,
+        notes: NoteShower::default(),
+    };
+    autotune_depth(&s, &mut terminal)?;
     Ok(())
 }

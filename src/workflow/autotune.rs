@@ -78,6 +78,9 @@ pub trait Observer {
     fn experiment_done(&mut self, outcome: &Outcome);
     /// Whether to set YAW_KP `kp` and YAW_KI `ki` on the vehicle.
     fn confirm(&mut self, kp: f64, ki: f64) -> std::io::Result<bool>;
+    /// Whether to set the parameters `what` (`NAME value, ...`) on the
+    /// vehicle (the depth autotune's question).
+    fn confirm_set(&mut self, what: &str) -> std::io::Result<bool>;
 }
 
 /// What the autotune found and did.
@@ -118,6 +121,9 @@ pub enum AutotuneError {
     Experiment(#[from] ExperimentError),
     #[error(transparent)]
     Ident(#[from] IdentError),
+    /// The depth autotune's identification or verification.
+    #[error("{0}")]
+    Heave(String),
     #[error(transparent)]
     Tune(#[from] TuneError),
     #[error("the GA gives PI gains")]

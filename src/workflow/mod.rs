@@ -18,7 +18,9 @@
 //!   ground station (or from a recorded dive's `.tlog`).
 //! - [`autotune`]: experiment, identification, constrained GA, lock-step SITL
 //!   verification and, once confirmed, the gains on the vehicle, every stage
-//!   in a report folder.
+//!   in a report folder; [`autotune_depth`]: the same for ALT_HOLD (a
+//!   dive, the heave model, the registry's method on the depth loop, the
+//!   depth benchmark through the daemon, the law set).
 //!
 //! Printing and the confirmation prompt are not here: what a person would
 //! see arrives as results, events ([`experiment::Note`],
@@ -29,6 +31,7 @@
 //! ([`crate::ident`], [`crate::tune`], [`crate::plot`]) know nothing of it.
 
 pub mod autotune;
+pub mod autotune_depth;
 pub mod calibrate;
 pub mod compare;
 pub mod experiment;
