@@ -10,14 +10,7 @@ use serde_json::Value;
 
 fn on_disk(dir: &std::path::Path, name: &str) -> f64 {
     let text = std::fs::read_to_string(dir.join("p.parm")).unwrap_or_default();
-    text.lines()
-        .find_map(|l| {
-            let mut w = l.split_whitespace();
-            (w.next() == Some(name))
-                .then(|| w.next()?.parse::<f64>().ok())
-                .flatten()
-        })
-        .unwrap_or(f64::NAN)
+    common::parm_value(&text, name).unwrap_or(f64::NAN)
 }
 
 #[test]

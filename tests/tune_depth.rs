@@ -18,13 +18,6 @@ fn tune(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
-fn parm_value(parm: &str, name: &str) -> Option<f64> {
-    parm.lines().find_map(|l| {
-        let mut w = l.split_whitespace();
-        (w.next() == Some(name)).then(|| w.next()?.parse().ok())?
-    })
-}
-
 #[test]
 fn every_method_prints_its_law_as_parameters_with_the_benchmark() {
     for m in ["root-locus", "ga", "mpa", "lqr", "robust"] {

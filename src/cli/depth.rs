@@ -7,18 +7,9 @@ use anyhow::{bail, Context};
 /// `analyze depth`: the depth benchmark's table.
 pub fn depth(a: super::args_design::DepthArgs) -> anyhow::Result<()> {
     use rovpilot::control::depth::{PscGains, PscLimits};
-    use rovpilot::control::depth_sim::{ardusub_gains, fly_law, search_on, HeavePlant, Law};
+    use rovpilot::control::depth_sim::{ardusub_gains, fly_law, search_on, Law};
     let lim = PscLimits::from_pilot_cm(15.0, 15.0, 25.0);
-    let plant = match &a.heave {
-        Some(p) => {
-            let fit = rovpilot::workflow::identify_heave::load_heave(p)?;
-            HeavePlant {
-                spec: fit.spec,
-                trim_buoyancy_n: fit.buoyancy_n,
-            }
-        }
-        None => HeavePlant::default(),
-    };
+    let plant = rovpilot::workflow::identify_heave::load_plant(a.heave.as_deref())?;
     let mut rows: Vec<(String, PscGains)> = vec![
         ("ArduSub's defaults".into(), ardusub_gains()),
         ("rovpilot's defaults".into(), PscGains::default()),

@@ -7,7 +7,6 @@ use anyhow::{bail, Context};
 
 use super::args_design::TuneArgs;
 use rovpilot::control::depth::{PscGains, PscLimits};
-use rovpilot::control::depth_sim::HeavePlant;
 use rovpilot::tune::depth::DepthProblem;
 use rovpilot::tune::registry::{method, DesignSettings};
 use rovpilot::tune::Progress;
@@ -17,16 +16,7 @@ pub fn tune_depth(a: TuneArgs) -> anyhow::Result<()> {
     if a.runs > 1 {
         bail!("--runs repeats the heading's searches; on the depth loop use --seed");
     }
-    let plant = match &a.heave {
-        Some(p) => {
-            let fit = rovpilot::workflow::identify_heave::load_heave(p)?;
-            HeavePlant {
-                spec: fit.spec,
-                trim_buoyancy_n: fit.buoyancy_n,
-            }
-        }
-        None => HeavePlant::default(),
-    };
+    let plant = rovpilot::workflow::identify_heave::load_plant(a.heave.as_deref())?;
     let settings = DesignSettings {
         overshoot_pct: a.overshoot.unwrap_or(5.0),
         settling_s: a.settling.unwrap_or(2.0),

@@ -21,16 +21,18 @@
 //! `heave.json`, `report.json` and `report.txt`.
 
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use mavlink::dialects::ardupilotmega::*;
 
 use super::autotune::{AutotuneError, Observer};
-use super::experiment::{board_frames_reach, ready_in_manual, state, ExperimentError};
+use super::experiment::{
+    board_frames_reach, drive_in_manual, ready_in_manual, state, ExperimentError,
+};
 use super::identify_heave::{identify_heave, HeaveSettings};
 use crate::control::depth::{PscGains, PscLimits};
 use crate::control::depth_sim::{HeavePlant, Law};
-use crate::gcs_client::{gcs_heartbeat, Client};
+use crate::gcs_client::Client;
 use crate::tune::depth::design::{BOUNCE_MAX_M, HOLD_MAX_M};
 use crate::tune::depth::{DepthDesign, DepthProblem};
 use crate::tune::registry::{method, DesignSettings};
@@ -93,65 +95,36 @@ fn dive(s: &DepthAutotuneSettings, tlog: &std::path::Path) -> Result<u64, Autotu
     let now = state(&hb).ok_or(ExperimentError::NoHeartbeat)?;
     ready_in_manual::<ExperimentError>(&mut c, now, s.arm)?;
     let mut x = s.seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
-    let (mut depth_m, mut z, mut ticks) = (0.0f64, 500i16, 0u64);
-    let t0 = Instant::now();
-    let mut next_level = t0;
-    let mut next = t0;
-    let mut stop = None;
-    while t0.elapsed().as_secs_f64() < s.duration_s {
-        if Instant::now() >= next_level {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            z = LEVELS[(x % LEVELS.len() as u64) as usize];
-            if depth_m < 0.4 && z > 420 {
-                z = 200;
+    let depth_m = std::cell::Cell::new(0.0f64);
+    let (mut z, mut next_level_s) = (500i16, 0.0);
+    let ticks = drive_in_manual(
+        &mut c,
+        s.duration_s,
+        &mut |t| {
+            if t >= next_level_s {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                z = LEVELS[(x % LEVELS.len() as u64) as usize];
+                if depth_m.get() < 0.4 && z > 420 {
+                    z = 200;
+                }
+                if depth_m.get() > s.max_depth_m && z < 580 {
+                    z = 700;
+                }
+                next_level_s += s.step_s;
             }
-            if depth_m > s.max_depth_m && z < 580 {
-                z = 700;
-            }
-            next_level += Duration::from_secs_f64(s.step_s);
-        }
-        c.send(&throttle(z))?;
-        if ticks.is_multiple_of(50) {
-            c.send(&gcs_heartbeat())?;
-        }
-        ticks += 1;
-        c.poll(|f| {
-            match state(f) {
-                Some((false, _)) => stop = Some("the vehicle was disarmed".to_string()),
-                Some((true, m)) if m != 19 => stop = Some(format!("the mode changed (to {m})")),
-                _ => {}
-            }
+            throttle(z)
+        },
+        &mut |f| {
             if f.msg_id() == 74 && f.comp_id() == 1 {
                 if let Ok(MavMessage::VFR_HUD(v)) = f.decode() {
-                    depth_m = -(v.alt as f64);
+                    depth_m.set(-(v.alt as f64));
                 }
             }
-        });
-        if let Some(why) = stop {
-            for _ in 0..10 {
-                c.send(&throttle(500))?;
-            }
-            c.flush();
-            return Err(ExperimentError::Stopped {
-                after_s: t0.elapsed().as_secs_f64(),
-                why,
-                said: String::new(),
-            }
-            .into());
-        }
-        next += Duration::from_millis(20);
-        if let Some(w) = next.checked_duration_since(Instant::now()) {
-            std::thread::sleep(w);
-        }
-    }
-    for _ in 0..25 {
-        c.send(&throttle(500))?;
-        c.poll(|_| {});
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    c.flush();
+        },
+        &mut |_| {},
+    )?;
     Ok(ticks)
 }
 

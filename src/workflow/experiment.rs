@@ -257,6 +257,74 @@ pub fn board_frames_reach(c: &mut Client) -> Result<bool, ClientError> {
     .is_some())
 }
 
+/// Drives an armed vehicle in MANUAL as a ground station for `duration_s`
+/// (wall clock): `stick(elapsed_s)` every 20 ms, a ground station's
+/// heartbeat once a second (the GCS failsafe) with `each_second(elapsed_s)`
+/// after the first, every frame heard to `on_frame`. A disarm or a mode
+/// change stops it with neutral sticks and the vehicle's last word; at the
+/// end, a second of neutral sticks. Returns the ticks sent.
+pub(super) fn drive_in_manual(
+    c: &mut Client,
+    duration_s: f64,
+    stick: &mut dyn FnMut(f64) -> MavMessage,
+    on_frame: &mut dyn FnMut(&crate::mav::Frame),
+    each_second: &mut dyn FnMut(f64),
+) -> Result<u64, ExperimentError> {
+    let t0 = Instant::now();
+    let tick = Duration::from_millis(20);
+    let mut next = t0;
+    let mut stop = None;
+    let mut ticks = 0u64;
+    while t0.elapsed().as_secs_f64() < duration_s {
+        c.send(&stick(t0.elapsed().as_secs_f64()))?;
+        if ticks.is_multiple_of(50) {
+            c.send(&gcs_heartbeat())?;
+            if ticks > 0 {
+                each_second(t0.elapsed().as_secs_f64());
+            }
+        }
+        ticks += 1;
+        c.poll(|f| {
+            match state(f) {
+                Some((false, _)) => stop = Some("the vehicle was disarmed".to_string()),
+                Some((true, m)) if m != MANUAL => stop = Some(format!("the mode changed (to {m})")),
+                _ => {}
+            }
+            on_frame(f);
+        });
+        if let Some(why) = stop {
+            for _ in 0..10 {
+                c.send(&sticks(0))?;
+            }
+            c.flush();
+            let said = c
+                .statustexts
+                .last()
+                .map(|t| format!(" (the vehicle said: {t})"))
+                .unwrap_or_default();
+            return Err(ExperimentError::Stopped {
+                after_s: t0.elapsed().as_secs_f64(),
+                why,
+                said,
+            });
+        }
+        next += tick;
+        if let Some(w) = next.checked_duration_since(Instant::now()) {
+            std::thread::sleep(w);
+        }
+    }
+    // Neutral, and a second of the vehicle settling in the log.
+    let end = Instant::now() + Duration::from_secs(1);
+    while Instant::now() < end {
+        c.send(&sticks(0))?;
+        c.send(&gcs_heartbeat())?;
+        c.poll(|_| {});
+        std::thread::sleep(tick);
+    }
+    c.flush();
+    Ok(ticks)
+}
+
 /// Runs the experiment of `s`, telling `note` what a person should know.
 pub fn experiment(
     s: &ExperimentSettings,
@@ -317,61 +385,18 @@ pub fn experiment(
         period_s: s.period_s,
         duration_s: s.duration_s,
     });
-    let t0 = Instant::now();
-    let tick = Duration::from_millis(20);
-    let mut next = t0;
-    let mut stop = None;
-    let mut ticks = 0u64;
-    while t0.elapsed().as_secs_f64() < s.duration_s {
-        let r = sig.at(t0.elapsed().as_secs_f64()).round() as i16;
-        c.send(&sticks(r))?;
-        // A ground station's heartbeat, once a second (the GCS failsafe),
-        // and the caller told how far the signal is.
-        if ticks.is_multiple_of(50) {
-            c.send(&gcs_heartbeat())?;
-            if ticks > 0 {
-                note(&Note::Progress {
-                    elapsed_s: t0.elapsed().as_secs_f64(),
-                    duration_s: s.duration_s,
-                });
-            }
-        }
-        ticks += 1;
-        c.poll(|f| match state(f) {
-            Some((false, _)) => stop = Some("the vehicle was disarmed".to_string()),
-            Some((true, m)) if m != MANUAL => stop = Some(format!("the mode changed (to {m})")),
-            _ => {}
-        });
-        if let Some(why) = stop {
-            for _ in 0..10 {
-                c.send(&sticks(0))?;
-            }
-            c.flush();
-            let said = c
-                .statustexts
-                .last()
-                .map(|t| format!(" (the vehicle said: {t})"))
-                .unwrap_or_default();
-            return Err(ExperimentError::Stopped {
-                after_s: t0.elapsed().as_secs_f64(),
-                why,
-                said,
-            });
-        }
-        next += tick;
-        if let Some(w) = next.checked_duration_since(Instant::now()) {
-            std::thread::sleep(w);
-        }
-    }
-    // Neutral, and a second of the vehicle settling in the log.
-    let end = Instant::now() + Duration::from_secs(1);
-    while Instant::now() < end {
-        c.send(&sticks(0))?;
-        c.send(&gcs_heartbeat())?;
-        c.poll(|_| {});
-        std::thread::sleep(tick);
-    }
-    c.flush();
+    let ticks = drive_in_manual(
+        &mut c,
+        s.duration_s,
+        &mut |t| sticks(sig.at(t).round() as i16),
+        &mut |_| {},
+        &mut |elapsed_s| {
+            note(&Note::Progress {
+                elapsed_s,
+                duration_s: s.duration_s,
+            })
+        },
+    )?;
     Ok(Outcome {
         signal: s.signal,
         duration_s: s.duration_s,

@@ -115,3 +115,20 @@ pub fn load_heave(path: &Path) -> Result<HeaveFit, HeaveFileError> {
     }
     Ok(fit)
 }
+
+/// The plant the depth benchmark and designs fly: the heave model fitted
+/// to a dive (`identify --axis heave --out FILE`), or the model's defaults.
+pub fn load_plant(
+    path: Option<&Path>,
+) -> Result<crate::control::depth_sim::HeavePlant, HeaveFileError> {
+    Ok(match path {
+        Some(p) => {
+            let fit = load_heave(p)?;
+            crate::control::depth_sim::HeavePlant {
+                spec: fit.spec,
+                trim_buoyancy_n: fit.buoyancy_n,
+            }
+        }
+        None => crate::control::depth_sim::HeavePlant::default(),
+    })
+}

@@ -287,6 +287,15 @@ pub fn status_number(dir: &Path, field: &str) -> u64 {
     v[field].as_u64().unwrap_or(0)
 }
 
+/// The value of parameter `name` in the `.parm` text `parm` (a line
+/// `NAME VALUE`), if it is there.
+pub fn parm_value(parm: &str, name: &str) -> Option<f64> {
+    parm.lines().find_map(|l| {
+        let mut w = l.split_whitespace();
+        (w.next() == Some(name)).then(|| w.next()?.parse().ok())?
+    })
+}
+
 /// A thruster command for the board (1/158), pulses for channels 1-4, as
 /// sent by `from` (system, component): the vehicle is (1, 1).
 pub fn board_command(from: (u8, u8), p: [u16; 4]) -> Vec<u8> {
