@@ -162,3 +162,45 @@ fn analyze_depth_flies_the_same_benchmark_through_the_daemon() {
     ]);
     assert_eq!(again["through_the_daemon"], v["through_the_daemon"]);
 }
+
+#[test]
+fn analyze_depth_coupled_flies_surge_steps_and_yaw_turns_in_alt_hold() {
+    let v = json(&[
+        "--log-level",
+        "warn",
+        "analyze",
+        "depth",
+        "--json",
+        "--coupled",
+    ]);
+    let rows = v["coupled"].as_array().unwrap();
+    assert_eq!(
+        rows.len(),
+        v["controllers"].as_array().unwrap().len(),
+        "{v}"
+    );
+    let f = |r: &Value, k: &str| r[k].as_f64().unwrap();
+    for r in rows {
+        // Full stick drives the rear thrusters to their limits; the mixer
+        // keeps the heading's share, so the heading holds within a degree
+        // and the depth within 5 cm; the turns turn it, the depth holds.
+        assert!(f(r, "surge_rear_peak_pwm") >= 390.0, "{r}");
+        assert!(f(r, "surge_heading_max_deg") < 1.0, "{r}");
+        assert!(f(r, "surge_depth_max_m") < 0.05, "{r}");
+        assert!(f(r, "turns_yaw_deg") > 90.0, "{r}");
+        assert!(f(r, "turns_depth_max_m") < 0.05, "{r}");
+    }
+    let lqi = rows
+        .iter()
+        .find(|r| r["name"] == "stacked LQI, depth row")
+        .unwrap();
+    let ours = rows
+        .iter()
+        .find(|r| r["name"] == "rovpilot's defaults")
+        .unwrap();
+    // The LQI row chatters less on the vertical thruster here too.
+    assert!(
+        f(lqi, "vertical_tv_pwm") < f(ours, "vertical_tv_pwm"),
+        "{lqi} {ours}"
+    );
+}

@@ -38,7 +38,7 @@ pub struct DepthRow {
 }
 
 /// The parameters that select and tune `law`.
-fn law_params(law: &Law) -> String {
+pub(crate) fn law_params(law: &Law) -> String {
     match law {
         Law::Psc(g) => format!(
             "param DEPTH_CTRL 0\nparam PSC_POSZ_P {}\nparam PSC_VELZ_P {}\nparam PSC_ACCZ_P {}\n\

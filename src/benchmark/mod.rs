@@ -12,6 +12,7 @@
 //! scenario and seed; runs go on `threads` worker threads and are put back
 //! in order.
 
+pub mod coupled;
 pub mod depth;
 pub mod report;
 pub mod scenarios;

@@ -44,6 +44,10 @@ pub struct DepthArgs {
     /// (the built-in board's heave model: --heave applies offline only).
     #[arg(long)]
     pub daemon: bool,
+    /// Also fly every controller through the daemon with the axes coupled:
+    /// surge steps (heading and depth error) and yaw turns (depth error).
+    #[arg(long)]
+    pub coupled: bool,
     /// Fly it on the heave model `rovpilot identify --axis heave --out FILE`
     /// fitted to a dive (default: the model's own defaults).
     #[arg(long, value_name = "FILE")]

@@ -63,6 +63,16 @@ pub fn depth(a: super::args_design::DepthArgs) -> anyhow::Result<()> {
     } else {
         Vec::new()
     };
+    let coupled_rows = if a.coupled {
+        let work =
+            std::env::temp_dir().join(format!("rovpilot-coupled-bench-{}", std::process::id()));
+        let laws: Vec<(String, Law)> = out.iter().map(|(n, g, _)| (n.clone(), *g)).collect();
+        let rows = rovpilot::benchmark::coupled::run_all(&laws, a.seed, &work);
+        let _ = std::fs::remove_dir_all(&work);
+        rows?
+    } else {
+        Vec::new()
+    };
     if a.json {
         let v: Vec<_> = out
             .iter()
@@ -83,6 +93,7 @@ pub fn depth(a: super::args_design::DepthArgs) -> anyhow::Result<()> {
                 "trim_buoyancy_n": plant.trim_buoyancy_n,
                 "controllers": v,
                 "through_the_daemon": daemon_rows,
+                "coupled": coupled_rows,
             })
         );
         return Ok(());
@@ -134,6 +145,35 @@ pub fn depth(a: super::args_design::DepthArgs) -> anyhow::Result<()> {
                 r.figures.est_err_m,
                 r.figures.effort_rms_pwm,
                 r.figures.effort_tv_pwm
+            );
+        }
+    }
+    if !coupled_rows.is_empty() {
+        println!(
+            "\ncoupled, through the daemon (surge steps at full stick, then yaw turns at half, in ALT_HOLD):"
+        );
+        println!(
+            "{:<22} {:>16} {:>13} {:>13} {:>11} {:>11} {:>9} {:>9}",
+            "controller",
+            "gains",
+            "heading max",
+            "heading rms",
+            "depth surge",
+            "depth turn",
+            "rear tv",
+            "vert tv"
+        );
+        for (r, (_, g, _)) in coupled_rows.iter().zip(&out) {
+            println!(
+                "{:<22} {:>16} {:>9.3} deg {:>9.3} deg {:>9.4} m {:>9.4} m {:>9.0} {:>9.0}",
+                r.name,
+                label(g),
+                r.surge_heading_max_deg,
+                r.surge_heading_rms_deg,
+                r.surge_depth_max_m,
+                r.turns_depth_max_m,
+                r.rear_tv_pwm,
+                r.vertical_tv_pwm
             );
         }
     }

@@ -26,6 +26,7 @@
 //! at 15 stick 0.3          # yaw stick position, -1..1 (MANUAL_CONTROL r)
 //! at 20 gyro_bias 1        # the gyro's z bias from now on, deg/s (SIM_GYR1_BIAS_Z)
 //! at 25 throttle -1        # throttle stick, -1..1, positive up (MANUAL_CONTROL z)
+//! at 30 forward 1          # forward stick, -1..1, positive ahead (MANUAL_CONTROL x)
 //! at 40 buoyancy 1.2       # net buoyancy from now on, N (SIM_BUOYANCY)
 //! check overshoot_pct < 25 # a criterion on every step's figures (any field of analyze --json)
 //! check heading_rms_deg < 3 from 10 to 60   # over a window (s; default: the whole run)
@@ -82,6 +83,8 @@ pub enum Action {
     GyroBias(f64),
     /// The throttle stick, -1..1, positive up (MANUAL_CONTROL z).
     Throttle(f64),
+    /// The forward stick, -1..1, positive ahead (MANUAL_CONTROL x: surge).
+    Forward(f64),
     /// The vehicle's net buoyancy from now on, N (SIM_BUOYANCY).
     Buoyancy(f64),
 }
@@ -343,12 +346,16 @@ impl Scenario {
                             1.0,
                             "throttle positions are within -1..1",
                         )?),
+                        "forward" => Action::Forward(bounded(
+                            1.0,
+                            "forward positions are within -1..1",
+                        )?),
                         "buoyancy" => {
                             Action::Buoyancy(bounded(20.0, "buoyancy must be within -20..20 N")?)
                         }
                         o => {
                             return Err(err(format!(
-                                "unknown action `{o}`: mode, step, disturbance, stick, throttle, buoyancy or gyro_bias"
+                                "unknown action `{o}`: mode, step, disturbance, stick, throttle, forward, buoyancy or gyro_bias"
                             )))
                         }
                     };

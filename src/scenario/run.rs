@@ -202,9 +202,10 @@ fn start(scn: &Scenario, dir: &Path, link: BoardLink) -> Result<Box<dyn Player>,
 
 /// The pilot's sticks: yaw at `stick`, heave neutral.
 /// The pilot's sticks: yaw and throttle (-1..1, positive up).
-fn sticks(stick: f64, throttle: f64) -> MavMessage {
+fn sticks(stick: f64, throttle: f64, forward: f64) -> MavMessage {
     MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
         target: 1,
+        x: (forward * 1000.0) as i16,
         r: (stick * 1000.0) as i16,
         z: (500.0 + throttle * 500.0).round() as i16,
         ..Default::default()
@@ -247,6 +248,7 @@ fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, R
     let mut setpoint = p.sim().yaw_rad();
     let mut stick = 0.0f64;
     let mut throttle = 0.0f64;
+    let mut forward = 0.0f64;
     let mut steps = Vec::new();
     let mut events = scn.timeline.iter().peekable();
     let wall0 = Instant::now();
@@ -274,16 +276,17 @@ fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, R
                 Action::Disturbance(d) => p.sim().config.disturbance_pwm = *d,
                 Action::GyroBias(b) => p.sim().config.sim.gyro_bias_rad_s[2] = b.to_radians(),
                 Action::Buoyancy(b) => p.sim().config.sim.buoyancy_n = *b,
-                Action::Stick(_) | Action::Throttle(_) => {
+                Action::Stick(_) | Action::Throttle(_) | Action::Forward(_) => {
                     // The new stick goes out at once, and an acknowledged
                     // command behind it makes sure the daemon has it before
                     // the next sample, over any link.
                     match a {
                         Action::Stick(s) => stick = *s,
                         Action::Throttle(s) => throttle = *s,
+                        Action::Forward(s) => forward = *s,
                         _ => {}
                     }
-                    p.send(&sticks(stick, throttle))?;
+                    p.send(&sticks(stick, throttle, forward))?;
                     p.command(MavCmd::MAV_CMD_REQUEST_MESSAGE, SYNC_REQUEST)?;
                 }
             }
@@ -298,7 +301,7 @@ fn run_here(scn: &Scenario, dir: &Path, opts: RunOptions) -> Result<RunOutput, R
         if k % STICK_EVERY == 0 {
             // Pilot input is kept fresh (FS_PILOT_TIMEOUT); the value only
             // changes at the events above.
-            let _ = p.send(&sticks(stick, throttle));
+            let _ = p.send(&sticks(stick, throttle, forward));
         }
         let sim = p.sim();
         samples.push(Sample {
