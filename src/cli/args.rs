@@ -342,6 +342,19 @@ pub struct SimArgs {
     /// 2 starboard rear, 3 vertical; repeatable), for MOTOR_DETECT to find.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=3))]
     pub sitl_reverse: Vec<u8>,
+    /// The simulated board's depth sensor: a Bar30 (MS5837-30BA, 10 Pa a
+    /// count), a Bar02 (MS5837-02BA, 1 Pa a count; the built-in board's
+    /// noise 2 Pa) or none (ALT_HOLD is then refused, as on a board without one).
+    #[arg(long, value_enum, default_value = "bar30")]
+    pub depth_sensor: DepthSensorArg,
+}
+
+/// The simulated board's depth sensor.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DepthSensorArg {
+    Bar30,
+    Bar02,
+    None,
 }
 
 impl SimArgs {
@@ -376,6 +389,11 @@ impl SimArgs {
             sys_id: self.sysid,
             sensor: self.board_sends,
             reversed: [1, 2, 3].map(|n| self.sitl_reverse.contains(&n)),
+            depth_sensor: self.depth_sensor != DepthSensorArg::None,
+            baro_noise_pa: match self.depth_sensor {
+                DepthSensorArg::Bar02 => 2.0,
+                _ => BoardConfig::default().baro_noise_pa,
+            },
             ..BoardConfig::default()
         })
     }

@@ -267,6 +267,7 @@ pub fn sitl(a: SitlArgs) -> anyhow::Result<()> {
             a.outputs,
             a.firmware_uart,
             a.sim.board_config()?,
+            a.sim.depth_sensor,
             pace,
             link,
         );
@@ -295,6 +296,7 @@ fn firmware(
     _outputs: super::args::OutputsArg,
     _uart: u8,
     _board: BoardConfig,
+    _depth: super::args::DepthSensorArg,
     _pace: Pace,
     _link: &str,
 ) -> anyhow::Result<()> {
@@ -312,10 +314,11 @@ fn firmware(
     outputs: super::args::OutputsArg,
     uart: u8,
     board: BoardConfig,
+    depth: super::args::DepthSensorArg,
     pace: Pace,
     link: &str,
 ) -> anyhow::Result<()> {
-    use super::args::OutputsArg;
+    use super::args::{DepthSensorArg, OutputsArg};
     use rovpilot::sitl::firmware::{run_pty, FirmwareBoard, FirmwareConfig, OutputKind, Pacing};
     let Pace::Times(speed) = pace else {
         bail!("--firmware runs in real time or N times it (--speed N)");
@@ -330,6 +333,9 @@ fn firmware(
         OutputsArg::Esc => OutputKind::Esc,
     };
     cfg.link_uart = char::from(b'0' + uart);
+    if depth == DepthSensorArg::Bar02 {
+        cfg.depth_variant = rovpilot::sitl::ms5837::conversion::Variant::Ba02;
+    }
     let b = FirmwareBoard::new(&cfg)?;
     let path = link.strip_prefix("pty:").map(PathBuf::from);
     let pacing = Pacing {
