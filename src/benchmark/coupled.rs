@@ -19,11 +19,10 @@
 
 use std::path::Path;
 
-use super::depth::law_params;
-use super::{fly, BenchError};
+use super::depth::{fly_laws, law_params};
+use super::BenchError;
 use crate::control::depth_sim::Law;
 use crate::scenario::report::Sample;
-use crate::scenario::Scenario;
 
 /// The scenario's times, s.
 const SURGE_AT_S: f64 = 35.0;
@@ -94,9 +93,10 @@ pub fn figures(name: &str, s: &[Sample]) -> CoupledRow {
     let turns_depth = span(TURNS_AT_S, END_S)
         .map(|x| (x.depth_m - depth1).abs())
         .fold(0.0, f64::max);
+    let window: Vec<&Sample> = span(SURGE_AT_S, END_S).collect();
     let tv = |ch: &[usize]| -> f64 {
-        let v: Vec<&Sample> = span(SURGE_AT_S, END_S).collect();
-        v.windows(2)
+        window
+            .windows(2)
             .map(|w| {
                 ch.iter()
                     .map(|&c| (w[1].pulses[c] as f64 - w[0].pulses[c] as f64).abs())
@@ -123,17 +123,12 @@ pub fn run_all(
     seed: u64,
     work_dir: &Path,
 ) -> Result<Vec<CoupledRow>, BenchError> {
-    laws.iter()
-        .enumerate()
-        .map(|(i, (name, law))| {
-            let fail = |err: String| BenchError::Run {
-                case: name.clone(),
-                err,
-            };
-            let scn = Scenario::parse(&scenario_text(law, seed), "coupled benchmark")
-                .map_err(|e| fail(e.to_string()))?;
-            let (_, samples) = fly(&scn, &work_dir.join(format!("coupled-{i}"))).map_err(fail)?;
-            Ok(figures(name, &samples))
-        })
-        .collect()
+    fly_laws(
+        laws,
+        seed,
+        work_dir,
+        "coupled benchmark",
+        scenario_text,
+        figures,
+    )
 }

@@ -119,21 +119,38 @@ pub fn run_all(
     seed: u64,
     work_dir: &Path,
 ) -> Result<Vec<DepthRow>, BenchError> {
-    controllers
-        .iter()
+    fly_laws(
+        controllers,
+        seed,
+        work_dir,
+        "depth benchmark",
+        scenario_text,
+        figures,
+    )
+}
+
+/// Flies the scenario `text` makes of each `(name, law)` through the
+/// daemon, one after another, in `work_dir`, and measures each run's
+/// samples with `measure`: what the depth benchmarks share.
+pub(crate) fn fly_laws<R>(
+    laws: &[(String, Law)],
+    seed: u64,
+    work_dir: &Path,
+    what: &str,
+    text: fn(&Law, u64) -> String,
+    measure: fn(&str, &[Sample]) -> R,
+) -> Result<Vec<R>, BenchError> {
+    laws.iter()
         .enumerate()
-        .map(|(i, (name, g))| {
-            let text = scenario_text(g, seed);
-            let scn = Scenario::parse(&text, "depth benchmark").map_err(|e| BenchError::Run {
-                case: name.clone(),
-                err: e.to_string(),
-            })?;
-            let dir = work_dir.join(format!("depth-{i}"));
-            let (_, samples) = fly(&scn, &dir).map_err(|err| BenchError::Run {
+        .map(|(i, (name, law))| {
+            let fail = |err: String| BenchError::Run {
                 case: name.clone(),
                 err,
-            })?;
-            Ok(figures(name, &samples))
+            };
+            let scn = Scenario::parse(&text(law, seed), what).map_err(|e| fail(e.to_string()))?;
+            let dir = work_dir.join(format!("{}-{i}", what.replace(' ', "-")));
+            let (_, samples) = fly(&scn, &dir).map_err(fail)?;
+            Ok(measure(name, &samples))
         })
         .collect()
 }
